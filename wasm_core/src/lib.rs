@@ -1,0 +1,22 @@
+//! tograsp-core: the part of tograsp that runs everywhere, natively and in the browser (wasm32).
+//!
+//! It holds no I/O beyond bytes: callers hand it file contents and get typed values or typed errors.
+//!
+//! Entry points:
+//! - [`io::parse_cloud`]: PLY, PCD, XYZ/TXT and NPY bytes → [`cloud::PointCloud`], with limits
+//!   ([`io::ParseLimits`]) and a count of dropped NaN/Inf points.
+//! - [`preprocess`]: statistical outlier removal, farthest point sampling, ball query, kNN, and
+//!   centre + unit-scale normalisation with its inverse.
+//! - [`grasp`]: the grasp model (SE(3) pose, width, score, task), Franka Panda geometry in the
+//!   ACRONYM / 6-DOF GraspNet frame, control points, gripper clouds and wireframes, and the JSON schema.
+//! - [`metrics`]: the paper's ESM and the 3D AffordanceNet metrics (AP, ROC-AUC, aIOU, MSE).
+
+pub mod cloud;
+pub mod grasp;
+pub mod io;
+pub mod metrics;
+pub mod preprocess;
+pub mod rng;
+
+pub use cloud::PointCloud;
+pub use grasp::{Category, Grasp, Task};

@@ -1,0 +1,20 @@
+//! Cloud preprocessing: the steps between a parsed cloud and the networks' input.
+//!
+//! - [`outlier::statistical_outlier_removal`] (PCL's method) and [`outlier::crop_box`]
+//! - [`sampling::farthest_point_sampling`] (bucketed, exact) and its naive reference
+//!   [`sampling::farthest_point_sampling_naive`]; [`sampling::sample_exactly`] pads small clouds
+//! - [`neighbors::KdTree`], [`neighbors::knn`] and [`neighbors::ball_query`] (PointNet++ semantics)
+//! - [`normalize::Normalization`]: centre on the mean, scale to unit radius, and back again
+//!
+//! All of them work on `&[[f32; 3]]` and return indices, so colours, labels and heatmaps can follow
+//! the points with [`crate::PointCloud::select`] or a plain gather.
+
+pub mod neighbors;
+pub mod normalize;
+pub mod outlier;
+pub mod sampling;
+
+pub use neighbors::{ball_query, knn, KdTree};
+pub use normalize::Normalization;
+pub use outlier::{crop_box, statistical_outlier_removal};
+pub use sampling::{farthest_point_sampling, farthest_point_sampling_naive, sample_exactly};
