@@ -1,1 +1,16 @@
-//! x
+//! tograsp-train: the native side of tograsp's data work.
+//!
+//! - [`data`]: the paper's dataset: AffordanceGrasp HDF5 grasp files, their meshes and splits.
+//! - [`mesh`]: OBJ meshes, scaled, with area-weighted surface sampling.
+//! - [`frames`]: which frame each grasp array lives in relative to its mesh, measured per array.
+//! - [`render`]: partial views by ray casting the mesh from the paper's random viewpoints.
+//! - [`affordance`]: per-point, per-task affordance ground truth from where good grasps touch.
+//! - [`draw`] and [`inspect`]: PNG pictures of objects, views, grasps and heatmaps.
+
+pub mod affordance;
+pub mod data;
+pub mod draw;
+pub mod frames;
+pub mod inspect;
+pub mod mesh;
+pub mod render;

@@ -1,0 +1,161 @@
+//! Per-point affordance ground truth for each task, from where that task's good grasps touch the
+//! object (the dataset has no 3D AffordanceNet labels, so they are derived; DESIGN.md §2).
+//!
+//! 1. Contacts: for each good grasp of a task (mesh frame), the mesh surface samples that lie in the
+//!    gripper's closing region ([`panda::in_closing_region`]) — the part of the object the grasp holds.
+//! 2. Surface heat: each surface sample gets `max over contacts c of exp(−|p − c|² / 2σ²)`, with
+//!    σ = [`AffordanceConfig::sigma`] (1 cm): 1 on touched surface, falling smoothly to 0 about 3σ away.
+//! 3. A view's points take the heat of their nearest surface sample.
+//!
+//! Heatmaps are row-major `points × 7`, one column per task in [`Task::ALL`] order; columns of
+//! tasks the category does not have are 0.
+
+use crate::frames::{AlignedObject, Surface};
+use tograsp_core::grasp::{panda, Task};
+use tograsp_core::preprocess::KdTree;
+
+/// How the ground truth is derived.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AffordanceConfig {
+    /// Falloff of the heat around contact points, metres.
+    pub sigma: f32,
+    /// Most good grasps used per task (spread evenly over the array).
+    pub max_grasps: usize,
+}
+
+impl Default for AffordanceConfig {
+    fn default() -> Self {
+        Self {
+            sigma: 0.01,
+            max_grasps: 400,
+        }
+    }
+}
+
+/// Heat over an object's surface samples, per task.
+#[derive(Debug, Clone)]
+pub struct SurfaceAffordance {
+    /// Surface samples, mesh frame.
+    pub points: Vec<[f32; 3]>,
+    /// Row-major `points × 7`.
+    pub heat: Vec<f32>,
+}
+
+/// Contact points of `grasps` (mesh frame) on the surface.
+pub fn contacts(
+    surface: &Surface,
+    grasps: &[nalgebra::Isometry3<f32>],
+    width: f32,
+) -> Vec<[f32; 3]> {
+    let mut idx = Vec::new();
+    let mut out = Vec::new();
+    for g in grasps {
+        let local = surface.near_gripper(g, &mut idx);
+        out.extend(
+            idx.iter()
+                .zip(&local)
+                .filter(|(_, l)| panda::in_closing_region(l, width))
+                .map(|(&i, _)| surface.points()[i]),
+        );
+    }
+    out
+}
+
+/// Heat of each of `points` from the `contacts`, `exp(−d²/2σ²)` to the nearest contact.
+pub fn heat_from_contacts(points: &[[f32; 3]], contacts: &[[f32; 3]], sigma: f32) -> Vec<f32> {
+    if contacts.is_empty() {
+        return vec![0.0; points.len()];
+    }
+    let tree = KdTree::new(contacts);
+    points
+        .iter()
+        .map(|p| {
+            let d2 = tree.nearest(p, 1).first().map_or(f32::INFINITY, |x| x.1);
+            (-d2 / (2.0 * sigma * sigma)).exp()
+        })
+        .collect()
+}
+
+/// Surface heat for every task of an aligned object.
+pub fn surface_affordance(obj: &AlignedObject, cfg: &AffordanceConfig) -> SurfaceAffordance {
+    let surface = Surface::new(&obj.surface);
+    let n = obj.surface.len();
+    let mut heat = vec![0.0f32; n * Task::ALL.len()];
+    for task in obj.tasks() {
+        let good = obj.good(task);
+        let step = good.len().div_ceil(cfg.max_grasps.max(1)).max(1);
+        let used: Vec<_> = good.iter().step_by(step).copied().collect();
+        let c = contacts(&surface, &used, obj.file.width);
+        let h = heat_from_contacts(&obj.surface, &c, cfg.sigma);
+        for (i, v) in h.into_iter().enumerate() {
+            heat[i * Task::ALL.len() + task.index()] = v;
+        }
+    }
+    SurfaceAffordance {
+        points: obj.surface.clone(),
+        heat,
+    }
+}
+
+impl SurfaceAffordance {
+    /// Heat for arbitrary points (mesh frame): each takes its nearest surface sample's row.
+    pub fn at(&self, points: &[[f32; 3]]) -> Vec<f32> {
+        let tree = KdTree::new(&self.points);
+        let m = Task::ALL.len();
+        let mut out = Vec::with_capacity(points.len() * m);
+        for p in points {
+            let i = tree.nearest(p, 1).first().map_or(0, |x| x.0);
+            out.extend_from_slice(&self.heat[i * m..(i + 1) * m]);
+        }
+        out
+    }
+
+    /// One task's column.
+    pub fn column(heat: &[f32], task: Task) -> Vec<f32> {
+        heat.iter()
+            .skip(task.index())
+            .step_by(Task::ALL.len())
+            .copied()
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn heat_is_one_at_contacts_and_falls_off() {
+        let pts = [[0.0, 0.0, 0.0], [0.01, 0.0, 0.0], [0.05, 0.0, 0.0]];
+        let h = heat_from_contacts(&pts, &[[0.0, 0.0, 0.0]], 0.01);
+        assert_eq!(h[0], 1.0);
+        assert!((h[1] - (-0.5f32).exp()).abs() < 1e-6);
+        assert!(h[2] < 1e-5);
+        assert_eq!(heat_from_contacts(&pts, &[], 0.01), vec![0.0; 3]);
+    }
+
+    #[test]
+    fn contacts_are_the_surface_between_the_pads() {
+        // Samples along x at z = 0.09 (between the pads) and at z = 0.2 (beyond the fingertips).
+        let mut pts: Vec<[f32; 3]> = (0..21)
+            .map(|i| [-0.05 + i as f32 * 0.005, 0.0, 0.09])
+            .collect();
+        pts.push([0.0, 0.0, 0.2]);
+        let s = Surface::new(&pts);
+        let c = contacts(&s, &[nalgebra::Isometry3::identity()], 0.08);
+        assert!(!c.is_empty());
+        assert!(c.iter().all(|p| p[0].abs() < 0.04 && p[2] == 0.09));
+    }
+
+    #[test]
+    fn column_extracts_one_task() {
+        let m = Task::ALL.len();
+        let mut heat = vec![0.0; 2 * m];
+        heat[Task::Pour.index()] = 0.5;
+        heat[m + Task::Pour.index()] = 0.25;
+        assert_eq!(
+            SurfaceAffordance::column(&heat, Task::Pour),
+            vec![0.5, 0.25]
+        );
+    }
+}

@@ -1,0 +1,238 @@
+//! Partial views: ray-cast a mesh through a pinhole camera from the paper's random viewpoints.
+//!
+//! The object is turned by Euler angles `(x, y, 0)` (x ∈ [0, 2π), y ∈ [−π/2, π/2]) about the centre
+//! of its bounding box and placed in front of the camera at a distance where its bounding sphere
+//! fills the field of view. The camera follows the optical convention (x right, y down, z forward).
+//! Each pixel's ray is cast against the mesh's BVH (parry3d); hits become points in the camera
+//! frame. Then Gaussian jitter, random dropout and farthest point sampling to a fixed size.
+//! Everything is deterministic for a given seed.
+
+use crate::mesh::Mesh;
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use parry3d::query::{Ray, RayCast};
+use parry3d::shape::TriMesh;
+use tograsp_core::preprocess::sample_exactly;
+use tograsp_core::rng::SplitMix64;
+
+/// How views are rendered.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewConfig {
+    /// Image width and height in pixels (rays per view = width · height).
+    pub resolution: usize,
+    /// Field of view, degrees.
+    pub fov_deg: f32,
+    /// Standard deviation of the per-point jitter, metres.
+    pub jitter_sigma: f32,
+    /// Jitter is clipped to ± this, metres.
+    pub jitter_clip: f32,
+    /// Largest share of points dropped (each view draws a share in [0, this)).
+    pub dropout_max: f32,
+    /// Points per view after farthest point sampling.
+    pub points: usize,
+}
+
+impl Default for ViewConfig {
+    fn default() -> Self {
+        Self {
+            resolution: 160,
+            fov_deg: 40.0,
+            jitter_sigma: 0.001,
+            jitter_clip: 0.005,
+            dropout_max: 0.3,
+            points: 2048,
+        }
+    }
+}
+
+/// A rendered partial view.
+#[derive(Debug, Clone)]
+pub struct View {
+    /// Points in the camera frame, metres (`points` of them; repeated when fewer rays hit).
+    pub points: Vec<[f32; 3]>,
+    /// Mesh frame → camera frame.
+    pub object_to_camera: Isometry3<f32>,
+    /// Rays that hit the mesh, before dropout and sampling.
+    pub hits: usize,
+    /// The Euler angles used, radians.
+    pub euler: [f32; 2],
+    /// Focal length in pixels and the resolution, for drawing from the same camera.
+    pub focal_px: f32,
+}
+
+impl View {
+    /// The view's points in the mesh frame.
+    pub fn points_in_mesh_frame(&self) -> Vec<[f32; 3]> {
+        let inv = self.object_to_camera.inverse();
+        self.points
+            .iter()
+            .map(|p| {
+                let q = inv * Point3::from(*p);
+                [q.x, q.y, q.z]
+            })
+            .collect()
+    }
+}
+
+/// Why a view could not be rendered.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RenderError {
+    /// The mesh could not be turned into a BVH.
+    #[error("mesh rejected by the ray caster: {0}")]
+    BadMesh(String),
+    /// No ray hit the object.
+    #[error("no ray hit the object")]
+    NoHits,
+}
+
+/// A mesh prepared for ray casting.
+pub struct Renderer {
+    shape: TriMesh,
+    centre: [f32; 3],
+    radius: f32,
+}
+
+impl Renderer {
+    /// Build the BVH of `mesh`.
+    pub fn new(mesh: &Mesh) -> Result<Self, RenderError> {
+        let (centre, radius) = mesh.bounding_sphere();
+        let verts: Vec<Point3<f32>> = mesh.vertices.iter().map(|v| Point3::from(*v)).collect();
+        let shape = TriMesh::new(verts, mesh.triangles.clone())
+            .map_err(|e| RenderError::BadMesh(format!("{e:?}")))?;
+        Ok(Self {
+            shape,
+            centre,
+            radius,
+        })
+    }
+
+    /// The object's pose in the camera for Euler angles `(x, y, 0)`.
+    pub fn object_to_camera(&self, euler: [f32; 2], cfg: &ViewConfig) -> Isometry3<f32> {
+        let half = (cfg.fov_deg.to_radians() * 0.5).max(1e-3);
+        let distance = self.radius / half.sin() * 1.05;
+        let rot = UnitQuaternion::from_euler_angles(euler[0], euler[1], 0.0);
+        let c = Vector3::from(self.centre);
+        Isometry3::from_parts(Translation3::new(0.0, 0.0, distance), rot)
+            * Isometry3::from_parts(Translation3::from(-c), UnitQuaternion::identity())
+    }
+
+    /// Render the view at Euler angles `euler` with noise drawn from `seed`.
+    pub fn render(
+        &self,
+        euler: [f32; 2],
+        cfg: &ViewConfig,
+        seed: u64,
+    ) -> Result<View, RenderError> {
+        let pose = self.object_to_camera(euler, cfg);
+        let inv = pose.inverse();
+        let n = cfg.resolution.max(1);
+        let f = n as f32 * 0.5 / (cfg.fov_deg.to_radians() * 0.5).tan();
+        let c = n as f32 * 0.5;
+        let origin = inv * Point3::origin();
+        let mut hits = Vec::with_capacity(n * n / 2);
+        for v in 0..n {
+            for u in 0..n {
+                let d = Vector3::new((u as f32 + 0.5 - c) / f, (v as f32 + 0.5 - c) / f, 1.0);
+                let ray = Ray::new(origin, inv * d);
+                if let Some(t) = self.shape.cast_local_ray(&ray, f32::MAX, true) {
+                    hits.push([d.x * t, d.y * t, d.z * t]);
+                }
+            }
+        }
+        if hits.is_empty() {
+            return Err(RenderError::NoHits);
+        }
+        let total = hits.len();
+        let mut rng = SplitMix64::new(seed);
+        let drop = rng.uniform(0.0, f64::from(cfg.dropout_max)) as f32;
+        let mut kept: Vec<[f32; 3]> = Vec::with_capacity(total);
+        for p in hits {
+            if (rng.next_f64() as f32) < drop {
+                continue;
+            }
+            kept.push(p.map(|x| {
+                let j = (rng.normal() as f32 * cfg.jitter_sigma)
+                    .clamp(-cfg.jitter_clip, cfg.jitter_clip);
+                x + j
+            }));
+        }
+        let kept = if kept.is_empty() {
+            vec![[0.0, 0.0, pose.translation.vector.z]]
+        } else {
+            kept
+        };
+        let idx = sample_exactly(&kept, cfg.points);
+        Ok(View {
+            points: idx.iter().map(|&i| kept[i]).collect(),
+            object_to_camera: pose,
+            hits: total,
+            euler,
+            focal_px: f,
+        })
+    }
+
+    /// Render a view from the paper's random viewpoint distribution.
+    pub fn random_view(&self, cfg: &ViewConfig, seed: u64) -> Result<View, RenderError> {
+        let mut r = SplitMix64::new(seed ^ 0x9e37_79b9);
+        let ex = r.uniform(0.0, std::f64::consts::TAU) as f32;
+        let ey = r.uniform(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2) as f32;
+        self.render([ex, ey], cfg, seed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A closed unit cube centred at the origin, 12 triangles.
+    fn cube() -> Mesh {
+        let mut text = String::new();
+        for i in 0..8 {
+            let p = [i & 1, i >> 1 & 1, i >> 2 & 1].map(|b| b as f32 - 0.5);
+            text += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+        }
+        for f in [
+            "1 3 4 2", "5 6 8 7", "1 2 6 5", "3 7 8 4", "1 5 7 3", "2 4 8 6",
+        ] {
+            text += &format!("f {f}\n");
+        }
+        Mesh::parse_obj(&text, 0.1).unwrap()
+    }
+
+    #[test]
+    fn view_points_lie_on_the_visible_surface() {
+        let r = Renderer::new(&cube()).unwrap();
+        let cfg = ViewConfig {
+            jitter_sigma: 0.0,
+            dropout_max: 0.0,
+            points: 256,
+            resolution: 64,
+            ..ViewConfig::default()
+        };
+        let v = r.render([0.3, 0.2], &cfg, 1).unwrap();
+        assert_eq!(v.points.len(), 256);
+        assert!(v.hits > 500);
+        for p in v.points_in_mesh_frame() {
+            // On the cube's surface: one coordinate at ±0.05.
+            let m = p.iter().map(|x| x.abs()).fold(0.0, f32::max);
+            assert!((m - 0.05).abs() < 1e-4, "{p:?}");
+        }
+        // Only faces that face the camera are seen: every point is on the camera side of the centre.
+        let centre_depth = v.object_to_camera.translation.vector.z;
+        let mean_depth: f32 = v.points.iter().map(|p| p[2]).sum::<f32>() / 256.0;
+        assert!(mean_depth < centre_depth);
+    }
+
+    #[test]
+    fn same_seed_same_view() {
+        let r = Renderer::new(&cube()).unwrap();
+        let cfg = ViewConfig {
+            resolution: 48,
+            points: 128,
+            ..ViewConfig::default()
+        };
+        let a = r.random_view(&cfg, 9).unwrap();
+        let b = r.random_view(&cfg, 9).unwrap();
+        assert_eq!(a.points, b.points);
+        assert_ne!(a.points, r.random_view(&cfg, 10).unwrap().points);
+    }
+}
