@@ -1,1 +1,73 @@
-//! x
+//! Helpers shared by tograsp's integration tests: where the read-only shared data and the test
+//! venv's Python (with the independent reference peers) are, and how to run a peer.
+//!
+//! A test that needs something absent skips with a message on stderr, except when
+//! `TOGRASP_REQUIRE_PEERS=1` (set by CI), where absence is a failure: CI must not pass by skipping.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+
+/// The workspace root.
+pub fn workspace_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn missing(what: &str, test: &str) -> Option<PathBuf> {
+    if std::env::var("TOGRASP_REQUIRE_PEERS").is_ok_and(|v| v == "1") {
+        panic!("{test}: {what} is required (TOGRASP_REQUIRE_PEERS=1) but absent");
+    }
+    eprintln!("skipping {test}: {what} is absent");
+    None
+}
+
+/// `../shared/data` (or `$TOGRASP_DATA`), or `None` with a skip message.
+pub fn shared_data(test: &str) -> Option<PathBuf> {
+    let p = std::env::var_os("TOGRASP_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace_root().join("../shared/data"));
+    if p.join("real_captures").is_dir() {
+        Some(p)
+    } else {
+        missing(&format!("the shared data at {}", p.display()), test)
+    }
+}
+
+/// The test venv's Python (`$TOGRASP_PYTHON`, else `~/.cache/tograsp-venv/bin/python`), or `None`
+/// with a skip message.
+pub fn python(test: &str) -> Option<PathBuf> {
+    let p = std::env::var_os("TOGRASP_PYTHON").map(PathBuf::from).or_else(|| {
+        std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/tograsp-venv/bin/python"))
+    });
+    match p {
+        Some(p) if p.exists() => Some(p),
+        _ => missing("the test venv's python (run tools/setup.sh)", test),
+    }
+}
+
+/// Run `tests/peers/reference.py` with `args`, feeding `stdin`; returns stdout. Panics with the
+/// peer's stderr when it fails.
+pub fn run_peer(python: &PathBuf, args: &[&str], stdin: &str) -> String {
+    let script = workspace_root().join("tests/peers/reference.py");
+    let mut child = Command::new(python)
+        .arg(script)
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start the reference peer");
+    child
+        .stdin
+        .take()
+        .expect("stdin")
+        .write_all(stdin.as_bytes())
+        .expect("write to the peer");
+    let out = child.wait_with_output().expect("peer output");
+    assert!(
+        out.status.success(),
+        "reference peer {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("utf-8 output")
+}

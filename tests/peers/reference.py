@@ -1,0 +1,111 @@
+"""Independent reference peers for tograsp's tests.
+
+Nothing here is tograsp code: it drives scikit-learn, NumPy, h5py, plyfile and pypcd4 so the Rust
+tests can compare against implementations this project did not write.
+
+  reference.py metrics            stdin: [{"truth": [0/1...], "score": [...]}, ...]
+                                  stdout: [{"ap": .., "auc": .., "aiou": ..}, ...] (sklearn + numpy)
+  reference.py write-clouds DIR   writes the same random cloud (with NaN rows) in PLY ascii/LE/BE
+                                  (plyfile), PCD ascii/binary/binary_compressed (pypcd4), NPY f4/f8/
+                                  Fortran (numpy) and XYZ (numpy.savetxt); DIR/expected.json holds
+                                  the finite points and colours
+  reference.py load FILE          stdout: {"n": .., "sum": [..], "min": [..], "max": [..]} of the
+                                  finite points, read by numpy (.xyz) or pypcd4 (.pcd)
+  reference.py h5 FILE DATASET    stdout: the dataset as a flat JSON list (h5py)
+"""
+import json
+import sys
+
+import numpy as np
+
+
+def metrics():
+    from sklearn.metrics import average_precision_score, roc_auc_score
+
+    out = []
+    for case in json.load(sys.stdin):
+        t = np.asarray(case["truth"], dtype=int)
+        s = np.asarray(case["score"], dtype=np.float32)
+        ious = []
+        for thre in np.linspace(0, 1, 20):
+            m = (s >= thre).astype(int)
+            ious.append(np.sum(m & t) / np.sum(m | t))
+        out.append({
+            "ap": float(average_precision_score(t, s)),
+            "auc": float(roc_auc_score(t, s)),
+            "aiou": float(np.mean(ious)),
+        })
+    json.dump(out, sys.stdout)
+
+
+def write_clouds(d):
+    import os
+    from plyfile import PlyData, PlyElement
+    from pypcd4 import Encoding, PointCloud
+
+    rng = np.random.default_rng(7)
+    n = 500
+    # Coarse values repeat, so LZF can compress them (pypcd4 falls back to binary otherwise).
+    xyz = (np.round(rng.normal(size=(n, 3)) * 8) / 8).astype(np.float32)
+    xyz[::50, 1] = np.nan
+    rgb = rng.integers(0, 256, size=(n, 3), dtype=np.uint8)
+    finite = np.all(np.isfinite(xyz), axis=1)
+    os.makedirs(d, exist_ok=True)
+    json.dump({"points": xyz[finite].tolist(), "colors": rgb[finite].tolist()},
+              open(os.path.join(d, "expected.json"), "w"))
+
+    v = np.empty(n, dtype=[("x", "f4"), ("y", "f4"), ("z", "f4"), ("nx", "f4"),
+                           ("red", "u1"), ("green", "u1"), ("blue", "u1")])
+    v["x"], v["y"], v["z"] = xyz.T
+    v["nx"] = 1.0
+    v["red"], v["green"], v["blue"] = rgb.T
+    face = np.array([([0, 1, 2],)], dtype=[("vertex_indices", "i4", (3,))])
+    for name, text, order in [("ascii", True, "="), ("le", False, "<"), ("be", False, ">")]:
+        PlyData([PlyElement.describe(v, "vertex"), PlyElement.describe(face, "face")],
+                text=text, byte_order=order).write(os.path.join(d, f"cloud_{name}.ply"))
+
+    packed = PointCloud.encode_rgb(rgb)
+    pc = PointCloud.from_xyzrgb_points(np.column_stack([xyz, packed]).astype(np.float32)) \
+        if hasattr(PointCloud, "from_xyzrgb_points") else None
+    if pc is None:
+        raise SystemExit("pypcd4 lacks from_xyzrgb_points")
+    for enc in [Encoding.ASCII, Encoding.BINARY, Encoding.BINARY_COMPRESSED]:
+        path = os.path.join(d, f"cloud_{enc.value}.pcd")
+        pc.save(path, encoding=enc)
+        if f"DATA {enc.value}\n".encode() not in open(path, "rb").read(400):
+            raise SystemExit(f"pypcd4 did not write {enc.value}")
+
+    np.save(os.path.join(d, "cloud_f4.npy"), xyz)
+    np.save(os.path.join(d, "cloud_f8.npy"), xyz.astype(np.float64))
+    np.save(os.path.join(d, "cloud_fortran.npy"), np.asfortranarray(np.column_stack([xyz, xyz[:, :1]])))
+    np.savetxt(os.path.join(d, "cloud.xyz"), xyz, fmt="%.9g")
+
+
+def load(path):
+    if path.endswith(".pcd"):
+        from pypcd4 import PointCloud
+        pts = PointCloud.from_path(path).numpy(("x", "y", "z")).astype(np.float64)
+    else:
+        pts = np.loadtxt(path, dtype=np.float64, usecols=(0, 1, 2), ndmin=2)
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    json.dump({"n": int(len(pts)), "sum": pts.sum(0).tolist(), "min": pts.min(0).tolist(),
+               "max": pts.max(0).tolist()}, sys.stdout)
+
+
+def h5(path, name):
+    import h5py
+    json.dump(np.asarray(h5py.File(path, "r")[name]).astype(float).ravel().tolist(), sys.stdout)
+
+
+if __name__ == "__main__":
+    cmd = sys.argv[1]
+    if cmd == "metrics":
+        metrics()
+    elif cmd == "write-clouds":
+        write_clouds(sys.argv[2])
+    elif cmd == "load":
+        load(sys.argv[2])
+    elif cmd == "h5":
+        h5(sys.argv[2], sys.argv[3])
+    else:
+        raise SystemExit(f"unknown command {cmd}")
