@@ -36,9 +36,12 @@ pub fn shared_data(test: &str) -> Option<PathBuf> {
 /// The test venv's Python (`$TOGRASP_PYTHON`, else `~/.cache/tograsp-venv/bin/python`), or `None`
 /// with a skip message.
 pub fn python(test: &str) -> Option<PathBuf> {
-    let p = std::env::var_os("TOGRASP_PYTHON").map(PathBuf::from).or_else(|| {
-        std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/tograsp-venv/bin/python"))
-    });
+    let p = std::env::var_os("TOGRASP_PYTHON")
+        .map(PathBuf::from)
+        .or_else(|| {
+            std::env::var_os("HOME")
+                .map(|h| PathBuf::from(h).join(".cache/tograsp-venv/bin/python"))
+        });
     match p {
         Some(p) if p.exists() => Some(p),
         _ => missing("the test venv's python (run tools/setup.sh)", test),

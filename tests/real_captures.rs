@@ -34,7 +34,11 @@ fn every_real_capture_parses_to_a_plausible_cloud() {
         let (lo, hi) = c.bounds().expect("non-empty");
         // A segmented object, in metres: well under a metre across, within 3 m of the camera.
         let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f32::max);
-        assert!(extent > 0.02 && extent < 1.0, "{}: extent {extent}", f.display());
+        assert!(
+            extent > 0.02 && extent < 1.0,
+            "{}: extent {extent}",
+            f.display()
+        );
         assert!(lo.iter().chain(&hi).all(|v| v.abs() < 3.0));
     }
 }
@@ -51,11 +55,18 @@ fn real_captures_match_independent_readers() {
             serde_json::from_str(&run_peer(&py, &["load", &path], "")).expect("peer json");
         let bytes = std::fs::read(&f).expect("read capture");
         let ours = parse_cloud(&bytes, Some(&path), &ParseLimits::default()).expect("parse");
-        assert_eq!(ours.cloud.len() as u64, reference["n"].as_u64().expect("n"), "{path}");
+        assert_eq!(
+            ours.cloud.len() as u64,
+            reference["n"].as_u64().expect("n"),
+            "{path}"
+        );
         for k in 0..3 {
             let sum: f64 = ours.cloud.points.iter().map(|p| f64::from(p[k])).sum();
             let want = reference["sum"][k].as_f64().expect("sum");
-            assert!((sum - want).abs() < 1e-3 * (1.0 + want.abs()), "{path} axis {k}: {sum} vs {want}");
+            assert!(
+                (sum - want).abs() < 1e-3 * (1.0 + want.abs()),
+                "{path} axis {k}: {sum} vs {want}"
+            );
             let (lo, hi) = ours.cloud.bounds().expect("bounds");
             assert!((f64::from(lo[k]) - reference["min"][k].as_f64().expect("min")).abs() < 1e-6);
             assert!((f64::from(hi[k]) - reference["max"][k].as_f64().expect("max")).abs() < 1e-6);

@@ -25,7 +25,11 @@ fn heatmap_metrics_match_scikit_learn_on_random_data() {
             .iter()
             .map(|&t| {
                 let s = (rng.next_f64() * 0.7 + if t { 0.3 } else { 0.0 }) as f32;
-                if levels > 0.0 { (s * levels).round() / levels } else { s }
+                if levels > 0.0 {
+                    (s * levels).round() / levels
+                } else {
+                    s
+                }
             })
             .collect();
         cases.push((truth, score));
@@ -34,16 +38,32 @@ fn heatmap_metrics_match_scikit_learn_on_random_data() {
         .iter()
         .map(|(t, s)| serde_json::json!({"truth": t.iter().map(|&b| u8::from(b)).collect::<Vec<_>>(), "score": s}))
         .collect();
-    let out = run_peer(&py, &["metrics"], &serde_json::to_string(&input).expect("json"));
+    let out = run_peer(
+        &py,
+        &["metrics"],
+        &serde_json::to_string(&input).expect("json"),
+    );
     let reference: Vec<serde_json::Value> = serde_json::from_str(&out).expect("peer json");
     for (i, ((t, s), r)) in cases.iter().zip(&reference).enumerate() {
         let ap = average_precision(t, s);
         let auc = roc_auc(t, s);
         let aiou = average_iou(t, s, 20);
         let want = |k: &str| r[k].as_f64().expect("number");
-        assert!((ap - want("ap")).abs() < 1e-9, "case {i}: AP {ap} vs {}", want("ap"));
-        assert!((auc - want("auc")).abs() < 1e-9, "case {i}: AUC {auc} vs {}", want("auc"));
-        assert!((aiou - want("aiou")).abs() < 1e-9, "case {i}: aIOU {aiou} vs {}", want("aiou"));
+        assert!(
+            (ap - want("ap")).abs() < 1e-9,
+            "case {i}: AP {ap} vs {}",
+            want("ap")
+        );
+        assert!(
+            (auc - want("auc")).abs() < 1e-9,
+            "case {i}: AUC {auc} vs {}",
+            want("auc")
+        );
+        assert!(
+            (aiou - want("aiou")).abs() < 1e-9,
+            "case {i}: aIOU {aiou} vs {}",
+            want("aiou")
+        );
     }
 }
 
@@ -54,9 +74,10 @@ fn parsers_read_files_written_by_independent_writers() {
     };
     let dir = std::env::temp_dir().join(format!("tograsp-peer-clouds-{}", std::process::id()));
     run_peer(&py, &["write-clouds", &dir.to_string_lossy()], "");
-    let expected: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("expected.json")).expect("expected"))
-            .expect("json");
+    let expected: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("expected.json")).expect("expected"),
+    )
+    .expect("json");
     let points: Vec<[f32; 3]> = serde_json::from_value(expected["points"].clone()).expect("points");
     let colors: Vec<[u8; 3]> = serde_json::from_value(expected["colors"].clone()).expect("colors");
     let cases = [

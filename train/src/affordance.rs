@@ -4,7 +4,9 @@
 //! 1. Contacts: for each good grasp of a task (mesh frame), the mesh surface samples that lie in the
 //!    gripper's closing region ([`panda::in_closing_region`]) — the part of the object the grasp holds.
 //! 2. Surface heat: each surface sample gets `max over contacts c of exp(−|p − c|² / 2σ²)`, with
-//!    σ = [`AffordanceConfig::sigma`] (1 cm): 1 on touched surface, falling smoothly to 0 about 3σ away.
+//!    σ = [`AffordanceConfig::sigma`] (5 mm): 1 on held surface, falling smoothly to 0 about 3σ away.
+//!    The falloff is Euclidean, so it also reaches through walls thinner than about σ (a mug's
+//!    inner wall behind its handle); a geodesic falloff would not.
 //! 3. A view's points take the heat of their nearest surface sample.
 //!
 //! Heatmaps are row-major `points × 7`, one column per task in [`Task::ALL`] order; columns of
@@ -26,7 +28,7 @@ pub struct AffordanceConfig {
 impl Default for AffordanceConfig {
     fn default() -> Self {
         Self {
-            sigma: 0.01,
+            sigma: 0.005,
             max_grasps: 400,
         }
     }
@@ -41,7 +43,10 @@ pub struct SurfaceAffordance {
     pub heat: Vec<f32>,
 }
 
-/// Contact points of `grasps` (mesh frame) on the surface.
+/// Contact points of `grasps` (mesh frame) on the surface: the samples in each grasp's closing
+/// region, the part of the object the pads hold. (Taking only the samples each finger reaches
+/// first was tried: with the gripper's box model the fingertips graze neighbouring surface, e.g. a
+/// mug's wall behind its handle, and those grazes would win; the held part is the better label.)
 pub fn contacts(
     surface: &Surface,
     grasps: &[nalgebra::Isometry3<f32>],
@@ -143,7 +148,8 @@ mod tests {
         pts.push([0.0, 0.0, 0.2]);
         let s = Surface::new(&pts);
         let c = contacts(&s, &[nalgebra::Isometry3::identity()], 0.08);
-        assert!(!c.is_empty());
+        // The samples strictly between the pads (|x| < 0.04) at z = 0.09; not the one beyond the tips.
+        assert!((15..=17).contains(&c.len()), "{}", c.len());
         assert!(c.iter().all(|p| p[0].abs() < 0.04 && p[2] == 0.09));
     }
 
