@@ -30,16 +30,33 @@ fn panel(title: &str) -> anyhow::Result<Canvas> {
     Ok(c)
 }
 
-/// Draw the picture of `obj` with the view rendered from `seed`; returns the PNG's path.
+/// Draw the picture of `obj` with the best-covering of the views from seeds `seed..seed + 8`;
+/// returns the PNG's path.
 pub fn inspect_object(obj: &AlignedObject, out_dir: &Path, seed: u64) -> anyhow::Result<PathBuf> {
     let renderer = Renderer::new(&obj.mesh)?;
     let cfg = ViewConfig::default();
-    let view = renderer.random_view(&cfg, seed)?;
+    // Of a few random viewpoints, show the one that sees most of the object.
+    let mut view = renderer.random_view(&cfg, seed)?;
+    for s in seed + 1..seed + 8 {
+        let v = renderer.random_view(&cfg, s)?;
+        if v.hits > view.hits {
+            view = v;
+        }
+    }
     let view_pts = view.points_in_mesh_frame();
     let aff = surface_affordance(obj, &AffordanceConfig::default());
     let heat = aff.at(&view_pts);
     let tasks = obj.tasks();
-    let cam = Camera::framing(&obj.surface, view.object_to_camera.rotation, PANEL);
+    // Frame the surface and every drawn gripper, so no wireframe comes close to the camera.
+    let mut framed = obj.surface.clone();
+    for &t in &tasks {
+        framed.extend(
+            wireframes(&obj.good(t), obj.file.width, 12)
+                .iter()
+                .flatten(),
+        );
+    }
+    let cam = Camera::framing(&framed, view.object_to_camera.rotation, PANEL);
     let width = obj.file.width;
 
     let mut panels = Vec::new();
@@ -99,7 +116,7 @@ pub fn inspect_object(obj: &AlignedObject, out_dir: &Path, seed: u64) -> anyhow:
     )
     .ok_or_else(|| anyhow::anyhow!("canvas"))?;
     let title = format!(
-        "{}  scale {:.4}  view seed {seed}",
+        "{}  scale {:.3e}  view seed {seed}",
         obj.file.id.short(),
         obj.file.scale
     );

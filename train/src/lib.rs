@@ -5,10 +5,12 @@
 //! - [`frames`]: which frame each grasp array lives in relative to its mesh, measured per array.
 //! - [`render`]: partial views by ray casting the mesh from the paper's random viewpoints.
 //! - [`affordance`]: per-point, per-task affordance ground truth from where good grasps touch.
+//! - [`demo`]: the bundled demo cloud (a procedural mug) and the demo run.
 //! - [`draw`] and [`inspect`]: PNG pictures of objects, views, grasps and heatmaps.
 
 pub mod affordance;
 pub mod data;
+pub mod demo;
 pub mod draw;
 pub mod frames;
 pub mod inspect;

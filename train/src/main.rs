@@ -28,6 +28,21 @@ enum Cmd {
         #[arg(long, default_value = "docs/frame-check.md")]
         out: PathBuf,
     },
+    /// The main job on a cloud file: preprocess it as the networks get it and draw it.
+    Demo {
+        /// The cloud (PLY, PCD, XYZ, NPY).
+        #[arg(long, default_value = "static/demo/mug.pcd")]
+        cloud: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+    },
+    /// Write the bundled demo cloud (the procedural mug's rendered view) to a PCD file.
+    MakeDemoCloud {
+        /// Where to write it.
+        #[arg(long, default_value = "static/demo/mug.pcd")]
+        out: PathBuf,
+    },
     /// Draw objects with a partial view, their grasps by task and each task's heatmap.
     Inspect {
         /// Substrings of grasp-file names to draw (default: one object per category).
@@ -199,5 +214,33 @@ fn main() -> Result<()> {
     match Cli::parse().cmd {
         Cmd::FrameCheck { out } => frame_check(out),
         Cmd::Inspect { objects, out, seed } => inspect(objects, out, seed),
+        Cmd::Demo { cloud, out } => {
+            let r = tograsp_train::demo::run_demo(&cloud, &out)?;
+            println!(
+                "cloud: {} ({} points, {} NaN/Inf dropped)",
+                cloud.display(),
+                r.read,
+                r.dropped_non_finite
+            );
+            println!(
+                "after statistical outlier removal (k=16, 2σ): {} points",
+                r.after_outliers
+            );
+            println!(
+                "network input: 2048 points by farthest point sampling, centre {:?} m, radius {:.4} m",
+                r.normalization.centre, r.normalization.scale
+            );
+            println!("picture: {}", r.picture.display());
+            println!("grasp detection: the networks are not trained yet, so no grasps are proposed in this build");
+            Ok(())
+        }
+        Cmd::MakeDemoCloud { out } => {
+            if let Some(d) = out.parent() {
+                std::fs::create_dir_all(d)?;
+            }
+            std::fs::write(&out, tograsp_train::demo::demo_cloud()?)?;
+            println!("wrote {}", out.display());
+            Ok(())
+        }
     }
 }

@@ -1,7 +1,6 @@
 //! The paper's dataset, read correctly: poses match h5py, the gripper model matches the shipped
 //! gripper files, grasp frames are found, and the derived heatmaps sit on the right parts.
 
-use nalgebra::Point3;
 use std::path::{Path, PathBuf};
 use tograsp_core::grasp::{panda, pose_to_matrix, Task};
 use tograsp_core::io::{npy, ParseLimits};

@@ -67,7 +67,7 @@ impl Format {
         let first = text
             .lines()
             .map(str::trim)
-            .find(|l| !l.is_empty() && !(l.starts_with('#') && !l.contains(".PCD")))?;
+            .find(|l| !l.is_empty() && (!l.starts_with('#') || l.contains(".PCD")))?;
         if text.starts_with("# .PCD") || first.starts_with("VERSION") || first.starts_with("FIELDS")
         {
             return Some(Format::Pcd);

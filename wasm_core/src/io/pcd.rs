@@ -224,11 +224,13 @@ pub fn parse(bytes: &[u8], limits: &ParseLimits) -> Result<ParsedCloud, CloudErr
                     ),
                 });
             }
-            let comp = data.get(8..8 + csize).ok_or(CloudError::Truncated {
-                format: F,
-                needed: 8 + csize,
-                available: data.len(),
-            })?;
+            let comp = data
+                .get(8..8usize.saturating_add(csize))
+                .ok_or(CloudError::Truncated {
+                    format: F,
+                    needed: 8usize.saturating_add(csize),
+                    available: data.len(),
+                })?;
             let raw = lzf::decompress(comp, usize_).map_err(|e| CloudError::Compression {
                 format: F,
                 reason: e.to_string(),

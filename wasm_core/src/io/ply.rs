@@ -276,9 +276,9 @@ fn skip_record(
 ) -> Result<usize, CloudError> {
     for p in &el.props {
         match p {
-            Property::Scalar { ty, .. } => pos += ty.size(),
+            Property::Scalar { ty, .. } => pos = pos.saturating_add(ty.size()),
             Property::List { count, item } => {
-                let need = pos + count.size();
+                let need = pos.saturating_add(count.size());
                 if need > data.len() {
                     return Err(CloudError::Truncated {
                         format: F,
@@ -293,7 +293,7 @@ fn skip_record(
                         el.name
                     )));
                 }
-                pos = need + n as usize * item.size();
+                pos = need.saturating_add((n as usize).saturating_mul(item.size()));
             }
         }
     }

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# One-time (idempotent) set-up of a fresh machine for tograsp: system packages, the wasm32 target,
+# the Python venv with the independent test peers, and cargo-fuzz. Safe to run again: each step
+# checks first. Used by the README's commands and by .ci/run.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+log() { printf '\n== setup: %s\n' "$*"; }
+
+need_apt=()
+for pkg in libhdf5-dev pkg-config python3-venv; do
+  dpkg -s "$pkg" >/dev/null 2>&1 || need_apt+=("$pkg")
+done
+if [ ${#need_apt[@]} -gt 0 ]; then
+  log "apt packages: ${need_apt[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq "${need_apt[@]}" >/dev/null
+fi
+
+if ! rustup target list --installed | grep -q wasm32-unknown-unknown; then
+  log "rust target wasm32-unknown-unknown"
+  rustup target add wasm32-unknown-unknown
+fi
+for comp in rustfmt clippy; do
+  rustup component list --installed | grep -q "^$comp" || rustup component add "$comp"
+done
+
+VENV="${TOGRASP_VENV:-$HOME/.cache/tograsp-venv}"
+REQ=tests/peers/requirements.txt
+if [ ! -x "$VENV/bin/python" ] || ! cmp -s "$REQ" "$VENV/.tograsp-requirements" 2>/dev/null; then
+  log "python venv with the test peers at $VENV"
+  python3 -m venv "$VENV"
+  "$VENV/bin/pip" install -q --disable-pip-version-check -r "$REQ"
+  cp "$REQ" "$VENV/.tograsp-requirements"
+fi
+
+if ! command -v cargo-fuzz >/dev/null 2>&1; then
+  log "cargo-fuzz"
+  cargo install cargo-fuzz --version 0.13.2 --locked -q || cargo install cargo-fuzz --version 0.13.2 -q
+fi
+log "done"
