@@ -86,8 +86,11 @@ impl DataRoot {
         Ok(v)
     }
 
-    /// The authors' split: file names listed under `test` in any per-category split file and in
-    /// `splits/test.json` (the novel objects) are test files; the rest are training files.
+    /// The authors' split. Per-category files (`splits/<Category>.json`) list `train` and `test`
+    /// files; `splits/test.json` lists the novel objects. As released, 7 of the 13 novel files also
+    /// appear in per-category training lists; a novel object must be unseen, so every file whose
+    /// mesh is a novel object's mesh is taken out of training (listed in
+    /// [`Split::removed_from_train`]).
     pub fn split(&self) -> Result<Split, DataError> {
         let dir = self.grasps_dir().join("splits");
         let mut split = Split::default();
@@ -125,6 +128,14 @@ impl DataRoot {
             l.sort();
             l.dedup();
         }
+        let model = |n: &str| ObjectId::from_path(Path::new(n)).map(|i| i.model);
+        let novel_models: Vec<_> = split.novel.iter().filter_map(|n| model(n)).collect();
+        let (keep, removed): (Vec<String>, Vec<String>) = split
+            .train
+            .drain(..)
+            .partition(|n| model(n).is_none_or(|m| !novel_models.contains(&m)));
+        split.train = keep;
+        split.removed_from_train = removed;
         Ok(split)
     }
 }
@@ -138,6 +149,8 @@ pub struct Split {
     pub test: Vec<String>,
     /// The novel test objects (`splits/test.json`).
     pub novel: Vec<String>,
+    /// Files listed for training whose mesh is a novel object's, taken out of `train`.
+    pub removed_from_train: Vec<String>,
 }
 
 /// What a grasp file's name says: `<Category>_<shapenet id>_<scale>.h5`.

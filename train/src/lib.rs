@@ -5,6 +5,7 @@
 //! - [`frames`]: which frame each grasp array lives in relative to its mesh, measured per array.
 //! - [`render`]: partial views by ray casting the mesh from the paper's random viewpoints.
 //! - [`affordance`]: per-point, per-task affordance ground truth from where good grasps touch.
+//! - [`samples`]: training samples rendered on the fly — view, heatmap and grasps in one frame.
 //! - [`demo`]: the bundled demo cloud (a procedural mug) and the demo run.
 //! - [`draw`] and [`inspect`]: PNG pictures of objects, views, grasps and heatmaps.
 
@@ -16,3 +17,4 @@ pub mod frames;
 pub mod inspect;
 pub mod mesh;
 pub mod render;
+pub mod samples;

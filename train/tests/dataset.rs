@@ -191,3 +191,78 @@ fn mug_heat_sits_on_the_handle_for_grasp_and_near_the_rim_for_pour() {
     assert!(pour[2] > 2.0 * pour[0], "pour: {pour:?}");
     assert!(contain[0] > 2.0 * contain[2], "contain: {contain:?}");
 }
+
+#[test]
+fn authors_split_covers_every_category() {
+    let Some(root) = root("authors_split_covers_every_category") else {
+        return;
+    };
+    let split = root.split().expect("split");
+    assert_eq!(split.novel.len(), 13);
+    // 147 listed for training; the 7 novel files listed there too leave, with nothing else of
+    // their meshes.
+    assert_eq!(split.train.len() + split.removed_from_train.len(), 147);
+    assert!(split.removed_from_train.len() >= 7);
+    let model = |n: &String| n.split('_').nth(1).map(str::to_string);
+    let novel_models: Vec<_> = split.novel.iter().filter_map(model).collect();
+    assert!(split
+        .train
+        .iter()
+        .all(|t| !novel_models.contains(&model(t).unwrap_or_default())));
+    // No file is both a training and a test file.
+    assert!(split.train.iter().all(|t| !split.test.contains(t)));
+    let files: Vec<String> = root
+        .grasp_files()
+        .expect("files")
+        .iter()
+        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect();
+    for n in split.train.iter().chain(&split.test) {
+        assert!(files.contains(n), "split names a missing file {n}");
+    }
+    for c in tograsp_core::Category::ALL {
+        let prefix = format!("{}_", c.name());
+        assert!(
+            split.train.iter().any(|n| n.starts_with(&prefix)),
+            "{c} has no training file"
+        );
+        assert!(
+            split.test.iter().any(|n| n.starts_with(&prefix)),
+            "{c} has no test file"
+        );
+    }
+}
+
+#[test]
+fn samples_put_grasps_and_view_in_one_camera_frame() {
+    let Some(root) = root("samples_put_grasps_and_view_in_one_camera_frame") else {
+        return;
+    };
+    let obj = align_file(&root, &mug_file(&root)).expect("align");
+    let src = tograsp_train::samples::SampleSource::new(obj, &AffordanceConfig::default())
+        .expect("source");
+    let cfg = tograsp_train::render::ViewConfig::default();
+    let s = src.sample(&cfg, 42).expect("sample");
+    assert_eq!(s.view.points.len(), 2048);
+    assert_eq!(s.heat.len(), 2048 * Task::ALL.len());
+    assert_eq!(s.grasps.len(), 4);
+    // Every good grasp's middle point lies within a few centimetres of the object: the view's points
+    // (the visible side) are at most the object's size away.
+    let tree = tograsp_core::preprocess::KdTree::new(&s.view.points);
+    for tg in &s.grasps {
+        let near = tg
+            .good
+            .iter()
+            .filter(|g| {
+                let m = *g * nalgebra::Point3::from(panda::MIDDLE_POINT);
+                tree.nearest(&[m.x, m.y, m.z], 1)[0].1.sqrt() < 0.12
+            })
+            .count();
+        assert_eq!(near, tg.good.len(), "{}", tg.task);
+    }
+    // Same seed, same sample.
+    assert_eq!(
+        src.sample(&cfg, 42).expect("again").view.points,
+        s.view.points
+    );
+}

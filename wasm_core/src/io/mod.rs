@@ -288,22 +288,30 @@ impl CloudBuilder {
     }
 }
 
-/// The numeric types binary PLY, PCD and NPY store.
+/// The numeric types binary point formats store (PLY, PCD, NPY, ROS 2 PointCloud2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Scalar {
+pub enum Scalar {
+    /// `i8`.
     I8,
+    /// `u8`.
     U8,
+    /// `i16`.
     I16,
+    /// `u16`.
     U16,
+    /// `i32`.
     I32,
+    /// `u32`.
     U32,
+    /// `f32`.
     F32,
+    /// `f64`.
     F64,
 }
 
 impl Scalar {
     /// Size in bytes.
-    pub(crate) fn size(self) -> usize {
+    pub fn size(self) -> usize {
         match self {
             Scalar::I8 | Scalar::U8 => 1,
             Scalar::I16 | Scalar::U16 => 2,
@@ -313,7 +321,7 @@ impl Scalar {
     }
 
     /// Read one value at the start of `b` (which must hold [`Scalar::size`] bytes).
-    pub(crate) fn read(self, b: &[u8], big_endian: bool) -> f64 {
+    pub fn read(self, b: &[u8], big_endian: bool) -> f64 {
         macro_rules! rd {
             ($t:ty, $n:expr) => {{
                 let mut a = [0u8; $n];

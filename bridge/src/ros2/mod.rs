@@ -1,0 +1,4 @@
+//! ROS 2 wire formats: CDR and the messages the bridge speaks.
+
+pub mod cdr;
+pub mod pointcloud2;
