@@ -7,6 +7,7 @@
 //! - [`affordance`]: per-point, per-task affordance ground truth from where good grasps touch.
 //! - [`samples`]: training samples rendered on the fly — view, heatmap and grasps in one frame.
 //! - [`demo`]: the bundled demo cloud (a procedural mug) and the demo run.
+//! - [`ien_train`]: training and evaluating the implicit estimation network.
 //! - [`draw`] and [`inspect`]: PNG pictures of objects, views, grasps and heatmaps.
 
 pub mod affordance;
@@ -14,6 +15,7 @@ pub mod data;
 pub mod demo;
 pub mod draw;
 pub mod frames;
+pub mod ien_train;
 pub mod inspect;
 pub mod mesh;
 pub mod render;

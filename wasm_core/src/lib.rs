@@ -15,6 +15,8 @@ pub mod cloud;
 pub mod grasp;
 pub mod io;
 pub mod metrics;
+#[cfg(feature = "nets")]
+pub mod nets;
 pub mod preprocess;
 pub mod rng;
 

@@ -1,0 +1,114 @@
+//! The IEN learns: on a fixed cloud (the procedural demo mug) with a fixed set of ground-truth
+//! grasps, a few dozen Adam steps cut the IMLE loss well down, and a checkpoint written mid-way
+//! reloads to the same predictions.
+
+use burn::module::Module;
+use burn::optim::AdamConfig;
+use burn::tensor::Device;
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use tograsp_core::grasp::{panda::CONTROL_POINTS, transform_points, Task};
+use tograsp_core::nets::grouping::LevelSpec;
+use tograsp_core::nets::ien::{sample_latents, Ien, IenConfig, LatentEntry};
+use tograsp_core::nets::pointnet2::BackboneSpec;
+use tograsp_train::ien_train::{centred, train_step, Batch, TrainConfig};
+use tograsp_train::render::{Renderer, ViewConfig};
+
+fn small() -> IenConfig {
+    IenConfig {
+        points: 256,
+        backbone: BackboneSpec {
+            levels: vec![LevelSpec {
+                centres: 32,
+                radius: 0.03,
+                samples: 8,
+            }],
+            widths: vec![vec![32]],
+            global: vec![64],
+        },
+        latent: 2,
+        entry: LatentEntry::AfterBackbone,
+        head: vec![64],
+    }
+}
+
+#[test]
+fn imle_loss_falls_on_a_fixed_batch_and_checkpoints_reload() {
+    let device = Device::flex().autodiff();
+    let mug = tograsp_train::demo::synthetic_mug();
+    let view = Renderer::new(&mug)
+        .expect("mesh")
+        .render(
+            [0.9, 0.6],
+            &ViewConfig {
+                resolution: 96,
+                points: 1024,
+                ..ViewConfig::default()
+            },
+            1,
+        )
+        .expect("view");
+    // Grasps around the handle side, approaching along −x in the camera frame.
+    let truth_poses: Vec<Isometry3<f32>> = (0..6)
+        .map(|i| {
+            let c =
+                view.object_to_camera * nalgebra::Point3::new(0.06, 0.03 + 0.01 * i as f32, 0.0);
+            Isometry3::from_parts(
+                Translation3::new(c.x - 0.09, c.y, c.z),
+                UnitQuaternion::from_euler_angles(0.0, std::f32::consts::FRAC_PI_2, 0.2 * i as f32),
+            )
+        })
+        .collect();
+    let net_cfg = small();
+    let (pts, grasps, _) = centred(&view.points, &truth_poses, net_cfg.points);
+    let cfg = TrainConfig {
+        net: net_cfg.clone(),
+        steps: 0,
+        batch: 2,
+        samples: 8,
+        truths: 6,
+        lr: 3e-3,
+        seed: 1,
+        checkpoint_every: 1,
+        out: std::env::temp_dir(),
+    };
+    let truth: Vec<f32> = (0..2)
+        .flat_map(|_| {
+            grasps
+                .iter()
+                .flat_map(|g| transform_points(g, &CONTROL_POINTS).into_iter().flatten())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let batch = Batch {
+        task: Task::Grasp,
+        clouds: vec![pts.clone(), pts.clone()],
+        truth,
+    };
+    let mut net = Ien::new(&net_cfg, &device);
+    let mut optim = AdamConfig::new().init();
+    let z = sample_latents(2 * cfg.samples, 2, 5);
+    let mut losses = Vec::new();
+    for _ in 0..60 {
+        let (next, loss) = train_step(net, &mut optim, &cfg, &batch, &z, &device);
+        net = next;
+        losses.push(loss);
+    }
+    let (first, last) = (losses[0], *losses.last().expect("losses"));
+    assert!(last < 0.5 * first, "loss {first} → {last}");
+
+    // A saved record reloads to the same proposals.
+    let dir = std::env::temp_dir().join(format!("tograsp-ien-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let path = dir.join("ien.bpk");
+    net.clone().into_record().save(&path).expect("save");
+    let plain = Device::flex();
+    let loaded = Ien::new(&net_cfg, &plain)
+        .try_load_record(burn::store::ModuleRecord::load(&path).expect("load"))
+        .expect("fits");
+    let a = net.propose(&net_cfg, &[pts.clone()], 4, Task::Grasp, 9, &device);
+    let b = loaded.propose(&net_cfg, &[pts], 4, Task::Grasp, 9, &plain);
+    for (p, q) in a[0].iter().zip(&b[0]) {
+        assert!((p.translation.vector - q.translation.vector).norm() < 1e-5);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

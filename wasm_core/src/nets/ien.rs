@@ -1,0 +1,326 @@
+//! The implicit estimation network (IEN): one stream per task proposes grasps from a cloud and a
+//! latent vector; sampling many latents gives many diverse grasps (implicit maximum likelihood
+//! estimation).
+//!
+//! Two ways the latent enters ([`LatentEntry`]):
+//! - [`LatentEntry::PerPoint`], the paper's: `z` is concatenated to every point and the whole
+//!   PointNet++ runs once per latent sample (cost grows with the number of samples);
+//! - [`LatentEntry::AfterBackbone`], the lite config's: the backbone runs once per cloud and `z`
+//!   joins its feature before each stream's small MLP, so a sample costs only that MLP.
+//!
+//! Each stream outputs a quaternion (normalised) and a translation in the centred cloud frame.
+
+use super::geometry::quat_to_matrix;
+use super::grouping::{plan, LevelSpec, Plan};
+use super::pointnet2::{Backbone, BackboneSpec, SharedMlp};
+use crate::grasp::Task;
+use crate::rng::SplitMix64;
+use burn::module::Module;
+use burn::nn::{Linear, LinearConfig};
+use burn::tensor::{Device, Tensor, TensorData};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+
+/// Where the latent vector enters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LatentEntry {
+    /// Concatenated to every input point (the paper).
+    PerPoint,
+    /// Concatenated to the backbone's feature (lite).
+    AfterBackbone,
+}
+
+/// Sizes of an IEN.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IenConfig {
+    /// Points per input cloud.
+    pub points: usize,
+    /// The backbone.
+    pub backbone: BackboneSpec,
+    /// Latent length (the paper: 2).
+    pub latent: usize,
+    /// Where the latent enters.
+    pub entry: LatentEntry,
+    /// Hidden widths of each stream's MLP.
+    pub head: Vec<usize>,
+}
+
+impl IenConfig {
+    /// The paper's sizes: 2048 points, the authors' SA levels, a 1024-d feature, latent per point.
+    pub fn paper() -> Self {
+        Self {
+            points: 2048,
+            backbone: BackboneSpec {
+                levels: vec![
+                    LevelSpec {
+                        centres: 128,
+                        radius: 0.02,
+                        samples: 64,
+                    },
+                    LevelSpec {
+                        centres: 32,
+                        radius: 0.04,
+                        samples: 128,
+                    },
+                ],
+                widths: vec![vec![64, 64, 128], vec![128, 128, 256]],
+                global: vec![256, 512, 1024],
+            },
+            latent: 2,
+            entry: LatentEntry::PerPoint,
+            head: vec![1024, 256],
+        }
+    }
+
+    /// Sized to train on a 2-core CPU: 1024 points, smaller levels, a 256-d feature, the latent
+    /// after the backbone.
+    pub fn lite() -> Self {
+        Self {
+            points: 1024,
+            backbone: BackboneSpec {
+                levels: vec![
+                    LevelSpec {
+                        centres: 128,
+                        radius: 0.02,
+                        samples: 16,
+                    },
+                    LevelSpec {
+                        centres: 32,
+                        radius: 0.05,
+                        samples: 16,
+                    },
+                ],
+                widths: vec![vec![32, 64], vec![64, 128]],
+                global: vec![128, 256],
+            },
+            latent: 2,
+            entry: LatentEntry::AfterBackbone,
+            head: vec![256, 128],
+        }
+    }
+}
+
+/// One task's stream head: MLP → 7 outputs (quaternion w x y z, translation x y z).
+#[derive(Module, Debug)]
+pub struct Stream {
+    mlp: SharedMlp,
+    out: Linear,
+}
+
+/// The implicit estimation network, with one stream per task in [`Task::ALL`] order.
+#[derive(Module, Debug)]
+pub struct Ien {
+    backbone: Backbone,
+    streams: Vec<Stream>,
+}
+
+/// Predicted poses: unit quaternions `[R, 4]` (w x y z) folded to rotations `[R, 3, 3]` and
+/// translations `[R, 3]`, `R = B · M`.
+#[derive(Debug, Clone)]
+pub struct PosePrediction {
+    /// Rotations `[B·M, 3, 3]`.
+    pub rotation: Tensor<3>,
+    /// Raw quaternions `[B·M, 4]` (not normalised).
+    pub quaternion: Tensor<2>,
+    /// Translations `[B·M, 3]`, centred cloud frame, metres.
+    pub translation: Tensor<2>,
+}
+
+impl Ien {
+    /// A freshly initialised network.
+    pub fn new(cfg: &IenConfig, device: &Device) -> Self {
+        let (in_features, head_in) = match cfg.entry {
+            LatentEntry::PerPoint => (cfg.latent, cfg.backbone.out_features()),
+            LatentEntry::AfterBackbone => (0, cfg.backbone.out_features() + cfg.latent),
+        };
+        let last = cfg.head.last().copied().unwrap_or(head_in);
+        let streams = Task::ALL
+            .iter()
+            .map(|_| Stream {
+                mlp: SharedMlp::new(head_in, &cfg.head, device),
+                out: LinearConfig::new(last, 7).init(device),
+            })
+            .collect();
+        Self {
+            backbone: Backbone::new(&cfg.backbone, in_features, device),
+            streams,
+        }
+    }
+
+    /// Forward for `clouds` (centred, each `cfg.points` long) with latents `z` (`B · M · L`
+    /// values, row-major) for `task`. Returns `B · M` poses.
+    pub fn forward(
+        &self,
+        cfg: &IenConfig,
+        clouds: &[Vec<[f32; 3]>],
+        z: &[f32],
+        samples: usize,
+        task: Task,
+        device: &Device,
+    ) -> PosePrediction {
+        let b = clouds.len();
+        let l = cfg.latent;
+        let stream = &self.streams[task.index()];
+        let head_out = match cfg.entry {
+            LatentEntry::AfterBackbone => {
+                let p = plan(clouds, &cfg.backbone.levels);
+                let feat = self.backbone.forward(flat_xyz(clouds, device), None, &p);
+                let f = feat.dims()[1];
+                let feat = feat
+                    .unsqueeze_dim::<3>(1)
+                    .expand([b, samples, f])
+                    .reshape([b * samples, f]);
+                let zt =
+                    Tensor::<2>::from_data(TensorData::new(z.to_vec(), [b * samples, l]), device);
+                stream
+                    .out
+                    .forward(stream.mlp.forward(Tensor::cat(vec![feat, zt], 1)))
+            }
+            LatentEntry::PerPoint => {
+                // Each (cloud, sample) pair becomes its own cloud with z on every point.
+                let n = cfg.points;
+                let rep: Vec<Vec<[f32; 3]>> = clouds
+                    .iter()
+                    .flat_map(|c| std::iter::repeat_n(c.clone(), samples))
+                    .collect();
+                let p: Plan = plan(&rep, &cfg.backbone.levels);
+                let mut zp = Vec::with_capacity(b * samples * n * l);
+                for s in 0..b * samples {
+                    for _ in 0..n {
+                        zp.extend_from_slice(&z[s * l..(s + 1) * l]);
+                    }
+                }
+                let zt = Tensor::<2>::from_data(TensorData::new(zp, [b * samples * n, l]), device);
+                let feat = self.backbone.forward(flat_xyz(&rep, device), Some(zt), &p);
+                stream.out.forward(stream.mlp.forward(feat))
+            }
+        };
+        let quaternion = head_out
+            .clone()
+            .narrow(1, 0, 4)
+            .add(identity_bias(b * samples, device));
+        let translation = head_out.narrow(1, 4, 3);
+        PosePrediction {
+            rotation: quat_to_matrix(quaternion.clone()),
+            quaternion,
+            translation,
+        }
+    }
+
+    /// Propose `samples` grasps for each cloud with latents drawn from `seed` (uniform in [0, 1]),
+    /// as poses in the centred cloud frame.
+    pub fn propose(
+        &self,
+        cfg: &IenConfig,
+        clouds: &[Vec<[f32; 3]>],
+        samples: usize,
+        task: Task,
+        seed: u64,
+        device: &Device,
+    ) -> Vec<Vec<Isometry3<f32>>> {
+        let z = sample_latents(clouds.len() * samples, cfg.latent, seed);
+        let p = self.forward(cfg, clouds, &z, samples, task, device);
+        let q = p
+            .quaternion
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap_or_default();
+        let t = p
+            .translation
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap_or_default();
+        (0..clouds.len())
+            .map(|b| {
+                (0..samples)
+                    .filter_map(|m| {
+                        let r = b * samples + m;
+                        let (qq, tt) = (q.get(r * 4..r * 4 + 4)?, t.get(r * 3..r * 3 + 3)?);
+                        let quat = UnitQuaternion::try_new(
+                            Quaternion::new(qq[0], qq[1], qq[2], qq[3]),
+                            1e-9,
+                        )?;
+                        Some(Isometry3::from_parts(
+                            Translation3::new(tt[0], tt[1], tt[2]),
+                            quat,
+                        ))
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+}
+
+/// `n · l` latents uniform in [0, 1), deterministic for `seed`.
+pub fn sample_latents(n: usize, l: usize, seed: u64) -> Vec<f32> {
+    let mut r = SplitMix64::new(seed);
+    (0..n * l).map(|_| r.next_f64() as f32).collect()
+}
+
+/// Adds (1, 0, 0, 0) so an untrained stream starts near the identity rotation rather than at a
+/// degenerate zero quaternion.
+fn identity_bias(rows: usize, device: &Device) -> Tensor<2> {
+    let mut v = vec![0.0f32; rows * 4];
+    for r in 0..rows {
+        v[r * 4] = 1.0;
+    }
+    Tensor::<2>::from_data(TensorData::new(v, [rows, 4]), device)
+}
+
+/// Clouds flattened to a `[B·N, 3]` tensor.
+pub fn flat_xyz(clouds: &[Vec<[f32; 3]>], device: &Device) -> Tensor<2> {
+    let n: usize = clouds.iter().map(Vec::len).sum();
+    let v: Vec<f32> = clouds.iter().flatten().flatten().copied().collect();
+    Tensor::<2>::from_data(TensorData::new(v, [n, 3]), device)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+
+    fn cloud(n: usize, seed: u64) -> Vec<[f32; 3]> {
+        let mut r = SplitMix64::new(seed);
+        (0..n)
+            .map(|_| {
+                [
+                    r.normal() as f32 * 0.04,
+                    r.normal() as f32 * 0.04,
+                    r.normal() as f32 * 0.04,
+                ]
+            })
+            .collect()
+    }
+
+    fn tiny(entry: LatentEntry) -> IenConfig {
+        IenConfig {
+            points: 128,
+            backbone: BackboneSpec {
+                levels: vec![LevelSpec {
+                    centres: 32,
+                    radius: 0.03,
+                    samples: 8,
+                }],
+                widths: vec![vec![16]],
+                global: vec![32],
+            },
+            latent: 2,
+            entry,
+            head: vec![32],
+        }
+    }
+
+    #[test]
+    fn both_latent_entries_give_one_pose_per_sample() {
+        let dev = Device::flex();
+        for entry in [LatentEntry::AfterBackbone, LatentEntry::PerPoint] {
+            let cfg = tiny(entry);
+            let net = Ien::new(&cfg, &dev);
+            let clouds = vec![cloud(128, 1), cloud(128, 2)];
+            let poses = net.propose(&cfg, &clouds, 5, Task::Pour, 3, &dev);
+            assert_eq!(poses.len(), 2);
+            assert!(poses.iter().all(|p| p.len() == 5), "{entry:?}");
+            // Different latents give different grasps.
+            assert!(poses[0][0] != poses[0][1], "{entry:?}");
+        }
+    }
+}
