@@ -1,15 +1,10 @@
-//! The bundled demo: a procedural mug (this project's own geometry, so it can ship in the repo),
-//! its rendered partial view (`static/demo/mug.pcd`), and the `demo` run that takes a cloud file
-//! through the pipeline's preprocessing and draws it.
+//! The bundled demo cloud: a procedural mug (this project's own geometry, so it can ship in the
+//! repo) and its rendered partial view (`static/demo/mug.pcd`).
 
-use crate::draw::{heat_color, Camera, Canvas, Rgb};
 use crate::mesh::Mesh;
 use crate::render::{Renderer, ViewConfig};
-use nalgebra::UnitQuaternion;
 use std::f32::consts::TAU;
-use std::path::{Path, PathBuf};
-use tograsp_core::io::{parse_cloud, pcd, ParseLimits};
-use tograsp_core::preprocess::{sample_exactly, statistical_outlier_removal, Normalization};
+use tograsp_core::io::pcd;
 use tograsp_core::PointCloud;
 
 /// A mug: an open cylinder (outer and inner wall, rim ring, base) with a half-torus handle, y up,
@@ -87,78 +82,6 @@ pub fn demo_cloud() -> anyhow::Result<Vec<u8>> {
     };
     let v = r.render([0.9, 0.6], &cfg, 1)?;
     Ok(pcd::write(&PointCloud::from_points(v.points), true))
-}
-
-/// What a demo run measured.
-#[derive(Debug, Clone)]
-pub struct DemoReport {
-    /// Points read.
-    pub read: usize,
-    /// Points dropped for NaN/Inf.
-    pub dropped_non_finite: usize,
-    /// Points left after outlier removal.
-    pub after_outliers: usize,
-    /// The normalisation applied to the network input.
-    pub normalization: Normalization,
-    /// The picture written.
-    pub picture: PathBuf,
-}
-
-/// Take a cloud file through the preprocessing the networks get (clean, outlier removal, FPS to
-/// 2048, centre and unit scale) and draw the raw and the sampled cloud side by side.
-pub fn run_demo(cloud_path: &Path, out_dir: &Path) -> anyhow::Result<DemoReport> {
-    let bytes = std::fs::read(cloud_path)?;
-    let name = cloud_path.file_name().and_then(|n| n.to_str());
-    let parsed = parse_cloud(&bytes, name, &ParseLimits::default())?;
-    let raw = parsed.cloud;
-    let kept = statistical_outlier_removal(&raw.points, 16, 2.0);
-    let clean = raw.select(&kept);
-    let idx = sample_exactly(&clean.points, 2048);
-    let sampled = clean.select(&idx);
-    let norm = Normalization::fit(&sampled.points);
-
-    let size = 420;
-    let rot = UnitQuaternion::identity();
-    let cam = Camera::framing(&raw.points, rot, size);
-    let depth_colors = |c: &PointCloud| -> Vec<Rgb> {
-        let (lo, hi) = c.bounds().unwrap_or(([0.0; 3], [1.0; 3]));
-        let span = (hi[2] - lo[2]).max(1e-6);
-        c.points
-            .iter()
-            .map(|p| heat_color(1.0 - (p[2] - lo[2]) / span))
-            .collect()
-    };
-    let mut sheet = Canvas::new(2 * size + 12, size + 40, [225, 225, 230])
-        .ok_or_else(|| anyhow::anyhow!("canvas"))?;
-    let title = format!(
-        "{} - {} points read, {} after outliers, 2048 sampled",
-        name.unwrap_or("cloud"),
-        raw.len(),
-        clean.len()
-    );
-    sheet.text(8.0, 10.0, &title, 2.0, [30, 30, 40]);
-    for (k, (label, cloud, r)) in [
-        ("input (colour = depth)", &raw, 0.9f32),
-        ("network input: fps 2048", &sampled, 1.8),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        let mut p =
-            Canvas::new(size, size, [250, 250, 252]).ok_or_else(|| anyhow::anyhow!("canvas"))?;
-        p.points(&cam, &cloud.points, &depth_colors(cloud), r);
-        p.text(8.0, 8.0, label, 2.0, [30, 30, 40]);
-        sheet.blit(&p, 4 + k as i32 * (size as i32 + 4), 36);
-    }
-    let picture = out_dir.join("demo.png");
-    sheet.save_png(&picture)?;
-    Ok(DemoReport {
-        read: raw.len(),
-        dropped_non_finite: parsed.dropped_non_finite,
-        after_outliers: clean.len(),
-        normalization: norm,
-        picture,
-    })
 }
 
 #[cfg(test)]

@@ -1,18 +1,14 @@
 //! Training the implicit estimation network on views rendered on the fly, with the IMLE
 //! control-point loss; CSV log, PNG loss curve, checkpoints and resume; ESM evaluation.
 
-use crate::draw::Canvas;
 use crate::render::ViewConfig;
+use crate::run::Run;
 use crate::samples::SampleSource;
-use anyhow::{Context, Result};
-use burn::module::Module;
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
-use burn::store::ModuleRecord;
+use anyhow::Result;
+use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::{Device, Tensor, TensorData};
 use nalgebra::{Isometry3, Translation3, Vector3};
-use std::io::Write;
-use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::path::PathBuf;
 use tograsp_core::grasp::{panda::CONTROL_POINTS, transform_points, Task};
 use tograsp_core::metrics::{esm, EsmConfig};
 use tograsp_core::nets::geometry::{control_points, imle_loss};
@@ -112,84 +108,24 @@ pub fn make_batch(sources: &[SampleSource], cfg: &TrainConfig, step: usize) -> R
     })
 }
 
-fn checkpoint_path(out: &Path) -> PathBuf {
-    out.join("ien.bpk")
-}
-
-fn optimizer_path(out: &Path) -> PathBuf {
-    out.join("adam.bpk")
-}
-
-fn state_path(out: &Path) -> PathBuf {
-    out.join("state.json")
-}
-
-/// Train (or resume) a run; returns the trained network.
+/// Train (or resume) a run in `cfg.out`; returns the trained network.
 pub fn train(sources: &[SampleSource], cfg: &TrainConfig, device: &Device) -> Result<Ien> {
-    std::fs::create_dir_all(&cfg.out)?;
-    let mut net = Ien::new(&cfg.net, device);
-    let mut start = 0usize;
-    if let (Ok(rec), Ok(state)) = (
-        ModuleRecord::load(checkpoint_path(&cfg.out)),
-        std::fs::read_to_string(state_path(&cfg.out)),
-    ) {
-        net = net
-            .try_load_record(rec)
-            .map_err(|e| anyhow::anyhow!("checkpoint does not fit this config: {e}"))?;
-        let v: serde_json::Value = serde_json::from_str(&state)?;
-        start = v["step"].as_u64().unwrap_or(0) as usize;
-        println!("resuming {} at step {start}", cfg.out.display());
-    }
-    let mut optim = AdamConfig::new().init();
-    if start > 0 {
-        if let Ok(o) = optim.clone().load(optimizer_path(&cfg.out)) {
-            optim = o;
-        }
-    }
-    let log_path = cfg.out.join("log.csv");
-    let mut log = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&log_path)?;
-    if start == 0 {
-        writeln!(log, "step,task,loss,seconds")?;
-    }
-    let pb = indicatif::ProgressBar::new(cfg.steps as u64);
-    pb.set_position(start as u64);
-    pb.set_style(
-        indicatif::ProgressStyle::with_template(
-            "ien [{bar:30}] {pos}/{len} {elapsed_precise} eta {eta} {msg}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    let t0 = Instant::now();
-    for step in start..cfg.steps {
+    let mut run = Run::open(&cfg.out, "ien", Ien::new(&cfg.net, device), cfg.steps)?;
+    for step in run.start..cfg.steps {
         let batch = make_batch(sources, cfg, step)?;
-        let task = batch.task;
         let z = sample_latents(
             batch.clouds.len() * cfg.samples,
             cfg.net.latent,
             cfg.seed ^ step as u64,
         );
-        let (next, value) = train_step(net, &mut optim, cfg, &batch, &z, device);
-        net = next;
-        writeln!(
-            log,
-            "{},{},{:.6},{:.1}",
-            step + 1,
-            task,
-            value,
-            t0.elapsed().as_secs_f64()
-        )?;
-        pb.set_message(format!("loss {value:.4} ({task})"));
-        pb.inc(1);
+        let (next, value) = train_step(run.net, &mut run.optim, cfg, &batch, &z, device);
+        run.net = next;
+        run.record(step + 1, batch.task.name(), value)?;
         if (step + 1) % cfg.checkpoint_every == 0 || step + 1 == cfg.steps {
-            save(&net, &optim, &cfg.out, step + 1)?;
-            draw_curve(&log_path, &cfg.out.join("loss.png"))?;
+            run.checkpoint(step + 1)?;
         }
     }
-    pb.finish();
-    Ok(net)
+    Ok(run.finish())
 }
 
 /// One optimiser step on `batch` with latents `z`; returns the updated network and the loss.
@@ -214,92 +150,21 @@ pub fn train_step(
     (optim.step(cfg.lr, net, grads), value)
 }
 
-/// Write the network and optimiser checkpoints, then the step they hold (the state goes last, so
-/// a cut run resumes from the last complete checkpoint, Adam moments included).
-pub fn save(net: &Ien, optim: &ModuleOptimizer, out: &Path, step: usize) -> Result<()> {
-    let tmp = out.join("ien.bpk.tmp");
-    net.clone()
-        .into_record()
-        .save(&tmp)
-        .map_err(|e| anyhow::anyhow!("saving checkpoint: {e}"))?;
-    std::fs::rename(&tmp, checkpoint_path(out))?;
-    let tmp = out.join("adam.bpk.tmp");
-    optim
-        .save(&tmp)
-        .map_err(|e| anyhow::anyhow!("saving optimiser: {e}"))?;
-    std::fs::rename(&tmp, optimizer_path(out))?;
-    std::fs::write(
-        state_path(out),
-        serde_json::json!({ "step": step }).to_string(),
-    )?;
-    Ok(())
+/// ESM of one (category, task) cell.
+#[derive(Debug, Clone)]
+pub struct EsmRow {
+    /// Object category.
+    pub category: tograsp_core::Category,
+    /// Task.
+    pub task: Task,
+    /// Mean ESM over the views.
+    pub esm: f32,
+    /// Views measured.
+    pub views: usize,
 }
 
-/// Draw the loss curve of a run's log (raw and a 50-step moving average).
-pub fn draw_curve(log: &Path, png: &Path) -> Result<()> {
-    let text =
-        std::fs::read_to_string(log).with_context(|| format!("reading {}", log.display()))?;
-    let loss: Vec<f32> = text
-        .lines()
-        .skip(1)
-        .filter_map(|l| l.split(',').nth(2)?.parse().ok())
-        .collect();
-    if loss.len() < 2 {
-        return Ok(());
-    }
-    let (w, h) = (720u32, 360u32);
-    let mut c = Canvas::new(w, h, [250, 250, 252]).ok_or_else(|| anyhow::anyhow!("canvas"))?;
-    let hi = loss.iter().copied().fold(f32::MIN, f32::max);
-    let lo = loss.iter().copied().fold(f32::MAX, f32::min).min(0.0);
-    let (x0, y0, x1, y1) = (50.0, 30.0, w as f32 - 10.0, h as f32 - 30.0);
-    let pt = |i: usize, v: f32| {
-        (
-            x0 + (x1 - x0) * i as f32 / (loss.len() - 1) as f32,
-            y1 - (y1 - y0) * (v - lo) / (hi - lo).max(1e-9),
-        )
-    };
-    c.polyline(&[(x0, y0), (x0, y1), (x1, y1)], [60, 60, 70], 1.0);
-    c.polyline(
-        &loss
-            .iter()
-            .enumerate()
-            .map(|(i, &v)| pt(i, v))
-            .collect::<Vec<_>>(),
-        [170, 190, 230],
-        1.0,
-    );
-    let avg: Vec<(f32, f32)> = (0..loss.len())
-        .map(|i| {
-            let a = i.saturating_sub(49);
-            pt(i, loss[a..=i].iter().sum::<f32>() / (i - a + 1) as f32)
-        })
-        .collect();
-    c.polyline(&avg, [30, 70, 180], 2.0);
-    c.text(
-        x0,
-        8.0,
-        &format!(
-            "IEN training loss (control-point L1, m): {hi:.3} max, last avg {:.4}",
-            avg.last().map_or(0.0, |_| {
-                let a = loss.len().saturating_sub(50);
-                loss[a..].iter().sum::<f32>() / (loss.len() - a) as f32
-            })
-        ),
-        2.0,
-        [30, 30, 40],
-    );
-    c.text(
-        x0,
-        h as f32 - 22.0,
-        &format!("steps 1..{}", loss.len()),
-        2.0,
-        [30, 30, 40],
-    );
-    c.save_png(png)
-}
-
-/// ESM of the network's proposals on `sources` (one view each, `views` seeds) per task: the mean
-/// ESM over objects and views, with 100 proposals against up to 100 ground truths.
+/// ESM of the network's proposals on `sources`, `views` views per object, per (category, task):
+/// 100 proposals against up to 100 ground-truth grasps of that task on that view.
 pub fn evaluate_esm(
     net: &Ien,
     cfg: &IenConfig,
@@ -307,35 +172,40 @@ pub fn evaluate_esm(
     views: usize,
     seed: u64,
     device: &Device,
-) -> Result<Vec<(Task, f32, usize)>> {
+) -> Result<Vec<EsmRow>> {
     let view_cfg = ViewConfig::default();
-    let mut rows = Vec::new();
-    for task in Task::ALL {
-        let (mut sum, mut n) = (0.0f32, 0usize);
-        for (k, src) in sources
-            .iter()
-            .enumerate()
-            .filter(|(_, s)| s.object.tasks().contains(&task))
-        {
-            for v in 0..views {
-                let s = src.sample(&view_cfg, seed ^ ((k * 1000 + v) as u64))?;
-                let good = s
-                    .grasps
-                    .iter()
-                    .find(|g| g.task == task)
-                    .map(|g| g.good.clone())
-                    .unwrap_or_default();
-                let (pts, grasps, _) = centred(&s.view.points, &good, cfg.points);
-                let pred = net.propose(cfg, &[pts], 100, task, seed ^ v as u64, device);
-                if let Some(e) = esm(&pred[0], &grasps, &EsmConfig::default()) {
-                    sum += e;
-                    n += 1;
+    let mut rows: Vec<EsmRow> = Vec::new();
+    for (k, src) in sources.iter().enumerate() {
+        let category = src.object.file.id.category;
+        for v in 0..views {
+            let s = src.sample(&view_cfg, seed ^ ((k * 1000 + v) as u64))?;
+            for tg in &s.grasps {
+                let (pts, grasps, _) = centred(&s.view.points, &tg.good, cfg.points);
+                let pred = net.propose(cfg, &[pts], 100, tg.task, seed ^ v as u64, device);
+                let Some(e) = esm(&pred[0], &grasps, &EsmConfig::default()) else {
+                    continue;
+                };
+                match rows
+                    .iter_mut()
+                    .find(|r| r.category == category && r.task == tg.task)
+                {
+                    Some(r) => {
+                        r.esm += e;
+                        r.views += 1;
+                    }
+                    None => rows.push(EsmRow {
+                        category,
+                        task: tg.task,
+                        esm: e,
+                        views: 1,
+                    }),
                 }
             }
         }
-        if n > 0 {
-            rows.push((task, sum / n as f32, n));
-        }
     }
+    for r in &mut rows {
+        r.esm /= r.views as f32;
+    }
+    rows.sort_by_key(|r| (r.category, r.task));
     Ok(rows)
 }

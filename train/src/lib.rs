@@ -6,17 +6,23 @@
 //! - [`render`]: partial views by ray casting the mesh from the paper's random viewpoints.
 //! - [`affordance`]: per-point, per-task affordance ground truth from where good grasps touch.
 //! - [`samples`]: training samples rendered on the fly — view, heatmap and grasps in one frame.
+//! - [`detect`]: the whole pipeline on a cloud file, with the shipped weights.
 //! - [`demo`]: the bundled demo cloud (a procedural mug) and the demo run.
+//! - [`run`]: a training run's folder — resume, CSV log, checkpoints, loss curve.
+//! - [`eval_train`]: training and evaluating the grasp evaluation network.
 //! - [`ien_train`]: training and evaluating the implicit estimation network.
 //! - [`draw`] and [`inspect`]: PNG pictures of objects, views, grasps and heatmaps.
 
 pub mod affordance;
 pub mod data;
 pub mod demo;
+pub mod detect;
 pub mod draw;
+pub mod eval_train;
 pub mod frames;
 pub mod ien_train;
 pub mod inspect;
 pub mod mesh;
 pub mod render;
+pub mod run;
 pub mod samples;

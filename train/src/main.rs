@@ -28,13 +28,34 @@ enum Cmd {
         #[arg(long, default_value = "docs/frame-check.md")]
         out: PathBuf,
     },
-    /// The main job on a cloud file: preprocess it as the networks get it and draw it.
+    /// The main job: detect grasps for two tasks on a cloud file (default: the bundled demo mug)
+    /// with the shipped weights.
     Demo {
         /// The cloud (PLY, PCD, XYZ, NPY).
         #[arg(long, default_value = "static/demo/mug.pcd")]
         cloud: PathBuf,
         /// Output folder.
         #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+    },
+    /// Detect grasps on a cloud file with the shipped weights: writes grasps.json and detect.png.
+    Detect {
+        /// The cloud (PLY, PCD, XYZ, NPY).
+        cloud: PathBuf,
+        /// The task.
+        #[arg(long, default_value = "grasp")]
+        task: tograsp_core::Task,
+        /// Coarse candidates.
+        #[arg(long, default_value_t = 256)]
+        candidates: usize,
+        /// Grasps kept.
+        #[arg(long, default_value_t = 10)]
+        top: usize,
+        /// Folder with the weights.
+        #[arg(long, default_value = "static/models")]
+        models: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out/detect")]
         out: PathBuf,
     },
     /// Write the bundled demo cloud (the procedural mug's rendered view) to a PCD file.
@@ -210,28 +231,68 @@ fn inspect(objects: Vec<String>, out: PathBuf, seed: u64) -> Result<()> {
     Ok(())
 }
 
+fn print_detect(cloud: &std::path::Path, r: &tograsp_train::detect::DetectReport) {
+    println!("cloud: {} ({} points)", cloud.display(), r.read);
+    println!(
+        "pipeline: {:.2} s for {} ranked grasps",
+        r.seconds,
+        r.detection.grasps.len()
+    );
+    for (i, g) in r.detection.grasps.iter().take(5).enumerate() {
+        let t = g.pose.translation.vector;
+        println!(
+            "  #{i}: score {:.3}, width {:.3} m, at ({:.3}, {:.3}, {:.3}) m",
+            g.score, g.width, t.x, t.y, t.z
+        );
+    }
+    println!("grasps: {}", r.json.display());
+    println!("picture: {}", r.picture.display());
+}
+
 fn main() -> Result<()> {
     match Cli::parse().cmd {
         Cmd::FrameCheck { out } => frame_check(out),
         Cmd::Inspect { objects, out, seed } => inspect(objects, out, seed),
         Cmd::Demo { cloud, out } => {
-            let r = tograsp_train::demo::run_demo(&cloud, &out)?;
-            println!(
-                "cloud: {} ({} points, {} NaN/Inf dropped)",
-                cloud.display(),
-                r.read,
-                r.dropped_non_finite
-            );
-            println!(
-                "after statistical outlier removal (k=16, 2σ): {} points",
-                r.after_outliers
-            );
-            println!(
-                "network input: 2048 points by farthest point sampling, centre {:?} m, radius {:.4} m",
-                r.normalization.centre, r.normalization.scale
-            );
-            println!("picture: {}", r.picture.display());
-            println!("grasp detection: the networks are not trained yet, so no grasps are proposed in this build");
+            let device = burn::tensor::Device::flex();
+            let m = tograsp_train::detect::load_models(
+                std::path::Path::new(tograsp_train::detect::MODELS_DIR),
+                &device,
+            )?;
+            for task in [tograsp_core::Task::Grasp, tograsp_core::Task::Pour] {
+                let opts = tograsp_core::pipeline::DetectOptions {
+                    task,
+                    ..Default::default()
+                };
+                let r =
+                    tograsp_train::detect::run_detect(&cloud, &opts, &m, &out.join(task.name()))?;
+                println!(
+                    "\n== task {task} (lite weights from {})",
+                    tograsp_train::detect::MODELS_DIR
+                );
+                print_detect(&cloud, &r);
+            }
+            println!("\nranking: evaluator score S_C; the affordance heatmap re-ranking is not in this build yet");
+            Ok(())
+        }
+        Cmd::Detect {
+            cloud,
+            task,
+            candidates,
+            top,
+            models,
+            out,
+        } => {
+            let device = burn::tensor::Device::flex();
+            let m = tograsp_train::detect::load_models(&models, &device)?;
+            let opts = tograsp_core::pipeline::DetectOptions {
+                task,
+                candidates,
+                top_k: top,
+                seed: 0,
+            };
+            let r = tograsp_train::detect::run_detect(&cloud, &opts, &m, &out)?;
+            print_detect(&cloud, &r);
             Ok(())
         }
         Cmd::MakeDemoCloud { out } => {

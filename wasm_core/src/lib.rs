@@ -9,6 +9,8 @@
 //!   centre + unit-scale normalisation with its inverse.
 //! - [`grasp`]: the grasp model (SE(3) pose, width, score, task), Franka Panda geometry in the
 //!   ACRONYM / 6-DOF GraspNet frame, control points, gripper clouds and wireframes, and the JSON schema.
+//! - `pipeline` (feature `nets`): the whole detection, cloud + task → ranked grasps, from weights
+//!   given as bytes.
 //! - [`metrics`]: the paper's ESM and the 3D AffordanceNet metrics (AP, ROC-AUC, aIOU, MSE).
 
 pub mod cloud;
@@ -17,6 +19,8 @@ pub mod io;
 pub mod metrics;
 #[cfg(feature = "nets")]
 pub mod nets;
+#[cfg(feature = "nets")]
+pub mod pipeline;
 pub mod preprocess;
 pub mod rng;
 

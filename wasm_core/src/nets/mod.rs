@@ -5,12 +5,14 @@
 //! - [`pointnet2`]: set abstraction layers and the backbone that turns a cloud into one feature.
 //! - [`ien`]: the implicit estimation network — one stream per task, a latent vector per
 //!   sample — that proposes coarse grasps.
+//! - [`evaluator`]: the grasp evaluation network that scores grasps.
 //! - [`geometry`]: quaternions to rotations, gripper control points and the IMLE control-point loss,
 //!   on tensors.
 //!
 //! Clouds enter the networks centred on their mean and in metres (grasp geometry is metric), so
 //! PointNet++ radii are metres too.
 
+pub mod evaluator;
 pub mod geometry;
 pub mod grouping;
 pub mod ien;

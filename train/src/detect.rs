@@ -1,0 +1,121 @@
+//! `detect`: the whole pipeline on a cloud file with the shipped weights — ranked grasps as
+//! `tograsp.grasps/v1` JSON and a picture of them on the cloud.
+
+use crate::draw::{heat_color, Camera, Canvas, Rgb};
+use anyhow::{Context, Result};
+use burn::tensor::Device;
+use nalgebra::UnitQuaternion;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use tograsp_core::grasp::json::GraspSet;
+use tograsp_core::grasp::{panda, transform_points, Task};
+use tograsp_core::io::{parse_cloud, ParseLimits};
+use tograsp_core::pipeline::{detect, DetectOptions, Detection, ModelConfig, Models};
+
+/// Where the shipped weights are, relative to the repository root.
+pub const MODELS_DIR: &str = "static/models";
+
+/// Load the shipped lite weights from `dir` (`ien-lite.bpk`, `evaluator-lite.bpk`).
+pub fn load_models(dir: &Path, device: &Device) -> Result<Models> {
+    let read = |n: &str| {
+        std::fs::read(dir.join(n)).with_context(|| format!("reading {}", dir.join(n).display()))
+    };
+    Ok(Models::from_bytes(
+        ModelConfig::lite(),
+        read("ien-lite.bpk")?,
+        read("evaluator-lite.bpk")?,
+        device.clone(),
+    )?)
+}
+
+/// What a detect run produced.
+pub struct DetectReport {
+    /// The detection.
+    pub detection: Detection,
+    /// Points read from the file.
+    pub read: usize,
+    /// Seconds the pipeline took (parse excluded).
+    pub seconds: f64,
+    /// The JSON written.
+    pub json: PathBuf,
+    /// The picture written.
+    pub picture: PathBuf,
+}
+
+/// Run detection on the cloud file at `cloud` and write `grasps.json` and `detect.png` to `out`.
+pub fn run_detect(
+    cloud: &Path,
+    opts: &DetectOptions,
+    models: &Models,
+    out: &Path,
+) -> Result<DetectReport> {
+    let bytes = std::fs::read(cloud).with_context(|| format!("reading {}", cloud.display()))?;
+    let name = cloud.file_name().and_then(|n| n.to_str());
+    let parsed = parse_cloud(&bytes, name, &ParseLimits::default())?;
+    let t = Instant::now();
+    let detection = detect(models, &parsed.cloud, opts)?;
+    let seconds = t.elapsed().as_secs_f64();
+    std::fs::create_dir_all(out)?;
+    let json = out.join("grasps.json");
+    std::fs::write(
+        &json,
+        GraspSet::from_grasps(&detection.grasps, None, None).to_json(),
+    )?;
+    let picture = out.join("detect.png");
+    draw(
+        &parsed.cloud.points,
+        &detection,
+        opts.task,
+        name.unwrap_or("cloud"),
+        &picture,
+    )?;
+    Ok(DetectReport {
+        detection,
+        read: parsed.cloud.len(),
+        seconds,
+        json,
+        picture,
+    })
+}
+
+fn draw(points: &[[f32; 3]], d: &Detection, task: Task, name: &str, png: &Path) -> Result<()> {
+    let size = 560u32;
+    let mut framed = d.sampled.clone();
+    let segs: Vec<Vec<[[f32; 3]; 2]>> = d
+        .grasps
+        .iter()
+        .map(|g| {
+            panda::wireframe(g.width)
+                .iter()
+                .map(|s| transform_points(&g.pose, s))
+                .collect()
+        })
+        .collect();
+    framed.extend(segs.iter().flatten().flatten());
+    let cam = Camera::framing(&framed, UnitQuaternion::identity(), size);
+    let mut c =
+        Canvas::new(size, size + 40, [250, 250, 252]).ok_or_else(|| anyhow::anyhow!("canvas"))?;
+    let step = (points.len() / 20_000).max(1);
+    let pts: Vec<[f32; 3]> = points.iter().step_by(step).copied().collect();
+    c.points(&cam, &pts, &[[170, 170, 180]], 1.0);
+    // Worst first, so the best grasp is drawn on top; colour = score.
+    for (g, s) in d.grasps.iter().zip(&segs).rev() {
+        let col: Rgb = heat_color(g.score);
+        c.segments(&cam, s, col, 2.0);
+    }
+    if let Some(best) = segs.first() {
+        c.segments(&cam, best, [20, 20, 20], 3.5);
+        c.segments(&cam, best, heat_color(d.grasps[0].score), 2.0);
+    }
+    c.text(
+        8.0,
+        size as f32 + 8.0,
+        &format!(
+            "{name}  task {task}  top {} of the proposals, colour = score, best in black",
+            d.grasps.len()
+        ),
+        2.0,
+        [30, 30, 40],
+    );
+    c.save_png(png)
+}

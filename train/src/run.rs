@@ -1,0 +1,192 @@
+//! A training run's folder: resume from its checkpoint, log each step (CSV and a progress bar),
+//! write checkpoints (network and Adam state, then the step, so a cut run resumes from the last
+//! complete one) and draw the loss curve. Shared by every network's training.
+
+use crate::draw::Canvas;
+use anyhow::{Context, Result};
+use burn::module::Module;
+use burn::optim::{AdamConfig, ModuleOptimizer};
+use burn::store::ModuleRecord;
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// An open run.
+pub struct Run<M> {
+    /// The network being trained.
+    pub net: M,
+    /// Its optimiser.
+    pub optim: ModuleOptimizer,
+    /// The step the run starts (or resumes) at.
+    pub start: usize,
+    name: String,
+    out: PathBuf,
+    log: File,
+    bar: indicatif::ProgressBar,
+    t0: Instant,
+}
+
+impl<M: Module + Clone> Run<M> {
+    /// Open `out` for a network called `name`; resume from its checkpoint when there is one
+    /// (an error when the checkpoint does not fit `net`'s shapes).
+    pub fn open(out: &Path, name: &str, mut net: M, total: usize) -> Result<Self> {
+        std::fs::create_dir_all(out)?;
+        let mut start = 0;
+        let mut optim = AdamConfig::new().init();
+        let state = std::fs::read_to_string(out.join("state.json"));
+        if let (Ok(rec), Ok(state)) = (ModuleRecord::load(out.join(format!("{name}.bpk"))), state) {
+            net = net.try_load_record(rec).map_err(|e| {
+                anyhow::anyhow!(
+                    "{}: checkpoint does not fit this config: {e}",
+                    out.display()
+                )
+            })?;
+            let v: serde_json::Value = serde_json::from_str(&state)?;
+            start = v["step"].as_u64().unwrap_or(0) as usize;
+            if let Ok(o) = optim.clone().load(out.join("adam.bpk")) {
+                optim = o;
+            }
+            println!("resuming {} at step {start}", out.display());
+        }
+        let log_path = out.join("log.csv");
+        let mut log = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&log_path)?;
+        if start == 0 {
+            writeln!(log, "step,label,loss,seconds")?;
+        }
+        let bar = indicatif::ProgressBar::new(total as u64);
+        bar.set_position(start as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(&format!(
+                "{name} [{{bar:30}}] {{pos}}/{{len}} {{elapsed_precise}} eta {{eta}} {{msg}}"
+            ))
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Ok(Self {
+            net,
+            optim,
+            start,
+            name: name.to_string(),
+            out: out.to_path_buf(),
+            log,
+            bar,
+            t0: Instant::now(),
+        })
+    }
+
+    /// Log step `step` (1-based) with its loss.
+    pub fn record(&mut self, step: usize, label: &str, loss: f32) -> Result<()> {
+        writeln!(
+            self.log,
+            "{step},{label},{loss:.6},{:.1}",
+            self.t0.elapsed().as_secs_f64()
+        )?;
+        self.bar.set_message(format!("loss {loss:.4} ({label})"));
+        self.bar.inc(1);
+        Ok(())
+    }
+
+    /// Write the checkpoint for `step` and redraw the loss curve.
+    pub fn checkpoint(&self, step: usize) -> Result<()> {
+        save_module(&self.net, &self.out.join(format!("{}.bpk", self.name)))?;
+        let tmp = self.out.join("adam.bpk.tmp");
+        self.optim
+            .save(&tmp)
+            .map_err(|e| anyhow::anyhow!("saving optimiser: {e}"))?;
+        std::fs::rename(&tmp, self.out.join("adam.bpk"))?;
+        std::fs::write(
+            self.out.join("state.json"),
+            serde_json::json!({ "step": step }).to_string(),
+        )?;
+        draw_curve(
+            &self.out.join("log.csv"),
+            &self.out.join("loss.png"),
+            &self.name,
+        )
+    }
+
+    /// End the run, returning the network.
+    pub fn finish(self) -> M {
+        self.bar.finish();
+        self.net
+    }
+}
+
+/// Save a module's parameters as burnpack, atomically (write, then rename).
+pub fn save_module<M: Module + Clone>(net: &M, path: &Path) -> Result<()> {
+    let tmp = path.with_extension("bpk.tmp");
+    net.clone()
+        .into_record()
+        .save(&tmp)
+        .map_err(|e| anyhow::anyhow!("saving {}: {e}", path.display()))?;
+    std::fs::rename(&tmp, path)?;
+    Ok(())
+}
+
+/// Draw a run's loss curve (raw and a 50-step moving average) from its CSV log.
+pub fn draw_curve(log: &Path, png: &Path, name: &str) -> Result<()> {
+    let text =
+        std::fs::read_to_string(log).with_context(|| format!("reading {}", log.display()))?;
+    let loss: Vec<f32> = text
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').nth(2)?.parse().ok())
+        .collect();
+    if loss.len() < 2 {
+        return Ok(());
+    }
+    let (w, h) = (720u32, 360u32);
+    let mut c = Canvas::new(w, h, [250, 250, 252]).ok_or_else(|| anyhow::anyhow!("canvas"))?;
+    let hi = loss.iter().copied().fold(f32::MIN, f32::max);
+    let lo = loss.iter().copied().fold(f32::MAX, f32::min).min(0.0);
+    let (x0, y0, x1, y1) = (50.0, 30.0, w as f32 - 10.0, h as f32 - 30.0);
+    let pt = |i: usize, v: f32| {
+        (
+            x0 + (x1 - x0) * i as f32 / (loss.len() - 1) as f32,
+            y1 - (y1 - y0) * (v - lo) / (hi - lo).max(1e-9),
+        )
+    };
+    let avg: Vec<f32> = (0..loss.len())
+        .map(|i| {
+            let a = i.saturating_sub(49);
+            loss[a..=i].iter().sum::<f32>() / (i - a + 1) as f32
+        })
+        .collect();
+    c.polyline(&[(x0, y0), (x0, y1), (x1, y1)], [60, 60, 70], 1.0);
+    c.polyline(
+        &loss
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| pt(i, v))
+            .collect::<Vec<_>>(),
+        [170, 190, 230],
+        1.0,
+    );
+    c.polyline(
+        &avg.iter()
+            .enumerate()
+            .map(|(i, &v)| pt(i, v))
+            .collect::<Vec<_>>(),
+        [30, 70, 180],
+        2.0,
+    );
+    let last = avg.last().copied().unwrap_or(0.0);
+    c.text(
+        x0,
+        8.0,
+        &format!("{name} training loss: max {hi:.3}, last 50-step mean {last:.4}"),
+        2.0,
+        [30, 30, 40],
+    );
+    c.text(
+        x0,
+        h as f32 - 22.0,
+        &format!("steps 1..{}   y from {lo:.2}", loss.len()),
+        2.0,
+        [30, 30, 40],
+    );
+    c.save_png(png)
+}

@@ -1,0 +1,230 @@
+//! The grasp evaluation network: scores how likely a grasp on a cloud succeeds, in [0, 1].
+//!
+//! Its input is a set of points with a 0/1 "is gripper" channel: the object's points and the
+//! gripper's points, through a PointNet++ backbone, then FC layers and a sigmoid.
+//! - [`EvaluatorInput::Full`], the paper's: the whole cloud plus the gripper's points placed at the
+//!   grasp, in the cloud frame.
+//! - [`EvaluatorInput::Local`], the lite config's: only the object points nearest the grasp's
+//!   middle point, expressed in the gripper frame, plus the gripper's points there — what decides a
+//!   grasp is what lies between and around the fingers, and this input is 10× smaller.
+
+use super::grouping::{plan, LevelSpec};
+use super::ien::flat_xyz;
+use super::pointnet2::{Backbone, BackboneSpec, SharedMlp};
+use crate::grasp::panda;
+use crate::preprocess::KdTree;
+use burn::module::Module;
+use burn::nn::{Linear, LinearConfig};
+use burn::tensor::activation::sigmoid;
+use burn::tensor::{Device, Tensor, TensorData};
+use nalgebra::{Isometry3, Point3};
+
+/// What the evaluator looks at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EvaluatorInput {
+    /// The whole cloud and the gripper, cloud frame (the paper).
+    Full,
+    /// The object points nearest the grasp, gripper frame (lite).
+    Local {
+        /// Object points kept.
+        neighbours: usize,
+    },
+}
+
+/// Sizes of an evaluator.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvaluatorConfig {
+    /// What it looks at.
+    pub input: EvaluatorInput,
+    /// Gripper points added.
+    pub gripper_points: usize,
+    /// The backbone over object ⊕ gripper points.
+    pub backbone: BackboneSpec,
+    /// FC widths after the backbone (a final 1-wide layer and the sigmoid follow).
+    pub fc: Vec<usize>,
+}
+
+impl EvaluatorConfig {
+    /// The paper's: full cloud, PointNet++, FC 1024-512-256.
+    pub fn paper() -> Self {
+        Self {
+            input: EvaluatorInput::Full,
+            gripper_points: 256,
+            backbone: BackboneSpec {
+                levels: vec![
+                    LevelSpec {
+                        centres: 128,
+                        radius: 0.02,
+                        samples: 64,
+                    },
+                    LevelSpec {
+                        centres: 32,
+                        radius: 0.04,
+                        samples: 128,
+                    },
+                ],
+                widths: vec![vec![64, 64, 128], vec![128, 128, 256]],
+                global: vec![256, 512, 1024],
+            },
+            fc: vec![1024, 512, 256],
+        }
+    }
+
+    /// Lite: 128 nearest object points in the gripper frame, 64 gripper points, a PointNet.
+    pub fn lite() -> Self {
+        Self {
+            input: EvaluatorInput::Local { neighbours: 128 },
+            gripper_points: 64,
+            backbone: BackboneSpec {
+                levels: vec![],
+                widths: vec![],
+                global: vec![64, 128, 256],
+            },
+            fc: vec![128, 64],
+        }
+    }
+}
+
+/// The grasp evaluation network.
+#[derive(Module, Debug)]
+pub struct Evaluator {
+    backbone: Backbone,
+    fc: SharedMlp,
+    out: Linear,
+}
+
+/// Scale applied to gripper-frame coordinates so they are of order 1.
+const LOCAL_SCALE: f32 = 10.0;
+
+impl Evaluator {
+    /// A freshly initialised network.
+    pub fn new(cfg: &EvaluatorConfig, device: &Device) -> Self {
+        let f = cfg.backbone.out_features();
+        let last = cfg.fc.last().copied().unwrap_or(f);
+        Self {
+            backbone: Backbone::new(&cfg.backbone, 1, device),
+            fc: SharedMlp::new(f, &cfg.fc, device),
+            out: LinearConfig::new(last, 1).init(device),
+        }
+    }
+
+    /// The point sets (xyz and channel) the network sees for `grasps` on `cloud` (centred).
+    pub fn inputs(
+        cfg: &EvaluatorConfig,
+        cloud: &[[f32; 3]],
+        grasps: &[Isometry3<f32>],
+    ) -> (Vec<Vec<[f32; 3]>>, Vec<f32>) {
+        let gripper = panda::gripper_cloud(panda::MAX_WIDTH, cfg.gripper_points, 7);
+        let tree = KdTree::new(cloud);
+        let mut sets = Vec::with_capacity(grasps.len());
+        let mut channel = Vec::new();
+        for g in grasps {
+            let mut pts: Vec<[f32; 3]> = match cfg.input {
+                EvaluatorInput::Local { neighbours } => {
+                    let m = g * Point3::from(panda::MIDDLE_POINT);
+                    let inv = g.inverse();
+                    let nn = tree.nearest(&[m.x, m.y, m.z], neighbours);
+                    let mut v: Vec<[f32; 3]> = nn
+                        .iter()
+                        .map(|(i, _)| {
+                            let q = inv * Point3::from(cloud[*i]);
+                            [q.x * LOCAL_SCALE, q.y * LOCAL_SCALE, q.z * LOCAL_SCALE]
+                        })
+                        .collect();
+                    // Pad small clouds by repeating, so every set has the same size.
+                    while v.len() < neighbours {
+                        v.push(v.last().copied().unwrap_or([0.0; 3]));
+                    }
+                    v
+                }
+                EvaluatorInput::Full => cloud.to_vec(),
+            };
+            let n_obj = pts.len();
+            pts.extend(gripper.iter().map(|p| match cfg.input {
+                EvaluatorInput::Local { .. } => p.map(|v| v * LOCAL_SCALE),
+                EvaluatorInput::Full => {
+                    let q = g * Point3::from(*p);
+                    [q.x, q.y, q.z]
+                }
+            }));
+            channel.extend(std::iter::repeat_n(0.0, n_obj));
+            channel.extend(std::iter::repeat_n(1.0, gripper.len()));
+            sets.push(pts);
+        }
+        (sets, channel)
+    }
+
+    /// Logits `[G]` for `grasps` on `cloud` (centred).
+    pub fn logits(
+        &self,
+        cfg: &EvaluatorConfig,
+        cloud: &[[f32; 3]],
+        grasps: &[Isometry3<f32>],
+        device: &Device,
+    ) -> Tensor<1> {
+        let (sets, channel) = Self::inputs(cfg, cloud, grasps);
+        let n = channel.len();
+        let ch = Tensor::<2>::from_data(TensorData::new(channel, [n, 1]), device);
+        let p = plan(&sets, &cfg.backbone.levels);
+        let feat = self.backbone.forward(flat_xyz(&sets, device), Some(ch), &p);
+        let g = grasps.len();
+        self.out.forward(self.fc.forward(feat)).reshape([g])
+    }
+
+    /// Success probabilities for `grasps` on `cloud` (centred).
+    pub fn score(
+        &self,
+        cfg: &EvaluatorConfig,
+        cloud: &[[f32; 3]],
+        grasps: &[Isometry3<f32>],
+        device: &Device,
+    ) -> Vec<f32> {
+        if grasps.is_empty() {
+            return Vec::new();
+        }
+        sigmoid(self.logits(cfg, cloud, grasps, device))
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap_or_default()
+    }
+}
+
+/// Binary cross-entropy with logits, mean over the batch: `labels` are 0/1.
+pub fn bce_with_logits(logits: Tensor<1>, labels: Tensor<1>) -> Tensor<1> {
+    // max(x, 0) − x·y + log(1 + exp(−|x|)), the numerically stable form.
+    let relu = logits.clone().clamp_min(0.0);
+    let softplus = logits.clone().abs().neg().exp().add_scalar(1.0).log();
+    (relu - logits * labels + softplus).mean()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scores_are_probabilities_for_each_grasp() {
+        let dev = Device::flex();
+        let cloud: Vec<[f32; 3]> = (0..200).map(|i| [0.001 * i as f32, 0.0, 0.0]).collect();
+        let grasps = vec![
+            Isometry3::translation(0.0, 0.0, -0.09),
+            Isometry3::translation(0.1, 0.0, -0.09),
+        ];
+        for cfg in [EvaluatorConfig::lite(), EvaluatorConfig::paper()] {
+            let net = Evaluator::new(&cfg, &dev);
+            let s = net.score(&cfg, &cloud, &grasps, &dev);
+            assert_eq!(s.len(), 2);
+            assert!(s.iter().all(|v| (0.0..=1.0).contains(v)));
+        }
+    }
+
+    #[test]
+    fn bce_matches_the_formula() {
+        let dev = Device::flex();
+        let x = Tensor::<1>::from_data(TensorData::new(vec![2.0f32, -1.0], [2]), &dev);
+        let y = Tensor::<1>::from_data(TensorData::new(vec![1.0f32, 0.0], [2]), &dev);
+        let got: f32 = bce_with_logits(x, y).into_scalar();
+        let want = ((1.0 + (-2.0f32).exp()).ln() + (1.0 + (-1.0f32).exp()).ln() + 0.0) / 2.0;
+        // second term: label 0, x = −1: relu 0 − 0 + log(1 + e^{−1}).
+        assert!((got - want).abs() < 1e-6, "{got} vs {want}");
+    }
+}
