@@ -80,7 +80,6 @@ pub fn run_detect(
 
 fn draw(points: &[[f32; 3]], d: &Detection, task: Task, name: &str, png: &Path) -> Result<()> {
     let size = 560u32;
-    let mut framed = d.sampled.clone();
     let segs: Vec<Vec<[[f32; 3]; 2]>> = d
         .grasps
         .iter()
@@ -91,30 +90,32 @@ fn draw(points: &[[f32; 3]], d: &Detection, task: Task, name: &str, png: &Path) 
                 .collect()
         })
         .collect();
-    framed.extend(segs.iter().flatten().flatten());
-    let cam = Camera::framing(&framed, UnitQuaternion::identity(), size);
+    // Seen from a little above and to the side of the camera, framed on the object.
+    let cam = Camera::framing(
+        &d.sampled,
+        UnitQuaternion::from_euler_angles(-0.5, 0.45, 0.0),
+        size,
+    );
     let mut c =
         Canvas::new(size, size + 40, [250, 250, 252]).ok_or_else(|| anyhow::anyhow!("canvas"))?;
     let step = (points.len() / 20_000).max(1);
     let pts: Vec<[f32; 3]> = points.iter().step_by(step).copied().collect();
     c.points(&cam, &pts, &[[170, 170, 180]], 1.0);
-    // Worst first, so the best grasp is drawn on top; colour = score.
-    for (g, s) in d.grasps.iter().zip(&segs).rev() {
-        let col: Rgb = heat_color(g.score);
-        c.segments(&cam, s, col, 2.0);
-    }
-    if let Some(best) = segs.first() {
-        c.segments(&cam, best, [20, 20, 20], 3.5);
-        c.segments(&cam, best, heat_color(d.grasps[0].score), 2.0);
+    // Worst first, so the best grasp is drawn on top; colour = rank (red is best).
+    let k = segs.len().max(2) - 1;
+    for (r, s) in segs.iter().enumerate().rev() {
+        let col: Rgb = heat_color(1.0 - r as f32 / k as f32);
+        c.segments(&cam, s, col, if r == 0 { 3.0 } else { 1.8 });
     }
     c.text(
         8.0,
         size as f32 + 8.0,
         &format!(
-            "{name}  task {task}  top {} of the proposals, colour = score, best in black",
-            d.grasps.len()
+            "{name}  task {task}  best {} (red = best), score {:.2}",
+            d.grasps.len(),
+            d.grasps.first().map_or(0.0, |g| g.score)
         ),
-        2.0,
+        1.5,
         [30, 30, 40],
     );
     c.save_png(png)

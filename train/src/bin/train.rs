@@ -152,6 +152,16 @@ enum Cmd {
         #[arg(long, default_value = "docs/results.md")]
         out: PathBuf,
     },
+    /// Per-stage pipeline timings (FPS, IEN, evaluator, ranking) for both configs on the demo
+    /// cloud, printed as a table. Weights do not change the cost, so fresh networks are used.
+    BenchPipeline {
+        /// Candidate counts.
+        #[arg(long, value_delimiter = ',', default_value = "64,256,1024,3000")]
+        candidates: Vec<usize>,
+        /// Skip the paper config above this many candidates (its IEN runs PointNet++ per sample).
+        #[arg(long, default_value_t = 256)]
+        paper_max: usize,
+    },
     /// ESM of a trained IEN on the test split and on training objects' new views.
     EvalIen {
         /// Network sizes (must match the run).
@@ -181,6 +191,82 @@ fn load(names: &[String], categories: &[String]) -> Result<Vec<SampleSource>> {
     }
     pb.finish_and_clear();
     Ok(out)
+}
+
+fn bench_pipeline(
+    candidates: &[usize],
+    paper_max: usize,
+    device: &burn::tensor::Device,
+) -> Result<()> {
+    use std::time::Instant;
+    use tograsp_core::nets::evaluator::Evaluator;
+    use tograsp_core::nets::ien::Ien;
+    use tograsp_core::pipeline::{rank, DetectOptions};
+    use tograsp_core::preprocess::{sample_exactly, Normalization};
+    let bytes = std::fs::read("static/demo/mug.pcd")?;
+    let cloud = tograsp_core::io::parse_cloud(&bytes, Some("mug.pcd"), &Default::default())?.cloud;
+    println!(
+        "pipeline stages on static/demo/mug.pcd ({} points), flex backend, {} rayon threads, ms",
+        cloud.len(),
+        std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| "all".into())
+    );
+    println!("| config | points | candidates | FPS | IEN | evaluator | ranking | total |\n|---|---|---|---|---|---|---|---|");
+    for (label, ien_cfg, ev_cfg) in [
+        ("lite", IenConfig::lite(), EvaluatorConfig::lite()),
+        ("paper", IenConfig::paper(), EvaluatorConfig::paper()),
+    ] {
+        let ien = Ien::new(&ien_cfg, device);
+        let ev = Evaluator::new(&ev_cfg, device);
+        for &n in candidates {
+            if label == "paper" && n > paper_max {
+                println!(
+                    "| {label} | {} | {n} | skipped (over --paper-max) | | | | |",
+                    ien_cfg.points
+                );
+                continue;
+            }
+            let t = Instant::now();
+            let idx = sample_exactly(&cloud.points, ien_cfg.points);
+            let pts: Vec<[f32; 3]> = idx.iter().map(|&i| cloud.points[i]).collect();
+            let norm = Normalization::centre_only(&pts);
+            let centred = norm.apply_all(&pts);
+            let t_fps = t.elapsed().as_secs_f64() * 1e3;
+            let t = Instant::now();
+            let poses = ien
+                .propose(
+                    &ien_cfg,
+                    std::slice::from_ref(&centred),
+                    n,
+                    tograsp_core::Task::Grasp,
+                    1,
+                    device,
+                )
+                .remove(0);
+            let t_ien = t.elapsed().as_secs_f64() * 1e3;
+            let t = Instant::now();
+            let scores = ev.score(&ev_cfg, &centred, &poses, device);
+            let t_ev = t.elapsed().as_secs_f64() * 1e3;
+            let t = Instant::now();
+            let _ = rank(
+                &centred,
+                &poses,
+                &scores,
+                &norm,
+                &DetectOptions {
+                    top_k: 10,
+                    ..Default::default()
+                },
+            );
+            let t_rank = t.elapsed().as_secs_f64() * 1e3;
+            println!(
+                "| {label} | {} | {n} | {t_fps:.1} | {t_ien:.1} | {t_ev:.1} | {t_rank:.1} | {:.1} |",
+                ien_cfg.points,
+                t_fps + t_ien + t_ev + t_rank
+            );
+        }
+    }
+    println!("(the affordance network and its re-ranking are not in the pipeline yet)");
+    Ok(())
 }
 
 /// The paper's Table II (IEN row), per category.
@@ -357,6 +443,10 @@ fn main() -> Result<()> {
             );
             Ok(())
         }
+        Cmd::BenchPipeline {
+            candidates,
+            paper_max,
+        } => bench_pipeline(&candidates, paper_max, &device),
         Cmd::Report {
             ien,
             evaluator,
