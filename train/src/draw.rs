@@ -108,6 +108,17 @@ impl Canvas {
         }
     }
 
+    fn stroke(&mut self, pb: PathBuilder, color: Rgb, width: f32) {
+        if let Some(path) = pb.finish() {
+            let stroke = Stroke {
+                width,
+                ..Stroke::default()
+            };
+            self.pixmap
+                .stroke_path(&path, &paint(color), &stroke, Transform::identity(), None);
+        }
+    }
+
     /// Draw 3D segments.
     pub fn segments(&mut self, cam: &Camera, segs: &[[[f32; 3]; 2]], color: Rgb, width: f32) {
         let mut pb = PathBuilder::new();
@@ -117,14 +128,7 @@ impl Canvas {
                 pb.line_to(b.0, b.1);
             }
         }
-        if let Some(path) = pb.finish() {
-            let stroke = Stroke {
-                width,
-                ..Stroke::default()
-            };
-            self.pixmap
-                .stroke_path(&path, &paint(color), &stroke, Transform::identity(), None);
-        }
+        self.stroke(pb, color, width);
     }
 
     /// Draw a 2D polyline in pixel coordinates.
@@ -137,14 +141,7 @@ impl Canvas {
                 pb.line_to(x, y);
             }
         }
-        if let Some(path) = pb.finish() {
-            let stroke = Stroke {
-                width,
-                ..Stroke::default()
-            };
-            self.pixmap
-                .stroke_path(&path, &paint(color), &stroke, Transform::identity(), None);
-        }
+        self.stroke(pb, color, width);
     }
 
     /// Fill a rectangle in pixel coordinates.

@@ -115,6 +115,14 @@ impl<M: Module + Clone> Run<M> {
     }
 }
 
+/// Load burnpack parameters from `path` into `net` (an error when the file is missing or its
+/// shapes do not fit).
+pub fn load_module<M: Module>(net: M, path: &Path) -> Result<M> {
+    let rec = ModuleRecord::load(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    net.try_load_record(rec)
+        .map_err(|e| anyhow::anyhow!("{}: does not fit this config: {e}", path.display()))
+}
+
 /// Save a module's parameters as burnpack, atomically (write, then rename).
 pub fn save_module<M: Module + Clone>(net: &M, path: &Path) -> Result<()> {
     let tmp = path.with_extension("bpk.tmp");

@@ -14,6 +14,7 @@ use tograsp_train::data::DataRoot;
 use tograsp_train::eval_train::{evaluate_evaluator, train_evaluator, EvalTrainConfig};
 use tograsp_train::frames::align_file;
 use tograsp_train::ien_train::{evaluate_esm, train, TrainConfig};
+use tograsp_train::run::load_module;
 use tograsp_train::samples::SampleSource;
 
 #[derive(Parser)]
@@ -288,13 +289,10 @@ fn report(
 ) -> Result<()> {
     use std::fmt::Write as _;
     let cfg = IenConfig::lite();
-    let load_net =
-        |path: PathBuf| burn::store::ModuleRecord::load(path).map_err(|e| anyhow::anyhow!("{e}"));
-    let net = burn::module::Module::try_load_record(
+    let net = load_module(
         tograsp_core::nets::ien::Ien::new(&cfg, device),
-        load_net(ien.join("ien.bpk"))?,
-    )
-    .map_err(|e| anyhow::anyhow!("{e}"))?;
+        &ien.join("ien.bpk"),
+    )?;
     let split = DataRoot::discover()?.split()?;
     let test = load(&split.test, &[])?;
     let train_objs = load(&split.train, &[])?;
@@ -366,11 +364,10 @@ Per category: mean over its tasks' cells.\n");
         checkpoint_every: 1,
         out: evaluator.to_path_buf(),
     };
-    let ev = burn::module::Module::try_load_record(
+    let ev = load_module(
         tograsp_core::nets::evaluator::Evaluator::new(&ecfg.net, device),
-        load_net(evaluator.join("evaluator.bpk"))?,
-    )
-    .map_err(|e| anyhow::anyhow!("{e}"))?;
+        &evaluator.join("evaluator.bpk"),
+    )?;
     let (acc, auc, n) = evaluate_evaluator(&ev, &ecfg, &test, views, 11, device)?;
     let _ = writeln!(md, "\n## Grasp evaluator (lite)\n\nTest split, {n} grasps (half the dataset's successes; half its failures and successes knocked 2–5 cm or 30–70° off): \
 accuracy at 0.5 **{acc:.3}**, ROC-AUC **{auc:.3}**.\n");
@@ -429,11 +426,10 @@ fn main() -> Result<()> {
         }
         Cmd::EvalEvaluator { config, out, views } => {
             let cfg = config.evaluator(out.clone(), 0, 1, 32, 0.0, 0);
-            let rec = burn::store::ModuleRecord::load(out.join("evaluator.bpk"))
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-            let net = tograsp_core::nets::evaluator::Evaluator::new(&cfg.net, &device);
-            let net = burn::module::Module::try_load_record(net, rec)
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            let net = load_module(
+                tograsp_core::nets::evaluator::Evaluator::new(&cfg.net, &device),
+                &out.join("evaluator.bpk"),
+            )?;
             let split = DataRoot::discover()?.split()?;
             let sources = load(&split.test, &[])?;
             let (acc, auc, n) = evaluate_evaluator(&net, &cfg, &sources, views, 11, &device)?;
@@ -455,11 +451,10 @@ fn main() -> Result<()> {
         } => report(&ien, &evaluator, views, &out, &device),
         Cmd::EvalIen { config, out, views } => {
             let cfg = config.config();
-            let rec = burn::store::ModuleRecord::load(out.join("ien.bpk"))
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-            let net = tograsp_core::nets::ien::Ien::new(&cfg, &device);
-            let net = burn::module::Module::try_load_record(net, rec)
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            let net = load_module(
+                tograsp_core::nets::ien::Ien::new(&cfg, &device),
+                &out.join("ien.bpk"),
+            )?;
             let split = DataRoot::discover()?.split()?;
             for (label, names) in [
                 ("test (held-out + novel)", split.test.clone()),

@@ -7,28 +7,38 @@
 //! `t = linspace(0, 1, 20)`. MSE is the mean squared error against the unbinarised ground truth, per
 //! task; the total is their sum, as 3D AffordanceNet reports it.
 
+/// Positives and negatives in each group of equal scores, highest score first: the points where
+/// a threshold sweep changes the curve (ties move together, as scikit-learn treats them).
+fn tie_groups(truth: &[bool], score: &[f32]) -> Vec<(usize, usize)> {
+    let order = descending(score);
+    let mut groups: Vec<(usize, usize)> = Vec::new();
+    for (k, &i) in order.iter().enumerate() {
+        if k == 0 || score[i] != score[order[k - 1]] {
+            groups.push((0, 0));
+        }
+        if let Some(g) = groups.last_mut() {
+            if truth[i] {
+                g.0 += 1;
+            } else {
+                g.1 += 1;
+            }
+        }
+    }
+    groups
+}
+
 /// AP of scores against binary truth; NaN when there is no positive.
 pub fn average_precision(truth: &[bool], score: &[f32]) -> f64 {
     let p = truth.iter().filter(|&&t| t).count();
     if p == 0 {
         return f64::NAN;
     }
-    let order = descending(score);
     let (mut tp, mut fp, mut ap, mut last_recall) = (0usize, 0usize, 0.0f64, 0.0f64);
-    let mut i = 0;
-    while i < order.len() {
-        let s = score[order[i]];
-        while i < order.len() && score[order[i]] == s {
-            if truth[order[i]] {
-                tp += 1;
-            } else {
-                fp += 1;
-            }
-            i += 1;
-        }
+    for (dp, dn) in tie_groups(truth, score) {
+        tp += dp;
+        fp += dn;
         let recall = tp as f64 / p as f64;
-        let precision = tp as f64 / (tp + fp) as f64;
-        ap += (recall - last_recall) * precision;
+        ap += (recall - last_recall) * tp as f64 / (tp + fp) as f64;
         last_recall = recall;
     }
     ap
@@ -41,21 +51,11 @@ pub fn roc_auc(truth: &[bool], score: &[f32]) -> f64 {
     if p == 0 || n == 0 {
         return f64::NAN;
     }
-    let order = descending(score);
-    let (mut tp, mut fp, mut area) = (0usize, 0usize, 0.0f64);
-    let mut i = 0;
-    while i < order.len() {
-        let s = score[order[i]];
-        let (tp0, fp0) = (tp, fp);
-        while i < order.len() && score[order[i]] == s {
-            if truth[order[i]] {
-                tp += 1;
-            } else {
-                fp += 1;
-            }
-            i += 1;
-        }
-        area += (fp - fp0) as f64 * (tp + tp0) as f64 / 2.0;
+    let (mut tp, mut area) = (0usize, 0.0f64);
+    for (dp, dn) in tie_groups(truth, score) {
+        // Trapezoid between (fp, tp) before and after the group.
+        area += dn as f64 * (2 * tp + dp) as f64 / 2.0;
+        tp += dp;
     }
     area / (p as f64 * n as f64)
 }

@@ -8,7 +8,7 @@
 //!   middle point, expressed in the gripper frame, plus the gripper's points there — what decides a
 //!   grasp is what lies between and around the fingers, and this input is 10× smaller.
 
-use super::grouping::{plan, LevelSpec};
+use super::grouping::plan;
 use super::ien::flat_xyz;
 use super::pointnet2::{Backbone, BackboneSpec, SharedMlp};
 use crate::grasp::panda;
@@ -50,22 +50,7 @@ impl EvaluatorConfig {
         Self {
             input: EvaluatorInput::Full,
             gripper_points: 256,
-            backbone: BackboneSpec {
-                levels: vec![
-                    LevelSpec {
-                        centres: 128,
-                        radius: 0.02,
-                        samples: 64,
-                    },
-                    LevelSpec {
-                        centres: 32,
-                        radius: 0.04,
-                        samples: 128,
-                    },
-                ],
-                widths: vec![vec![64, 64, 128], vec![128, 128, 256]],
-                global: vec![256, 512, 1024],
-            },
+            backbone: BackboneSpec::authors(vec![256, 512, 1024]),
             fc: vec![1024, 512, 256],
         }
     }

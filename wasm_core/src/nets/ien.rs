@@ -49,22 +49,7 @@ impl IenConfig {
     pub fn paper() -> Self {
         Self {
             points: 2048,
-            backbone: BackboneSpec {
-                levels: vec![
-                    LevelSpec {
-                        centres: 128,
-                        radius: 0.02,
-                        samples: 64,
-                    },
-                    LevelSpec {
-                        centres: 32,
-                        radius: 0.04,
-                        samples: 128,
-                    },
-                ],
-                widths: vec![vec![64, 64, 128], vec![128, 128, 256]],
-                global: vec![256, 512, 1024],
-            },
+            backbone: BackboneSpec::authors(vec![256, 512, 1024]),
             latent: 2,
             entry: LatentEntry::PerPoint,
             head: vec![1024, 256],

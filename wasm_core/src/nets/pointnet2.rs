@@ -96,6 +96,27 @@ pub struct BackboneSpec {
 }
 
 impl BackboneSpec {
+    /// The authors' PointNet++ (SA1: 128 centres, r 2 cm, 64 samples, [64, 64, 128]; SA2: 32
+    /// centres, r 4 cm, 128 samples, [128, 128, 256]) with a `global` abstraction of the given widths.
+    pub fn authors(global: Vec<usize>) -> Self {
+        Self {
+            levels: vec![
+                LevelSpec {
+                    centres: 128,
+                    radius: 0.02,
+                    samples: 64,
+                },
+                LevelSpec {
+                    centres: 32,
+                    radius: 0.04,
+                    samples: 128,
+                },
+            ],
+            widths: vec![vec![64, 64, 128], vec![128, 128, 256]],
+            global,
+        }
+    }
+
     /// The feature length the backbone outputs.
     pub fn out_features(&self) -> usize {
         self.global.last().copied().unwrap_or(0)
