@@ -7,7 +7,6 @@ use std::path::PathBuf;
 use tograsp_core::grasp::{panda, Task};
 use tograsp_core::io::{parse_cloud, ParseLimits};
 use tograsp_core::pipeline::{detect, DetectOptions};
-use tograsp_core::preprocess::KdTree;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -22,7 +21,6 @@ fn shipped_weights_grasp_the_demo_mug() {
     let cloud = parse_cloud(&bytes, Some("mug.pcd"), &ParseLimits::default())
         .expect("parse")
         .cloud;
-    let tree = KdTree::new(&cloud.points);
     for task in [Task::Grasp, Task::Pour] {
         let d = detect(
             &models,
@@ -40,13 +38,31 @@ fn shipped_weights_grasp_the_demo_mug() {
             "{task}: best score {}",
             d.grasps[0].score
         );
-        // The five best grasps hold the object: their middle point is within 3 cm of the cloud.
+        // The five best grasps hold the object: cloud points between the pads at the chosen
+        // opening, and few inside the hand or fingers.
         for g in &d.grasps[..5] {
-            let m = g.pose * Point3::from(panda::MIDDLE_POINT);
-            let dist = tree.nearest(&[m.x, m.y, m.z], 1)[0].1.sqrt();
+            let inv = g.pose.inverse();
+            let local: Vec<[f32; 3]> = cloud
+                .points
+                .iter()
+                .map(|p| {
+                    let q = inv * Point3::from(*p);
+                    [q.x, q.y, q.z]
+                })
+                .collect();
+            let held = local
+                .iter()
+                .filter(|q| panda::in_closing_region(q, g.width))
+                .count();
+            let inside = local
+                .iter()
+                .filter(|q| panda::in_gripper_body(q, g.width))
+                .count();
+            eprintln!("{task}: held {held}, inside {inside}");
+            assert!(held >= 20, "{task}: only {held} points between the pads");
             assert!(
-                dist < 0.03,
-                "{task}: grasp middle {dist:.3} m from the cloud"
+                inside * 4 <= held,
+                "{task}: {inside} points inside the gripper, {held} held"
             );
         }
     }

@@ -130,6 +130,19 @@ pub struct Detection {
 /// Points a grasp must hold between its pads to be kept.
 pub const MIN_HELD_POINTS: usize = 3;
 
+/// Cloud points a grasp may have inside its hand or fingers (sensor noise) and still be kept.
+pub const MAX_COLLISION_POINTS: usize = 2;
+
+/// Points of `cloud` inside the gripper's hand or fingers at `pose` and opening `width`.
+pub fn collisions(cloud: &[[f32; 3]], pose: &nalgebra::Isometry3<f32>, width: f32) -> usize {
+    let inv = pose.inverse();
+    cloud
+        .iter()
+        .map(|p| inv * Point3::from(*p))
+        .filter(|q| panda::in_gripper_body(&[q.x, q.y, q.z], width))
+        .count()
+}
+
 /// The points of `cloud` (same frame as `pose`) between the pads of the fully open gripper, and
 /// the finger opening they call for: their x-extent plus 1 cm, within the gripper's range (the
 /// full opening when none is there).
@@ -150,8 +163,9 @@ pub fn held(cloud: &[[f32; 3]], pose: &nalgebra::Isometry3<f32>) -> (usize, f32)
 
 /// Rank candidate `poses` (centred frame) by `scores`: drop those holding fewer than
 /// [`MIN_HELD_POINTS`] of `centred` between the pads (a grasp that closes on nothing cannot hold
-/// the object, whatever its score), keep the best `opts.top_k`, set each opening from the points
-/// held, and move them back to the input frame with `norm`.
+/// the object, whatever its score) and those whose hand or fingers would sit in the object (more
+/// than [`MAX_COLLISION_POINTS`] points inside), keep the best `opts.top_k`, set each opening from
+/// the points held, and move them back to the input frame with `norm`.
 pub fn rank(
     centred: &[[f32; 3]],
     poses: &[nalgebra::Isometry3<f32>],
@@ -165,7 +179,8 @@ pub fn rank(
         .enumerate()
         .filter_map(|(i, (&s, p))| {
             let (n, width) = held(centred, p);
-            (n >= MIN_HELD_POINTS).then_some((s, i, width))
+            let ok = n >= MIN_HELD_POINTS && collisions(centred, p, width) <= MAX_COLLISION_POINTS;
+            ok.then_some((s, i, width))
         })
         .collect();
     ranked.sort_by(|a, b| b.0.total_cmp(&a.0));
@@ -245,6 +260,7 @@ mod tests {
             Isometry3::identity(),                   // holds the bar
             Isometry3::translation(0.5, 0.0, 0.0),   // closes on nothing
             Isometry3::translation(0.0, 0.0, -0.01), // holds it, a little further back
+            Isometry3::translation(0.0, 0.0, 0.03),  // pushed in: the bar sits in the palm
         ];
         let norm = Normalization {
             centre: [1.0, 2.0, 3.0],
@@ -255,8 +271,12 @@ mod tests {
             task: Task::Pour,
             ..Default::default()
         };
-        let g = rank(&centred, &poses, &[0.4, 0.99, 0.7], &norm, &opts);
-        assert_eq!(g.len(), 2, "the empty grasp is dropped despite its score");
+        let g = rank(&centred, &poses, &[0.4, 0.99, 0.7, 0.95], &norm, &opts);
+        assert_eq!(
+            g.len(),
+            2,
+            "the empty and the colliding grasps are dropped despite their scores"
+        );
         assert_eq!(g[0].score, 0.7);
         assert_eq!(g[1].score, 0.4);
         assert!(
@@ -267,7 +287,7 @@ mod tests {
         let top1 = rank(
             &centred,
             &poses,
-            &[0.4, 0.99, 0.7],
+            &[0.4, 0.99, 0.7, 0.95],
             &norm,
             &DetectOptions { top_k: 1, ..opts },
         );
