@@ -1,5 +1,6 @@
-//! `tograsp-data`: the dataset commands — `frame-check` (which frame each grasp array is in, as a
-//! table) and `inspect` (pictures of objects, views, grasps and heatmaps).
+//! `tograsp-data`: `detect` and `demo` (the pipeline on cloud files with the shipped weights), and
+//! the dataset commands `frame-check` (which frame each grasp array is in, as a table) and
+//! `inspect` (pictures of objects, views, grasps and heatmaps).
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -12,7 +13,7 @@ use tograsp_train::frames::{align_file, MIN_PLAUSIBLE};
 #[derive(Parser)]
 #[command(
     name = "tograsp-data",
-    about = "The paper's dataset: frame checks and pictures"
+    about = "The paper's dataset (frame checks, pictures), grasp detection on cloud files, and the demo"
 )]
 struct Cli {
     #[command(subcommand)]
