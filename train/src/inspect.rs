@@ -56,7 +56,9 @@ pub fn inspect_object(obj: &AlignedObject, out_dir: &Path, seed: u64) -> anyhow:
                 .flatten(),
         );
     }
-    let cam = Camera::framing(&framed, view.object_to_camera.rotation, PANEL);
+    let cam_all = Camera::framing(&framed, view.object_to_camera.rotation, PANEL);
+    // The other panels are framed on the object alone, so it fills them.
+    let cam = Camera::framing(&obj.surface, view.object_to_camera.rotation, PANEL);
     let width = obj.file.width;
 
     let mut panels = Vec::new();
@@ -73,10 +75,10 @@ pub fn inspect_object(obj: &AlignedObject, out_dir: &Path, seed: u64) -> anyhow:
     panels.push(p);
 
     let mut p = panel("good grasps")?;
-    p.points(&cam, &obj.surface, &[GREY], 1.2);
+    p.points(&cam_all, &obj.surface, &[GREY], 1.2);
     for (k, &t) in tasks.iter().enumerate() {
         p.segments(
-            &cam,
+            &cam_all,
             &wireframes(&obj.good(t), width, 12),
             task_color(t),
             1.6,
