@@ -12,6 +12,10 @@ tests can compare against implementations this project did not write.
   reference.py load FILE          stdout: {"n": .., "sum": [..], "min": [..], "max": [..]} of the
                                   finite points, read by numpy (.xyz) or pypcd4 (.pcd)
   reference.py h5 FILE DATASET    stdout: the dataset as a flat JSON list (h5py)
+  reference.py pointcloud2 DIR    writes sensor_msgs/PointCloud2 CDR files serialised by rosbags
+                                  (ROS 2 Jazzy types): cloud_le.cdr / cloud_be.cdr (organised 4x50,
+                                  x y z f32 + padding + packed rgb, NaN rows, row padding), and
+                                  DIR/expected.json with the finite points, colours and header
 """
 import json
 import sys
@@ -97,6 +101,46 @@ def h5(path, name):
     json.dump(np.asarray(h5py.File(path, "r")[name]).astype(float).ravel().tolist(), sys.stdout)
 
 
+def pointcloud2(d):
+    import os
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    T = ts.types
+    rng = np.random.default_rng(3)
+    h, w = 4, 50
+    xyz = rng.normal(size=(h, w, 3)).astype(np.float32)
+    xyz[1, ::7, :] = np.nan
+    rgb = rng.integers(0, 256, size=(h, w, 3), dtype=np.uint32)
+    packed = (rgb[..., 0] << 16) | (rgb[..., 1] << 8) | rgb[..., 2]
+    point_step, row_pad = 20, 8  # x y z at 0 4 8, 4 bytes padding, rgb at 16
+    row_step = w * point_step + row_pad
+    fields = [T["sensor_msgs/msg/PointField"](name=n, offset=o, datatype=dt, count=1)
+              for n, o, dt in [("x", 0, 7), ("y", 4, 7), ("z", 8, 7), ("rgb", 16, 6)]]
+    os.makedirs(d, exist_ok=True)
+    for name, big in [("le", False), ("be", True)]:
+        order = ">" if big else "<"
+        data = bytearray()
+        for r in range(h):
+            for c in range(w):
+                data += xyz[r, c].astype(order + "f4").tobytes()
+                data += b"\0" * 4
+                data += np.array(packed[r, c], dtype=order + "u4").tobytes()
+            data += b"\xaa" * row_pad
+        msg = T["sensor_msgs/msg/PointCloud2"](
+            header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=1700000000, nanosec=42),
+                                            frame_id="camera_depth_optical_frame"),
+            height=h, width=w, fields=fields, is_bigendian=big, point_step=point_step,
+            row_step=row_step, data=np.frombuffer(bytes(data), dtype=np.uint8), is_dense=False)
+        raw = bytes(ts.serialize_cdr(msg, "sensor_msgs/msg/PointCloud2", little_endian=not big))
+        open(os.path.join(d, f"cloud_{name}.cdr"), "wb").write(raw)
+    flat, cols = xyz.reshape(-1, 3), rgb.reshape(-1, 3)
+    finite = np.all(np.isfinite(flat), axis=1)
+    json.dump({"points": flat[finite].tolist(), "colors": cols[finite].tolist(),
+               "frame_id": "camera_depth_optical_frame", "sec": 1700000000, "nanosec": 42},
+              open(os.path.join(d, "expected.json"), "w"))
+
+
 if __name__ == "__main__":
     cmd = sys.argv[1]
     if cmd == "metrics":
@@ -105,6 +149,8 @@ if __name__ == "__main__":
         write_clouds(sys.argv[2])
     elif cmd == "load":
         load(sys.argv[2])
+    elif cmd == "pointcloud2":
+        pointcloud2(sys.argv[2])
     elif cmd == "h5":
         h5(sys.argv[2], sys.argv[3])
     else:
