@@ -74,3 +74,41 @@ pub fn run_peer(python: &PathBuf, args: &[&str], stdin: &str) -> String {
     );
     String::from_utf8(out.stdout).expect("utf-8 output")
 }
+
+/// Files a peer wrote into a fresh temporary folder, with its `expected.json` already read; the
+/// folder is removed when this is dropped.
+pub struct PeerFiles {
+    /// The folder.
+    pub dir: PathBuf,
+    /// `expected.json`.
+    pub expected: serde_json::Value,
+    /// `expected["points"]`.
+    pub points: Vec<[f32; 3]>,
+    /// `expected["colors"]`.
+    pub colors: Vec<[u8; 3]>,
+}
+
+impl PeerFiles {
+    /// Run `reference.py <command> DIR` and read what it wrote.
+    pub fn write(python: &PathBuf, command: &str) -> Self {
+        let dir =
+            std::env::temp_dir().join(format!("tograsp-peer-{command}-{}", std::process::id()));
+        run_peer(python, &[command, &dir.to_string_lossy()], "");
+        let text = std::fs::read_to_string(dir.join("expected.json")).expect("expected.json");
+        let expected: serde_json::Value = serde_json::from_str(&text).expect("json");
+        let points = serde_json::from_value(expected["points"].clone()).expect("points");
+        let colors = serde_json::from_value(expected["colors"].clone()).expect("colors");
+        Self {
+            dir,
+            expected,
+            points,
+            colors,
+        }
+    }
+}
+
+impl Drop for PeerFiles {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}

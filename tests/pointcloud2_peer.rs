@@ -3,21 +3,15 @@
 //! padding between fields and at row ends, NaN points and packed rgb.
 
 use tograsp_bridge::ros2::pointcloud2::{decode, DecodeLimits};
-use tograsp_tests::{python, run_peer};
+use tograsp_tests::{python, PeerFiles};
 
 #[test]
 fn decodes_clouds_serialised_by_rosbags() {
     let Some(py) = python("decodes_clouds_serialised_by_rosbags") else {
         return;
     };
-    let dir = std::env::temp_dir().join(format!("tograsp-pc2-{}", std::process::id()));
-    run_peer(&py, &["pointcloud2", &dir.to_string_lossy()], "");
-    let expected: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(dir.join("expected.json")).expect("expected"),
-    )
-    .expect("json");
-    let points: Vec<[f32; 3]> = serde_json::from_value(expected["points"].clone()).expect("points");
-    let colors: Vec<[u8; 3]> = serde_json::from_value(expected["colors"].clone()).expect("colors");
+    let peer = PeerFiles::write(&py, "pointcloud2");
+    let (dir, expected) = (&peer.dir, &peer.expected);
     for name in ["cloud_le.cdr", "cloud_be.cdr"] {
         let bytes = std::fs::read(dir.join(name)).expect("cdr");
         let d = decode(&bytes, &DecodeLimits::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -36,8 +30,7 @@ fn decodes_clouds_serialised_by_rosbags() {
             expected["nanosec"].as_i64().expect("nanosec")
         );
         assert_eq!(d.dropped_non_finite, 8, "{name}");
-        assert_eq!(d.cloud.points, points, "{name}");
-        assert_eq!(d.cloud.colors.as_ref(), Some(&colors), "{name}");
+        assert_eq!(d.cloud.points, peer.points, "{name}");
+        assert_eq!(d.cloud.colors.as_ref(), Some(&peer.colors), "{name}");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -4,7 +4,7 @@
 use tograsp_core::io::{parse_cloud, Format, ParseLimits};
 use tograsp_core::metrics::{average_iou, average_precision, roc_auc};
 use tograsp_core::rng::SplitMix64;
-use tograsp_tests::{python, run_peer};
+use tograsp_tests::{python, run_peer, PeerFiles};
 
 #[test]
 fn heatmap_metrics_match_scikit_learn_on_random_data() {
@@ -72,14 +72,8 @@ fn parsers_read_files_written_by_independent_writers() {
     let Some(py) = python("parsers_read_files_written_by_independent_writers") else {
         return;
     };
-    let dir = std::env::temp_dir().join(format!("tograsp-peer-clouds-{}", std::process::id()));
-    run_peer(&py, &["write-clouds", &dir.to_string_lossy()], "");
-    let expected: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(dir.join("expected.json")).expect("expected"),
-    )
-    .expect("json");
-    let points: Vec<[f32; 3]> = serde_json::from_value(expected["points"].clone()).expect("points");
-    let colors: Vec<[u8; 3]> = serde_json::from_value(expected["colors"].clone()).expect("colors");
+    let peer = PeerFiles::write(&py, "write-clouds");
+    let (dir, points, colors) = (&peer.dir, &peer.points, &peer.colors);
     let cases = [
         ("cloud_ascii.ply", Format::Ply, true),
         ("cloud_le.ply", Format::Ply, true),
@@ -99,10 +93,9 @@ fn parsers_read_files_written_by_independent_writers() {
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(p.format, format, "{name}");
         assert_eq!(p.dropped_non_finite, 10, "{name}");
-        assert_eq!(p.cloud.points, points, "{name}");
+        assert_eq!(&p.cloud.points, points, "{name}");
         if with_colors {
-            assert_eq!(p.cloud.colors.as_ref(), Some(&colors), "{name}");
+            assert_eq!(p.cloud.colors.as_ref(), Some(colors), "{name}");
         }
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -377,6 +377,14 @@ accuracy at 0.5 **{acc:.3}**, ROC-AUC **{auc:.3}**.\n");
     Ok(())
 }
 
+/// The authors' training split (novel objects removed), limited to `categories` when given.
+fn training_sources(categories: &[String]) -> Result<Vec<SampleSource>> {
+    let split = DataRoot::discover()?.split()?;
+    let sources = load(&split.train, categories)?;
+    println!("training on {} objects", sources.len());
+    Ok(sources)
+}
+
 fn main() -> Result<()> {
     let device = burn::tensor::Device::flex();
     match Cli::parse().cmd {
@@ -391,9 +399,7 @@ fn main() -> Result<()> {
             out,
             categories,
         } => {
-            let split = DataRoot::discover()?.split()?;
-            let sources = load(&split.train, &categories)?;
-            println!("training on {} objects", sources.len());
+            let sources = training_sources(&categories)?;
             let cfg = TrainConfig {
                 net: config.config(),
                 steps,
@@ -417,9 +423,7 @@ fn main() -> Result<()> {
             seed,
             out,
         } => {
-            let split = DataRoot::discover()?.split()?;
-            let sources = load(&split.train, &[])?;
-            println!("training on {} objects", sources.len());
+            let sources = training_sources(&[])?;
             let cfg = config.evaluator(out, steps, views, grasps, lr, seed);
             train_evaluator(&sources, &cfg, &device.autodiff())?;
             Ok(())
