@@ -10,20 +10,32 @@ use std::time::Instant;
 use tograsp_core::grasp::json::GraspSet;
 use tograsp_core::grasp::{panda, transform_points, Task};
 use tograsp_core::io::{parse_cloud, ParseLimits};
-use tograsp_core::pipeline::{detect, DetectOptions, Detection, ModelConfig, Models};
+use tograsp_core::pipeline::{
+    detect, heat_column, DetectOptions, Detection, ModelConfig, Models, Weights,
+};
 
 /// Where the shipped weights are, relative to the repository root.
 pub const MODELS_DIR: &str = "static/models";
 
-/// Load the shipped lite weights from `dir` (`ien-lite.bpk`, `evaluator-lite.bpk`).
+/// Load the shipped lite weights from `dir`: `ien-lite.bpk`, `evaluator-lite.bpk` and, when
+/// present, `affordance-lite.bpk` (without it grasps are ranked by `S_C` alone).
 pub fn load_models(dir: &Path, device: &Device) -> Result<Models> {
     let read = |n: &str| {
         std::fs::read(dir.join(n)).with_context(|| format!("reading {}", dir.join(n).display()))
     };
+    let affordance = dir.join("affordance-lite.bpk");
+    let weights = Weights {
+        ien: read("ien-lite.bpk")?,
+        evaluator: read("evaluator-lite.bpk")?,
+        affordance: if affordance.exists() {
+            Some(read("affordance-lite.bpk")?)
+        } else {
+            None
+        },
+    };
     Ok(Models::from_bytes(
         ModelConfig::lite(),
-        read("ien-lite.bpk")?,
-        read("evaluator-lite.bpk")?,
+        weights,
         device.clone(),
     )?)
 }
@@ -101,6 +113,14 @@ fn draw(points: &[[f32; 3]], d: &Detection, task: Task, name: &str, png: &Path) 
     let step = (points.len() / 20_000).max(1);
     let pts: Vec<[f32; 3]> = points.iter().step_by(step).copied().collect();
     c.points(&cam, &pts, &[[170, 170, 180]], 1.0);
+    // The network's points, coloured by the task's heatmap when there is one.
+    if let Some(h) = &d.heat {
+        let cols: Vec<Rgb> = heat_column(h, task)
+            .iter()
+            .map(|&v| heat_color(v))
+            .collect();
+        c.points(&cam, &d.sampled, &cols, 1.6);
+    }
     // Worst first, so the best grasp is drawn on top; colour = rank (red is best).
     let k = segs.len().max(2) - 1;
     for (r, s) in segs.iter().enumerate().rev() {
@@ -111,9 +131,14 @@ fn draw(points: &[[f32; 3]], d: &Detection, task: Task, name: &str, png: &Path) 
         8.0,
         size as f32 + 8.0,
         &format!(
-            "{name}  task {task}  best {} (red = best), score {:.2}",
+            "{name}  task {task}  best {} (red = best), score {:.2}{}",
             d.grasps.len(),
-            d.grasps.first().map_or(0.0, |g| g.score)
+            d.grasps.first().map_or(0.0, |g| g.score),
+            if d.heat.is_some() {
+                "  cloud: heatmap"
+            } else {
+                ""
+            }
         ),
         1.5,
         [30, 30, 40],

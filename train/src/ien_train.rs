@@ -55,7 +55,15 @@ pub fn centred(
     grasps: &[Isometry3<f32>],
     points: usize,
 ) -> (Vec<[f32; 3]>, Vec<Isometry3<f32>>, Normalization) {
-    let idx = farthest_point_sampling(view, points, 0);
+    centred_at(view, &farthest_point_sampling(view, points, 0), grasps)
+}
+
+/// Centre the points `idx` of a view, and its grasps with them.
+pub fn centred_at(
+    view: &[[f32; 3]],
+    idx: &[usize],
+    grasps: &[Isometry3<f32>],
+) -> (Vec<[f32; 3]>, Vec<Isometry3<f32>>, Normalization) {
     let pts: Vec<[f32; 3]> = idx.iter().map(|&i| view[i]).collect();
     let norm = Normalization::centre_only(&pts);
     let shift = Isometry3::from_parts(

@@ -11,6 +11,7 @@
 //! - [`run`]: a training run's folder — resume, CSV log, checkpoints, loss curve.
 //! - [`eval_train`]: training and evaluating the grasp evaluation network.
 //! - [`ien_train`]: training and evaluating the implicit estimation network.
+//! - [`heat_train`]: training and evaluating the visual affordance network.
 //! - [`draw`] and [`inspect`]: PNG pictures of objects, views, grasps and heatmaps.
 
 pub mod affordance;
@@ -20,6 +21,7 @@ pub mod detect;
 pub mod draw;
 pub mod eval_train;
 pub mod frames;
+pub mod heat_train;
 pub mod ien_train;
 pub mod inspect;
 pub mod mesh;

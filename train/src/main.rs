@@ -52,6 +52,15 @@ enum Cmd {
         /// Grasps kept.
         #[arg(long, default_value_t = 10)]
         top: usize,
+        /// Weight α₁ of the evaluator's score in the fine ranking.
+        #[arg(long, default_value_t = 0.5)]
+        alpha_coarse: f32,
+        /// Weight α₂ of the vision-guided score in the fine ranking.
+        #[arg(long, default_value_t = 0.5)]
+        alpha_visual: f32,
+        /// Rank by the evaluator's score alone (the paper's Baseline2).
+        #[arg(long)]
+        coarse_only: bool,
         /// Folder with the weights.
         #[arg(long, default_value = "static/models")]
         models: PathBuf,
@@ -234,15 +243,32 @@ fn inspect(objects: Vec<String>, out: PathBuf, seed: u64) -> Result<()> {
 
 fn print_detect(cloud: &std::path::Path, r: &tograsp_train::detect::DetectReport) {
     println!("cloud: {} ({} points)", cloud.display(), r.read);
+    let d = &r.detection;
+    let t = d.timings;
     println!(
-        "pipeline: {:.2} s for {} ranked grasps",
+        "pipeline: {:.2} s for {} ranked grasps (FPS {:.0} ms, IEN {:.0}, evaluator {:.0}, affordance {:.0}, ranking {:.0})",
         r.seconds,
-        r.detection.grasps.len()
+        d.grasps.len(),
+        t.fps_ms,
+        t.ien_ms,
+        t.evaluator_ms,
+        t.affordance_ms,
+        t.ranking_ms
     );
-    for (i, g) in r.detection.grasps.iter().take(5).enumerate() {
+    println!(
+        "ranking: {}",
+        match d.parts.first().and_then(|p| p.visual) {
+            Some(_) => "S_F = α₁·S_C + α₂·S_V (evaluator and affordance heatmap)",
+            None => "S_C (evaluator only; no affordance network loaded or --coarse-only)",
+        }
+    );
+    for (i, (g, p)) in d.grasps.iter().zip(&d.parts).take(5).enumerate() {
         let t = g.pose.translation.vector;
+        let v = p.visual.map_or(String::new(), |v| {
+            format!(" (S_C {:.3}, S_V {v:.3})", p.coarse)
+        });
         println!(
-            "  #{i}: score {:.3}, width {:.3} m, at ({:.3}, {:.3}, {:.3}) m",
+            "  #{i}: score {:.3}{v}, width {:.3} m, at ({:.3}, {:.3}, {:.3}) m",
             g.score, g.width, t.x, t.y, t.z
         );
     }
@@ -273,7 +299,6 @@ fn main() -> Result<()> {
                 );
                 print_detect(&cloud, &r);
             }
-            println!("\nranking: evaluator score S_C; the affordance heatmap re-ranking is not in this build yet");
             Ok(())
         }
         Cmd::Detect {
@@ -281,6 +306,9 @@ fn main() -> Result<()> {
             task,
             candidates,
             top,
+            alpha_coarse,
+            alpha_visual,
+            coarse_only,
             models,
             out,
         } => {
@@ -291,6 +319,11 @@ fn main() -> Result<()> {
                 candidates,
                 top_k: top,
                 seed: 0,
+                fine: (!coarse_only).then_some(tograsp_core::pipeline::FineRanking {
+                    alpha_coarse,
+                    alpha_visual,
+                    ..Default::default()
+                }),
             };
             let r = tograsp_train::detect::run_detect(&cloud, &opts, &m, &out)?;
             print_detect(&cloud, &r);

@@ -3,29 +3,34 @@
 //!
 //! clean (finite points only, by construction of [`PointCloud`]) → farthest point sampling to the
 //! network's size → centre on the mean → the implicit estimation network proposes `candidates`
-//! coarse grasps for the task → the grasp evaluation network scores them (`S_C`) → ranked, finger
-//! opening measured from the points between the pads → poses back in the input frame.
-//!
-//! The fine ranking with the visual affordance heatmap (`S_F = α₁·S_C + α₂·S_V`) joins here when
-//! the affordance network is trained; until then the ranking is `S_C` (the paper's Baseline2).
+//! coarse grasps for the task → the grasp evaluation network scores them (`S_C`) → the visual
+//! affordance network paints the heatmap and each grasp gets `S_V` from how close its middle
+//! control point is to the task's hottest points → ranked by `S_F = α₁·S_C + α₂·S_V` (the paper's
+//! fine ranking; by `S_C` alone, the paper's Baseline2, without an affordance network or with
+//! [`DetectOptions::fine`] off) → finger opening measured from the points between the pads →
+//! poses back in the input frame.
 
 use crate::cloud::PointCloud;
 use crate::grasp::{panda, Grasp, Task};
+use crate::nets::affordance::{AffordanceNet, AffordanceNetConfig, TASKS};
 use crate::nets::evaluator::{Evaluator, EvaluatorConfig};
 use crate::nets::ien::{Ien, IenConfig};
-use crate::preprocess::{sample_exactly, Normalization};
+use crate::preprocess::{sample_exactly, statistical_outlier_removal, Normalization};
 use burn::module::Module;
 use burn::store::ModuleRecord;
 use burn::tensor::{Bytes, Device};
-use nalgebra::Point3;
+use nalgebra::{Isometry3, Point3};
+use web_time::Instant;
 
-/// Which sizes the shipped weights have.
+/// Which sizes the networks have.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelConfig {
     /// The IEN's sizes.
     pub ien: IenConfig,
     /// The evaluator's sizes.
     pub evaluator: EvaluatorConfig,
+    /// The affordance network's sizes.
+    pub affordance: AffordanceNetConfig,
 }
 
 impl ModelConfig {
@@ -34,6 +39,16 @@ impl ModelConfig {
         Self {
             ien: IenConfig::lite(),
             evaluator: EvaluatorConfig::lite(),
+            affordance: AffordanceNetConfig::lite(),
+        }
+    }
+
+    /// The paper's sizes.
+    pub fn paper() -> Self {
+        Self {
+            ien: IenConfig::paper(),
+            evaluator: EvaluatorConfig::paper(),
+            affordance: AffordanceNetConfig::paper(),
         }
     }
 }
@@ -59,6 +74,7 @@ pub struct Models {
     pub config: ModelConfig,
     ien: Ien,
     evaluator: Evaluator,
+    affordance: Option<AffordanceNet>,
     device: Device,
 }
 
@@ -69,26 +85,87 @@ fn load<M: Module>(net: M, bytes: Vec<u8>, what: &str) -> Result<M, DetectError>
         .map_err(|e| DetectError::Weights(format!("{what}: {e}")))
 }
 
+/// Burnpack weights of the three networks, as training writes them.
+#[derive(Debug, Clone, Default)]
+pub struct Weights {
+    /// The implicit estimation network.
+    pub ien: Vec<u8>,
+    /// The grasp evaluator.
+    pub evaluator: Vec<u8>,
+    /// The visual affordance network (none: rank by `S_C` alone).
+    pub affordance: Option<Vec<u8>>,
+}
+
 impl Models {
-    /// Load burnpack weights (as written by training) on `device`.
+    /// Load burnpack weights on `device`.
     pub fn from_bytes(
         config: ModelConfig,
-        ien: Vec<u8>,
-        evaluator: Vec<u8>,
+        weights: Weights,
         device: Device,
     ) -> Result<Self, DetectError> {
-        let ien = load(Ien::new(&config.ien, &device), ien, "IEN")?;
+        let ien = load(Ien::new(&config.ien, &device), weights.ien, "IEN")?;
         let evaluator = load(
             Evaluator::new(&config.evaluator, &device),
-            evaluator,
+            weights.evaluator,
             "evaluator",
         )?;
+        let affordance = match weights.affordance {
+            Some(b) => Some(load(
+                AffordanceNet::new(&config.affordance, &device),
+                b,
+                "affordance network",
+            )?),
+            None => None,
+        };
         Ok(Self {
             config,
             ien,
             evaluator,
+            affordance,
             device,
         })
+    }
+
+    /// Freshly initialised networks of `config`: for benchmarks (cost does not depend on the
+    /// weights) and tests of the plumbing; their grasps mean nothing.
+    pub fn untrained(config: ModelConfig, device: Device) -> Self {
+        Self {
+            ien: Ien::new(&config.ien, &device),
+            evaluator: Evaluator::new(&config.evaluator, &device),
+            affordance: Some(AffordanceNet::new(&config.affordance, &device)),
+            config,
+            device,
+        }
+    }
+
+    /// Whether an affordance network is loaded (fine ranking available).
+    pub fn has_affordance(&self) -> bool {
+        self.affordance.is_some()
+    }
+}
+
+/// The paper's fine ranking: `S_F = alpha_coarse·S_C + alpha_visual·S_V`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FineRanking {
+    /// Weight of the evaluator's score `S_C` (α₁).
+    pub alpha_coarse: f32,
+    /// Weight of the vision-guided score `S_V` (α₂).
+    pub alpha_visual: f32,
+    /// Hottest heatmap points that stand for the task's region (the paper: 100).
+    pub top_points: usize,
+    /// `S_V = exp(−d / falloff)` for the distance `d` (metres) from a grasp's middle control point
+    /// to the nearest of those points: 1 on the region, 0.37 at `falloff` from it.
+    pub falloff: f32,
+}
+
+impl Default for FineRanking {
+    fn default() -> Self {
+        Self {
+            alpha_coarse: 0.5,
+            alpha_visual: 0.5,
+            top_points: 100,
+            falloff: 0.02,
+        }
     }
 }
 
@@ -103,6 +180,8 @@ pub struct DetectOptions {
     pub top_k: usize,
     /// Seed of the latent samples.
     pub seed: u64,
+    /// The fine ranking (`None`: rank by `S_C` alone, the paper's Baseline2).
+    pub fine: Option<FineRanking>,
 }
 
 impl Default for DetectOptions {
@@ -112,19 +191,97 @@ impl Default for DetectOptions {
             candidates: 256,
             top_k: 10,
             seed: 0,
+            fine: Some(FineRanking::default()),
         }
     }
+}
+
+/// Milliseconds spent in each stage of one detection.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct StageTimings {
+    /// Farthest point sampling and centring.
+    pub fps_ms: f64,
+    /// The implicit estimation network.
+    pub ien_ms: f64,
+    /// The grasp evaluator.
+    pub evaluator_ms: f64,
+    /// The visual affordance network.
+    pub affordance_ms: f64,
+    /// Filtering, fine scores and sorting.
+    pub ranking_ms: f64,
+}
+
+impl StageTimings {
+    /// All stages together.
+    pub fn total_ms(&self) -> f64 {
+        self.fps_ms + self.ien_ms + self.evaluator_ms + self.affordance_ms + self.ranking_ms
+    }
+}
+
+/// One returned grasp's scores.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ScoreParts {
+    /// The evaluator's `S_C`.
+    pub coarse: f32,
+    /// The vision-guided `S_V` (none without fine ranking).
+    pub visual: Option<f32>,
 }
 
 /// Ranked grasps and what was done to the cloud.
 #[derive(Debug, Clone)]
 pub struct Detection {
-    /// Best first, in the input cloud's frame.
+    /// Best first, in the input cloud's frame; `score` is `S_F` (or `S_C` without fine ranking).
     pub grasps: Vec<Grasp>,
+    /// Per returned grasp, its score parts.
+    pub parts: Vec<ScoreParts>,
     /// The centring applied before the networks.
     pub normalization: Normalization,
     /// The network's input points, in the input frame.
     pub sampled: Vec<[f32; 3]>,
+    /// Row-major `sampled × 7` heatmap (tasks in [`Task::ALL`] order), when an affordance network
+    /// is loaded.
+    pub heat: Option<Vec<f32>>,
+    /// Time per stage.
+    pub timings: StageTimings,
+}
+
+/// Column `task` of a row-major `points × 7` heatmap.
+pub fn heat_column(heat: &[f32], task: Task) -> Vec<f32> {
+    heat.chunks_exact(TASKS).map(|r| r[task.index()]).collect()
+}
+
+/// The points standing for the task's region: the `top` hottest points of `column`, less
+/// statistical outliers among them (the paper's "outliers are filtered").
+pub fn hot_points(centred: &[[f32; 3]], column: &[f32], top: usize) -> Vec<[f32; 3]> {
+    let mut order: Vec<usize> = (0..column.len().min(centred.len())).collect();
+    order.sort_by(|&a, &b| column[b].total_cmp(&column[a]));
+    order.truncate(top);
+    let pts: Vec<[f32; 3]> = order.iter().map(|&i| centred[i]).collect();
+    if pts.len() < 10 {
+        return pts;
+    }
+    let keep = statistical_outlier_removal(&pts, 8, 2.0);
+    keep.iter().map(|&i| pts[i]).collect()
+}
+
+/// `S_V` of each pose: `exp(−d / falloff)`, `d` the distance from its middle control point to the
+/// nearest of `hot` (0 for all when `hot` is empty).
+pub fn visual_scores(hot: &[[f32; 3]], poses: &[Isometry3<f32>], falloff: f32) -> Vec<f32> {
+    poses
+        .iter()
+        .map(|g| {
+            let m = g * Point3::from(panda::MIDDLE_POINT);
+            let d = hot
+                .iter()
+                .map(|h| (Point3::from(*h) - m).norm())
+                .fold(f32::INFINITY, f32::min);
+            if d.is_finite() {
+                (-d / falloff.max(1e-6)).exp()
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }
 
 /// Points a grasp must hold between its pads to be kept.
@@ -165,14 +322,15 @@ pub fn held(cloud: &[[f32; 3]], pose: &nalgebra::Isometry3<f32>) -> (usize, f32)
 /// [`MIN_HELD_POINTS`] of `centred` between the pads (a grasp that closes on nothing cannot hold
 /// the object, whatever its score) and those whose hand or fingers would sit in the object (more
 /// than [`MAX_COLLISION_POINTS`] points inside), keep the best `opts.top_k`, set each opening from
-/// the points held, and move them back to the input frame with `norm`.
+/// the points held, and move them back to the input frame with `norm`. Each grasp comes with its
+/// index into `poses`.
 pub fn rank(
     centred: &[[f32; 3]],
-    poses: &[nalgebra::Isometry3<f32>],
+    poses: &[Isometry3<f32>],
     scores: &[f32],
     norm: &Normalization,
     opts: &DetectOptions,
-) -> Vec<Grasp> {
+) -> Vec<(usize, Grasp)> {
     let mut ranked: Vec<(f32, usize, f32)> = scores
         .iter()
         .zip(poses)
@@ -187,13 +345,22 @@ pub fn rank(
     ranked
         .iter()
         .take(opts.top_k)
-        .map(|&(score, i, width)| Grasp {
-            pose: norm.invert_pose(&poses[i]),
-            width,
-            score,
-            task: opts.task,
+        .map(|&(score, i, width)| {
+            (
+                i,
+                Grasp {
+                    pose: norm.invert_pose(&poses[i]),
+                    width,
+                    score,
+                    task: opts.task,
+                },
+            )
         })
         .collect()
+}
+
+fn ms_since(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
 }
 
 /// Detect grasps for `opts.task` on `cloud`.
@@ -205,11 +372,16 @@ pub fn detect(
     if cloud.len() < 32 {
         return Err(DetectError::TooFewPoints(cloud.len()));
     }
+    let mut timings = StageTimings::default();
+    let t = Instant::now();
     let n = models.config.ien.points;
     let idx = sample_exactly(&cloud.points, n);
     let sampled: Vec<[f32; 3]> = idx.iter().map(|&i| cloud.points[i]).collect();
     let norm = Normalization::centre_only(&sampled);
     let centred = norm.apply_all(&sampled);
+    timings.fps_ms = ms_since(t);
+
+    let t = Instant::now();
     let proposals = models.ien.propose(
         &models.config.ien,
         std::slice::from_ref(&centred),
@@ -219,14 +391,57 @@ pub fn detect(
         &models.device,
     );
     let poses = proposals.into_iter().next().unwrap_or_default();
-    let scores = models
+    timings.ien_ms = ms_since(t);
+
+    let t = Instant::now();
+    let coarse = models
         .evaluator
         .score(&models.config.evaluator, &centred, &poses, &models.device);
-    let grasps = rank(&centred, &poses, &scores, &norm, opts);
+    timings.evaluator_ms = ms_since(t);
+
+    let t = Instant::now();
+    let heat = models.affordance.as_ref().map(|net| {
+        net.heat(
+            &models.config.affordance,
+            std::slice::from_ref(&centred),
+            &models.device,
+        )
+        .remove(0)
+    });
+    timings.affordance_ms = ms_since(t);
+
+    let t = Instant::now();
+    let visual = match (&heat, opts.fine) {
+        (Some(h), Some(f)) => {
+            let hot = hot_points(&centred, &heat_column(h, opts.task), f.top_points);
+            Some(visual_scores(&hot, &poses, f.falloff))
+        }
+        _ => None,
+    };
+    let fine: Vec<f32> = match (&visual, opts.fine) {
+        (Some(v), Some(f)) => coarse
+            .iter()
+            .zip(v)
+            .map(|(c, v)| f.alpha_coarse * c + f.alpha_visual * v)
+            .collect(),
+        _ => coarse.clone(),
+    };
+    let ranked = rank(&centred, &poses, &fine, &norm, opts);
+    timings.ranking_ms = ms_since(t);
+    let parts = ranked
+        .iter()
+        .map(|(i, _)| ScoreParts {
+            coarse: coarse[*i],
+            visual: visual.as_ref().map(|v| v[*i]),
+        })
+        .collect();
     Ok(Detection {
-        grasps,
+        grasps: ranked.into_iter().map(|(_, g)| g).collect(),
+        parts,
         normalization: norm,
         sampled,
+        heat,
+        timings,
     })
 }
 
@@ -234,19 +449,19 @@ pub fn detect(
 mod tests {
     use super::*;
 
+    fn bytes<M: Module>(m: M) -> Vec<u8> {
+        m.into_record().into_bytes().unwrap().to_vec()
+    }
+
+    /// Fresh networks through the same byte path as shipped weights.
     fn untrained(device: &Device) -> Models {
         let config = ModelConfig::lite();
-        let ien = Ien::new(&config.ien, device)
-            .into_record()
-            .into_bytes()
-            .unwrap()
-            .to_vec();
-        let ev = Evaluator::new(&config.evaluator, device)
-            .into_record()
-            .into_bytes()
-            .unwrap()
-            .to_vec();
-        Models::from_bytes(config, ien, ev, device.clone()).unwrap()
+        let weights = Weights {
+            ien: bytes(Ien::new(&config.ien, device)),
+            evaluator: bytes(Evaluator::new(&config.evaluator, device)),
+            affordance: Some(bytes(AffordanceNet::new(&config.affordance, device))),
+        };
+        Models::from_bytes(config, weights, device.clone()).unwrap()
     }
 
     #[test]
@@ -271,7 +486,10 @@ mod tests {
             task: Task::Pour,
             ..Default::default()
         };
-        let g = rank(&centred, &poses, &[0.4, 0.99, 0.7, 0.95], &norm, &opts);
+        let g: Vec<Grasp> = rank(&centred, &poses, &[0.4, 0.99, 0.7, 0.95], &norm, &opts)
+            .into_iter()
+            .map(|(_, g)| g)
+            .collect();
         assert_eq!(
             g.len(),
             2,
@@ -321,6 +539,16 @@ mod tests {
         )
         .unwrap();
         assert!(d.grasps.len() <= 5);
+        assert_eq!(d.parts.len(), d.grasps.len());
+        assert_eq!(
+            d.heat.as_ref().map(Vec::len),
+            Some(m.config.ien.points * TASKS)
+        );
+        for (g, p) in d.grasps.iter().zip(&d.parts) {
+            let v = p.visual.expect("fine ranking ran");
+            assert!((g.score - (0.5 * p.coarse + 0.5 * v)).abs() < 1e-6);
+        }
+        assert!(d.timings.total_ms() > 0.0);
         assert!(d.grasps.windows(2).all(|w| w[0].score >= w[1].score));
         assert_eq!(d.sampled.len(), m.config.ien.points);
         assert!((d.normalization.centre[0] - 1.0).abs() < 0.01);
@@ -330,7 +558,14 @@ mod tests {
     fn bad_weights_and_tiny_clouds_are_typed_errors() {
         let device = Device::flex();
         assert!(matches!(
-            Models::from_bytes(ModelConfig::lite(), vec![1, 2, 3], vec![], device.clone()),
+            Models::from_bytes(
+                ModelConfig::lite(),
+                Weights {
+                    ien: vec![1, 2, 3],
+                    ..Default::default()
+                },
+                device.clone()
+            ),
             Err(DetectError::Weights(_))
         ));
         let m = untrained(&device);
@@ -339,6 +574,65 @@ mod tests {
             detect(&m, &tiny, &DetectOptions::default()).unwrap_err(),
             DetectError::TooFewPoints(5)
         );
+    }
+
+    #[test]
+    fn the_visual_score_favours_grasps_at_the_hot_region() {
+        // Hot points around x = 0.1; a grasp whose middle point sits there scores 1, one 2 cm
+        // beyond the region's edge (x = 0.1018) scores e^{-1}, and a lone hot outlier far off
+        // does not count.
+        let mut pts: Vec<[f32; 3]> = (0..50)
+            .map(|i| {
+                [
+                    0.1 + 0.0002 * (i % 10) as f32,
+                    0.0002 * (i / 10) as f32,
+                    0.0,
+                ]
+            })
+            .collect();
+        pts.push([-0.3, 0.0, 0.0]);
+        let mut col = vec![1.0; 51];
+        col.extend(vec![0.0; 20]);
+        pts.extend((0..20).map(|i| [0.0, 0.01 * i as f32, 0.0]));
+        let hot = hot_points(&pts, &col, 51);
+        assert!(
+            hot.iter().all(|p| p[0] > 0.0),
+            "the far outlier is filtered out"
+        );
+        let at = |x: f32| {
+            let m = panda::MIDDLE_POINT;
+            Isometry3::translation(x - m[0], -m[1], -m[2])
+        };
+        let s = visual_scores(&hot, &[at(0.1), at(0.1218), at(-0.3)], 0.02);
+        assert!((s[0] - 1.0).abs() < 0.02, "{s:?}");
+        assert!((s[1] - (-1.0f32).exp()).abs() < 0.03, "{s:?}");
+        assert!(s[2] < 1e-5, "{s:?}");
+        assert_eq!(visual_scores(&[], &[at(0.0)], 0.02), vec![0.0]);
+    }
+
+    #[test]
+    fn the_fine_ranking_can_be_switched_off() {
+        let device = Device::flex();
+        let m = untrained(&device);
+        let cloud = PointCloud::from_points(
+            (0..500)
+                .map(|i| [0.0003 * (i % 100) as f32, 0.0003 * (i / 100) as f32, 0.0])
+                .collect(),
+        );
+        let d = detect(
+            &m,
+            &cloud,
+            &DetectOptions {
+                candidates: 32,
+                fine: None,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        for (g, p) in d.grasps.iter().zip(&d.parts) {
+            assert_eq!(p.visual, None);
+            assert_eq!(g.score, p.coarse);
+        }
     }
 
     #[test]

@@ -7,12 +7,14 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
+use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig};
 use tograsp_core::nets::evaluator::EvaluatorConfig;
 use tograsp_core::nets::ien::IenConfig;
 use tograsp_train::affordance::AffordanceConfig;
 use tograsp_train::data::DataRoot;
 use tograsp_train::eval_train::{evaluate_evaluator, train_evaluator, EvalTrainConfig};
 use tograsp_train::frames::align_file;
+use tograsp_train::heat_train::{evaluate_heat, train_heat, HeatTrainConfig};
 use tograsp_train::ien_train::{evaluate_esm, train, TrainConfig};
 use tograsp_train::run::load_module;
 use tograsp_train::samples::SampleSource;
@@ -41,6 +43,22 @@ impl Size {
             Size::Lite => IenConfig::lite(),
             Size::Paper => IenConfig::paper(),
         }
+    }
+
+    fn affordance(self, streams: &[String]) -> Result<AffordanceNetConfig> {
+        let has = |s: &str| streams.iter().any(|x| x == s);
+        if let Some(bad) = streams
+            .iter()
+            .find(|s| !["point", "edge", "mhsa"].contains(&s.as_str()))
+        {
+            anyhow::bail!("unknown stream {bad:?}: choose from point, edge, mhsa");
+        }
+        anyhow::ensure!(!streams.is_empty(), "choose at least one stream");
+        let base = match self {
+            Size::Lite => AffordanceNetConfig::lite(),
+            Size::Paper => AffordanceNetConfig::paper(),
+        };
+        Ok(base.with_streams(has("point"), has("edge"), has("mhsa")))
     }
 
     fn evaluator(
@@ -125,6 +143,46 @@ enum Cmd {
         #[arg(long, default_value = "runs/evaluator-lite")]
         out: PathBuf,
     },
+    /// Train the visual affordance network (resumes from the run folder's checkpoint).
+    Affordance {
+        /// Network sizes.
+        #[arg(long, value_enum, default_value = "lite")]
+        config: Size,
+        /// Feature streams (the ablation): any of point, edge, mhsa.
+        #[arg(long, value_delimiter = ',', default_value = "point,edge,mhsa")]
+        streams: Vec<String>,
+        /// Total optimiser steps.
+        #[arg(long, default_value_t = 3000)]
+        steps: usize,
+        /// Views per step.
+        #[arg(long, default_value_t = 8)]
+        batch: usize,
+        /// Learning rate.
+        #[arg(long, default_value_t = 1e-3)]
+        lr: f64,
+        /// Seed.
+        #[arg(long, default_value_t = 3)]
+        seed: u64,
+        /// Run folder.
+        #[arg(long, default_value = "runs/affordance-lite")]
+        out: PathBuf,
+    },
+    /// 3D AffordanceNet metrics (AP, ROC-AUC, aIOU, MSE) of a trained affordance network on the
+    /// test split.
+    EvalAffordance {
+        /// Network sizes (must match the run).
+        #[arg(long, value_enum, default_value = "lite")]
+        config: Size,
+        /// Feature streams (must match the run).
+        #[arg(long, value_delimiter = ',', default_value = "point,edge,mhsa")]
+        streams: Vec<String>,
+        /// Run folder.
+        #[arg(long, default_value = "runs/affordance-lite")]
+        out: PathBuf,
+        /// Views per object.
+        #[arg(long, default_value_t = 2)]
+        views: usize,
+    },
     /// Accuracy and ROC-AUC of a trained evaluator on the test split.
     EvalEvaluator {
         /// Network sizes (must match the run).
@@ -153,8 +211,9 @@ enum Cmd {
         #[arg(long, default_value = "docs/results.md")]
         out: PathBuf,
     },
-    /// Per-stage pipeline timings (FPS, IEN, evaluator, ranking) for both configs on the demo
-    /// cloud, printed as a table. Weights do not change the cost, so fresh networks are used.
+    /// Per-stage pipeline timings (FPS, IEN, evaluator, affordance, ranking) for both configs on
+    /// the demo cloud, printed as a table. Weights do not change the cost, so fresh networks are
+    /// used.
     BenchPipeline {
         /// Candidate counts.
         #[arg(long, value_delimiter = ',', default_value = "64,256,1024,3000")]
@@ -199,74 +258,50 @@ fn bench_pipeline(
     paper_max: usize,
     device: &burn::tensor::Device,
 ) -> Result<()> {
-    use std::time::Instant;
-    use tograsp_core::nets::evaluator::Evaluator;
-    use tograsp_core::nets::ien::Ien;
-    use tograsp_core::pipeline::{rank, DetectOptions};
-    use tograsp_core::preprocess::{sample_exactly, Normalization};
+    use tograsp_core::pipeline::{detect, DetectOptions, ModelConfig, Models};
     let bytes = std::fs::read("static/demo/mug.pcd")?;
     let cloud = tograsp_core::io::parse_cloud(&bytes, Some("mug.pcd"), &Default::default())?.cloud;
     println!(
-        "pipeline stages on static/demo/mug.pcd ({} points), flex backend, {} rayon threads, ms",
+        "pipeline stages on static/demo/mug.pcd ({} points), flex backend, {} rayon threads, task grasp, \
+         fine ranking on; ms, the faster of 2 runs",
         cloud.len(),
         std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| "all".into())
     );
-    println!("| config | points | candidates | FPS | IEN | evaluator | ranking | total |\n|---|---|---|---|---|---|---|---|");
-    for (label, ien_cfg, ev_cfg) in [
-        ("lite", IenConfig::lite(), EvaluatorConfig::lite()),
-        ("paper", IenConfig::paper(), EvaluatorConfig::paper()),
+    println!("| config | points | candidates | FPS | IEN | evaluator | affordance | ranking | total |\n|---|---|---|---|---|---|---|---|---|");
+    for (label, config) in [
+        ("lite", ModelConfig::lite()),
+        ("paper", ModelConfig::paper()),
     ] {
-        let ien = Ien::new(&ien_cfg, device);
-        let ev = Evaluator::new(&ev_cfg, device);
+        let points = config.ien.points;
+        let models = Models::untrained(config, device.clone());
         for &n in candidates {
             if label == "paper" && n > paper_max {
-                println!(
-                    "| {label} | {} | {n} | skipped (over --paper-max) | | | | |",
-                    ien_cfg.points
-                );
+                println!("| {label} | {points} | {n} | skipped (over --paper-max) | | | | | |");
                 continue;
             }
-            let t = Instant::now();
-            let idx = sample_exactly(&cloud.points, ien_cfg.points);
-            let pts: Vec<[f32; 3]> = idx.iter().map(|&i| cloud.points[i]).collect();
-            let norm = Normalization::centre_only(&pts);
-            let centred = norm.apply_all(&pts);
-            let t_fps = t.elapsed().as_secs_f64() * 1e3;
-            let t = Instant::now();
-            let poses = ien
-                .propose(
-                    &ien_cfg,
-                    std::slice::from_ref(&centred),
-                    n,
-                    tograsp_core::Task::Grasp,
-                    1,
-                    device,
-                )
-                .remove(0);
-            let t_ien = t.elapsed().as_secs_f64() * 1e3;
-            let t = Instant::now();
-            let scores = ev.score(&ev_cfg, &centred, &poses, device);
-            let t_ev = t.elapsed().as_secs_f64() * 1e3;
-            let t = Instant::now();
-            let _ = rank(
-                &centred,
-                &poses,
-                &scores,
-                &norm,
-                &DetectOptions {
-                    top_k: 10,
-                    ..Default::default()
-                },
-            );
-            let t_rank = t.elapsed().as_secs_f64() * 1e3;
+            let opts = DetectOptions {
+                candidates: n,
+                ..Default::default()
+            };
+            let mut best: Option<tograsp_core::pipeline::StageTimings> = None;
+            for _ in 0..2 {
+                let t = detect(&models, &cloud, &opts)?.timings;
+                if best.is_none_or(|b| t.total_ms() < b.total_ms()) {
+                    best = Some(t);
+                }
+            }
+            let t = best.unwrap_or_default();
             println!(
-                "| {label} | {} | {n} | {t_fps:.1} | {t_ien:.1} | {t_ev:.1} | {t_rank:.1} | {:.1} |",
-                ien_cfg.points,
-                t_fps + t_ien + t_ev + t_rank
+                "| {label} | {points} | {n} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
+                t.fps_ms,
+                t.ien_ms,
+                t.evaluator_ms,
+                t.affordance_ms,
+                t.ranking_ms,
+                t.total_ms()
             );
         }
     }
-    println!("(the affordance network and its re-ranking are not in the pipeline yet)");
     Ok(())
 }
 
@@ -426,6 +461,66 @@ fn main() -> Result<()> {
             let sources = training_sources(&[])?;
             let cfg = config.evaluator(out, steps, views, grasps, lr, seed);
             train_evaluator(&sources, &cfg, &device.autodiff())?;
+            Ok(())
+        }
+        Cmd::Affordance {
+            config,
+            streams,
+            steps,
+            batch,
+            lr,
+            seed,
+            out,
+        } => {
+            let sources = training_sources(&[])?;
+            let cfg = HeatTrainConfig {
+                net: config.affordance(&streams)?,
+                steps,
+                batch,
+                lr,
+                w_ce: 0.4,
+                w_dice: 0.6,
+                seed,
+                checkpoint_every: 50,
+                out,
+            };
+            println!("affordance streams: {}", cfg.net.streams_name());
+            train_heat(&sources, &cfg, &device.autodiff())?;
+            Ok(())
+        }
+        Cmd::EvalAffordance {
+            config,
+            streams,
+            out,
+            views,
+        } => {
+            let cfg = config.affordance(&streams)?;
+            let net = load_module(
+                AffordanceNet::new(&cfg, &device),
+                &out.join("affordance.bpk"),
+            )?;
+            let split = DataRoot::discover()?.split()?;
+            let sources = load(&split.test, &[])?;
+            let s = evaluate_heat(&net, &cfg, &sources, views, 13, &device)?
+                .ok_or_else(|| anyhow::anyhow!("no views to evaluate"))?;
+            println!(
+                "test split, {} objects × {views} views ({}): AP {:.4}, AUC {:.4}, aIOU {:.4}, MSE {:.4}",
+                sources.len(),
+                cfg.streams_name(),
+                s.mean_ap(),
+                s.mean_auc(),
+                s.mean_aiou(),
+                s.total_mse()
+            );
+            for (i, t) in tograsp_core::Task::ALL.iter().enumerate() {
+                println!(
+                    "  {:>8}: AP {:.4} AUC {:.4} aIOU {:.4}",
+                    t.name(),
+                    s.ap[i],
+                    s.auc[i],
+                    s.aiou[i]
+                );
+            }
             Ok(())
         }
         Cmd::EvalEvaluator { config, out, views } => {

@@ -6,12 +6,14 @@
 //! - [`ien`]: the implicit estimation network — one stream per task, a latent vector per
 //!   sample — that proposes coarse grasps.
 //! - [`evaluator`]: the grasp evaluation network that scores grasps.
+//! - [`affordance`]: the visual affordance network that paints a per-point heatmap per task.
 //! - [`geometry`]: quaternions to rotations, gripper control points and the IMLE control-point loss,
 //!   on tensors.
 //!
 //! Clouds enter the networks centred on their mean and in metres (grasp geometry is metric), so
 //! PointNet++ radii are metres too.
 
+pub mod affordance;
 pub mod evaluator;
 pub mod geometry;
 pub mod grouping;

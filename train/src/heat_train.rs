@@ -1,0 +1,134 @@
+//! Training the visual affordance network on rendered views and their surface heat (the grasp
+//! contacts of each task, [`crate::affordance`]), with the paper's `0.4·CE + 0.6·Dice`; and its
+//! evaluation with 3D AffordanceNet's metrics (AP, ROC-AUC, aIOU, MSE).
+
+use crate::ien_train::centred_at;
+use crate::render::ViewConfig;
+use crate::run::Run;
+use crate::samples::SampleSource;
+use anyhow::Result;
+use burn::optim::GradientsParams;
+use burn::tensor::{Device, Tensor, TensorData};
+use std::path::PathBuf;
+use tograsp_core::metrics::{evaluate_heatmaps, HeatmapScores};
+use tograsp_core::nets::affordance::{
+    affordance_loss, AffordanceNet, AffordanceNetConfig, AffordancePlan, TASKS,
+};
+use tograsp_core::preprocess::farthest_point_sampling;
+use tograsp_core::rng::SplitMix64;
+
+/// How the affordance network trains.
+#[derive(Debug, Clone)]
+pub struct HeatTrainConfig {
+    /// Network sizes and streams.
+    pub net: AffordanceNetConfig,
+    /// Total steps.
+    pub steps: usize,
+    /// Views per step.
+    pub batch: usize,
+    /// Learning rate.
+    pub lr: f64,
+    /// Weight of the cross-entropy term.
+    pub w_ce: f32,
+    /// Weight of the Dice term.
+    pub w_dice: f32,
+    /// Seed.
+    pub seed: u64,
+    /// Steps between checkpoints.
+    pub checkpoint_every: usize,
+    /// Run folder.
+    pub out: PathBuf,
+}
+
+/// A view subsampled to the network's size, centred, with its heat rows (`points × TASKS`).
+pub struct HeatView {
+    /// Centred points.
+    pub cloud: Vec<[f32; 3]>,
+    /// Ground-truth heat, row-major `points × TASKS`.
+    pub heat: Vec<f32>,
+}
+
+/// Render one view of `src` for `seed` and subsample it to `points`.
+pub fn heat_view(src: &SampleSource, points: usize, seed: u64) -> Result<HeatView> {
+    let s = src.sample(&ViewConfig::default(), seed)?;
+    let idx = farthest_point_sampling(&s.view.points, points, 0);
+    let (cloud, _, _) = centred_at(&s.view.points, &idx, &[]);
+    let heat = idx
+        .iter()
+        .flat_map(|&i| s.heat[i * TASKS..(i + 1) * TASKS].iter().copied())
+        .collect();
+    Ok(HeatView { cloud, heat })
+}
+
+/// Train (or resume) the affordance network in `cfg.out`.
+pub fn train_heat(
+    sources: &[SampleSource],
+    cfg: &HeatTrainConfig,
+    device: &Device,
+) -> Result<AffordanceNet> {
+    anyhow::ensure!(!sources.is_empty(), "no training objects");
+    let mut run = Run::open(
+        &cfg.out,
+        "affordance",
+        AffordanceNet::new(&cfg.net, device),
+        cfg.steps,
+    )?;
+    for step in run.start..cfg.steps {
+        let mut rng = SplitMix64::new(cfg.seed ^ (step as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        let views = (0..cfg.batch)
+            .map(|_| {
+                let src = &sources[rng.below(sources.len())];
+                heat_view(src, cfg.net.points, rng.next_u64())
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let clouds: Vec<Vec<[f32; 3]>> = views.iter().map(|v| v.cloud.clone()).collect();
+        let plan = AffordancePlan::new(&cfg.net, &clouds);
+        let target: Vec<f32> = views.iter().flat_map(|v| v.heat.iter().copied()).collect();
+        let target = Tensor::<1>::from_data(
+            TensorData::new(target, [plan.batch * plan.points * TASKS]),
+            device,
+        )
+        .reshape([plan.batch, plan.points, TASKS]);
+        let loss = affordance_loss(
+            run.net.forward(&cfg.net, &plan, device),
+            target,
+            cfg.w_ce,
+            cfg.w_dice,
+        );
+        let value: f32 = loss.clone().into_scalar();
+        let grads = GradientsParams::from_grads(loss.backward(), &run.net);
+        run.net = run.optim.step(cfg.lr, run.net, grads);
+        run.record(step + 1, "ce+dice", value)?;
+        if (step + 1) % cfg.checkpoint_every == 0 || step + 1 == cfg.steps {
+            run.checkpoint(step + 1)?;
+        }
+    }
+    Ok(run.finish())
+}
+
+/// 3D AffordanceNet's metrics of `net` on `views` fresh views of each of `sources`: every view is
+/// one shape; tasks an object lacks have no positive point and drop out of the nan-means.
+pub fn evaluate_heat(
+    net: &AffordanceNet,
+    cfg: &AffordanceNetConfig,
+    sources: &[SampleSource],
+    views: usize,
+    seed: u64,
+    device: &Device,
+) -> Result<Option<HeatmapScores>> {
+    let mut shapes: Vec<(Vec<f32>, Vec<f32>)> = Vec::new();
+    for (k, src) in sources.iter().enumerate() {
+        for v in 0..views {
+            let hv = heat_view(src, cfg.points, seed ^ ((k * 1000 + v) as u64))?;
+            let pred = net
+                .heat(cfg, std::slice::from_ref(&hv.cloud), device)
+                .remove(0);
+            shapes.push((hv.heat, pred));
+        }
+    }
+    let refs: Vec<(&[f32], &[f32])> = shapes
+        .iter()
+        .map(|(t, p)| (t.as_slice(), p.as_slice()))
+        .collect();
+    Ok(evaluate_heatmaps(&refs, TASKS))
+}

@@ -1,0 +1,469 @@
+//! The visual affordance network: a per-point, per-task heatmap `H ∈ [0,1]^{N×7}` over a cloud.
+//!
+//! Three feature streams, each switchable for the paper's ablation (Table "visual ablation"):
+//! - point features (PointNet): shared MLP `Conv(64, 128, 256)` per point ⊕ its max-pooled global;
+//! - edge features (DGCNN): one `EdgeConv(64)` over each point's k nearest neighbours
+//!   (`MLP([x_i, x_j − x_i])`, max over j), then `MLP(512)` max-pooled to a global, both kept;
+//! - multi-head self-attention `MHSA(64, 128)`: a 64-d embedding of each point attends to the
+//!   cloud. The paper's config attends to every point; lite attends to `keys` farthest-point
+//!   samples of the cloud (queries stay every point), which makes it `N·K` instead of `N²`.
+//!
+//! The streams are concatenated per point and decoded by an MLP to one logit per task; the heatmap
+//! is its sigmoid. Clouds enter centred (metres) and are scaled to unit radius inside, as 3D
+//! AffordanceNet normalises its shapes. Training loss: `0.4·CE + 0.6·Dice` ([`affordance_loss`]).
+
+use super::pointnet2::SharedMlp;
+use crate::grasp::Task;
+use crate::preprocess::{farthest_point_sampling, KdTree};
+use burn::module::Module;
+use burn::nn::{Linear, LinearConfig};
+use burn::tensor::activation::{relu, sigmoid, softmax};
+use burn::tensor::{Device, Int, Tensor, TensorData};
+
+/// Tasks the heatmap has a column for, in [`Task::ALL`] order.
+pub const TASKS: usize = Task::ALL.len();
+
+/// Which feature streams the network has, and their sizes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AffordanceNetConfig {
+    /// Points per cloud.
+    pub points: usize,
+    /// PointNet widths (`None`: no point stream).
+    pub point: Option<Vec<usize>>,
+    /// EdgeConv stream (`None`: no edge stream).
+    pub edge: Option<EdgeSpec>,
+    /// Self-attention stream (`None`: no attention).
+    pub attention: Option<AttentionSpec>,
+    /// Decoder MLP widths (a final `TASKS`-wide layer follows).
+    pub decoder: Vec<usize>,
+}
+
+/// The EdgeConv stream's sizes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EdgeSpec {
+    /// Neighbours per point.
+    pub k: usize,
+    /// EdgeConv output width.
+    pub width: usize,
+    /// The per-point MLP before the global max-pool.
+    pub global: usize,
+}
+
+/// The attention stream's sizes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttentionSpec {
+    /// Embedding width fed to the attention.
+    pub embed: usize,
+    /// Attention width (split across the heads).
+    pub width: usize,
+    /// Heads.
+    pub heads: usize,
+    /// Points attended to: `None` every point (paper), `Some(k)` k farthest-point samples.
+    pub keys: Option<usize>,
+}
+
+impl AffordanceNetConfig {
+    /// The paper's: 2048 points, Conv(64,128,256) ∥ EdgeConv(64)+MLP(512) ∥ MHSA(64,128) over every
+    /// point, decoder 512-256-128.
+    pub fn paper() -> Self {
+        Self {
+            points: 2048,
+            point: Some(vec![64, 128, 256]),
+            edge: Some(EdgeSpec {
+                k: 20,
+                width: 64,
+                global: 512,
+            }),
+            attention: Some(AttentionSpec {
+                embed: 64,
+                width: 128,
+                heads: 4,
+                keys: None,
+            }),
+            decoder: vec![512, 256, 128],
+        }
+    }
+
+    /// Lite: the same streams, 16 neighbours, attention to 256 farthest-point samples, decoder
+    /// 256-128.
+    pub fn lite() -> Self {
+        Self {
+            edge: Some(EdgeSpec {
+                k: 16,
+                width: 64,
+                global: 512,
+            }),
+            attention: Some(AttentionSpec {
+                embed: 64,
+                width: 128,
+                heads: 4,
+                keys: Some(256),
+            }),
+            decoder: vec![256, 128],
+            ..Self::paper()
+        }
+    }
+
+    /// `self` with only the chosen streams (the ablation's variants). With none chosen the point
+    /// stream stays, as a network needs one.
+    pub fn with_streams(mut self, point: bool, edge: bool, attention: bool) -> Self {
+        if !point && (edge || attention) {
+            self.point = None;
+        }
+        if !edge {
+            self.edge = None;
+        }
+        if !attention {
+            self.attention = None;
+        }
+        self
+    }
+
+    /// A short name of the streams present, e.g. `point+edge+mhsa`.
+    pub fn streams_name(&self) -> String {
+        let mut v = Vec::new();
+        if self.point.is_some() {
+            v.push("point");
+        }
+        if self.edge.is_some() {
+            v.push("edge");
+        }
+        if self.attention.is_some() {
+            v.push("mhsa");
+        }
+        v.join("+")
+    }
+
+    fn feature_width(&self) -> usize {
+        let p = self
+            .point
+            .as_ref()
+            .and_then(|w| w.last())
+            .map_or(0, |w| 2 * w);
+        let e = self.edge.map_or(0, |e| e.width + e.global);
+        let a = self.attention.map_or(0, |a| a.width);
+        p + e + a
+    }
+}
+
+/// CPU-side indices for a batch: each point's neighbours and each cloud's attention keys, global
+/// into the batch's flattened points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AffordancePlan {
+    /// Clouds.
+    pub batch: usize,
+    /// Points per cloud.
+    pub points: usize,
+    /// Unit-radius clouds flattened, `B·N·3`.
+    pub xyz: Vec<f32>,
+    /// `B·N·k` neighbour indices (empty without an edge stream).
+    pub neighbours: Vec<i64>,
+    /// `B·K` key indices (empty when attending to every point).
+    pub keys: Vec<i64>,
+}
+
+impl AffordancePlan {
+    /// Plan `clouds` (centred, each `cfg.points` long).
+    pub fn new(cfg: &AffordanceNetConfig, clouds: &[Vec<[f32; 3]>]) -> Self {
+        let batch = clouds.len();
+        let points = clouds.first().map_or(0, Vec::len);
+        let mut xyz = Vec::with_capacity(batch * points * 3);
+        let mut neighbours = Vec::new();
+        let mut keys = Vec::new();
+        for (b, cloud) in clouds.iter().enumerate() {
+            let r = cloud
+                .iter()
+                .map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt())
+                .fold(0.0f32, f32::max);
+            let s = if r > 0.0 { 1.0 / r } else { 1.0 };
+            xyz.extend(cloud.iter().flat_map(|p| p.map(|v| v * s)));
+            let base = (b * points) as i64;
+            if let Some(e) = cfg.edge {
+                let tree = KdTree::new(cloud);
+                let k = e.k.min(points);
+                for p in cloud {
+                    let nn = tree.nearest(p, k);
+                    neighbours.extend(nn.iter().map(|(i, _)| base + *i as i64));
+                    // Pad (tiny clouds) by repeating the last neighbour.
+                    let last = nn.last().map_or(base, |(i, _)| base + *i as i64);
+                    neighbours.extend(std::iter::repeat_n(last, e.k - nn.len()));
+                }
+            }
+            if let Some(AttentionSpec { keys: Some(k), .. }) = cfg.attention {
+                let idx = farthest_point_sampling(cloud, k.min(points), 0);
+                keys.extend(idx.iter().map(|&i| base + i as i64));
+                let last = idx.last().map_or(base, |&i| base + i as i64);
+                keys.extend(std::iter::repeat_n(last, k - idx.len()));
+            }
+        }
+        Self {
+            batch,
+            points,
+            xyz,
+            neighbours,
+            keys,
+        }
+    }
+}
+
+/// The EdgeConv stream.
+#[derive(Module, Debug)]
+pub struct EdgeStream {
+    conv: SharedMlp,
+    global: SharedMlp,
+}
+
+/// The attention stream.
+#[derive(Module, Debug)]
+pub struct AttentionStream {
+    embed: Linear,
+    query: Linear,
+    key: Linear,
+    value: Linear,
+    out: Linear,
+}
+
+/// The visual affordance network.
+#[derive(Module, Debug)]
+pub struct AffordanceNet {
+    point: Option<SharedMlp>,
+    edge: Option<EdgeStream>,
+    attention: Option<AttentionStream>,
+    decoder: SharedMlp,
+    head: Linear,
+}
+
+fn ints(v: &[i64], device: &Device) -> Tensor<1, Int> {
+    Tensor::<1, Int>::from_data(TensorData::new(v.to_vec(), [v.len()]), device)
+}
+
+/// Max over the points of `[B, N, C]`, repeated back to every point.
+fn global_of(x: Tensor<3>) -> Tensor<3> {
+    let n = x.dims()[1];
+    x.max_dim(1).repeat_dim(1, n)
+}
+
+impl AffordanceNet {
+    /// A freshly initialised network.
+    pub fn new(cfg: &AffordanceNetConfig, device: &Device) -> Self {
+        let point = cfg.point.as_ref().map(|w| SharedMlp::new(3, w, device));
+        let edge = cfg.edge.map(|e| EdgeStream {
+            conv: SharedMlp::new(6, &[e.width], device),
+            global: SharedMlp::new(e.width, &[e.global], device),
+        });
+        let attention = cfg.attention.map(|a| AttentionStream {
+            embed: LinearConfig::new(3, a.embed).init(device),
+            query: LinearConfig::new(a.embed, a.width).init(device),
+            key: LinearConfig::new(a.embed, a.width).init(device),
+            value: LinearConfig::new(a.embed, a.width).init(device),
+            out: LinearConfig::new(a.width, a.width).init(device),
+        });
+        let f = cfg.feature_width();
+        let last = cfg.decoder.last().copied().unwrap_or(f);
+        Self {
+            point,
+            edge,
+            attention,
+            decoder: SharedMlp::new(f, &cfg.decoder, device),
+            head: LinearConfig::new(last, TASKS).init(device),
+        }
+    }
+
+    /// Logits `[B, N, TASKS]` for a planned batch.
+    pub fn forward(
+        &self,
+        cfg: &AffordanceNetConfig,
+        plan: &AffordancePlan,
+        device: &Device,
+    ) -> Tensor<3> {
+        let (b, n) = (plan.batch, plan.points);
+        let xyz = Tensor::<1>::from_data(TensorData::new(plan.xyz.clone(), [b * n * 3]), device)
+            .reshape([b, n, 3]);
+        let mut feats = Vec::new();
+        if let Some(p) = &self.point {
+            let f = p.forward(xyz.clone());
+            feats.push(global_of(f.clone()));
+            feats.push(f);
+        }
+        if let (Some(e), Some(spec)) = (&self.edge, cfg.edge) {
+            let flat = xyz.clone().reshape([b * n, 3]);
+            let k = spec.k;
+            let xj = flat
+                .clone()
+                .select(0, ints(&plan.neighbours, device))
+                .reshape([b * n, k, 3]);
+            let xi = flat.reshape([b * n, 1, 3]).repeat_dim(1, k);
+            let edge = e
+                .conv
+                .forward(Tensor::cat(vec![xi.clone(), xj - xi], 2))
+                .max_dim(1);
+            let local = edge.reshape([b, n, spec.width]);
+            feats.push(global_of(e.global.forward(local.clone())));
+            feats.push(local);
+        }
+        if let (Some(a), Some(spec)) = (&self.attention, cfg.attention) {
+            let emb = relu(a.embed.forward(xyz));
+            let ctx = match spec.keys {
+                Some(k) => emb
+                    .clone()
+                    .reshape([b * n, spec.embed])
+                    .select(0, ints(&plan.keys, device))
+                    .reshape([b, k, spec.embed]),
+                None => emb.clone(),
+            };
+            let m = ctx.dims()[1];
+            let (h, dh) = (spec.heads, spec.width / spec.heads.max(1));
+            let split = |t: Tensor<3>, rows: usize| t.reshape([b, rows, h, dh]).swap_dims(1, 2);
+            let q = split(a.query.forward(emb), n);
+            let kk = split(a.key.forward(ctx.clone()), m);
+            let v = split(a.value.forward(ctx), m);
+            let att = softmax(
+                q.matmul(kk.swap_dims(2, 3)).div_scalar((dh as f32).sqrt()),
+                3,
+            );
+            let o = att.matmul(v).swap_dims(1, 2).reshape([b, n, h * dh]);
+            feats.push(relu(a.out.forward(o)));
+        }
+        self.head
+            .forward(self.decoder.forward(Tensor::cat(feats, 2)))
+    }
+
+    /// Heatmaps for centred clouds: per cloud, row-major `points × TASKS` in [0, 1].
+    pub fn heat(
+        &self,
+        cfg: &AffordanceNetConfig,
+        clouds: &[Vec<[f32; 3]>],
+        device: &Device,
+    ) -> Vec<Vec<f32>> {
+        if clouds.is_empty() || clouds[0].is_empty() {
+            return vec![Vec::new(); clouds.len()];
+        }
+        let plan = AffordancePlan::new(cfg, clouds);
+        let flat = sigmoid(self.forward(cfg, &plan, device))
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap_or_default();
+        let per = plan.points * TASKS;
+        flat.chunks(per).map(<[f32]>::to_vec).collect()
+    }
+}
+
+/// The paper's affordance loss, `w_ce·CE + w_dice·Dice`, on logits `[B, N, T]` against soft targets
+/// in [0, 1]: CE is binary cross-entropy per point and task (mean), Dice is `1 − (2·Σpm + 1) /
+/// (Σp + Σm + 1)` per cloud and task (mean), as 3D AffordanceNet trains.
+pub fn affordance_loss(logits: Tensor<3>, target: Tensor<3>, w_ce: f32, w_dice: f32) -> Tensor<1> {
+    let [b, n, t] = logits.dims();
+    let ce = super::evaluator::bce_with_logits(
+        logits.clone().reshape([b * n * t]),
+        target.clone().reshape([b * n * t]),
+    );
+    let p = sigmoid(logits);
+    let inter = (p.clone() * target.clone()).sum_dim(1);
+    let card = p.sum_dim(1) + target.sum_dim(1);
+    let dice = (inter.mul_scalar(2.0).add_scalar(1.0) / card.add_scalar(1.0))
+        .neg()
+        .add_scalar(1.0)
+        .mean();
+    ce.mul_scalar(w_ce) + dice.mul_scalar(w_dice)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn blob(n: usize, seed: u64) -> Vec<[f32; 3]> {
+        let mut r = crate::rng::SplitMix64::new(seed);
+        (0..n)
+            .map(|_| {
+                [
+                    r.normal() as f32 * 0.05,
+                    r.normal() as f32 * 0.03,
+                    r.normal() as f32 * 0.02,
+                ]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn every_variant_gives_a_heat_per_point_and_task_in_unit_range() {
+        let dev = Device::flex();
+        let clouds = vec![blob(300, 1), blob(300, 2)];
+        for full in [AffordanceNetConfig::lite(), AffordanceNetConfig::paper()] {
+            for (p, e, a) in [
+                (true, true, true),
+                (true, false, false),
+                (false, true, false),
+                (false, false, true),
+            ] {
+                let cfg = AffordanceNetConfig {
+                    points: 300,
+                    ..full.clone().with_streams(p, e, a)
+                };
+                let net = AffordanceNet::new(&cfg, &dev);
+                let h = net.heat(&cfg, &clouds, &dev);
+                assert_eq!(h.len(), 2, "{}", cfg.streams_name());
+                assert!(h.iter().all(|c| c.len() == 300 * TASKS));
+                assert!(h.iter().flatten().all(|v| (0.0..=1.0).contains(v)));
+            }
+        }
+    }
+
+    #[test]
+    fn a_cloud_smaller_than_the_neighbourhoods_still_runs() {
+        let dev = Device::flex();
+        let cfg = AffordanceNetConfig {
+            points: 5,
+            ..AffordanceNetConfig::lite()
+        };
+        let net = AffordanceNet::new(&cfg, &dev);
+        let h = net.heat(&cfg, &[blob(5, 3)], &dev);
+        assert_eq!(h[0].len(), 5 * TASKS);
+    }
+
+    #[test]
+    fn the_heat_does_not_depend_on_the_clouds_scale_or_point_order_of_others() {
+        // Unit-radius normalisation inside: a cloud and the same cloud ×3 give the same heat.
+        let dev = Device::flex();
+        let cfg = AffordanceNetConfig {
+            points: 200,
+            ..AffordanceNetConfig::lite()
+        };
+        let net = AffordanceNet::new(&cfg, &dev);
+        let c = blob(200, 4);
+        let big: Vec<[f32; 3]> = c.iter().map(|p| p.map(|v| v * 3.0)).collect();
+        let h = net.heat(&cfg, &[c.clone(), big], &dev);
+        let d = h[0]
+            .iter()
+            .zip(&h[1])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f32::max);
+        assert!(d < 1e-4, "{d}");
+        // Batched with another cloud or alone: the same heat.
+        let alone = net.heat(&cfg, &[c], &dev);
+        let d = alone[0]
+            .iter()
+            .zip(&h[0])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f32::max);
+        assert!(d < 1e-4, "{d}");
+    }
+
+    #[test]
+    fn the_loss_is_low_for_the_right_heat_and_high_for_the_wrong_one() {
+        let dev = Device::flex();
+        let target = Tensor::<3>::from_data(
+            TensorData::new(vec![1.0f32, 0.0, 1.0, 0.0], [1, 4, 1]),
+            &dev,
+        );
+        let good = Tensor::<3>::from_data(
+            TensorData::new(vec![8.0f32, -8.0, 8.0, -8.0], [1, 4, 1]),
+            &dev,
+        );
+        let bad = good.clone().neg();
+        let lg: f32 = affordance_loss(good, target.clone(), 0.4, 0.6).into_scalar();
+        let lb: f32 = affordance_loss(bad, target, 0.4, 0.6).into_scalar();
+        assert!(lg < 0.01, "{lg}");
+        // CE ≈ softplus(8), Dice = 1 − (0 + 1)/(4 + 1) for the inverted heat.
+        assert!((lb - (0.4 * 8.0003 + 0.6 * 0.8)).abs() < 0.01, "{lb}");
+    }
+}
