@@ -181,6 +181,21 @@ pub fn evaluate_esm(
     seed: u64,
     device: &Device,
 ) -> Result<Vec<EsmRow>> {
+    evaluate_esm_with(cfg.points, sources, views, seed, |cloud, task, s| {
+        net.propose(cfg, &[cloud.to_vec()], 100, task, s, device)
+            .remove(0)
+    })
+}
+
+/// ESM of any generator: `propose(centred cloud, task, seed)` returns its grasps (centred frame)
+/// for one view; per (category, task), the mean over views of ESM against the view's ground truth.
+pub fn evaluate_esm_with(
+    points: usize,
+    sources: &[SampleSource],
+    views: usize,
+    seed: u64,
+    mut propose: impl FnMut(&[[f32; 3]], Task, u64) -> Vec<Isometry3<f32>>,
+) -> Result<Vec<EsmRow>> {
     let view_cfg = ViewConfig::default();
     let mut rows: Vec<EsmRow> = Vec::new();
     for (k, src) in sources.iter().enumerate() {
@@ -188,9 +203,9 @@ pub fn evaluate_esm(
         for v in 0..views {
             let s = src.sample(&view_cfg, seed ^ ((k * 1000 + v) as u64))?;
             for tg in &s.grasps {
-                let (pts, grasps, _) = centred(&s.view.points, &tg.good, cfg.points);
-                let pred = net.propose(cfg, &[pts], 100, tg.task, seed ^ v as u64, device);
-                let Some(e) = esm(&pred[0], &grasps, &EsmConfig::default()) else {
+                let (pts, grasps, _) = centred(&s.view.points, &tg.good, points);
+                let pred = propose(&pts, tg.task, seed ^ v as u64);
+                let Some(e) = esm(&pred, &grasps, &EsmConfig::default()) else {
                     continue;
                 };
                 match rows

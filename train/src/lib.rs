@@ -12,9 +12,11 @@
 //! - [`eval_train`]: training and evaluating the grasp evaluation network.
 //! - [`ien_train`]: training and evaluating the implicit estimation network.
 //! - [`heat_train`]: training and evaluating the visual affordance network.
+//! - [`cvae_train`]: training Baseline1, the conditional VAE.
 //! - [`draw`] and [`inspect`]: PNG pictures of objects, views, grasps and heatmaps.
 
 pub mod affordance;
+pub mod cvae_train;
 pub mod data;
 pub mod demo;
 pub mod detect;

@@ -236,10 +236,10 @@ pub struct Detection {
     pub parts: Vec<ScoreParts>,
     /// The centring applied before the networks.
     pub normalization: Normalization,
-    /// The network's input points, in the input frame.
+    /// The networks' input points (farthest-point samples), in the input frame.
     pub sampled: Vec<[f32; 3]>,
-    /// Row-major `sampled × 7` heatmap (tasks in [`Task::ALL`] order), when an affordance network
-    /// is loaded.
+    /// Row-major `points × 7` heatmap over the first points of `sampled` (tasks in [`Task::ALL`]
+    /// order), when an affordance network is loaded.
     pub heat: Option<Vec<f32>>,
     /// Time per stage.
     pub timings: StageTimings,
@@ -363,47 +363,68 @@ fn ms_since(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
-/// Detect grasps for `opts.task` on `cloud`.
-pub fn detect(
-    models: &Models,
-    cloud: &PointCloud,
-    opts: &DetectOptions,
-) -> Result<Detection, DetectError> {
-    if cloud.len() < 32 {
-        return Err(DetectError::TooFewPoints(cloud.len()));
+/// A cloud prepared for the networks.
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    /// Farthest-point samples of the input, in the input frame: as many as the largest network
+    /// takes; each network uses a prefix (an FPS prefix is itself an FPS sample).
+    pub sampled: Vec<[f32; 3]>,
+    /// The same points centred.
+    pub centred: Vec<[f32; 3]>,
+    /// The centring (fitted on the IEN's points).
+    pub normalization: Normalization,
+    /// Points the IEN and the evaluator take (a prefix of `centred`).
+    pub ien_points: usize,
+}
+
+impl Prepared {
+    /// Sample and centre `cloud` for `config`.
+    pub fn new(config: &ModelConfig, cloud: &PointCloud) -> Self {
+        let n = config.ien.points.max(config.affordance.points);
+        let idx = sample_exactly(&cloud.points, n);
+        let sampled: Vec<[f32; 3]> = idx.iter().map(|&i| cloud.points[i]).collect();
+        let ien_points = config.ien.points.min(sampled.len());
+        let normalization = Normalization::centre_only(&sampled[..ien_points]);
+        let centred = normalization.apply_all(&sampled);
+        Self {
+            sampled,
+            centred,
+            normalization,
+            ien_points,
+        }
     }
+
+    /// The IEN's and the evaluator's input.
+    pub fn ien_cloud(&self) -> &[[f32; 3]] {
+        &self.centred[..self.ien_points]
+    }
+}
+
+/// Score, re-rank and keep the best of candidate `poses` (centred frame) on a prepared cloud: the
+/// evaluator's `S_C`, and with an affordance network and `opts.fine`, the heatmap's `S_V` and
+/// `S_F`. Any generator's poses can be ranked this way (the evaluation ranks the baselines' too).
+/// `timings.fps_ms` and `timings.ien_ms` are left at 0.
+pub fn rank_proposals(
+    models: &Models,
+    prepared: &Prepared,
+    poses: &[Isometry3<f32>],
+    opts: &DetectOptions,
+) -> Detection {
     let mut timings = StageTimings::default();
-    let t = Instant::now();
-    let n = models.config.ien.points;
-    let idx = sample_exactly(&cloud.points, n);
-    let sampled: Vec<[f32; 3]> = idx.iter().map(|&i| cloud.points[i]).collect();
-    let norm = Normalization::centre_only(&sampled);
-    let centred = norm.apply_all(&sampled);
-    timings.fps_ms = ms_since(t);
-
-    let t = Instant::now();
-    let proposals = models.ien.propose(
-        &models.config.ien,
-        std::slice::from_ref(&centred),
-        opts.candidates,
-        opts.task,
-        opts.seed,
-        &models.device,
-    );
-    let poses = proposals.into_iter().next().unwrap_or_default();
-    timings.ien_ms = ms_since(t);
-
+    let cloud = prepared.ien_cloud().to_vec();
     let t = Instant::now();
     let coarse = models
         .evaluator
-        .score(&models.config.evaluator, &centred, &poses, &models.device);
+        .score(&models.config.evaluator, &cloud, poses, &models.device);
     timings.evaluator_ms = ms_since(t);
 
     let t = Instant::now();
+    let heat_points = models.config.affordance.points.min(prepared.centred.len());
+    let heat_cloud = prepared.centred[..heat_points].to_vec();
     let heat = models.affordance.as_ref().map(|net| {
         net.heat(
             &models.config.affordance,
-            std::slice::from_ref(&centred),
+            std::slice::from_ref(&heat_cloud),
             &models.device,
         )
         .remove(0)
@@ -413,8 +434,8 @@ pub fn detect(
     let t = Instant::now();
     let visual = match (&heat, opts.fine) {
         (Some(h), Some(f)) => {
-            let hot = hot_points(&centred, &heat_column(h, opts.task), f.top_points);
-            Some(visual_scores(&hot, &poses, f.falloff))
+            let hot = hot_points(&heat_cloud, &heat_column(h, opts.task), f.top_points);
+            Some(visual_scores(&hot, poses, f.falloff))
         }
         _ => None,
     };
@@ -426,7 +447,7 @@ pub fn detect(
             .collect(),
         _ => coarse.clone(),
     };
-    let ranked = rank(&centred, &poses, &fine, &norm, opts);
+    let ranked = rank(&cloud, poses, &fine, &prepared.normalization, opts);
     timings.ranking_ms = ms_since(t);
     let parts = ranked
         .iter()
@@ -435,14 +456,52 @@ pub fn detect(
             visual: visual.as_ref().map(|v| v[*i]),
         })
         .collect();
-    Ok(Detection {
+    Detection {
         grasps: ranked.into_iter().map(|(_, g)| g).collect(),
         parts,
-        normalization: norm,
-        sampled,
+        normalization: prepared.normalization.clone(),
+        sampled: prepared.sampled[..heat_points.max(prepared.ien_points)].to_vec(),
         heat,
         timings,
-    })
+    }
+}
+
+/// Propose `opts.candidates` coarse grasps with the IEN on a prepared cloud (centred frame).
+pub fn propose(models: &Models, prepared: &Prepared, opts: &DetectOptions) -> Vec<Isometry3<f32>> {
+    models
+        .ien
+        .propose(
+            &models.config.ien,
+            &[prepared.ien_cloud().to_vec()],
+            opts.candidates,
+            opts.task,
+            opts.seed,
+            &models.device,
+        )
+        .into_iter()
+        .next()
+        .unwrap_or_default()
+}
+
+/// Detect grasps for `opts.task` on `cloud`.
+pub fn detect(
+    models: &Models,
+    cloud: &PointCloud,
+    opts: &DetectOptions,
+) -> Result<Detection, DetectError> {
+    if cloud.len() < 32 {
+        return Err(DetectError::TooFewPoints(cloud.len()));
+    }
+    let t = Instant::now();
+    let prepared = Prepared::new(&models.config, cloud);
+    let fps_ms = ms_since(t);
+    let t = Instant::now();
+    let poses = propose(models, &prepared, opts);
+    let ien_ms = ms_since(t);
+    let mut d = rank_proposals(models, &prepared, &poses, opts);
+    d.timings.fps_ms = fps_ms;
+    d.timings.ien_ms = ien_ms;
+    Ok(d)
 }
 
 #[cfg(test)]
@@ -542,7 +601,7 @@ mod tests {
         assert_eq!(d.parts.len(), d.grasps.len());
         assert_eq!(
             d.heat.as_ref().map(Vec::len),
-            Some(m.config.ien.points * TASKS)
+            Some(m.config.affordance.points * TASKS)
         );
         for (g, p) in d.grasps.iter().zip(&d.parts) {
             let v = p.visual.expect("fine ranking ran");
@@ -550,7 +609,7 @@ mod tests {
         }
         assert!(d.timings.total_ms() > 0.0);
         assert!(d.grasps.windows(2).all(|w| w[0].score >= w[1].score));
-        assert_eq!(d.sampled.len(), m.config.ien.points);
+        assert_eq!(d.sampled.len(), m.config.affordance.points);
         assert!((d.normalization.centre[0] - 1.0).abs() < 0.01);
     }
 

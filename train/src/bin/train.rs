@@ -8,9 +8,11 @@ use anyhow::Result;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig};
+use tograsp_core::nets::cvae::CvaeConfig;
 use tograsp_core::nets::evaluator::EvaluatorConfig;
 use tograsp_core::nets::ien::IenConfig;
 use tograsp_train::affordance::AffordanceConfig;
+use tograsp_train::cvae_train::train_cvae;
 use tograsp_train::data::DataRoot;
 use tograsp_train::eval_train::{evaluate_evaluator, train_evaluator, EvalTrainConfig};
 use tograsp_train::frames::align_file;
@@ -141,6 +143,33 @@ enum Cmd {
         seed: u64,
         /// Run folder.
         #[arg(long, default_value = "runs/evaluator-lite")]
+        out: PathBuf,
+    },
+    /// Train Baseline1, the conditional VAE (resumes from the run folder's checkpoint).
+    Cvae {
+        /// Decoder sizes.
+        #[arg(long, value_enum, default_value = "lite")]
+        config: Size,
+        /// Total optimiser steps.
+        #[arg(long, default_value_t = 6000)]
+        steps: usize,
+        /// Clouds per step.
+        #[arg(long, default_value_t = 8)]
+        batch: usize,
+        /// Ground-truth grasps encoded per cloud.
+        #[arg(long, default_value_t = 32)]
+        truths: usize,
+        /// Weight of the KL term.
+        #[arg(long, default_value_t = 0.01)]
+        kl_weight: f32,
+        /// Learning rate.
+        #[arg(long, default_value_t = 1e-3)]
+        lr: f64,
+        /// Seed.
+        #[arg(long, default_value_t = 4)]
+        seed: u64,
+        /// Run folder.
+        #[arg(long, default_value = "runs/cvae-lite")]
         out: PathBuf,
     },
     /// Train the visual affordance network (resumes from the run folder's checkpoint).
@@ -461,6 +490,38 @@ fn main() -> Result<()> {
             let sources = training_sources(&[])?;
             let cfg = config.evaluator(out, steps, views, grasps, lr, seed);
             train_evaluator(&sources, &cfg, &device.autodiff())?;
+            Ok(())
+        }
+        Cmd::Cvae {
+            config,
+            steps,
+            batch,
+            truths,
+            kl_weight,
+            lr,
+            seed,
+            out,
+        } => {
+            let sources = training_sources(&[])?;
+            let cvae = CvaeConfig {
+                kl_weight,
+                ..match config {
+                    Size::Lite => CvaeConfig::lite(),
+                    Size::Paper => CvaeConfig::paper(),
+                }
+            };
+            let base = TrainConfig {
+                net: cvae.ien.clone(),
+                steps,
+                batch,
+                samples: 0,
+                truths,
+                lr,
+                seed,
+                checkpoint_every: 50,
+                out,
+            };
+            train_cvae(&sources, &base, &cvae, &device.autodiff())?;
             Ok(())
         }
         Cmd::Affordance {

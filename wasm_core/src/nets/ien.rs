@@ -131,6 +131,29 @@ impl Ien {
         }
     }
 
+    /// The backbone's feature `[B, F]` of each cloud (latent after the backbone only: with the
+    /// latent per point there is no latent-free feature).
+    pub fn features(
+        &self,
+        cfg: &IenConfig,
+        clouds: &[Vec<[f32; 3]>],
+        device: &Device,
+    ) -> Tensor<2> {
+        let p = plan(clouds, &cfg.backbone.levels);
+        self.backbone.forward(flat_xyz(clouds, device), None, &p)
+    }
+
+    /// `task`'s stream on features `[R, F]` joined with latents `[R, L]` (latent after the
+    /// backbone): `R` poses.
+    pub fn decode(&self, feat: Tensor<2>, z: Tensor<2>, task: Task) -> PosePrediction {
+        let stream = &self.streams[task.index()];
+        poses_of(
+            stream
+                .out
+                .forward(stream.mlp.forward(Tensor::cat(vec![feat, z], 1))),
+        )
+    }
+
     /// Forward for `clouds` (centred, each `cfg.points` long) with latents `z` (`B · M · L`
     /// values, row-major) for `task`. Returns `B · M` poses.
     pub fn forward(
@@ -144,11 +167,9 @@ impl Ien {
     ) -> PosePrediction {
         let b = clouds.len();
         let l = cfg.latent;
-        let stream = &self.streams[task.index()];
-        let head_out = match cfg.entry {
+        match cfg.entry {
             LatentEntry::AfterBackbone => {
-                let p = plan(clouds, &cfg.backbone.levels);
-                let feat = self.backbone.forward(flat_xyz(clouds, device), None, &p);
+                let feat = self.features(cfg, clouds, device);
                 let f = feat.dims()[1];
                 let feat = feat
                     .unsqueeze_dim::<3>(1)
@@ -156,12 +177,11 @@ impl Ien {
                     .reshape([b * samples, f]);
                 let zt =
                     Tensor::<2>::from_data(TensorData::new(z.to_vec(), [b * samples, l]), device);
-                stream
-                    .out
-                    .forward(stream.mlp.forward(Tensor::cat(vec![feat, zt], 1)))
+                self.decode(feat, zt, task)
             }
             LatentEntry::PerPoint => {
                 // Each (cloud, sample) pair becomes its own cloud with z on every point.
+                let stream = &self.streams[task.index()];
                 let n = cfg.points;
                 let rep: Vec<Vec<[f32; 3]>> = clouds
                     .iter()
@@ -176,18 +196,8 @@ impl Ien {
                 }
                 let zt = Tensor::<2>::from_data(TensorData::new(zp, [b * samples * n, l]), device);
                 let feat = self.backbone.forward(flat_xyz(&rep, device), Some(zt), &p);
-                stream.out.forward(stream.mlp.forward(feat))
+                poses_of(stream.out.forward(stream.mlp.forward(feat)))
             }
-        };
-        let quaternion = head_out
-            .clone()
-            .narrow(1, 0, 4)
-            .add(identity_bias(b * samples, device));
-        let translation = head_out.narrow(1, 4, 3);
-        PosePrediction {
-            rotation: quat_to_matrix(quaternion.clone()),
-            quaternion,
-            translation,
         }
     }
 
@@ -203,36 +213,59 @@ impl Ien {
         device: &Device,
     ) -> Vec<Vec<Isometry3<f32>>> {
         let z = sample_latents(clouds.len() * samples, cfg.latent, seed);
-        let p = self.forward(cfg, clouds, &z, samples, task, device);
-        let q = p
-            .quaternion
-            .into_data()
-            .try_to_vec::<f32>()
-            .unwrap_or_default();
-        let t = p
-            .translation
-            .into_data()
-            .try_to_vec::<f32>()
-            .unwrap_or_default();
-        (0..clouds.len())
-            .map(|b| {
-                (0..samples)
-                    .filter_map(|m| {
-                        let r = b * samples + m;
-                        let (qq, tt) = (q.get(r * 4..r * 4 + 4)?, t.get(r * 3..r * 3 + 3)?);
-                        let quat = UnitQuaternion::try_new(
-                            Quaternion::new(qq[0], qq[1], qq[2], qq[3]),
-                            1e-9,
-                        )?;
-                        Some(Isometry3::from_parts(
-                            Translation3::new(tt[0], tt[1], tt[2]),
-                            quat,
-                        ))
-                    })
-                    .collect()
-            })
-            .collect()
+        isometries(
+            self.forward(cfg, clouds, &z, samples, task, device),
+            clouds.len(),
+            samples,
+        )
     }
+}
+
+/// A stream's raw outputs `[R, 7]` as poses: the quaternion biased to the identity, the
+/// translation as is.
+fn poses_of(head_out: Tensor<2>) -> PosePrediction {
+    let rows = head_out.dims()[0];
+    let quaternion = head_out
+        .clone()
+        .narrow(1, 0, 4)
+        .add(identity_bias(rows, &head_out.device()));
+    let translation = head_out.narrow(1, 4, 3);
+    PosePrediction {
+        rotation: quat_to_matrix(quaternion.clone()),
+        quaternion,
+        translation,
+    }
+}
+
+/// Predictions for `clouds × samples` rows as isometries, per cloud (rows whose quaternion is
+/// degenerate are left out).
+pub fn isometries(p: PosePrediction, clouds: usize, samples: usize) -> Vec<Vec<Isometry3<f32>>> {
+    let q = p
+        .quaternion
+        .into_data()
+        .try_to_vec::<f32>()
+        .unwrap_or_default();
+    let t = p
+        .translation
+        .into_data()
+        .try_to_vec::<f32>()
+        .unwrap_or_default();
+    (0..clouds)
+        .map(|b| {
+            (0..samples)
+                .filter_map(|m| {
+                    let r = b * samples + m;
+                    let (qq, tt) = (q.get(r * 4..r * 4 + 4)?, t.get(r * 3..r * 3 + 3)?);
+                    let quat =
+                        UnitQuaternion::try_new(Quaternion::new(qq[0], qq[1], qq[2], qq[3]), 1e-9)?;
+                    Some(Isometry3::from_parts(
+                        Translation3::new(tt[0], tt[1], tt[2]),
+                        quat,
+                    ))
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// `n · l` latents uniform in [0, 1), deterministic for `seed`.

@@ -7,6 +7,7 @@
 //!   sample — that proposes coarse grasps.
 //! - [`evaluator`]: the grasp evaluation network that scores grasps.
 //! - [`affordance`]: the visual affordance network that paints a per-point heatmap per task.
+//! - [`cvae`]: Baseline1, a conditional VAE grasp generator (6-DOF GraspNet style).
 //! - [`geometry`]: quaternions to rotations, gripper control points and the IMLE control-point loss,
 //!   on tensors.
 //!
@@ -14,6 +15,7 @@
 //! PointNet++ radii are metres too.
 
 pub mod affordance;
+pub mod cvae;
 pub mod evaluator;
 pub mod geometry;
 pub mod grouping;

@@ -1,0 +1,140 @@
+//! The visual affordance network and Baseline1 (the CVAE) learn: on a fixed rendered view of the
+//! procedural mug, a few dozen Adam steps cut their losses well down, and the affordance network's
+//! heat then ranks the labelled part above the rest.
+
+use burn::optim::{AdamConfig, GradientsParams};
+use burn::tensor::{Device, Tensor, TensorData};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use tograsp_core::grasp::{panda::CONTROL_POINTS, transform_points, Task};
+use tograsp_core::metrics::average_precision;
+use tograsp_core::nets::affordance::{
+    affordance_loss, AffordanceNet, AffordanceNetConfig, AffordancePlan, TASKS,
+};
+use tograsp_core::nets::cvae::{normal_latents, Cvae, CvaeConfig};
+use tograsp_core::nets::grouping::LevelSpec;
+use tograsp_core::nets::ien::{IenConfig, LatentEntry};
+use tograsp_core::nets::pointnet2::BackboneSpec;
+use tograsp_train::ien_train::centred;
+use tograsp_train::render::{Renderer, View, ViewConfig};
+
+fn mug_view(points: usize) -> View {
+    Renderer::new(&tograsp_train::demo::synthetic_mug())
+        .expect("mesh")
+        .render(
+            [0.9, 0.6],
+            &ViewConfig {
+                resolution: 96,
+                points,
+                ..ViewConfig::default()
+            },
+            1,
+        )
+        .expect("view")
+}
+
+#[test]
+fn the_affordance_network_learns_a_part_of_a_fixed_view() {
+    let device = Device::flex().autodiff();
+    let view = mug_view(512);
+    let cfg = AffordanceNetConfig {
+        points: 512,
+        ..AffordanceNetConfig::lite()
+    };
+    let (cloud, _, _) = centred(&view.points, &[], cfg.points);
+    // Label the handle side (mesh x beyond the body's 4 cm radius) hot for `grasp`.
+    let inv = view.object_to_camera.inverse();
+    let c = tograsp_core::preprocess::Normalization::centre_only(&view.points);
+    let labels: Vec<bool> = cloud
+        .iter()
+        .map(|p| (inv * nalgebra::Point3::from(c.invert(p))).x > 0.042)
+        .collect();
+    assert!(
+        labels.iter().filter(|&&l| l).count() > 10,
+        "the view shows the handle"
+    );
+    let mut target = vec![0.0f32; cloud.len() * TASKS];
+    for (i, &l) in labels.iter().enumerate() {
+        target[i * TASKS + Task::Grasp.index()] = if l { 1.0 } else { 0.0 };
+    }
+    let plan = AffordancePlan::new(&cfg, std::slice::from_ref(&cloud));
+    let mut net = AffordanceNet::new(&cfg, &device);
+    let mut opt = AdamConfig::new().init();
+    let mut losses = Vec::new();
+    for _ in 0..80 {
+        let t = Tensor::<1>::from_data(TensorData::new(target.clone(), [target.len()]), &device)
+            .reshape([1, cloud.len(), TASKS]);
+        let loss = affordance_loss(net.forward(&cfg, &plan, &device), t, 0.4, 0.6);
+        losses.push(loss.clone().into_scalar::<f32>());
+        let g = GradientsParams::from_grads(loss.backward(), &net);
+        net = opt.step(3e-3, net, g);
+    }
+    let (first, last) = (losses[0], *losses.last().expect("losses"));
+    assert!(last < 0.6 * first, "loss {first} → {last}");
+    let heat = net
+        .heat(&cfg, std::slice::from_ref(&cloud), &device)
+        .remove(0);
+    let col: Vec<f32> = heat.chunks(TASKS).map(|r| r[Task::Grasp.index()]).collect();
+    let ap = average_precision(&labels, &col);
+    assert!(ap > 0.9, "AP on the learnt part {ap}");
+}
+
+#[test]
+fn the_cvae_reconstruction_falls_on_a_fixed_batch() {
+    let device = Device::flex().autodiff();
+    let view = mug_view(1024);
+    let truth_poses: Vec<Isometry3<f32>> = (0..4)
+        .map(|i| {
+            let c =
+                view.object_to_camera * nalgebra::Point3::new(0.06, 0.03 + 0.01 * i as f32, 0.0);
+            Isometry3::from_parts(
+                Translation3::new(c.x - 0.09, c.y, c.z),
+                UnitQuaternion::from_euler_angles(0.0, std::f32::consts::FRAC_PI_2, 0.2 * i as f32),
+            )
+        })
+        .collect();
+    let cfg = CvaeConfig {
+        ien: IenConfig {
+            points: 256,
+            backbone: BackboneSpec {
+                levels: vec![LevelSpec {
+                    centres: 32,
+                    radius: 0.03,
+                    samples: 8,
+                }],
+                widths: vec![vec![32]],
+                global: vec![64],
+            },
+            latent: 2,
+            entry: LatentEntry::AfterBackbone,
+            head: vec![64],
+        },
+        encoder: vec![64],
+        kl_weight: 0.01,
+    };
+    let (pts, grasps, _) = centred(&view.points, &truth_poses, cfg.ien.points);
+    let truth: Vec<f32> = grasps
+        .iter()
+        .flat_map(|g| transform_points(g, &CONTROL_POINTS).into_iter().flatten())
+        .collect();
+    let mut net = Cvae::new(&cfg, &device);
+    let mut opt = AdamConfig::new().init();
+    let mut recon = Vec::new();
+    for step in 0..60 {
+        let eps = normal_latents(4, 2, step);
+        let l = net.loss(
+            &cfg,
+            std::slice::from_ref(&pts),
+            &truth,
+            4,
+            Task::Grasp,
+            &eps,
+            &device,
+        );
+        assert!(l.kl >= 0.0, "KL {}", l.kl);
+        recon.push(l.reconstruction);
+        let g = GradientsParams::from_grads(l.total.backward(), &net);
+        net = opt.step(3e-3, net, g);
+    }
+    let (first, last) = (recon[0], *recon.last().expect("losses"));
+    assert!(last < 0.5 * first, "reconstruction {first} → {last}");
+}

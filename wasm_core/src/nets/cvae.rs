@@ -1,0 +1,241 @@
+//! Baseline1: a conditional variational auto-encoder grasp generator per task, in the style of
+//! 6-DOF GraspNet (Mousavian et al.), as the paper's TaskGrasp-like baseline adapts it.
+//!
+//! The decoder is the IEN's layout with the latent joining the backbone's feature (one backbone,
+//! one head per task), so IEN-vs-VAE compares the training objective, not the architecture. The
+//! encoder sees the same feature and a ground-truth grasp (its 7 control points) and outputs
+//! `μ, log σ²`; training minimises control-point L1 reconstruction + `kl_weight`·KL(q(z|x,g) ‖
+//! N(0, I)); generation decodes `z ~ N(0, I)`.
+
+use super::geometry::control_points;
+use super::ien::{isometries, Ien, IenConfig, LatentEntry};
+use super::pointnet2::SharedMlp;
+use crate::grasp::Task;
+use crate::rng::SplitMix64;
+use burn::module::Module;
+use burn::nn::{Linear, LinearConfig};
+use burn::tensor::{Device, Tensor, TensorData};
+use nalgebra::Isometry3;
+
+/// Sizes of the baseline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CvaeConfig {
+    /// The decoder (its latent always joins after the backbone).
+    pub ien: IenConfig,
+    /// Hidden widths of each task's encoder MLP.
+    pub encoder: Vec<usize>,
+    /// Weight of the KL term (6-DOF GraspNet: 0.01).
+    pub kl_weight: f32,
+}
+
+impl CvaeConfig {
+    /// On the lite IEN's sizes.
+    pub fn lite() -> Self {
+        Self::on(IenConfig::lite())
+    }
+
+    /// On the paper IEN's sizes (latent after the backbone).
+    pub fn paper() -> Self {
+        Self::on(IenConfig::paper())
+    }
+
+    fn on(ien: IenConfig) -> Self {
+        Self {
+            ien: IenConfig {
+                entry: LatentEntry::AfterBackbone,
+                ..ien
+            },
+            encoder: vec![256, 128],
+            kl_weight: 0.01,
+        }
+    }
+}
+
+/// One task's encoder: MLP → `2·L` (μ, log σ²).
+#[derive(Module, Debug)]
+pub struct Encoder {
+    mlp: SharedMlp,
+    out: Linear,
+}
+
+/// The conditional VAE.
+#[derive(Module, Debug)]
+pub struct Cvae {
+    decoder: Ien,
+    encoders: Vec<Encoder>,
+}
+
+/// The loss and its parts.
+#[derive(Debug, Clone)]
+pub struct CvaeLoss {
+    /// Reconstruction + weighted KL (differentiable).
+    pub total: Tensor<1>,
+    /// Mean control-point L1 of the reconstructions, metres.
+    pub reconstruction: f32,
+    /// Mean KL per grasp.
+    pub kl: f32,
+}
+
+/// Control points are centimetre-scale; this brings them to order 1 at the encoder's input.
+const CP_SCALE: f32 = 10.0;
+
+impl Cvae {
+    /// A freshly initialised network.
+    pub fn new(cfg: &CvaeConfig, device: &Device) -> Self {
+        let f = cfg.ien.backbone.out_features();
+        let l = cfg.ien.latent;
+        let last = cfg.encoder.last().copied().unwrap_or(f + 21);
+        Self {
+            decoder: Ien::new(&cfg.ien, device),
+            encoders: Task::ALL
+                .iter()
+                .map(|_| Encoder {
+                    mlp: SharedMlp::new(f + 21, &cfg.encoder, device),
+                    out: LinearConfig::new(last, 2 * l).init(device),
+                })
+                .collect(),
+        }
+    }
+
+    /// The training loss on `clouds` (centred) with `truths` ground-truth grasps each, given as
+    /// `B · truths · 7 · 3` control-point coordinates, and reparameterisation noise `eps`
+    /// (`B · truths · L` standard normals).
+    pub fn loss(
+        &self,
+        cfg: &CvaeConfig,
+        clouds: &[Vec<[f32; 3]>],
+        truth: &[f32],
+        truths: usize,
+        task: Task,
+        eps: &[f32],
+        device: &Device,
+    ) -> CvaeLoss {
+        let b = clouds.len();
+        let rows = b * truths;
+        let l = cfg.ien.latent;
+        let feat = self.decoder.features(&cfg.ien, clouds, device);
+        let f = feat.dims()[1];
+        let feat = feat
+            .unsqueeze_dim::<3>(1)
+            .expand([b, truths, f])
+            .reshape([rows, f]);
+        let cp = Tensor::<2>::from_data(TensorData::new(truth.to_vec(), [rows, 21]), device);
+        let enc = &self.encoders[task.index()];
+        let stats = enc.out.forward(enc.mlp.forward(Tensor::cat(
+            vec![feat.clone(), cp.clone().mul_scalar(CP_SCALE)],
+            1,
+        )));
+        let mu = stats.clone().narrow(1, 0, l);
+        let logvar = stats.narrow(1, l, l).clamp(-10.0, 10.0);
+        let noise = Tensor::<2>::from_data(TensorData::new(eps.to_vec(), [rows, l]), device);
+        let z = mu.clone() + logvar.clone().mul_scalar(0.5).exp() * noise;
+        let pred = self.decoder.decode(feat, z, task);
+        let recon = (control_points(pred.rotation, pred.translation) - cp.reshape([rows, 7, 3]))
+            .abs()
+            .sum_dim(2)
+            .mean();
+        let kl = (logvar.clone().add_scalar(1.0) - mu.powi_scalar(2) - logvar.exp())
+            .sum_dim(1)
+            .mean()
+            .mul_scalar(-0.5);
+        let (r, k): (f32, f32) = (recon.clone().into_scalar(), kl.clone().into_scalar());
+        CvaeLoss {
+            total: recon + kl.mul_scalar(cfg.kl_weight),
+            reconstruction: r,
+            kl: k,
+        }
+    }
+
+    /// Generate `samples` grasps per cloud (centred) for `task` from `z ~ N(0, I)` drawn from
+    /// `seed`.
+    pub fn propose(
+        &self,
+        cfg: &CvaeConfig,
+        clouds: &[Vec<[f32; 3]>],
+        samples: usize,
+        task: Task,
+        seed: u64,
+        device: &Device,
+    ) -> Vec<Vec<Isometry3<f32>>> {
+        let z = normal_latents(clouds.len() * samples, cfg.ien.latent, seed);
+        isometries(
+            self.decoder
+                .forward(&cfg.ien, clouds, &z, samples, task, device),
+            clouds.len(),
+            samples,
+        )
+    }
+}
+
+/// `n · l` standard normal values, deterministic for `seed`.
+pub fn normal_latents(n: usize, l: usize, seed: u64) -> Vec<f32> {
+    let mut r = SplitMix64::new(seed);
+    (0..n * l).map(|_| r.normal() as f32).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grasp::{panda::CONTROL_POINTS, transform_points};
+    use crate::nets::grouping::LevelSpec;
+    use crate::nets::pointnet2::BackboneSpec;
+
+    fn tiny() -> CvaeConfig {
+        CvaeConfig {
+            ien: IenConfig {
+                points: 64,
+                backbone: BackboneSpec {
+                    levels: vec![LevelSpec {
+                        centres: 16,
+                        radius: 0.03,
+                        samples: 8,
+                    }],
+                    widths: vec![vec![16]],
+                    global: vec![32],
+                },
+                latent: 2,
+                entry: LatentEntry::AfterBackbone,
+                head: vec![32],
+            },
+            encoder: vec![32],
+            kl_weight: 0.01,
+        }
+    }
+
+    #[test]
+    fn the_loss_parts_are_sound_and_generation_gives_one_pose_per_sample() {
+        let dev = Device::flex();
+        let cfg = tiny();
+        let mut r = SplitMix64::new(5);
+        let cloud: Vec<[f32; 3]> = (0..64)
+            .map(|_| [r.normal() as f32 * 0.03, r.normal() as f32 * 0.03, 0.0])
+            .collect();
+        let goal = Isometry3::translation(0.01, 0.0, -0.08);
+        let truth: Vec<f32> = (0..4)
+            .flat_map(|_| transform_points(&goal, &CONTROL_POINTS))
+            .flatten()
+            .collect();
+        let net = Cvae::new(&cfg, &dev);
+        let l = net.loss(
+            &cfg,
+            &[cloud.clone()],
+            &truth,
+            4,
+            Task::Grasp,
+            &normal_latents(4, 2, 1),
+            &dev,
+        );
+        assert!(
+            l.kl >= 0.0 && l.kl.is_finite(),
+            "KL is never negative: {}",
+            l.kl
+        );
+        assert!(l.reconstruction > 0.0 && l.reconstruction.is_finite());
+        let total: f32 = l.total.into_scalar();
+        assert!((total - (l.reconstruction + 0.01 * l.kl)).abs() < 1e-5);
+        let p = net.propose(&cfg, &[cloud.clone(), cloud], 6, Task::Grasp, 1, &dev);
+        assert_eq!(p.len(), 2);
+        assert!(p.iter().all(|c| c.len() == 6));
+        assert_ne!(p[0][0], p[0][1], "different latents, different grasps");
+    }
+}
