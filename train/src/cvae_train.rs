@@ -8,7 +8,7 @@ use crate::samples::SampleSource;
 use anyhow::Result;
 use burn::optim::GradientsParams;
 use burn::tensor::Device;
-use tograsp_core::nets::cvae::{normal_latents, Cvae, CvaeConfig};
+use tograsp_core::nets::cvae::{normal_latents, Cvae, CvaeBatch, CvaeConfig};
 
 /// Train (or resume) the CVAE in `base.out`; `base.net` must be `cvae.ien` (its `samples` is
 /// unused: each ground truth is encoded once).
@@ -32,11 +32,13 @@ pub fn train_cvae(
         );
         let l = run.net.loss(
             cvae,
-            &batch.clouds,
-            &batch.truth,
-            base.truths,
-            batch.task,
-            &eps,
+            &CvaeBatch {
+                clouds: &batch.clouds,
+                truth: &batch.truth,
+                truths: base.truths,
+                task: batch.task,
+                eps: &eps,
+            },
             device,
         );
         let grads = GradientsParams::from_grads(l.total.backward(), &run.net);

@@ -13,6 +13,7 @@
 //! - [`ien_train`]: training and evaluating the implicit estimation network.
 //! - [`heat_train`]: training and evaluating the visual affordance network.
 //! - [`cvae_train`]: training Baseline1, the conditional VAE.
+//! - [`report`]: the results page — the paper's tables and plots from the training runs.
 //! - [`draw`] and [`inspect`]: PNG pictures of objects, views, grasps and heatmaps.
 
 pub mod affordance;
@@ -28,5 +29,6 @@ pub mod ien_train;
 pub mod inspect;
 pub mod mesh;
 pub mod render;
+pub mod report;
 pub mod run;
 pub mod samples;

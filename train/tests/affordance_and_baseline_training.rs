@@ -10,7 +10,7 @@ use tograsp_core::metrics::average_precision;
 use tograsp_core::nets::affordance::{
     affordance_loss, AffordanceNet, AffordanceNetConfig, AffordancePlan, TASKS,
 };
-use tograsp_core::nets::cvae::{normal_latents, Cvae, CvaeConfig};
+use tograsp_core::nets::cvae::{normal_latents, Cvae, CvaeBatch, CvaeConfig};
 use tograsp_core::nets::grouping::LevelSpec;
 use tograsp_core::nets::ien::{IenConfig, LatentEntry};
 use tograsp_core::nets::pointnet2::BackboneSpec;
@@ -121,15 +121,14 @@ fn the_cvae_reconstruction_falls_on_a_fixed_batch() {
     let mut recon = Vec::new();
     for step in 0..60 {
         let eps = normal_latents(4, 2, step);
-        let l = net.loss(
-            &cfg,
-            std::slice::from_ref(&pts),
-            &truth,
-            4,
-            Task::Grasp,
-            &eps,
-            &device,
-        );
+        let batch = CvaeBatch {
+            clouds: std::slice::from_ref(&pts),
+            truth: &truth,
+            truths: 4,
+            task: Task::Grasp,
+            eps: &eps,
+        };
+        let l = net.loss(&cfg, &batch, &device);
         assert!(l.kl >= 0.0, "KL {}", l.kl);
         recon.push(l.reconstruction);
         let g = GradientsParams::from_grads(l.total.backward(), &net);

@@ -459,7 +459,7 @@ pub fn rank_proposals(
     Detection {
         grasps: ranked.into_iter().map(|(_, g)| g).collect(),
         parts,
-        normalization: prepared.normalization.clone(),
+        normalization: prepared.normalization,
         sampled: prepared.sampled[..heat_points.max(prepared.ien_points)].to_vec(),
         heat,
         timings,

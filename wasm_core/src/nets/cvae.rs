@@ -76,6 +76,21 @@ pub struct CvaeLoss {
     pub kl: f32,
 }
 
+/// One training batch.
+#[derive(Debug, Clone, Copy)]
+pub struct CvaeBatch<'a> {
+    /// Centred clouds, `cfg.ien.points` each.
+    pub clouds: &'a [Vec<[f32; 3]>],
+    /// `B · truths · 7 · 3` ground-truth control-point coordinates.
+    pub truth: &'a [f32],
+    /// Ground-truth grasps per cloud.
+    pub truths: usize,
+    /// The task.
+    pub task: Task,
+    /// Reparameterisation noise, `B · truths · L` standard normals.
+    pub eps: &'a [f32],
+}
+
 /// Control points are centimetre-scale; this brings them to order 1 at the encoder's input.
 const CP_SCALE: f32 = 10.0;
 
@@ -97,19 +112,15 @@ impl Cvae {
         }
     }
 
-    /// The training loss on `clouds` (centred) with `truths` ground-truth grasps each, given as
-    /// `B · truths · 7 · 3` control-point coordinates, and reparameterisation noise `eps`
-    /// (`B · truths · L` standard normals).
-    pub fn loss(
-        &self,
-        cfg: &CvaeConfig,
-        clouds: &[Vec<[f32; 3]>],
-        truth: &[f32],
-        truths: usize,
-        task: Task,
-        eps: &[f32],
-        device: &Device,
-    ) -> CvaeLoss {
+    /// The training loss on a batch.
+    pub fn loss(&self, cfg: &CvaeConfig, batch: &CvaeBatch, device: &Device) -> CvaeLoss {
+        let CvaeBatch {
+            clouds,
+            truth,
+            truths,
+            task,
+            eps,
+        } = *batch;
         let b = clouds.len();
         let rows = b * truths;
         let l = cfg.ien.latent;
@@ -216,15 +227,16 @@ mod tests {
             .flatten()
             .collect();
         let net = Cvae::new(&cfg, &dev);
-        let l = net.loss(
-            &cfg,
-            &[cloud.clone()],
-            &truth,
-            4,
-            Task::Grasp,
-            &normal_latents(4, 2, 1),
-            &dev,
-        );
+        let clouds = [cloud.clone()];
+        let eps = normal_latents(4, 2, 1);
+        let batch = CvaeBatch {
+            clouds: &clouds,
+            truth: &truth,
+            truths: 4,
+            task: Task::Grasp,
+            eps: &eps,
+        };
+        let l = net.loss(&cfg, &batch, &dev);
         assert!(
             l.kl >= 0.0 && l.kl.is_finite(),
             "KL is never negative: {}",

@@ -1,0 +1,627 @@
+//! The results page (`docs/results.md` + CSV tables + pictures): the paper's evaluation on the
+//! authors' splits, from the run folders training wrote.
+//!
+//! - Table II: ESM of the raw generators, IEN vs the VAE (Baseline1's generator), per category.
+//! - Tables III/IV: ESM of the 100 best-ranked grasps per view and task — Baseline1 (VAE +
+//!   evaluator), Baseline2 (IEN + evaluator), Ours (IEN + evaluator + affordance re-ranking) — on
+//!   existing objects (training objects, new views), held-out objects and novel objects.
+//! - The affordance ablation (point / edge / MHSA streams at equal steps): AP, AUC, aIOU, MSE.
+//! - The latent-length sweep: ESM against latent length, drawn.
+//! - The grasp evaluator's accuracy and ROC-AUC.
+//!
+//! A section whose runs are missing says so instead of a number.
+
+use crate::draw::Canvas;
+use crate::eval_train::{evaluate_evaluator, EvalTrainConfig};
+use crate::heat_train::evaluate_heat;
+use crate::ien_train::{evaluate_esm_with, EsmRow};
+use crate::render::ViewConfig;
+use crate::run::load_module;
+use crate::samples::SampleSource;
+use anyhow::{Context, Result};
+use burn::tensor::Device;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use tograsp_core::grasp::{Category, Task};
+use tograsp_core::metrics::{esm, EsmConfig};
+use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig};
+use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
+use tograsp_core::nets::evaluator::{Evaluator, EvaluatorConfig};
+use tograsp_core::nets::ien::{Ien, IenConfig};
+use tograsp_core::pipeline::{
+    rank_proposals, DetectOptions, FineRanking, ModelConfig, Models, Prepared, Weights,
+};
+use tograsp_core::PointCloud;
+
+/// Where the runs are and how much to measure.
+#[derive(Debug, Clone)]
+pub struct ReportConfig {
+    /// Folder holding the run folders (`ien-lite`, `evaluator-lite`, `affordance-lite`,
+    /// `cvae-lite`, `affordance-point`, `affordance-point-edge`, `affordance-lite-1000`,
+    /// `ien-latent-<L>`).
+    pub runs: PathBuf,
+    /// Views per test object.
+    pub views: usize,
+    /// Views per training object (existing objects).
+    pub train_views: usize,
+    /// Coarse candidates ranked per view and task (the best 100 are measured).
+    pub candidates: usize,
+    /// Where to write the page; CSVs and the sweep plot go beside it.
+    pub out: PathBuf,
+}
+
+/// The paper's Table II, per category in [`PAPER_CATEGORIES`] order: (IEN, VAE).
+pub const PAPER_TABLE2: [(f32, f32); 6] = [
+    (0.062, 0.106),
+    (0.058, 0.112),
+    (0.081, 0.142),
+    (0.122, 0.186),
+    (0.157, 0.211),
+    (0.071, 0.147),
+];
+
+/// The categories in the paper's column order.
+pub const PAPER_CATEGORIES: [Category; 6] = [
+    Category::Mug,
+    Category::Bottle,
+    Category::Bowl,
+    Category::Hat,
+    Category::Scissors,
+    Category::Knife,
+];
+
+/// The paper's affordance ablation (Table V's neighbour; on 3D AffordanceNet): (point, edge,
+/// MHSA, AP, AUC, aIOU).
+pub const PAPER_ABLATION: [(bool, bool, bool, f64, f64, f64); 4] = [
+    (false, true, true, 0.4201, 0.8325, 0.1098),
+    (true, false, true, 0.3737, 0.7982, 0.1473),
+    (true, true, false, 0.4241, 0.8249, 0.1618),
+    (true, true, true, 0.4281, 0.8360, 0.1628),
+];
+
+fn steps_of(dir: &Path) -> Option<u64> {
+    std::fs::read_to_string(dir.join("state.json"))
+        .ok()
+        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+        .and_then(|v| v["step"].as_u64())
+}
+
+fn mean(v: &[f32]) -> Option<f32> {
+    (!v.is_empty()).then(|| v.iter().sum::<f32>() / v.len() as f32)
+}
+
+fn cat_mean(rows: &[EsmRow], c: Category) -> Option<f32> {
+    mean(
+        &rows
+            .iter()
+            .filter(|r| r.category == c)
+            .map(|r| r.esm)
+            .collect::<Vec<_>>(),
+    )
+}
+
+fn cell(v: Option<f32>) -> String {
+    v.map_or("–".into(), |x| format!("{x:.3}"))
+}
+
+/// One (category, task) cell of Tables III/IV: mean ESM per method over views.
+#[derive(Debug, Clone)]
+pub struct MethodRow {
+    /// Category.
+    pub category: Category,
+    /// Task.
+    pub task: Task,
+    /// Baseline1, Baseline2, Ours: summed ESM and views counted.
+    pub sums: [(f32, usize); 3],
+}
+
+impl MethodRow {
+    /// Mean ESM of method `m`.
+    pub fn mean(&self, m: usize) -> Option<f32> {
+        let (s, n) = self.sums[m];
+        (n > 0).then(|| s / n as f32)
+    }
+}
+
+/// The networks the methods of Tables III/IV are made of.
+#[derive(Clone, Copy)]
+pub struct Methods<'a> {
+    /// IEN, evaluator and affordance network.
+    pub models: &'a Models,
+    /// Baseline1's generator.
+    pub cvae: &'a Cvae,
+    /// Its sizes.
+    pub cvae_cfg: &'a CvaeConfig,
+    /// Where they run.
+    pub device: &'a Device,
+}
+
+/// Tables III/IV on `sources`: per view and task, each method's 100 best grasps (of
+/// `candidates`) against the view's ground truth.
+pub fn compare_methods(
+    methods: &Methods,
+    sources: &[SampleSource],
+    views: usize,
+    candidates: usize,
+    seed: u64,
+) -> Result<Vec<MethodRow>> {
+    let Methods {
+        models,
+        cvae,
+        cvae_cfg,
+        device,
+    } = *methods;
+    let view_cfg = ViewConfig::default();
+    let mut rows: Vec<MethodRow> = Vec::new();
+    let bar = indicatif::ProgressBar::new((sources.len() * views) as u64);
+    for (k, src) in sources.iter().enumerate() {
+        let category = src.object.file.id.category;
+        for v in 0..views {
+            bar.inc(1);
+            let s = src.sample(&view_cfg, seed ^ ((k * 1000 + v) as u64))?;
+            let prepared = Prepared::new(&models.config, &PointCloud::from_points(s.view.points));
+            let cloud = prepared.ien_cloud().to_vec();
+            for tg in &s.grasps {
+                let opts = DetectOptions {
+                    task: tg.task,
+                    candidates,
+                    top_k: 100,
+                    seed: seed ^ v as u64,
+                    fine: None,
+                };
+                let ien_poses = tograsp_core::pipeline::propose(models, &prepared, &opts);
+                let vae_poses = cvae
+                    .propose(
+                        cvae_cfg,
+                        std::slice::from_ref(&cloud),
+                        candidates,
+                        tg.task,
+                        opts.seed,
+                        device,
+                    )
+                    .remove(0);
+                let fine = DetectOptions {
+                    fine: Some(FineRanking::default()),
+                    ..opts
+                };
+                let picks = [
+                    rank_proposals(models, &prepared, &vae_poses, &opts),
+                    rank_proposals(models, &prepared, &ien_poses, &opts),
+                    rank_proposals(models, &prepared, &ien_poses, &fine),
+                ];
+                let row = match rows
+                    .iter()
+                    .position(|r| r.category == category && r.task == tg.task)
+                {
+                    Some(i) => &mut rows[i],
+                    None => {
+                        rows.push(MethodRow {
+                            category,
+                            task: tg.task,
+                            sums: [(0.0, 0); 3],
+                        });
+                        rows.last_mut().context("row")?
+                    }
+                };
+                for (m, d) in picks.iter().enumerate() {
+                    let poses: Vec<_> = d.grasps.iter().map(|g| g.pose).collect();
+                    if let Some(e) = esm(&poses, &tg.good, &EsmConfig::default()) {
+                        row.sums[m].0 += e;
+                        row.sums[m].1 += 1;
+                    }
+                }
+            }
+        }
+    }
+    bar.finish_and_clear();
+    rows.sort_by_key(|r| (r.category, r.task));
+    Ok(rows)
+}
+
+fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodRow]) {
+    let _ = writeln!(
+        md,
+        "| category | task | Baseline1 (VAE) | Baseline2 (IEN) | Ours (IEN + affordance) | views |\n|---|---|---|---|---|---|"
+    );
+    let mut avg: [Vec<f32>; 3] = Default::default();
+    for r in rows {
+        let vals: Vec<Option<f32>> = (0..3).map(|m| r.mean(m)).collect();
+        let best = vals.iter().flatten().copied().fold(f32::INFINITY, f32::min);
+        let cells: Vec<String> = vals
+            .iter()
+            .map(|v| match v {
+                Some(x) if *x == best => format!("**{x:.3}**"),
+                _ => cell(*v),
+            })
+            .collect();
+        for (m, v) in vals.iter().enumerate() {
+            if let Some(x) = v {
+                avg[m].push(*x);
+            }
+        }
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} |",
+            r.category,
+            r.task,
+            cells.join(" | "),
+            r.sums[1].1
+        );
+        let _ = writeln!(
+            csv,
+            "{group},{},{},{},{},{},{}",
+            r.category,
+            r.task,
+            cell(vals[0]),
+            cell(vals[1]),
+            cell(vals[2]),
+            r.sums[1].1
+        );
+    }
+    let _ = writeln!(
+        md,
+        "| **average** | | {} | {} | {} | |\n",
+        cell(mean(&avg[0])),
+        cell(mean(&avg[1])),
+        cell(mean(&avg[2]))
+    );
+}
+
+fn load_bytes(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).with_context(|| format!("reading {}", path.display()))
+}
+
+/// The sources of `names` (loaded by the caller's loader).
+pub type Loader<'a> = dyn Fn(&[String]) -> Result<Vec<SampleSource>> + 'a;
+
+/// Write the page. `load` turns grasp-file names into sample sources.
+pub fn write_report(
+    cfg: &ReportConfig,
+    split: &crate::data::Split,
+    load: &Loader,
+    device: &Device,
+) -> Result<String> {
+    let runs = &cfg.runs;
+    let dir = |n: &str| runs.join(n);
+    let out_dir = cfg.out.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let mut md = String::new();
+    let mut csv = String::from("group,category,task,baseline1,baseline2,ours,views\n");
+    let novel: Vec<String> = split.novel.clone();
+    let held: Vec<String> = split
+        .test
+        .iter()
+        .filter(|n| !novel.contains(n))
+        .cloned()
+        .collect();
+    let test = load(&split.test)?;
+    let novel_src = load(&novel)?;
+    let held_src = load(&held)?;
+    let train_src = load(&split.train)?;
+    let step = |n: &str| steps_of(&dir(n)).map_or("–".into(), |s| s.to_string());
+    let _ = writeln!(
+        md,
+        "# Results\n\nGenerated by `cargo run --release -p tograsp-train --bin tograsp-train -- report --views {} --train-views {} --candidates {}` \
+from the run folders under `{}` (lite networks; steps: IEN {}, evaluator {}, affordance {}, VAE {}). \
+Objects: {} training (existing), {} held-out (per-category test lists), {} novel (`splits/test.json`). \
+ESM: mean over predicted grasps of the L1 distance (mean over the 7 control points: origin, palm, finger bases, fingertips, middle; metres) \
+to the nearest ground-truth grasp of the task on that view; lower is better.\n",
+        cfg.views,
+        cfg.train_views,
+        cfg.candidates,
+        runs.display(),
+        step("ien-lite"),
+        step("evaluator-lite"),
+        step("affordance-lite"),
+        step("cvae-lite"),
+        train_src.len(),
+        held_src.len(),
+        novel_src.len()
+    );
+
+    // Networks.
+    let ien_cfg = IenConfig::lite();
+    let ien = load_module(Ien::new(&ien_cfg, device), &dir("ien-lite").join("ien.bpk"))?;
+    let cvae_cfg = CvaeConfig::lite();
+    let cvae = load_module(
+        Cvae::new(&cvae_cfg, device),
+        &dir("cvae-lite").join("cvae.bpk"),
+    )
+    .ok();
+    let affordance_path = dir("affordance-lite").join("affordance.bpk");
+    let models = Models::from_bytes(
+        ModelConfig::lite(),
+        Weights {
+            ien: load_bytes(&dir("ien-lite").join("ien.bpk"))?,
+            evaluator: load_bytes(&dir("evaluator-lite").join("evaluator.bpk"))?,
+            affordance: affordance_path
+                .exists()
+                .then(|| load_bytes(&affordance_path))
+                .transpose()?,
+        },
+        device.clone(),
+    )?;
+
+    // Table II.
+    let _ = writeln!(
+        md,
+        "## Table II: generators, IEN vs VAE (100 raw proposals per view, test split)\n"
+    );
+    let ien_rows = evaluate_esm_with(ien_cfg.points, &test, cfg.views, 7, |c, t, s| {
+        ien.propose(&ien_cfg, &[c.to_vec()], 100, t, s, device)
+            .remove(0)
+    })?;
+    let vae_rows = match &cvae {
+        Some(net) => Some(evaluate_esm_with(
+            ien_cfg.points,
+            &test,
+            cfg.views,
+            7,
+            |c, t, s| {
+                net.propose(&cvae_cfg, &[c.to_vec()], 100, t, s, device)
+                    .remove(0)
+            },
+        )?),
+        None => None,
+    };
+    let _ = writeln!(md, "| | Mug | Bottle | Bowl | Hat | Scissors | Knife | Average |\n|---|---|---|---|---|---|---|---|");
+    let mut table2 = |label: &str, vals: Vec<Option<f32>>| {
+        let avg = mean(&vals.iter().flatten().copied().collect::<Vec<_>>());
+        let cells: Vec<String> = vals.iter().map(|v| cell(*v)).collect();
+        let _ = writeln!(md, "| {label} | {} | {} |", cells.join(" | "), cell(avg));
+        avg
+    };
+    let ours_ien = table2(
+        "IEN (lite, ours)",
+        PAPER_CATEGORIES
+            .iter()
+            .map(|c| cat_mean(&ien_rows, *c))
+            .collect(),
+    );
+    let ours_vae = table2(
+        "VAE (lite, ours)",
+        PAPER_CATEGORIES
+            .iter()
+            .map(|c| vae_rows.as_ref().and_then(|r| cat_mean(r, *c)))
+            .collect(),
+    );
+    table2(
+        "IEN (paper)",
+        PAPER_TABLE2.iter().map(|p| Some(p.0)).collect(),
+    );
+    table2(
+        "VAE (paper)",
+        PAPER_TABLE2.iter().map(|p| Some(p.1)).collect(),
+    );
+    if let (Some(i), Some(v)) = (ours_ien, ours_vae) {
+        let _ = writeln!(
+            md,
+            "\nIEN's margin over the VAE: {:.0}% lower ESM here; the paper's: {:.0}%.\n",
+            100.0 * (1.0 - i / v),
+            100.0 * (1.0 - 0.092 / 0.151)
+        );
+    }
+
+    // Tables III/IV.
+    match &cvae {
+        Some(net) => {
+            for (title, group, src, views) in [
+                (
+                    "Table III: existing objects (training objects, new views)",
+                    "existing",
+                    &train_src,
+                    cfg.train_views,
+                ),
+                (
+                    "Held-out objects (per-category test lists)",
+                    "held-out",
+                    &held_src,
+                    cfg.views,
+                ),
+                ("Table IV: novel objects", "novel", &novel_src, cfg.views),
+            ] {
+                let _ = writeln!(
+                    md,
+                    "## {title}\n\nThe 100 best of {} candidates per view and task (grasps that hold no points or collide are dropped first; all methods alike).\n",
+                    cfg.candidates
+                );
+                let methods = Methods {
+                    models: &models,
+                    cvae: net,
+                    cvae_cfg: &cvae_cfg,
+                    device,
+                };
+                let rows = compare_methods(&methods, src, views, cfg.candidates, 21)?;
+                methods_table(&mut md, &mut csv, group, &rows);
+            }
+            let _ = writeln!(md, "Paper (their objects, their Table III, task grasp): Baseline1 0.107–0.321, Baseline2 0.048–0.248, Ours 0.032–0.179.\n");
+        }
+        None => {
+            let _ = writeln!(
+                md,
+                "## Tables III/IV\n\nNot measured: no VAE run in `{}`.\n",
+                dir("cvae-lite").display()
+            );
+        }
+    }
+    std::fs::write(out_dir.join("results-methods.csv"), &csv)?;
+
+    // Affordance ablation.
+    let _ = writeln!(
+        md,
+        "## Affordance network ablation (test split, 3D AffordanceNet metrics)\n"
+    );
+    let _ = writeln!(md, "Ground truth: the surface held between the pads of each task's good grasps (5 mm falloff), binarised at 0.5 for AP/AUC/aIOU. \
+Tasks an object lacks have no positive point and drop out of the means.\n");
+    let _ = writeln!(md, "| point | edge | MHSA | steps | AP | AUC | aIOU | MSE |\n|---|---|---|---|---|---|---|---|");
+    let yes = |b: bool| if b { "✓" } else { "–" };
+    for (name, p, e, a) in [
+        ("affordance-point", true, false, false),
+        ("affordance-point-edge", true, true, false),
+        ("affordance-lite-1000", true, true, true),
+        ("affordance-lite", true, true, true),
+    ] {
+        let net_cfg = AffordanceNetConfig::lite().with_streams(p, e, a);
+        let path = dir(name).join("affordance.bpk");
+        let Ok(net) = load_module(AffordanceNet::new(&net_cfg, device), &path) else {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | not trained (`{}`) | | | | |",
+                yes(p),
+                yes(e),
+                yes(a),
+                dir(name).display()
+            );
+            continue;
+        };
+        match evaluate_heat(&net, &net_cfg, &test, cfg.views, 13, device)? {
+            Some(s) => {
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {} | {:.4} | {:.4} | {:.4} | {:.4} |",
+                    yes(p),
+                    yes(e),
+                    yes(a),
+                    step(name),
+                    s.mean_ap(),
+                    s.mean_auc(),
+                    s.mean_aiou(),
+                    s.total_mse()
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {} | no views | | | |",
+                    yes(p),
+                    yes(e),
+                    yes(a),
+                    step(name)
+                );
+            }
+        }
+    }
+    let _ = writeln!(md, "\nThe paper's (on 3D AffordanceNet, not this data):\n\n| point | edge | MHSA | AP | AUC | aIOU |\n|---|---|---|---|---|---|");
+    for (p, e, a, ap, auc, iou) in PAPER_ABLATION {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {ap:.4} | {auc:.4} | {iou:.4} |",
+            yes(p),
+            yes(e),
+            yes(a)
+        );
+    }
+
+    // Latent sweep.
+    let _ = writeln!(
+        md,
+        "\n## Latent length (IEN lite, equal steps, test split ESM)\n"
+    );
+    let mut sweep = Vec::new();
+    for l in [1usize, 2, 4, 8] {
+        let name = format!("ien-latent-{l}");
+        let c = IenConfig {
+            latent: l,
+            ..IenConfig::lite()
+        };
+        let Ok(net) = load_module(Ien::new(&c, device), &dir(&name).join("ien.bpk")) else {
+            continue;
+        };
+        let rows = evaluate_esm_with(c.points, &test, cfg.views, 7, |cl, t, s| {
+            net.propose(&c, &[cl.to_vec()], 100, t, s, device).remove(0)
+        })?;
+        let avg = mean(&rows.iter().map(|r| r.esm).collect::<Vec<_>>());
+        if let Some(a) = avg {
+            sweep.push((l, a, step(&name)));
+        }
+    }
+    if sweep.is_empty() {
+        let _ = writeln!(
+            md,
+            "Not measured: no `ien-latent-<L>` runs in `{}`.",
+            runs.display()
+        );
+    } else {
+        let _ = writeln!(
+            md,
+            "| latent length | steps | ESM (mean over cells) |\n|---|---|---|"
+        );
+        for (l, a, s) in &sweep {
+            let _ = writeln!(md, "| {l} | {s} | {a:.4} |");
+        }
+        let png = out_dir.join("img/latent-sweep.png");
+        draw_sweep(&sweep, &png)?;
+        let _ = writeln!(md, "\n![ESM against latent length](img/latent-sweep.png)\n\nThe paper finds length 2 best (its Fig. 5).\n");
+    }
+
+    // Evaluator.
+    let ecfg = EvalTrainConfig {
+        net: EvaluatorConfig::lite(),
+        points: ien_cfg.points,
+        steps: 0,
+        views: 1,
+        grasps: 32,
+        lr: 0.0,
+        seed: 0,
+        checkpoint_every: 1,
+        out: dir("evaluator-lite"),
+    };
+    let ev = load_module(
+        Evaluator::new(&ecfg.net, device),
+        &dir("evaluator-lite").join("evaluator.bpk"),
+    )?;
+    let (acc, auc, n) = evaluate_evaluator(&ev, &ecfg, &test, cfg.views, 11, device)?;
+    let _ = writeln!(md, "## Grasp evaluator (lite)\n\nTest split, {n} grasps (half the dataset's successes; half its failures and successes knocked 2–5 cm or 30–70° off): \
+accuracy at 0.5 **{acc:.3}**, ROC-AUC **{auc:.3}**.\n");
+    let _ = writeln!(md, "## Training curves\n\n![IEN](img/loss-ien-lite.png)\n![evaluator](img/loss-evaluator-lite.png)\n![affordance](img/loss-affordance-lite.png)\n![VAE](img/loss-cvae-lite.png)\n");
+    for n in ["ien-lite", "evaluator-lite", "affordance-lite", "cvae-lite"] {
+        let src = dir(n).join("loss.png");
+        if src.exists() {
+            std::fs::create_dir_all(out_dir.join("img"))?;
+            std::fs::copy(&src, out_dir.join(format!("img/loss-{n}.png")))?;
+        }
+    }
+    std::fs::write(&cfg.out, &md)?;
+    Ok(md)
+}
+
+/// ESM against latent length, as a line chart.
+fn draw_sweep(points: &[(usize, f32, String)], png: &Path) -> Result<()> {
+    let (w, h) = (520u32, 320u32);
+    let mut c = Canvas::new(w, h, [250, 250, 252]).ok_or_else(|| anyhow::anyhow!("canvas"))?;
+    let hi = points.iter().map(|p| p.1).fold(f32::MIN, f32::max) * 1.05;
+    let lo = points.iter().map(|p| p.1).fold(f32::MAX, f32::min) * 0.95;
+    let (x0, y0, x1, y1) = (60.0, 40.0, w as f32 - 20.0, h as f32 - 40.0);
+    let n = points.len().max(2) - 1;
+    let pt = |i: usize, v: f32| {
+        (
+            x0 + (x1 - x0) * i as f32 / n as f32,
+            y1 - (y1 - y0) * (v - lo) / (hi - lo).max(1e-9),
+        )
+    };
+    c.polyline(&[(x0, y0), (x0, y1), (x1, y1)], [60, 60, 70], 1.0);
+    let line: Vec<(f32, f32)> = points.iter().enumerate().map(|(i, p)| pt(i, p.1)).collect();
+    c.polyline(&line, [30, 70, 180], 2.0);
+    for (i, p) in points.iter().enumerate() {
+        let (x, y) = pt(i, p.1);
+        c.rect(x - 3.0, y - 3.0, 6.0, 6.0, [200, 40, 40]);
+        c.text(x - 10.0, y1 + 8.0, &format!("L={}", p.0), 1.5, [30, 30, 40]);
+        c.text(
+            x - 14.0,
+            y - 18.0,
+            &format!("{:.3}", p.1),
+            1.5,
+            [30, 30, 40],
+        );
+    }
+    c.text(
+        x0,
+        10.0,
+        "IEN lite: test ESM against latent length",
+        2.0,
+        [30, 30, 40],
+    );
+    if let Some(d) = png.parent() {
+        std::fs::create_dir_all(d)?;
+    }
+    c.save_png(png)
+}
