@@ -8,9 +8,11 @@ cd "$(dirname "$0")/.."
 log() { printf '\n== setup: %s\n' "$*"; }
 
 need_apt=()
-for pkg in libhdf5-dev pkg-config python3-venv; do
+for pkg in libhdf5-dev pkg-config python3-venv chromium chromium-driver; do
   dpkg -s "$pkg" >/dev/null 2>&1 || need_apt+=("$pkg")
 done
+# Node.js for the front-end build: any packaged node ≥ 18 with npm will do.
+command -v npm >/dev/null 2>&1 || need_apt+=(nodejs npm)
 if [ ${#need_apt[@]} -gt 0 ]; then
   log "apt packages: ${need_apt[*]}"
   export DEBIAN_FRONTEND=noninteractive
@@ -38,5 +40,15 @@ fi
 if ! command -v cargo-fuzz >/dev/null 2>&1; then
   log "cargo-fuzz"
   cargo install cargo-fuzz --version 0.13.2 --locked -q || cargo install cargo-fuzz --version 0.13.2 -q
+fi
+# The wasm-bindgen CLI must equal the wasm-bindgen crate pinned in wasm_core/Cargo.toml.
+WB=0.2.130
+if ! wasm-bindgen --version 2>/dev/null | grep -q "$WB"; then
+  log "wasm-bindgen-cli $WB"
+  cargo install wasm-bindgen-cli --version "$WB" -q
+fi
+if ! command -v wasm-pack >/dev/null 2>&1; then
+  log "wasm-pack"
+  cargo install wasm-pack --version 0.15.1 -q
 fi
 log "done"

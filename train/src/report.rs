@@ -284,6 +284,7 @@ pub fn write_report(
     let runs = &cfg.runs;
     let dir = |n: &str| runs.join(n);
     let out_dir = cfg.out.parent().unwrap_or(Path::new(".")).to_path_buf();
+    std::fs::create_dir_all(&out_dir)?;
     let mut md = String::new();
     let mut csv = String::from("group,category,task,baseline1,baseline2,ours,views\n");
     let novel: Vec<String> = split.novel.clone();

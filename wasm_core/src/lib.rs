@@ -11,11 +11,17 @@
 //!   ACRONYM / 6-DOF GraspNet frame, control points, gripper clouds and wireframes, and the JSON schema.
 //! - `pipeline` (feature `nets`): the whole detection, cloud + task → ranked grasps, from weights
 //!   given as bytes.
+//! - `api` (feature `nets`): the app-facing calls in plain data (JSON requests, flat arrays), and
+//!   `js` (wasm32): their wasm-bindgen bindings for the browser's Web Worker.
 //! - [`metrics`]: the paper's ESM and the 3D AffordanceNet metrics (AP, ROC-AUC, aIOU, MSE).
 
+#[cfg(feature = "nets")]
+pub mod api;
 pub mod cloud;
 pub mod grasp;
 pub mod io;
+#[cfg(all(feature = "nets", target_arch = "wasm32"))]
+pub mod js;
 pub mod metrics;
 #[cfg(feature = "nets")]
 pub mod nets;

@@ -1,9 +1,14 @@
 //! Build chores for tograsp, as `cargo xtask <command>`:
 //!
 //! - `test`: everything CI checks — rustfmt, clippy with warnings denied, the native test suite
-//!   (with the independent peers from the test venv), the wasm32 build of the pipeline crate, and a
+//!   (with the independent peers from the test venv), the browser app build, the core's wasm tests
+//!   in headless Chromium (wasm-pack), the page end to end in Chromium (playwright-core), and a
 //!   short fuzz run of every parser. Ends with one `N passed, N failed` line.
 //! - `demo`: the main job on the bundled demo cloud.
+//! - `web`: build the browser app into `static/app/` — the pipeline crate for wasm32 (release,
+//!   simd128), its JavaScript bindings (wasm-bindgen, pinned), and the TypeScript front end (npm,
+//!   esbuild) — with the demo clouds listed in `static/app/demo/index.json`.
+//! - `serve [PORT]`: build the app and serve `static/` on 127.0.0.1 (default port 8080).
 //! - `fuzz-smoke [SECONDS]`: only the fuzz runs.
 //! - `bench`: the benchmarks (FPS, renderer).
 //!
@@ -36,6 +41,24 @@ fn venv_python() -> PathBuf {
                 std::env::var_os("HOME").map_or_else(|| PathBuf::from("/tmp"), PathBuf::from);
             home.join(".cache/tograsp-venv/bin/python")
         })
+}
+
+/// The shared data folder (`$TOGRASP_DATA`, else `../shared/data`).
+fn shared_data() -> PathBuf {
+    std::env::var_os("TOGRASP_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("../shared/data"))
+}
+
+/// `name` on the PATH, or the bare name (the step then fails with a clear spawn error).
+fn which(name: &str) -> PathBuf {
+    std::env::var_os("PATH")
+        .and_then(|p| {
+            std::env::split_paths(&p)
+                .map(|d| d.join(name))
+                .find(|f| f.is_file())
+        })
+        .unwrap_or_else(|| PathBuf::from(name))
 }
 
 /// One step of a run: a name and a command.
@@ -100,6 +123,110 @@ fn fuzz_steps(seconds: u64) -> Vec<Step> {
         .collect()
 }
 
+/// The wasm-bindgen CLI version, equal to the `wasm-bindgen` crate pinned in wasm_core.
+const WASM_BINDGEN: &str = "0.2.130";
+
+/// Whether the installed wasm-bindgen CLI is the pinned one (its output must match the crate).
+fn wasm_bindgen_ok() -> bool {
+    let v = Command::new("wasm-bindgen")
+        .arg("--version")
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
+        .unwrap_or_default();
+    if v.contains(WASM_BINDGEN) {
+        return true;
+    }
+    eprintln!(
+        "wasm-bindgen {WASM_BINDGEN} is needed (found: {:?}); run bash tools/setup.sh",
+        v.trim()
+    );
+    false
+}
+
+fn web_steps() -> Vec<Step> {
+    let wasm = target_dir().join("wasm32-unknown-unknown/release/tograsp_core.wasm");
+    let mut bindgen = Command::new("wasm-bindgen");
+    bindgen
+        .args(["--target", "web", "--out-dir", "static/app/pkg"])
+        .arg(&wasm)
+        .current_dir(root());
+    let mut npm_ci = Command::new("npm");
+    npm_ci
+        .args(["ci", "--no-audit", "--no-fund", "--loglevel=error"])
+        .current_dir(root().join("web"));
+    let mut npm_build = Command::new("npm");
+    npm_build
+        .args(["run", "build", "--silent"])
+        .current_dir(root().join("web"));
+    let mut demos = Command::new(std::env::current_exe().unwrap_or_else(|_| "xtask".into()));
+    demos.arg("web-demos").current_dir(root());
+    vec![
+        Step {
+            name: "wasm32 build (release, simd128)",
+            cmd: cargo(&[
+                "build",
+                "-p",
+                "tograsp-core",
+                "--lib",
+                "--target",
+                "wasm32-unknown-unknown",
+                "--release",
+            ]),
+        },
+        Step {
+            name: "wasm-bindgen",
+            cmd: bindgen,
+        },
+        Step {
+            name: "npm ci",
+            cmd: npm_ci,
+        },
+        Step {
+            name: "front end build",
+            cmd: npm_build,
+        },
+        Step {
+            name: "demo clouds",
+            cmd: demos,
+        },
+    ]
+}
+
+/// Copy the demo clouds into `static/app/demo/` and list them: the bundled mug and, when the
+/// shared data is at hand, the real captures (copied into the ignored build output only).
+fn web_demos() -> std::io::Result<()> {
+    let out = root().join("static/app/demo");
+    std::fs::create_dir_all(&out)?;
+    let mut list = vec![];
+    let mut add = |src: PathBuf, name: String| -> std::io::Result<()> {
+        let file = src
+            .file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        std::fs::copy(&src, out.join(&file))?;
+        list.push(format!(
+            "{{\"name\": \"{name}\", \"url\": \"demo/{file}\"}}"
+        ));
+        Ok(())
+    };
+    add(
+        root().join("static/demo/mug.pcd"),
+        "procedural mug (bundled)".into(),
+    )?;
+    let shared = shared_data().join("real_captures");
+    for rel in [
+        "grasp_mug/mug1_real.pcd",
+        "grasp_mug/mug2_real.pcd",
+        "mechmind2/knife1.xyz",
+    ] {
+        let p = shared.join(rel);
+        if p.exists() {
+            add(p, format!("real capture: {rel}"))?;
+        }
+    }
+    std::fs::write(out.join("index.json"), format!("[{}]\n", list.join(", ")))
+}
+
 fn test_steps() -> Vec<Step> {
     let mut tests = cargo(&["test", "--workspace", "--all-targets"]);
     tests.env("TOGRASP_PYTHON", venv_python());
@@ -123,6 +250,20 @@ fn test_steps() -> Vec<Step> {
             ]),
         },
         Step {
+            name: "clippy (wasm32: the browser bindings)",
+            cmd: cargo(&[
+                "clippy",
+                "-p",
+                "tograsp-core",
+                "--target",
+                "wasm32-unknown-unknown",
+                "--all-targets",
+                "--",
+                "-D",
+                "warnings",
+            ]),
+        },
+        Step {
             name: "tests",
             cmd: tests,
         },
@@ -130,18 +271,42 @@ fn test_steps() -> Vec<Step> {
             name: "doc-tests",
             cmd: cargo(&["test", "--workspace", "--doc"]),
         },
-        Step {
-            name: "wasm32 build",
-            cmd: cargo(&[
-                "build",
-                "-p",
-                "tograsp-core",
-                "--target",
-                "wasm32-unknown-unknown",
-                "--release",
-            ]),
-        },
     ];
+    // The browser: the app build (wasm32 + bindings + front end), the core's tests in headless
+    // Chromium (wasm-pack), and the served page driven end to end in Chromium.
+    steps.extend(web_steps());
+    let mut wasm_tests = Command::new("wasm-pack");
+    wasm_tests
+        .args([
+            "test",
+            "--headless",
+            "--chrome",
+            "--release",
+            "--chromedriver",
+        ])
+        .arg(which("chromedriver"))
+        .args(["--", "--test", "wasm"])
+        .current_dir(root().join("wasm_core"))
+        .env("CARGO_TARGET_DIR", target_dir());
+    steps.push(Step {
+        name: "wasm tests in headless Chromium",
+        cmd: wasm_tests,
+    });
+    let mut e2e = Command::new("node");
+    let capture = shared_data().join("real_captures/grasp_mug/mug1_real.pcd");
+    let cloud = if capture.exists() {
+        capture
+    } else {
+        root().join("static/demo/mug.pcd")
+    };
+    e2e.arg("e2e/app.mjs")
+        .arg(cloud)
+        .args(["grasp", "../out/e2e/app.png"])
+        .current_dir(root().join("web"));
+    steps.push(Step {
+        name: "browser end-to-end",
+        cmd: e2e,
+    });
     steps.extend(fuzz_steps(20));
     steps
 }
@@ -171,6 +336,39 @@ fn main() -> ExitCode {
                 cmd: c,
             }])
         }
+        Some("web") if !wasm_bindgen_ok() => ExitCode::FAILURE,
+        Some("web") => run_steps(web_steps()),
+        Some("web-demos") => match web_demos() {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("demo clouds: {e}");
+                ExitCode::FAILURE
+            }
+        },
+        Some("serve") if !wasm_bindgen_ok() => ExitCode::FAILURE,
+        Some("serve") => {
+            let port = args.get(1).cloned().unwrap_or_else(|| "8080".into());
+            let code = run_steps(web_steps());
+            if code != ExitCode::SUCCESS {
+                return code;
+            }
+            println!("\nserving static/ at http://127.0.0.1:{port}/app/ (Ctrl-C stops)");
+            let mut c = Command::new("python3");
+            c.args([
+                "-m",
+                "http.server",
+                &port,
+                "--bind",
+                "127.0.0.1",
+                "--directory",
+                "static",
+            ])
+            .current_dir(root());
+            run_steps(vec![Step {
+                name: "serve",
+                cmd: c,
+            }])
+        }
         Some("bench") => run_steps(vec![
             Step {
                 name: "fps bench",
@@ -182,7 +380,7 @@ fn main() -> ExitCode {
             },
         ]),
         _ => {
-            eprintln!("usage: cargo xtask <test | demo | fuzz-smoke [SECONDS] | bench>");
+            eprintln!("usage: cargo xtask <test | demo | web | serve [PORT] | fuzz-smoke [SECONDS] | bench>");
             ExitCode::from(2)
         }
     }

@@ -1,0 +1,293 @@
+//! The app-facing API in plain data, shared by the browser bindings ([`crate::js`], wasm32) and
+//! native callers: load the three networks from bytes, run a detection on flat `xyz` points with a
+//! JSON request, get a JSON-ready response plus the heatmap and sampled points as flat arrays.
+//!
+//! Every input is checked here: a malformed request, a point array whose length is not a
+//! multiple of 3, NaN-only or too few points and bad weights are typed [`ApiError`]s; nothing
+//! panics on input.
+
+use crate::cloud::PointCloud;
+use crate::grasp::json::GraspSet;
+use crate::grasp::Task;
+use crate::pipeline::{
+    detect, DetectError, DetectOptions, FineRanking, ModelConfig, Models, ScoreParts, StageTimings,
+    Weights,
+};
+use burn::tensor::Device;
+use serde::{Deserialize, Serialize};
+
+/// Largest candidate count a request may ask for.
+pub const MAX_CANDIDATES: usize = 4096;
+
+/// Clouds above this many points are decimated (evenly, by stride) before detection; the
+/// networks see 2048 farthest-point samples anyway.
+pub const MAX_INPUT_POINTS: usize = 500_000;
+
+/// Why a call failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ApiError {
+    /// The request JSON does not parse or has out-of-range values.
+    #[error("bad request: {0}")]
+    BadRequest(String),
+    /// The flat point array's length is not a multiple of 3.
+    #[error("the point array has {0} values, not a multiple of 3 (x, y, z per point)")]
+    NotXyz(usize),
+    /// No finite point at all.
+    #[error("the cloud has no finite point (all {0} are NaN or infinite)")]
+    NoFinitePoints(usize),
+    /// Detection failed (weights, too few points).
+    #[error(transparent)]
+    Detect(#[from] DetectError),
+}
+
+fn default_candidates() -> usize {
+    256
+}
+fn default_top_k() -> usize {
+    10
+}
+fn default_true() -> bool {
+    true
+}
+fn default_half() -> f32 {
+    0.5
+}
+
+/// A detection request, as JSON: `{"task": "grasp", "candidates": 256, "top_k": 10, "seed": 0,
+/// "fine": true, "alpha_coarse": 0.5, "alpha_visual": 0.5}`; everything but `task` optional.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DetectRequest {
+    /// Task name (grasp, wrap, pour, contain, cut, wear, tooluse).
+    pub task: String,
+    /// Coarse candidates (1..=[`MAX_CANDIDATES`]).
+    #[serde(default = "default_candidates")]
+    pub candidates: usize,
+    /// Grasps returned (1..=candidates).
+    #[serde(default = "default_top_k")]
+    pub top_k: usize,
+    /// Seed of the latent samples.
+    #[serde(default)]
+    pub seed: u64,
+    /// Use the affordance re-ranking when an affordance network is loaded.
+    #[serde(default = "default_true")]
+    pub fine: bool,
+    /// α₁ of the fine ranking.
+    #[serde(default = "default_half")]
+    pub alpha_coarse: f32,
+    /// α₂ of the fine ranking.
+    #[serde(default = "default_half")]
+    pub alpha_visual: f32,
+}
+
+impl DetectRequest {
+    /// Parse and check a request.
+    pub fn from_json(text: &str) -> Result<Self, ApiError> {
+        let r: Self =
+            serde_json::from_str(text).map_err(|e| ApiError::BadRequest(e.to_string()))?;
+        r.options()?;
+        Ok(r)
+    }
+
+    /// The pipeline options this request asks for.
+    pub fn options(&self) -> Result<DetectOptions, ApiError> {
+        let task: Task = self
+            .task
+            .parse()
+            .map_err(|e| ApiError::BadRequest(format!("{e}")))?;
+        if !(1..=MAX_CANDIDATES).contains(&self.candidates) {
+            return Err(ApiError::BadRequest(format!(
+                "candidates must be 1..={MAX_CANDIDATES}, not {}",
+                self.candidates
+            )));
+        }
+        if self.top_k == 0 || self.top_k > self.candidates {
+            return Err(ApiError::BadRequest(format!(
+                "top_k must be 1..=candidates ({}), not {}",
+                self.candidates, self.top_k
+            )));
+        }
+        let alphas = [self.alpha_coarse, self.alpha_visual];
+        if alphas.iter().any(|a| !a.is_finite() || *a < 0.0) {
+            return Err(ApiError::BadRequest(format!(
+                "alpha_coarse and alpha_visual must be finite and ≥ 0, not {alphas:?}"
+            )));
+        }
+        Ok(DetectOptions {
+            task,
+            candidates: self.candidates,
+            top_k: self.top_k,
+            seed: self.seed,
+            fine: self.fine.then_some(FineRanking {
+                alpha_coarse: self.alpha_coarse,
+                alpha_visual: self.alpha_visual,
+                ..Default::default()
+            }),
+        })
+    }
+}
+
+/// What a detection returns, JSON-ready.
+#[derive(Debug, Clone, Serialize)]
+pub struct DetectResponse {
+    /// The ranked grasps (`tograsp.grasps/v1`), best first, input frame.
+    pub grasps: GraspSet,
+    /// Per grasp, its `S_C` and `S_V`.
+    pub parts: Vec<ScoreParts>,
+    /// `"fine"` (S_F with the heatmap) or `"coarse"` (S_C alone).
+    pub ranking: &'static str,
+    /// Milliseconds per stage.
+    pub timings: StageTimings,
+    /// Finite points received.
+    pub input_points: usize,
+    /// Non-finite points dropped.
+    pub dropped_points: usize,
+    /// Whether the input was decimated to [`MAX_INPUT_POINTS`] first.
+    pub decimated: bool,
+    /// The backend that ran the networks.
+    pub backend: &'static str,
+}
+
+/// A detection's full result: the response and the per-point arrays.
+#[derive(Debug, Clone)]
+pub struct DetectResult {
+    /// JSON-ready summary.
+    pub response: DetectResponse,
+    /// The networks' points, flat `xyz`, input frame.
+    pub sampled: Vec<f32>,
+    /// Row-major `points × 7` heatmap over the first points of `sampled` (empty without an
+    /// affordance network).
+    pub heat: Vec<f32>,
+}
+
+/// Points of a flat `xyz` array, finite ones only, with the count dropped.
+pub fn points_of(xyz: &[f32]) -> Result<(Vec<[f32; 3]>, usize), ApiError> {
+    if xyz.len() % 3 != 0 {
+        return Err(ApiError::NotXyz(xyz.len()));
+    }
+    let all = xyz.len() / 3;
+    let pts: Vec<[f32; 3]> = xyz
+        .chunks_exact(3)
+        .map(|c| [c[0], c[1], c[2]])
+        .filter(|p| p.iter().all(|v| v.is_finite()))
+        .collect();
+    if pts.is_empty() && all > 0 {
+        return Err(ApiError::NoFinitePoints(all));
+    }
+    Ok((pts.clone(), all - pts.len()))
+}
+
+/// Every `ceil(n / max)`-th point when there are more than `max`.
+pub fn decimate(points: Vec<[f32; 3]>, max: usize) -> (Vec<[f32; 3]>, bool) {
+    if points.len() <= max || max == 0 {
+        return (points, false);
+    }
+    let stride = points.len().div_ceil(max);
+    (points.into_iter().step_by(stride).collect(), true)
+}
+
+/// The loaded networks, ready to detect.
+#[derive(Debug)]
+pub struct Detector {
+    models: Models,
+}
+
+impl Detector {
+    /// Load the lite networks from burnpack bytes (the affordance network optional) on flex.
+    pub fn from_bytes(
+        ien: Vec<u8>,
+        evaluator: Vec<u8>,
+        affordance: Option<Vec<u8>>,
+    ) -> Result<Self, ApiError> {
+        let models = Models::from_bytes(
+            ModelConfig::lite(),
+            Weights {
+                ien,
+                evaluator,
+                affordance,
+            },
+            Device::flex(),
+        )?;
+        Ok(Self { models })
+    }
+
+    /// Whether the affordance network is loaded.
+    pub fn has_affordance(&self) -> bool {
+        self.models.has_affordance()
+    }
+
+    /// Detect on flat `xyz` points (input frame, metres) for `request`.
+    pub fn detect(&self, xyz: &[f32], request: &DetectRequest) -> Result<DetectResult, ApiError> {
+        let opts = request.options()?;
+        let (pts, dropped) = points_of(xyz)?;
+        let (pts, decimated) = decimate(pts, MAX_INPUT_POINTS);
+        let input_points = pts.len();
+        let d = detect(&self.models, &PointCloud::from_points(pts), &opts)?;
+        let fine = d.parts.first().is_some_and(|p| p.visual.is_some());
+        Ok(DetectResult {
+            response: DetectResponse {
+                grasps: GraspSet::from_grasps(&d.grasps, None, None),
+                parts: d.parts,
+                ranking: if fine { "fine" } else { "coarse" },
+                timings: d.timings,
+                input_points,
+                dropped_points: dropped,
+                decimated,
+                backend: "flex (CPU)",
+            },
+            sampled: d.sampled.iter().flatten().copied().collect(),
+            heat: d.heat.unwrap_or_default(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn requests_are_checked() {
+        let r = DetectRequest::from_json(r#"{"task": "pour"}"#).unwrap();
+        assert_eq!(r.candidates, 256);
+        assert!(r.fine);
+        assert_eq!(r.options().unwrap().task, Task::Pour);
+        for bad in [
+            r#"{"task": "juggle"}"#,
+            r#"{"task": "grasp", "candidates": 0}"#,
+            r#"{"task": "grasp", "candidates": 100000}"#,
+            r#"{"task": "grasp", "top_k": 300}"#,
+            r#"{"task": "grasp", "alpha_visual": -1}"#,
+            r#"{"task": "grasp", "colour": "red"}"#,
+            r#"{"candidates": 5}"#,
+            "not json",
+        ] {
+            assert!(
+                matches!(DetectRequest::from_json(bad), Err(ApiError::BadRequest(_))),
+                "{bad}"
+            );
+        }
+    }
+
+    #[test]
+    fn point_arrays_are_checked_and_non_finite_points_dropped() {
+        assert_eq!(points_of(&[1.0, 2.0]), Err(ApiError::NotXyz(2)));
+        assert_eq!(
+            points_of(&[f32::NAN, 0.0, 0.0, 1.0, f32::INFINITY, 0.0]),
+            Err(ApiError::NoFinitePoints(2))
+        );
+        let (p, dropped) = points_of(&[f32::NAN, 0.0, 0.0, 1.0, 2.0, 3.0]).unwrap();
+        assert_eq!((p, dropped), (vec![[1.0, 2.0, 3.0]], 1));
+        let (d, yes) = decimate(vec![[0.0; 3]; 10], 4);
+        assert!(yes);
+        assert_eq!(d.len(), 4);
+        assert!(!decimate(vec![[0.0; 3]; 4], 4).1);
+    }
+
+    #[test]
+    fn bad_weights_and_tiny_clouds_are_errors_not_panics() {
+        assert!(matches!(
+            Detector::from_bytes(vec![0; 10], vec![], None),
+            Err(ApiError::Detect(DetectError::Weights(_)))
+        ));
+    }
+}

@@ -1,0 +1,157 @@
+//! The browser's API (wasm32 only), a thin wasm-bindgen layer over [`crate::api`] and
+//! [`crate::io`]: the app's Web Worker calls these, so the page never blocks on them.
+//!
+//! ```js
+//! const det = new Detector(ienBytes, evaluatorBytes, affordanceBytes /* or undefined */);
+//! const cloud = parseCloud(fileBytes, "scan.pcd");          // flat xyz, dropped/decimated counts
+//! const out = det.detect(cloud.points, JSON.stringify({ task: "grasp", candidates: 256 }));
+//! JSON.parse(out.response); out.heat; out.sampled;          // Float32Arrays
+//! ```
+
+use crate::api::{decimate, DetectRequest, Detector as Inner, MAX_INPUT_POINTS};
+use crate::io::{parse_cloud as parse, ParseLimits};
+use wasm_bindgen::prelude::*;
+
+fn js_err(e: impl std::fmt::Display) -> JsError {
+    JsError::new(&e.to_string())
+}
+
+/// The loaded networks.
+#[wasm_bindgen]
+pub struct Detector {
+    inner: Inner,
+}
+
+/// One detection's result.
+#[wasm_bindgen]
+pub struct Detection {
+    response: String,
+    sampled: Vec<f32>,
+    heat: Vec<f32>,
+}
+
+#[wasm_bindgen]
+impl Detection {
+    /// The JSON response (grasps, score parts, ranking, timings, counts, backend).
+    #[wasm_bindgen(getter)]
+    pub fn response(&self) -> String {
+        self.response.clone()
+    }
+    /// The networks' points, flat xyz.
+    #[wasm_bindgen(getter)]
+    pub fn sampled(&self) -> Vec<f32> {
+        self.sampled.clone()
+    }
+    /// Row-major points × 7 heatmap (empty without an affordance network).
+    #[wasm_bindgen(getter)]
+    pub fn heat(&self) -> Vec<f32> {
+        self.heat.clone()
+    }
+}
+
+#[wasm_bindgen]
+impl Detector {
+    /// Load burnpack weights (the affordance network may be absent).
+    #[wasm_bindgen(constructor)]
+    pub fn new(
+        ien: Vec<u8>,
+        evaluator: Vec<u8>,
+        affordance: Option<Vec<u8>>,
+    ) -> Result<Detector, JsError> {
+        Ok(Self {
+            inner: Inner::from_bytes(ien, evaluator, affordance).map_err(js_err)?,
+        })
+    }
+
+    /// Whether the affordance network is loaded (fine ranking available).
+    #[wasm_bindgen(js_name = hasAffordance)]
+    pub fn has_affordance(&self) -> bool {
+        self.inner.has_affordance()
+    }
+
+    /// Detect on flat xyz points with a JSON request.
+    pub fn detect(&self, points: &[f32], request: &str) -> Result<Detection, JsError> {
+        let req = DetectRequest::from_json(request).map_err(js_err)?;
+        let r = self.inner.detect(points, &req).map_err(js_err)?;
+        Ok(Detection {
+            response: serde_json::to_string(&r.response).map_err(js_err)?,
+            sampled: r.sampled,
+            heat: r.heat,
+        })
+    }
+}
+
+/// A parsed cloud file.
+#[wasm_bindgen]
+pub struct Cloud {
+    points: Vec<f32>,
+    format: String,
+    dropped: usize,
+    total: usize,
+    decimated: bool,
+}
+
+#[wasm_bindgen]
+impl Cloud {
+    /// Flat xyz of the finite points (decimated to 500k points when larger).
+    #[wasm_bindgen(getter)]
+    pub fn points(&self) -> Vec<f32> {
+        self.points.clone()
+    }
+    /// The format read (ply, pcd, xyz, npy).
+    #[wasm_bindgen(getter)]
+    pub fn format(&self) -> String {
+        self.format.clone()
+    }
+    /// Points dropped for a NaN or infinite coordinate.
+    #[wasm_bindgen(getter)]
+    pub fn dropped(&self) -> usize {
+        self.dropped
+    }
+    /// Finite points in the file.
+    #[wasm_bindgen(getter)]
+    pub fn total(&self) -> usize {
+        self.total
+    }
+    /// Whether `points` was decimated.
+    #[wasm_bindgen(getter)]
+    pub fn decimated(&self) -> bool {
+        self.decimated
+    }
+}
+
+/// Parse a PLY, PCD, XYZ/TXT or NPY file from its bytes (`name` breaks format ties).
+#[wasm_bindgen(js_name = parseCloud)]
+pub fn parse_cloud(bytes: &[u8], name: Option<String>) -> Result<Cloud, JsError> {
+    let parsed = parse(bytes, name.as_deref(), &ParseLimits::default()).map_err(js_err)?;
+    let total = parsed.cloud.len();
+    let (pts, decimated) = decimate(parsed.cloud.points, MAX_INPUT_POINTS);
+    Ok(Cloud {
+        points: pts.iter().flatten().copied().collect(),
+        format: format!("{:?}", parsed.format).to_lowercase(),
+        dropped: parsed.dropped_non_finite,
+        total,
+        decimated,
+    })
+}
+
+/// The gripper drawn as 4 line segments (flat `[x0 y0 z0 x1 y1 z1] × 4`, gripper frame, metres)
+/// at finger opening `width`.
+#[wasm_bindgen(js_name = gripperWireframe)]
+pub fn gripper_wireframe(width: f32) -> Vec<f32> {
+    crate::grasp::panda::wireframe(width)
+        .iter()
+        .flatten()
+        .flatten()
+        .copied()
+        .collect()
+}
+
+/// The task names, in the heatmap's column order.
+#[wasm_bindgen(js_name = taskNames)]
+pub fn task_names() -> Vec<String> {
+    crate::grasp::Task::ALL
+        .iter()
+        .map(|t| t.name().to_string())
+        .collect()
+}

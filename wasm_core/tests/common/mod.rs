@@ -1,0 +1,150 @@
+//! What the native and the wasm32 runs of the same detections share: the requests, the weights
+//! and demo cloud they run on, and the comparison with the stored native results
+//! (`tests/fixtures/demo-mug-detections.json`).
+
+#![allow(dead_code)]
+
+use serde_json::Value;
+
+/// The shipped weights and the demo cloud, built into the test binary so the browser test needs
+/// no file access.
+pub const IEN: &[u8] = include_bytes!("../../../static/models/ien-lite.bpk");
+/// The shipped evaluator.
+pub const EVALUATOR: &[u8] = include_bytes!("../../../static/models/evaluator-lite.bpk");
+/// The shipped affordance network.
+pub const AFFORDANCE: &[u8] = include_bytes!("../../../static/models/affordance-lite.bpk");
+/// The bundled demo cloud.
+pub const MUG: &[u8] = include_bytes!("../../../static/demo/mug.pcd");
+/// The native results.
+pub const FIXTURE: &str = include_str!("../fixtures/demo-mug-detections.json");
+
+/// The requests compared.
+pub const REQUESTS: [&str; 3] = [
+    r#"{"task": "grasp", "candidates": 64, "top_k": 8, "seed": 1}"#,
+    r#"{"task": "pour", "candidates": 64, "top_k": 8, "seed": 2}"#,
+    r#"{"task": "grasp", "candidates": 64, "top_k": 8, "seed": 1, "fine": false}"#,
+];
+
+/// Largest differences allowed between native and wasm32 results: metres for positions and
+/// widths, radians for orientations, and score units.
+pub const TOL_POSITION: f64 = 2e-4;
+/// Orientation tolerance, radians.
+pub const TOL_ANGLE: f64 = 2e-3;
+/// Score tolerance.
+pub const TOL_SCORE: f64 = 2e-4;
+
+/// The fixture's weights id for the shipped weights.
+pub fn shipped_weights_id() -> String {
+    weights_id(&[IEN, EVALUATOR, AFFORDANCE])
+}
+
+/// Run every request on the demo mug with the shipped weights: the responses as JSON values.
+pub fn run_all() -> Vec<Value> {
+    let det = tograsp_core::api::Detector::from_bytes(
+        IEN.to_vec(),
+        EVALUATOR.to_vec(),
+        Some(AFFORDANCE.to_vec()),
+    )
+    .expect("shipped weights load");
+    let cloud = tograsp_core::io::parse_cloud(MUG, Some("mug.pcd"), &Default::default())
+        .expect("demo cloud parses")
+        .cloud;
+    let xyz: Vec<f32> = cloud.points.iter().flatten().copied().collect();
+    REQUESTS
+        .iter()
+        .map(|r| {
+            let req = tograsp_core::api::DetectRequest::from_json(r).expect("request");
+            let out = det.detect(&xyz, &req).expect("detect");
+            serde_json::to_value(&out.response).expect("json")
+        })
+        .collect()
+}
+
+/// Compare `responses` with the fixture (same weights required).
+pub fn check_against_fixture(responses: &[Value]) -> Result<(), String> {
+    let fixture: Value = serde_json::from_str(FIXTURE).map_err(|e| e.to_string())?;
+    if fixture["weights"] != shipped_weights_id() {
+        return Err(format!(
+            "the fixture was made with weights {} but static/models holds {}: re-make it natively \
+             with TOGRASP_BLESS=1 cargo test -p tograsp-core --test native_matches_fixture",
+            fixture["weights"],
+            shipped_weights_id()
+        ));
+    }
+    let want = fixture["responses"].as_array().cloned().unwrap_or_default();
+    if want.len() != responses.len() {
+        return Err(format!(
+            "{} responses stored, {} computed",
+            want.len(),
+            responses.len()
+        ));
+    }
+    for (i, (g, w)) in responses.iter().zip(&want).enumerate() {
+        compare(g, w).map_err(|e| format!("request {}: {e}", REQUESTS[i]))?;
+    }
+    Ok(())
+}
+
+/// FNV-1a of the weights, so a stale fixture says so.
+pub fn weights_id(parts: &[&[u8]]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for p in parts {
+        for b in *p {
+            h ^= u64::from(*b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    format!("{h:016x}")
+}
+
+fn num(v: &Value, path: &[&str]) -> f64 {
+    let mut v = v;
+    for k in path {
+        v = &v[*k];
+    }
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+/// Compare one response's grasps with the stored ones; a description of the first difference.
+pub fn compare(got: &Value, want: &Value) -> Result<(), String> {
+    let (g, w) = (
+        got["grasps"]["grasps"]
+            .as_array()
+            .cloned()
+            .unwrap_or_default(),
+        want["grasps"]["grasps"]
+            .as_array()
+            .cloned()
+            .unwrap_or_default(),
+    );
+    if g.len() != w.len() || w.is_empty() {
+        return Err(format!("{} grasps, want {}", g.len(), w.len()));
+    }
+    if got["ranking"] != want["ranking"] {
+        return Err(format!("ranking {} vs {}", got["ranking"], want["ranking"]));
+    }
+    for (i, (a, b)) in g.iter().zip(&w).enumerate() {
+        let dp = (0..3)
+            .map(|k| {
+                (a["position"][k].as_f64().unwrap_or(f64::NAN)
+                    - b["position"][k].as_f64().unwrap_or(f64::NAN))
+                .abs()
+            })
+            .fold(0.0, f64::max);
+        let dot: f64 = (0..4)
+            .map(|k| {
+                a["orientation_xyzw"][k].as_f64().unwrap_or(f64::NAN)
+                    * b["orientation_xyzw"][k].as_f64().unwrap_or(f64::NAN)
+            })
+            .sum();
+        let angle = 2.0 * dot.abs().min(1.0).acos();
+        let ds = (num(a, &["score"]) - num(b, &["score"])).abs();
+        let dw = (num(a, &["width"]) - num(b, &["width"])).abs();
+        if !(dp <= TOL_POSITION && angle <= TOL_ANGLE && ds <= TOL_SCORE && dw <= TOL_POSITION) {
+            return Err(format!(
+                "grasp #{i}: position differs by {dp:.2e} m, orientation by {angle:.2e} rad, score by {ds:.2e}, width by {dw:.2e}"
+            ));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,37 @@
+//! The browser half (wasm32, headless Chromium through wasm-pack): the parsers, farthest point
+//! sampling and the whole pipeline run in the browser, and the pipeline's grasps match the native
+//! results stored in `tests/fixtures/demo-mug-detections.json` within the stated tolerances.
+
+#![cfg(target_arch = "wasm32")]
+
+mod common;
+
+use wasm_bindgen_test::*;
+
+wasm_bindgen_test_configure!(run_in_browser);
+
+#[wasm_bindgen_test]
+fn the_demo_cloud_parses_in_the_browser() {
+    let p = tograsp_core::io::parse_cloud(common::MUG, Some("mug.pcd"), &Default::default())
+        .expect("parse");
+    assert!(p.cloud.len() > 1000);
+    let bad = tograsp_core::io::parse_cloud(b"not a cloud", Some("x.ply"), &Default::default());
+    assert!(bad.is_err());
+}
+
+#[wasm_bindgen_test]
+fn farthest_point_sampling_matches_the_reference_in_the_browser() {
+    let p = tograsp_core::io::parse_cloud(common::MUG, Some("mug.pcd"), &Default::default())
+        .expect("parse");
+    let fast = tograsp_core::preprocess::farthest_point_sampling(&p.cloud.points, 256, 0);
+    let slow = tograsp_core::preprocess::farthest_point_sampling_naive(&p.cloud.points, 256, 0);
+    assert_eq!(fast, slow);
+}
+
+#[wasm_bindgen_test]
+fn browser_detections_match_the_native_ones() {
+    let responses = common::run_all();
+    if let Err(e) = common::check_against_fixture(&responses) {
+        panic!("{e}");
+    }
+}

@@ -1,0 +1,296 @@
+// The operator's page: load a cloud (upload, drag-and-drop or a bundled demo), pick a task, run
+// the pipeline in the worker, see the heatmap and the ranked grasps, select one, export it.
+
+import * as THREE from "three";
+import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
+import type { DetectResponse, FromWorker, GraspRecord, ToWorker } from "./protocol";
+
+const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
+const status = (text: string, kind: "info" | "error" = "info") => {
+  const s = $("status");
+  s.textContent = text;
+  s.className = kind;
+};
+
+// ---- worker plumbing: one promise per request ----
+const worker = new Worker(new URL("./worker.js", import.meta.url), { type: "module" });
+let nextId = 1;
+const pending = new Map<number, { resolve: (m: FromWorker) => void; reject: (e: Error) => void }>();
+let ready: ((m: FromWorker & { type: "ready" }) => void) | null = null;
+let readyFail: ((e: Error) => void) | null = null;
+worker.onmessage = (ev: MessageEvent<FromWorker>) => {
+  const m = ev.data;
+  if (m.type === "ready") return ready?.(m);
+  const p = pending.get(m.id);
+  if (m.id === -1 && m.type === "error") return readyFail?.(new Error(m.message));
+  if (!p) return;
+  pending.delete(m.id);
+  if (m.type === "error") p.reject(new Error(m.message));
+  else p.resolve(m);
+};
+worker.onerror = (e) => status(`worker failed: ${e.message}`, "error");
+type Request = Extract<ToWorker, { id: number }> extends infer T ? (T extends { id: number } ? Omit<T, "id"> : never) : never;
+function call<T extends FromWorker>(msg: Request, transfer: Transferable[] = []): Promise<T> {
+  const id = nextId++;
+  return new Promise<T>((resolve, reject) => {
+    pending.set(id, { resolve: resolve as (m: FromWorker) => void, reject });
+    worker.postMessage({ ...msg, id }, transfer);
+  });
+}
+
+// ---- scene ----
+const canvas = $("view") as HTMLCanvasElement;
+const renderer = new THREE.WebGLRenderer({ canvas, antialias: true });
+renderer.setPixelRatio(window.devicePixelRatio);
+const scene = new THREE.Scene();
+scene.background = new THREE.Color(0xf4f5f8);
+const camera = new THREE.PerspectiveCamera(45, 1, 0.001, 100);
+camera.up.set(0, -1, 0); // camera clouds: y down
+const controls = new OrbitControls(camera, canvas);
+const cloudGroup = new THREE.Group();
+const graspGroup = new THREE.Group();
+scene.add(cloudGroup, graspGroup);
+function resize() {
+  const r = canvas.parentElement!.getBoundingClientRect();
+  renderer.setSize(r.width, r.height, false);
+  camera.aspect = r.width / Math.max(1, r.height);
+  camera.updateProjectionMatrix();
+}
+new ResizeObserver(resize).observe(canvas.parentElement!);
+renderer.setAnimationLoop(() => {
+  controls.update();
+  renderer.render(scene, camera);
+});
+
+// ---- state ----
+let wireframe: number[] = [];
+let tasks: string[] = [];
+let cloud: { points: Float32Array; name: string } | null = null;
+let result: { response: DetectResponse; sampled: Float32Array; heat: Float32Array; task: string } | null = null;
+let selected = -1;
+
+function heatColor(v: number): [number, number, number] {
+  // Blue → cyan → yellow → red, as the native pictures.
+  const t = Math.min(1, Math.max(0, v));
+  const stops: [number, number, number][] = [[0.23, 0.3, 0.75], [0.2, 0.75, 0.85], [0.95, 0.85, 0.2], [0.85, 0.15, 0.12]];
+  const x = t * 3, i = Math.min(2, Math.floor(x)), f = x - i;
+  return [0, 1, 2].map((k) => stops[i][k] * (1 - f) + stops[i + 1][k] * f) as [number, number, number];
+}
+
+function drawCloud() {
+  cloudGroup.clear();
+  if (!cloud) return;
+  const geom = new THREE.BufferGeometry();
+  geom.setAttribute("position", new THREE.BufferAttribute(cloud.points, 3));
+  cloudGroup.add(new THREE.Points(geom, new THREE.PointsMaterial({ size: 0.002, color: 0xa0a4b0 })));
+  if (result && result.heat.length > 0) {
+    const col = tasks.indexOf(result.task);
+    const n = result.heat.length / tasks.length;
+    const pos = result.sampled.subarray(0, n * 3);
+    const colors = new Float32Array(n * 3);
+    for (let i = 0; i < n; i++) colors.set(heatColor(result.heat[i * tasks.length + col]), i * 3);
+    const g = new THREE.BufferGeometry();
+    g.setAttribute("position", new THREE.BufferAttribute(pos, 3));
+    g.setAttribute("color", new THREE.BufferAttribute(colors, 3));
+    cloudGroup.add(new THREE.Points(g, new THREE.PointsMaterial({ size: 0.0035, vertexColors: true })));
+  }
+}
+
+function frameCloud() {
+  if (!cloud) return;
+  const box = new THREE.Box3().setFromBufferAttribute(new THREE.BufferAttribute(cloud.points, 3));
+  const c = box.getCenter(new THREE.Vector3());
+  const r = Math.max(0.05, box.getSize(new THREE.Vector3()).length() / 2);
+  controls.target.copy(c);
+  camera.position.set(c.x + r * 0.8, c.y - r * 0.8, c.z - r * 2.2);
+  camera.near = r / 100;
+  camera.far = r * 100;
+  camera.updateProjectionMatrix();
+}
+
+function graspMatrix(g: GraspRecord) {
+  const [x, y, z, w] = g.orientation_xyzw;
+  return new THREE.Matrix4().compose(new THREE.Vector3(...g.position), new THREE.Quaternion(x, y, z, w), new THREE.Vector3(1, 1, 1));
+}
+
+function drawGrasps() {
+  graspGroup.clear();
+  if (!result) return;
+  const gs = result.response.grasps.grasps;
+  gs.forEach((g, i) => {
+    const v = wireframe.map((c, k) => (k % 3 === 0 ? c * g.width : c));
+    const geom = new THREE.BufferGeometry();
+    geom.setAttribute("position", new THREE.Float32BufferAttribute(v, 3));
+    geom.applyMatrix4(graspMatrix(g));
+    const [r, gg, b] = heatColor(g.score);
+    const mat = new THREE.LineBasicMaterial({ color: i === selected ? 0x111111 : new THREE.Color(r, gg, b), linewidth: i === selected ? 3 : 1 });
+    const line = new THREE.LineSegments(geom, mat);
+    line.userData.index = i;
+    graspGroup.add(line);
+  });
+}
+
+function renderList() {
+  const ol = $("grasps");
+  ol.innerHTML = "";
+  if (!result) return;
+  result.response.grasps.grasps.forEach((g, i) => {
+    const p = result!.response.parts[i];
+    const li = document.createElement("li");
+    li.className = i === selected ? "selected" : "";
+    li.textContent = `score ${g.score.toFixed(3)}` +
+      (p.visual !== null ? ` (S_C ${p.coarse.toFixed(2)}, S_V ${p.visual.toFixed(2)})` : "") +
+      ` · width ${(g.width * 100).toFixed(1)} cm`;
+    li.onclick = () => select(i);
+    ol.appendChild(li);
+  });
+}
+
+function select(i: number) {
+  selected = i;
+  drawGrasps();
+  renderList();
+  ($("export") as HTMLButtonElement).disabled = !result;
+}
+
+// ---- actions ----
+async function loadBytes(bytes: ArrayBuffer, name: string) {
+  status(`parsing ${name} …`);
+  const t0 = performance.now();
+  try {
+    const c = await call<Extract<FromWorker, { type: "cloud" }>>({ type: "parse", bytes, name }, [bytes]);
+    if (c.points.length === 0) throw new Error("the file holds no points");
+    cloud = { points: c.points, name };
+    result = null;
+    selected = -1;
+    drawCloud();
+    drawGrasps();
+    renderList();
+    frameCloud();
+    const extra = [c.dropped ? `${c.dropped} NaN/Inf points dropped` : "", c.decimated ? `decimated from ${c.total} to ${c.points.length / 3} points` : ""].filter(Boolean).join(", ");
+    status(`${name}: ${c.total} points (${c.format}) in ${(performance.now() - t0).toFixed(0)} ms${extra ? "; " + extra : ""}`);
+    ($("run") as HTMLButtonElement).disabled = false;
+  } catch (e) {
+    status(`${name}: ${(e as Error).message}`, "error");
+  }
+}
+
+async function run() {
+  if (!cloud) return;
+  const task = ($("task") as HTMLSelectElement).value;
+  const request = JSON.stringify({
+    task,
+    candidates: Number(($("candidates") as HTMLInputElement).value),
+    top_k: Number(($("topk") as HTMLInputElement).value),
+    fine: ($("fine") as HTMLInputElement).checked,
+  });
+  const btn = $("run") as HTMLButtonElement;
+  btn.disabled = true;
+  status(`detecting ${task} grasps in the worker …`);
+  try {
+    const d = await call<Extract<FromWorker, { type: "detection" }>>({ type: "detect", points: cloud.points.slice(), request });
+    result = { response: d.response, sampled: d.sampled, heat: d.heat, task };
+    selected = d.response.grasps.grasps.length ? 0 : -1;
+    drawCloud();
+    select(selected);
+    const t = d.response.timings;
+    $("timings").textContent = `FPS ${t.fps_ms.toFixed(0)} · IEN ${t.ien_ms.toFixed(0)} · evaluator ${t.evaluator_ms.toFixed(0)} · affordance ${t.affordance_ms.toFixed(0)} · ranking ${t.ranking_ms.toFixed(0)} ms — ${d.ms.toFixed(0)} ms in all, ${d.response.backend}, ranking ${d.response.ranking}`;
+    status(d.response.grasps.grasps.length ? `${d.response.grasps.grasps.length} grasps for ${task}` : `no grasp held the object for ${task}: try more candidates`);
+  } catch (e) {
+    status(`detection failed: ${(e as Error).message}`, "error");
+  } finally {
+    btn.disabled = false;
+  }
+}
+
+function exportJson() {
+  if (!result) return;
+  const blob = new Blob([JSON.stringify(result.response.grasps, null, 2)], { type: "application/json" });
+  const a = document.createElement("a");
+  a.href = URL.createObjectURL(blob);
+  a.download = `grasps-${result.task}.json`;
+  a.click();
+  URL.revokeObjectURL(a.href);
+}
+
+// Click in 3D: the grasp whose middle (between the pads) projects nearest the pointer.
+canvas.addEventListener("click", (ev) => {
+  if (!result) return;
+  const r = canvas.getBoundingClientRect();
+  const px = new THREE.Vector2(((ev.clientX - r.left) / r.width) * 2 - 1, -((ev.clientY - r.top) / r.height) * 2 + 1);
+  let best = -1, bestD = 0.05;
+  result.response.grasps.grasps.forEach((g, i) => {
+    const m = new THREE.Vector3(0, 0, 0.09).applyMatrix4(graspMatrix(g)).project(camera);
+    const d = Math.hypot(m.x - px.x, m.y - px.y);
+    if (d < bestD) { bestD = d; best = i; }
+  });
+  if (best >= 0) select(best);
+});
+
+// ---- wiring ----
+async function fetchBytes(url: string): Promise<ArrayBuffer | null> {
+  const r = await fetch(url);
+  return r.ok ? r.arrayBuffer() : null;
+}
+
+async function start() {
+  status("loading the networks …");
+  const [ien, evaluator, affordance] = await Promise.all([
+    fetchBytes("../models/ien-lite.bpk"),
+    fetchBytes("../models/evaluator-lite.bpk"),
+    fetchBytes("../models/affordance-lite.bpk"),
+  ]);
+  if (!ien || !evaluator) return status("the weights (static/models) could not be fetched", "error");
+  const info = await new Promise<Extract<FromWorker, { type: "ready" }>>((resolve, reject) => {
+    ready = resolve;
+    readyFail = reject;
+    const msg: ToWorker = { type: "init", ien, evaluator, affordance };
+    worker.postMessage(msg, [ien, evaluator, ...(affordance ? [affordance] : [])]);
+  }).catch((e: Error) => {
+    status(`the networks failed to load: ${e.message}`, "error");
+    return null;
+  });
+  if (!info) return;
+  wireframe = info.wireframe;
+  tasks = info.tasks;
+  $("backend").textContent = `backend: ${info.backend}${info.hasAffordance ? "" : " · no affordance network: ranking by S_C"}`;
+  const sel = $("task") as HTMLSelectElement;
+  sel.innerHTML = tasks.map((t) => `<option>${t}</option>`).join("");
+  status("ready: drop a cloud (PLY, PCD, XYZ, NPY) or pick a demo");
+  const demos = await fetch("demo/index.json").then((r) => (r.ok ? r.json() : [])).catch(() => []) as { name: string; url: string }[];
+  const ds = $("demo") as HTMLSelectElement;
+  ds.innerHTML = `<option value="">— demo clouds —</option>` + demos.map((d) => `<option value="${d.url}">${d.name}</option>`).join("");
+  ds.onchange = async () => {
+    if (!ds.value) return;
+    const b = await fetchBytes(ds.value);
+    if (b) await loadBytes(b, ds.value.split("/").pop() ?? ds.value);
+    else status(`could not fetch ${ds.value}`, "error");
+  };
+}
+
+($("file") as HTMLInputElement).onchange = async (ev) => {
+  const f = (ev.target as HTMLInputElement).files?.[0];
+  if (f) await loadBytes(await f.arrayBuffer(), f.name);
+};
+const drop = $("viewport");
+drop.addEventListener("dragover", (e) => { e.preventDefault(); drop.classList.add("drag"); });
+drop.addEventListener("dragleave", () => drop.classList.remove("drag"));
+drop.addEventListener("drop", async (e) => {
+  e.preventDefault();
+  drop.classList.remove("drag");
+  const f = e.dataTransfer?.files[0];
+  if (f) await loadBytes(await f.arrayBuffer(), f.name);
+});
+$("run").onclick = run;
+$("export").onclick = exportJson;
+($("task") as HTMLSelectElement).onchange = () => { if (result) status("task changed: press Run"); };
+start();
+
+// For the end-to-end test and the console: what the page shows right now.
+(window as unknown as { tograsp: object }).tograsp = {
+  listed: () => result?.response.grasps.grasps.length ?? 0,
+  drawn: () => graspGroup.children.length,
+  heatPoints: () => (result ? result.heat.length / Math.max(1, tasks.length) : 0),
+  selected: () => selected,
+  status: () => $("status").textContent,
+};

@@ -1,0 +1,33 @@
+// The messages between the page and the detection worker (src/worker.ts).
+
+/** The JSON a detection returns (tograsp-core api::DetectResponse). */
+export interface DetectResponse {
+  grasps: { schema: string; grasps: GraspRecord[] };
+  parts: { coarse: number; visual: number | null }[];
+  ranking: "fine" | "coarse";
+  timings: { fps_ms: number; ien_ms: number; evaluator_ms: number; affordance_ms: number; ranking_ms: number };
+  input_points: number;
+  dropped_points: number;
+  decimated: boolean;
+  backend: string;
+}
+
+/** One grasp (tograsp.grasps/v1). */
+export interface GraspRecord {
+  position: [number, number, number];
+  orientation_xyzw: [number, number, number, number];
+  width: number;
+  score: number;
+  task: string;
+}
+
+export type ToWorker =
+  | { type: "init"; ien: ArrayBuffer; evaluator: ArrayBuffer; affordance: ArrayBuffer | null }
+  | { type: "parse"; id: number; bytes: ArrayBuffer; name: string }
+  | { type: "detect"; id: number; points: Float32Array; request: string };
+
+export type FromWorker =
+  | { type: "ready"; hasAffordance: boolean; tasks: string[]; wireframe: number[]; backend: string }
+  | { type: "cloud"; id: number; points: Float32Array; format: string; dropped: number; total: number; decimated: boolean }
+  | { type: "detection"; id: number; response: DetectResponse; sampled: Float32Array; heat: Float32Array; ms: number }
+  | { type: "error"; id: number; message: string };
