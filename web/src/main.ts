@@ -68,6 +68,7 @@ let tasks: string[] = [];
 let cloud: { points: Float32Array; name: string } | null = null;
 let result: { response: DetectResponse; sampled: Float32Array; heat: Float32Array; task: string } | null = null;
 let selected = -1;
+let lastMs = 0;
 
 function heatColor(v: number): [number, number, number] {
   // Blue → cyan → yellow → red, as the native pictures.
@@ -190,6 +191,7 @@ async function run() {
   try {
     const d = await call<Extract<FromWorker, { type: "detection" }>>({ type: "detect", points: cloud.points.slice(), request });
     result = { response: d.response, sampled: d.sampled, heat: d.heat, task };
+    lastMs = d.ms;
     selected = d.response.grasps.grasps.length ? 0 : -1;
     drawCloud();
     select(selected);
@@ -293,4 +295,5 @@ start();
   heatPoints: () => (result ? result.heat.length / Math.max(1, tasks.length) : 0),
   selected: () => selected,
   status: () => $("status").textContent,
+  timings: () => (result ? { ...result.response.timings, worker_ms: lastMs } : null),
 };
