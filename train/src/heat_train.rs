@@ -1,6 +1,7 @@
 //! Training the visual affordance network on rendered views and their surface heat (the grasp
 //! contacts of each task, [`crate::affordance`]), with the paper's `0.4·CE + 0.6·Dice`; and its
-//! evaluation with 3D AffordanceNet's metrics (AP, ROC-AUC, aIOU, MSE).
+//! evaluation with 3D AffordanceNet's metrics (AP, ROC-AUC, aIOU, MSE). With the principal-axes
+//! input, each view's axis signs are flipped at random during training.
 
 use crate::ien_train::centred_at;
 use crate::render::ViewConfig;
@@ -82,7 +83,17 @@ pub fn train_heat(
             })
             .collect::<Result<Vec<_>>>()?;
         let clouds: Vec<Vec<[f32; 3]>> = views.iter().map(|v| v.cloud.clone()).collect();
-        let plan = AffordancePlan::new(&cfg.net, &clouds);
+        let mut plan = AffordancePlan::new(&cfg.net, &clouds);
+        if cfg.net.principal_axes {
+            for b in 0..plan.batch {
+                let f = [
+                    rng.next_f64() < 0.5,
+                    rng.next_f64() < 0.5,
+                    rng.next_f64() < 0.5,
+                ];
+                plan.flip_axes(b, f);
+            }
+        }
         let target: Vec<f32> = views.iter().flat_map(|v| v.heat.iter().copied()).collect();
         let target = Tensor::<1>::from_data(
             TensorData::new(target, [plan.batch * plan.points * TASKS]),

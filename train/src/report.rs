@@ -37,7 +37,7 @@ use tograsp_core::PointCloud;
 #[derive(Debug, Clone)]
 pub struct ReportConfig {
     /// Folder holding the run folders (`ien-lite`, `evaluator-lite`, `affordance-lite`,
-    /// `cvae-lite`, `affordance-point`, `affordance-point-edge`, `affordance-lite-1000`,
+    /// `cvae-lite`, `affordance-point`, `affordance-point-edge`, `affordance-lite-500`,
     /// `ien-latent-<L>`).
     pub runs: PathBuf,
     /// Views per test object.
@@ -458,7 +458,7 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
     for (name, p, e, a) in [
         ("affordance-point", true, false, false),
         ("affordance-point-edge", true, true, false),
-        ("affordance-lite-1000", true, true, true),
+        ("affordance-lite-500", true, true, true),
         ("affordance-lite", true, true, true),
     ] {
         let net_cfg = AffordanceNetConfig::lite().with_streams(p, e, a);
@@ -466,7 +466,7 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
         let Ok(net) = load_module(AffordanceNet::new(&net_cfg, device), &path) else {
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | not trained (`{}`) | | | | |",
+                "| {} | {} | {} | no checkpoint of this architecture in `{}` | | | | |",
                 yes(p),
                 yes(e),
                 yes(a),

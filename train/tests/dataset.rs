@@ -266,3 +266,41 @@ fn samples_put_grasps_and_view_in_one_camera_frame() {
         s.view.points
     );
 }
+
+/// The heat carried by a rendered view is the surface heat at those points: on a mug seen from
+/// random viewpoints, `grasp` heat is high where the view's points lie far from the body's axis
+/// (the handle), so a view's labels line up with its geometry. (Not perfectly: the Euclidean
+/// falloff also warms the inner wall behind the handle, which is near the axis.)
+#[test]
+fn rendered_views_carry_the_heat_of_their_points() {
+    let Some(root) = root("rendered_views_carry_the_heat_of_their_points") else {
+        return;
+    };
+    let obj = align_file(&root, &mug_file(&root)).expect("align");
+    let src = tograsp_train::samples::SampleSource::new(obj, &AffordanceConfig::default())
+        .expect("source");
+    let mut aucs = Vec::new();
+    for seed in 0..6 {
+        let s = src
+            .sample(&tograsp_train::render::ViewConfig::default(), seed)
+            .expect("view");
+        let radial: Vec<f32> = s
+            .view
+            .points_in_mesh_frame()
+            .iter()
+            .map(|p| (p[0] * p[0] + p[2] * p[2]).sqrt())
+            .collect();
+        let truth: Vec<bool> = s
+            .heat
+            .chunks(Task::ALL.len())
+            .map(|r| r[Task::Grasp.index()] >= 0.5)
+            .collect();
+        if truth.iter().any(|t| *t) && truth.iter().any(|t| !*t) {
+            aucs.push(tograsp_core::metrics::roc_auc(&truth, &radial));
+        }
+    }
+    eprintln!("AUC of the distance from the mug's axis for grasp heat, per view: {aucs:?}");
+    assert!(!aucs.is_empty());
+    let mean = aucs.iter().sum::<f64>() / aucs.len() as f64;
+    assert!(mean > 0.65 && aucs.iter().all(|a| *a > 0.5), "{aucs:?}");
+}

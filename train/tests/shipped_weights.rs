@@ -34,9 +34,9 @@ fn shipped_weights_grasp_the_demo_mug() {
         assert_eq!(d.grasps.len(), 10);
         assert!(d.grasps.windows(2).all(|w| w[0].score >= w[1].score));
         assert!(
-            d.grasps[0].score > 0.5,
-            "{task}: best score {}",
-            d.grasps[0].score
+            d.parts[0].coarse > 0.5,
+            "{task}: the evaluator's score of the best grasp {}",
+            d.parts[0].coarse
         );
         // The five best grasps hold the object: cloud points between the pads at the chosen
         // opening, and few inside the hand or fingers.

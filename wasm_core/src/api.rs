@@ -54,7 +54,8 @@ fn default_half() -> f32 {
 }
 
 /// A detection request, as JSON: `{"task": "grasp", "candidates": 256, "top_k": 10, "seed": 0,
-/// "fine": true, "alpha_coarse": 0.5, "alpha_visual": 0.5}`; everything but `task` optional.
+/// "fine": true, "alpha_coarse": 0.5, "alpha_visual": 0.5, "min_coarse": 0.5}`; everything but
+/// `task` optional.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DetectRequest {
@@ -78,6 +79,9 @@ pub struct DetectRequest {
     /// α₂ of the fine ranking.
     #[serde(default = "default_half")]
     pub alpha_visual: f32,
+    /// Fine ranking: drop candidates the evaluator scores below this `S_C` (0 keeps all).
+    #[serde(default = "default_half")]
+    pub min_coarse: f32,
 }
 
 impl DetectRequest {
@@ -113,6 +117,12 @@ impl DetectRequest {
                 "alpha_coarse and alpha_visual must be finite and ≥ 0, not {alphas:?}"
             )));
         }
+        if !(0.0..=1.0).contains(&self.min_coarse) {
+            return Err(ApiError::BadRequest(format!(
+                "min_coarse must be in [0, 1], not {}",
+                self.min_coarse
+            )));
+        }
         Ok(DetectOptions {
             task,
             candidates: self.candidates,
@@ -121,6 +131,7 @@ impl DetectRequest {
             fine: self.fine.then_some(FineRanking {
                 alpha_coarse: self.alpha_coarse,
                 alpha_visual: self.alpha_visual,
+                min_coarse: self.min_coarse,
                 ..Default::default()
             }),
         })
@@ -257,6 +268,7 @@ mod tests {
             r#"{"task": "grasp", "candidates": 100000}"#,
             r#"{"task": "grasp", "top_k": 300}"#,
             r#"{"task": "grasp", "alpha_visual": -1}"#,
+            r#"{"task": "grasp", "min_coarse": 2}"#,
             r#"{"task": "grasp", "colour": "red"}"#,
             r#"{"candidates": 5}"#,
             "not json",

@@ -156,6 +156,9 @@ pub struct FineRanking {
     /// `S_V = exp(−d / falloff)` for the distance `d` (metres) from a grasp's middle control point
     /// to the nearest of those points: 1 on the region, 0.37 at `falloff` from it.
     pub falloff: f32,
+    /// The coarse candidates the paper re-ranks are the successful ones: grasps the evaluator
+    /// scores below this `S_C` are dropped before the fine ranking (0 keeps every candidate).
+    pub min_coarse: f32,
 }
 
 impl Default for FineRanking {
@@ -165,6 +168,7 @@ impl Default for FineRanking {
             alpha_visual: 0.5,
             top_points: 100,
             falloff: 0.02,
+            min_coarse: 0.5,
         }
     }
 }
@@ -447,7 +451,25 @@ pub fn rank_proposals(
             .collect(),
         _ => coarse.clone(),
     };
-    let ranked = rank(&cloud, poses, &fine, &prepared.normalization, opts);
+    // The fine ranking re-ranks the successful coarse candidates only.
+    let eligible: Vec<usize> = match opts.fine {
+        Some(f) if visual.is_some() => (0..poses.len())
+            .filter(|&i| coarse[i] >= f.min_coarse)
+            .collect(),
+        _ => (0..poses.len()).collect(),
+    };
+    let sub_poses: Vec<Isometry3<f32>> = eligible.iter().map(|&i| poses[i]).collect();
+    let sub_scores: Vec<f32> = eligible.iter().map(|&i| fine[i]).collect();
+    let ranked: Vec<(usize, Grasp)> = rank(
+        &cloud,
+        &sub_poses,
+        &sub_scores,
+        &prepared.normalization,
+        opts,
+    )
+    .into_iter()
+    .map(|(k, g)| (eligible[k], g))
+    .collect();
     timings.ranking_ms = ms_since(t);
     let parts = ranked
         .iter()
@@ -606,6 +628,10 @@ mod tests {
         for (g, p) in d.grasps.iter().zip(&d.parts) {
             let v = p.visual.expect("fine ranking ran");
             assert!((g.score - (0.5 * p.coarse + 0.5 * v)).abs() < 1e-6);
+            assert!(
+                p.coarse >= 0.5,
+                "only successful coarse candidates are re-ranked"
+            );
         }
         assert!(d.timings.total_ms() > 0.0);
         assert!(d.grasps.windows(2).all(|w| w[0].score >= w[1].score));

@@ -4,7 +4,8 @@
 //!   (with the independent peers from the test venv), the browser app build, the core's wasm tests
 //!   in headless Chromium (wasm-pack), the page end to end in Chromium (playwright-core), and a
 //!   short fuzz run of every parser. Ends with one `N passed, N failed` line.
-//! - `demo`: the main job on the bundled demo cloud.
+//! - `demo [--no-serve]`: the main job — the native pipeline on the bundled demo cloud (JSON and
+//!   pictures in `out/demo`), then the browser app built and served on http://127.0.0.1:8080/app/.
 //! - `web`: build the browser app into `static/app/` — the pipeline crate for wasm32 (release,
 //!   simd128), its JavaScript bindings (wasm-bindgen, pinned), and the TypeScript front end (npm,
 //!   esbuild) — with the demo clouds listed in `static/app/demo/index.json`.
@@ -227,6 +228,26 @@ fn web_demos() -> std::io::Result<()> {
     std::fs::write(out.join("index.json"), format!("[{}]\n", list.join(", ")))
 }
 
+/// Serve `static/` (the app at `/app/`, the weights at `/models/`) on 127.0.0.1 until Ctrl-C.
+fn serve_static(port: &str) -> ExitCode {
+    println!("\nthe app: http://127.0.0.1:{port}/app/  (serving static/; Ctrl-C stops)");
+    let mut c = Command::new("python3");
+    c.args([
+        "-m",
+        "http.server",
+        port,
+        "--bind",
+        "127.0.0.1",
+        "--directory",
+        "static",
+    ])
+    .current_dir(root());
+    run_steps(vec![Step {
+        name: "serve",
+        cmd: c,
+    }])
+}
+
 fn test_steps() -> Vec<Step> {
     let mut tests = cargo(&["test", "--workspace", "--all-targets"]);
     tests.env("TOGRASP_PYTHON", venv_python());
@@ -319,7 +340,9 @@ fn main() -> ExitCode {
             let secs = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(20);
             run_steps(fuzz_steps(secs))
         }
+        Some("demo") if !wasm_bindgen_ok() => ExitCode::FAILURE,
         Some("demo") => {
+            let serve = !args.iter().any(|a| a == "--no-serve");
             let mut c = cargo(&[
                 "run",
                 "--release",
@@ -330,11 +353,17 @@ fn main() -> ExitCode {
                 "--",
                 "demo",
             ]);
-            c.args(&args[1..]);
-            run_steps(vec![Step {
-                name: "demo",
+            c.args(args[1..].iter().filter(|a| *a != "--no-serve"));
+            let mut steps = vec![Step {
+                name: "native demo",
                 cmd: c,
-            }])
+            }];
+            steps.extend(web_steps());
+            let code = run_steps(steps);
+            if code != ExitCode::SUCCESS || !serve {
+                return code;
+            }
+            serve_static("8080")
         }
         Some("web") if !wasm_bindgen_ok() => ExitCode::FAILURE,
         Some("web") => run_steps(web_steps()),
@@ -347,27 +376,11 @@ fn main() -> ExitCode {
         },
         Some("serve") if !wasm_bindgen_ok() => ExitCode::FAILURE,
         Some("serve") => {
-            let port = args.get(1).cloned().unwrap_or_else(|| "8080".into());
             let code = run_steps(web_steps());
             if code != ExitCode::SUCCESS {
                 return code;
             }
-            println!("\nserving static/ at http://127.0.0.1:{port}/app/ (Ctrl-C stops)");
-            let mut c = Command::new("python3");
-            c.args([
-                "-m",
-                "http.server",
-                &port,
-                "--bind",
-                "127.0.0.1",
-                "--directory",
-                "static",
-            ])
-            .current_dir(root());
-            run_steps(vec![Step {
-                name: "serve",
-                cmd: c,
-            }])
+            serve_static(args.get(1).map_or("8080", String::as_str))
         }
         Some("bench") => run_steps(vec![
             Step {
@@ -380,7 +393,7 @@ fn main() -> ExitCode {
             },
         ]),
         _ => {
-            eprintln!("usage: cargo xtask <test | demo | web | serve [PORT] | fuzz-smoke [SECONDS] | bench>");
+            eprintln!("usage: cargo xtask <test | demo [--no-serve] | web | serve [PORT] | fuzz-smoke [SECONDS] | bench>");
             ExitCode::from(2)
         }
     }

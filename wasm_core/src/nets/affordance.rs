@@ -12,11 +12,10 @@
 //! is its sigmoid. Clouds enter centred (metres) and are scaled to unit radius inside, as 3D
 //! AffordanceNet normalises its shapes. Training loss: `0.4·CE + 0.6·Dice` ([`affordance_loss`]).
 
-use super::pointnet2::SharedMlp;
 use crate::grasp::Task;
 use crate::preprocess::{farthest_point_sampling, KdTree};
 use burn::module::Module;
-use burn::nn::{Linear, LinearConfig};
+use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
 use burn::tensor::activation::{relu, sigmoid, softmax};
 use burn::tensor::{Device, Int, Tensor, TensorData};
 
@@ -36,6 +35,9 @@ pub struct AffordanceNetConfig {
     pub attention: Option<AttentionSpec>,
     /// Decoder MLP widths (a final `TASKS`-wide layer follows).
     pub decoder: Vec<usize>,
+    /// Turn each cloud into its principal axes (signs fixed by the third moment) before the
+    /// network, so that the randomly rotated views all arrive in one pose family.
+    pub principal_axes: bool,
 }
 
 /// The EdgeConv stream's sizes.
@@ -81,6 +83,7 @@ impl AffordanceNetConfig {
                 keys: None,
             }),
             decoder: vec![512, 256, 128],
+            principal_axes: true,
         }
     }
 
@@ -146,6 +149,83 @@ impl AffordanceNetConfig {
     }
 }
 
+/// `points` expressed in their principal axes (largest variance first) about their mean, each
+/// axis' sign chosen so the third moment along it is positive: the same shape in any rotation maps
+/// to (nearly) the same coordinates.
+pub fn principal_frame(points: &[[f32; 3]]) -> Vec<[f32; 3]> {
+    use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+    if points.is_empty() {
+        return Vec::new();
+    }
+    let n = points.len() as f32;
+    let mean = points
+        .iter()
+        .fold(Vector3::zeros(), |a, p| a + Vector3::from(*p))
+        / n;
+    let cov = points.iter().fold(Matrix3::zeros(), |a: Matrix3<f32>, p| {
+        let d = Vector3::from(*p) - mean;
+        a + d * d.transpose()
+    }) / n;
+    let eig = SymmetricEigen::new(cov);
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+    let axes: Vec<Vector3<f32>> = order
+        .iter()
+        .map(|&k| {
+            let e: Vector3<f32> = eig.eigenvectors.column(k).into();
+            let m3: f32 = points
+                .iter()
+                .map(|p| (Vector3::from(*p) - mean).dot(&e).powi(3))
+                .sum();
+            if m3 < 0.0 {
+                -e
+            } else {
+                e
+            }
+        })
+        .collect();
+    points
+        .iter()
+        .map(|p| {
+            let d = Vector3::from(*p) - mean;
+            [d.dot(&axes[0]), d.dot(&axes[1]), d.dot(&axes[2])]
+        })
+        .collect()
+}
+
+/// A per-point MLP with layer normalisation: `Linear → LayerNorm → ReLU` per layer. The
+/// normalisation keeps every point's features on one scale, which the randomly rotated,
+/// unit-scaled views need for the per-point pathway to learn (without it the heat collapses to
+/// per-task base rates).
+#[derive(Module, Debug)]
+pub struct NormMlp {
+    layers: Vec<(Linear, LayerNorm)>,
+}
+
+impl NormMlp {
+    /// Layers `input → widths[0] → … → widths[last]`.
+    pub fn new(input: usize, widths: &[usize], device: &Device) -> Self {
+        let mut layers = Vec::with_capacity(widths.len());
+        let mut d = input;
+        for &w in widths {
+            layers.push((
+                LinearConfig::new(d, w).init(device),
+                LayerNormConfig::new(w).init(device),
+            ));
+            d = w;
+        }
+        Self { layers }
+    }
+
+    /// Apply every layer.
+    pub fn forward<const D: usize>(&self, mut x: Tensor<D>) -> Tensor<D> {
+        for (l, n) in &self.layers {
+            x = relu(n.forward(l.forward(x)));
+        }
+        x
+    }
+}
+
 /// CPU-side indices for a batch: each point's neighbours and each cloud's attention keys, global
 /// into the batch's flattened points.
 #[derive(Debug, Clone, PartialEq)]
@@ -176,7 +256,12 @@ impl AffordancePlan {
                 .map(|p| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt())
                 .fold(0.0f32, f32::max);
             let s = if r > 0.0 { 1.0 / r } else { 1.0 };
-            xyz.extend(cloud.iter().flat_map(|p| p.map(|v| v * s)));
+            let scaled: Vec<[f32; 3]> = cloud.iter().map(|p| p.map(|v| v * s)).collect();
+            if cfg.principal_axes {
+                xyz.extend(principal_frame(&scaled).into_iter().flatten());
+            } else {
+                xyz.extend(scaled.into_iter().flatten());
+            }
             let base = (b * points) as i64;
             if let Some(e) = cfg.edge {
                 let tree = KdTree::new(cloud);
@@ -206,11 +291,29 @@ impl AffordancePlan {
     }
 }
 
+impl AffordancePlan {
+    /// Negate the chosen axes of cloud `b`'s network coordinates: the principal frame's axis signs
+    /// are ambiguous for near-symmetric shapes, so training flips them at random and the network
+    /// learns not to rely on them. Neighbourhoods are unchanged (a reflection keeps distances).
+    pub fn flip_axes(&mut self, b: usize, flips: [bool; 3]) {
+        let n = self.points;
+        if let Some(rows) = self.xyz.get_mut(b * n * 3..(b + 1) * n * 3) {
+            for p in rows.chunks_exact_mut(3) {
+                for k in 0..3 {
+                    if flips[k] {
+                        p[k] = -p[k];
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// The EdgeConv stream.
 #[derive(Module, Debug)]
 pub struct EdgeStream {
-    conv: SharedMlp,
-    global: SharedMlp,
+    conv: NormMlp,
+    global: NormMlp,
 }
 
 /// The attention stream.
@@ -226,10 +329,10 @@ pub struct AttentionStream {
 /// The visual affordance network.
 #[derive(Module, Debug)]
 pub struct AffordanceNet {
-    point: Option<SharedMlp>,
+    point: Option<NormMlp>,
     edge: Option<EdgeStream>,
     attention: Option<AttentionStream>,
-    decoder: SharedMlp,
+    decoder: NormMlp,
     head: Linear,
 }
 
@@ -246,10 +349,10 @@ fn global_of(x: Tensor<3>) -> Tensor<3> {
 impl AffordanceNet {
     /// A freshly initialised network.
     pub fn new(cfg: &AffordanceNetConfig, device: &Device) -> Self {
-        let point = cfg.point.as_ref().map(|w| SharedMlp::new(3, w, device));
+        let point = cfg.point.as_ref().map(|w| NormMlp::new(3, w, device));
         let edge = cfg.edge.map(|e| EdgeStream {
-            conv: SharedMlp::new(6, &[e.width], device),
-            global: SharedMlp::new(e.width, &[e.global], device),
+            conv: NormMlp::new(6, &[e.width], device),
+            global: NormMlp::new(e.width, &[e.global], device),
         });
         let attention = cfg.attention.map(|a| AttentionStream {
             embed: LinearConfig::new(3, a.embed).init(device),
@@ -264,7 +367,7 @@ impl AffordanceNet {
             point,
             edge,
             attention,
-            decoder: SharedMlp::new(f, &cfg.decoder, device),
+            decoder: NormMlp::new(f, &cfg.decoder, device),
             head: LinearConfig::new(last, TASKS).init(device),
         }
     }
@@ -406,6 +509,46 @@ mod tests {
                 assert!(h.iter().flatten().all(|v| (0.0..=1.0).contains(v)));
             }
         }
+    }
+
+    #[test]
+    fn the_principal_frame_undoes_a_rotation() {
+        let c = blob(300, 7);
+        let r = nalgebra::Rotation3::from_euler_angles(0.7, -1.1, 2.3);
+        let turned: Vec<[f32; 3]> = c
+            .iter()
+            .map(|p| {
+                let q = r * nalgebra::Point3::from(*p);
+                [q.x, q.y, q.z]
+            })
+            .collect();
+        let (a, b) = (principal_frame(&c), principal_frame(&turned));
+        let d = a
+            .iter()
+            .zip(&b)
+            .flat_map(|(p, q)| (0..3).map(move |k| (p[k] - q[k]).abs()))
+            .fold(0.0, f32::max);
+        assert!(d < 1e-4, "{d}");
+    }
+
+    #[test]
+    fn flipping_an_axis_negates_only_that_cloud_and_axis() {
+        let cfg = AffordanceNetConfig {
+            points: 50,
+            ..AffordanceNetConfig::lite()
+        };
+        let mut plan = AffordancePlan::new(&cfg, &[blob(50, 1), blob(50, 2)]);
+        let before = plan.clone();
+        plan.flip_axes(1, [true, false, false]);
+        assert_eq!(plan.xyz[..150], before.xyz[..150]);
+        for i in 0..50 {
+            let (a, b) = (
+                &plan.xyz[150 + 3 * i..153 + 3 * i],
+                &before.xyz[150 + 3 * i..153 + 3 * i],
+            );
+            assert_eq!([a[0], a[1], a[2]], [-b[0], b[1], b[2]]);
+        }
+        assert_eq!(plan.neighbours, before.neighbours);
     }
 
     #[test]
