@@ -50,6 +50,22 @@ impl<M: Module + Clone> Run<M> {
             println!("resuming {} at step {start}", out.display());
         }
         let log_path = out.join("log.csv");
+        if start > 0 {
+            // A run cut after its last checkpoint logged steps it will now redo: keep the log to the
+            // checkpoint so each step appears once.
+            if let Ok(text) = std::fs::read_to_string(&log_path) {
+                let kept: Vec<&str> = text
+                    .lines()
+                    .filter(|l| {
+                        l.split(',')
+                            .next()
+                            .and_then(|s| s.parse::<usize>().ok())
+                            .is_none_or(|s| s <= start)
+                    })
+                    .collect();
+                std::fs::write(&log_path, kept.join("\n") + "\n")?;
+            }
+        }
         let mut log = std::fs::OpenOptions::new()
             .create(true)
             .append(true)
@@ -197,4 +213,40 @@ pub fn draw_curve(log: &Path, png: &Path, name: &str) -> Result<()> {
         [30, 30, 40],
     );
     c.save_png(png)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use burn::nn::{Linear, LinearConfig};
+    use burn::tensor::Device;
+
+    #[test]
+    fn a_cut_run_resumes_at_its_checkpoint_and_logs_each_step_once() {
+        let dir = std::env::temp_dir().join(format!("tograsp-run-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let dev = Device::flex();
+        let net = || -> Linear { LinearConfig::new(2, 2).init(&dev) };
+        let mut run = Run::open(&dir, "toy", net(), 10).unwrap();
+        assert_eq!(run.start, 0);
+        for step in 1..=5 {
+            run.record(step, "t", 1.0 / step as f32).unwrap();
+            if step == 3 {
+                run.checkpoint(step).unwrap();
+            }
+        }
+        drop(run.finish()); // cut after step 5, last checkpoint at 3
+        let mut run = Run::open(&dir, "toy", net(), 10).unwrap();
+        assert_eq!(run.start, 3);
+        run.record(4, "t", 0.25).unwrap();
+        drop(run.finish());
+        let steps: Vec<String> = std::fs::read_to_string(dir.join("log.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().to_string())
+            .collect();
+        assert_eq!(steps, ["1", "2", "3", "4"]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

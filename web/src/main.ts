@@ -123,7 +123,8 @@ function drawGrasps() {
     const geom = new THREE.BufferGeometry();
     geom.setAttribute("position", new THREE.Float32BufferAttribute(v, 3));
     geom.applyMatrix4(graspMatrix(g));
-    const [r, gg, b] = heatColor(g.score);
+    // Colour by rank, as the native pictures: red is the best, blue the last shown.
+    const [r, gg, b] = heatColor(1 - i / Math.max(1, gs.length - 1));
     const mat = new THREE.LineBasicMaterial({ color: i === selected ? 0x111111 : new THREE.Color(r, gg, b), linewidth: i === selected ? 3 : 1 });
     const line = new THREE.LineSegments(geom, mat);
     line.userData.index = i;
