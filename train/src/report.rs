@@ -180,13 +180,23 @@ pub fn compare_methods(
                         device,
                     )
                     .remove(0);
+                // Every method ranks the same successful coarse candidates (S_C ≥ 0.5): the
+                // baselines by S_C alone (α₂ = 0), ours by S_F.
+                let coarse = DetectOptions {
+                    fine: Some(FineRanking {
+                        alpha_coarse: 1.0,
+                        alpha_visual: 0.0,
+                        ..Default::default()
+                    }),
+                    ..opts
+                };
                 let fine = DetectOptions {
                     fine: Some(FineRanking::default()),
                     ..opts
                 };
                 let picks = [
-                    rank_proposals(models, &prepared, &vae_poses, &opts),
-                    rank_proposals(models, &prepared, &ien_poses, &opts),
+                    rank_proposals(models, &prepared, &vae_poses, &coarse),
+                    rank_proposals(models, &prepared, &ien_poses, &coarse),
                     rank_proposals(models, &prepared, &ien_poses, &fine),
                 ];
                 let row = match rows
@@ -422,7 +432,7 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
             ] {
                 let _ = writeln!(
                     md,
-                    "## {title}\n\nThe 100 best of {} candidates per view and task (grasps that hold no points or collide are dropped first; all methods alike).\n",
+                    "## {title}\n\nThe 100 best of {} candidates per view and task. All methods alike drop grasps that hold no points or collide and keep the successful ones (evaluator S_C ≥ 0.5); the baselines rank those by S_C, ours by S_F = 0.5·S_C + 0.5·S_V.\n",
                     cfg.candidates
                 );
                 let methods = Methods {
