@@ -214,6 +214,10 @@ enum Cmd {
         /// Views per object.
         #[arg(long, default_value_t = 2)]
         views: usize,
+        /// Measure on the training objects (new views) instead of the test split: under-fitting
+        /// shows on both, poor generalisation only on the test split.
+        #[arg(long)]
+        train_objects: bool,
     },
     /// Accuracy and ROC-AUC of a trained evaluator on the test split.
     EvalEvaluator {
@@ -458,6 +462,7 @@ fn main() -> Result<()> {
             streams,
             out,
             views,
+            train_objects,
         } => {
             let cfg = config.affordance(&streams)?;
             let net = load_module(
@@ -465,11 +470,23 @@ fn main() -> Result<()> {
                 &out.join("affordance.bpk"),
             )?;
             let split = DataRoot::discover()?.split()?;
-            let sources = load(&split.test, &[])?;
+            let sources = load(
+                if train_objects {
+                    &split.train
+                } else {
+                    &split.test
+                },
+                &[],
+            )?;
             let s = evaluate_heat(&net, &cfg, &sources, views, 13, &device)?
                 .ok_or_else(|| anyhow::anyhow!("no views to evaluate"))?;
             println!(
-                "test split, {} objects × {views} views ({}): AP {:.4}, AUC {:.4}, aIOU {:.4}, MSE {:.4}",
+                "{}, {} objects × {views} views ({}): AP {:.4}, AUC {:.4}, aIOU {:.4}, MSE {:.4}",
+                if train_objects {
+                    "training objects, new views"
+                } else {
+                    "test split"
+                },
                 sources.len(),
                 cfg.streams_name(),
                 s.mean_ap(),
