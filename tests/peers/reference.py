@@ -141,6 +141,54 @@ def pointcloud2(d):
               open(os.path.join(d, "expected.json"), "w"))
 
 
+def _pose_types():
+    from rosbags.typesys import Stores, get_typestore
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    return ts, ts.types
+
+
+POSES = [[0.1 * k, -0.2 + 0.01 * k, 0.35, 0.0, 0.0, float(np.sin(0.1 * k)), float(np.cos(0.1 * k))] for k in range(5)]
+
+
+def poses(d):
+    """PoseStamped (both byte orders) and PoseArray serialised by rosbags, with the values."""
+    import os
+    ts, T = _pose_types()
+    os.makedirs(d, exist_ok=True)
+    hdr = T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=1700000001, nanosec=99),
+                                   frame_id="camera_color_optical_frame")
+    mk = lambda v: T["geometry_msgs/msg/Pose"](
+        position=T["geometry_msgs/msg/Point"](x=v[0], y=v[1], z=v[2]),
+        orientation=T["geometry_msgs/msg/Quaternion"](x=v[3], y=v[4], z=v[5], w=v[6]))
+    for name, little in [("le", True), ("be", False)]:
+        msg = T["geometry_msgs/msg/PoseStamped"](header=hdr, pose=mk(POSES[1]))
+        raw = bytes(ts.serialize_cdr(msg, "geometry_msgs/msg/PoseStamped", little_endian=little))
+        open(os.path.join(d, f"stamped_{name}.cdr"), "wb").write(raw)
+    arr = T["geometry_msgs/msg/PoseArray"](header=hdr, poses=[mk(v) for v in POSES])
+    open(os.path.join(d, "array_le.cdr"), "wb").write(bytes(ts.serialize_cdr(arr, "geometry_msgs/msg/PoseArray")))
+    json.dump({"points": [], "colors": [], "frame_id": "camera_color_optical_frame", "sec": 1700000001,
+               "nanosec": 99, "stamped": POSES[1], "array": POSES}, open(os.path.join(d, "expected.json"), "w"))
+
+
+def read_poses(d):
+    """Deserialise the bridge's PoseStamped / PoseArray files with rosbags and print their values."""
+    import os
+    ts, _ = _pose_types()
+    out = {}
+    flat = lambda p: [p.position.x, p.position.y, p.position.z,
+                      p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w]
+    for f in sorted(os.listdir(d)):
+        raw = open(os.path.join(d, f), "rb").read()
+        if f.startswith("ours_stamped"):
+            m = ts.deserialize_cdr(raw, "geometry_msgs/msg/PoseStamped")
+            out[f] = {"frame_id": m.header.frame_id, "sec": m.header.stamp.sec,
+                      "nanosec": m.header.stamp.nanosec, "pose": flat(m.pose)}
+        elif f.startswith("ours_array"):
+            m = ts.deserialize_cdr(raw, "geometry_msgs/msg/PoseArray")
+            out[f] = {"frame_id": m.header.frame_id, "poses": [flat(p) for p in m.poses]}
+    json.dump(out, sys.stdout)
+
+
 if __name__ == "__main__":
     cmd = sys.argv[1]
     if cmd == "metrics":
@@ -151,6 +199,10 @@ if __name__ == "__main__":
         load(sys.argv[2])
     elif cmd == "pointcloud2":
         pointcloud2(sys.argv[2])
+    elif cmd == "poses":
+        poses(sys.argv[2])
+    elif cmd == "read-poses":
+        read_poses(sys.argv[2])
     elif cmd == "h5":
         h5(sys.argv[2], sys.argv[3])
     else:

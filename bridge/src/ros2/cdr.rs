@@ -119,6 +119,18 @@ impl<'a> Reader<'a> {
         Ok(self.u32()? as i32)
     }
 
+    /// Read an 8-byte-aligned `f64`.
+    pub fn f64(&mut self) -> Result<f64, CdrError> {
+        self.align(8);
+        let b = self.take(8)?;
+        let a = [b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]];
+        Ok(if self.big_endian {
+            f64::from_be_bytes(a)
+        } else {
+            f64::from_le_bytes(a)
+        })
+    }
+
     /// Read a sequence or string length, refusing lengths over `limit` or past the buffer's end
     /// (each element takes at least `min_elem` bytes).
     pub fn length(&mut self, limit: usize, min_elem: usize) -> Result<usize, CdrError> {
@@ -204,6 +216,17 @@ impl Writer {
     /// Write an aligned `i32`.
     pub fn i32(&mut self, v: i32) {
         self.u32(v as u32);
+    }
+
+    /// Write an 8-byte-aligned `f64`.
+    pub fn f64(&mut self, v: f64) {
+        self.align(8);
+        let b = if self.big_endian {
+            v.to_be_bytes()
+        } else {
+            v.to_le_bytes()
+        };
+        self.buf.extend_from_slice(&b);
     }
 
     /// Write a string.

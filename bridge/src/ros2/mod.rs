@@ -2,3 +2,4 @@
 
 pub mod cdr;
 pub mod pointcloud2;
+pub mod pose;

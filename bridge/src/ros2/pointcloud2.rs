@@ -30,6 +30,22 @@ pub struct Header {
 }
 
 impl Header {
+    /// Read a header (stamp, then frame id up to 4096 bytes).
+    pub fn read(r: &mut Reader) -> Result<Self, CdrError> {
+        Ok(Self {
+            sec: r.i32()?,
+            nanosec: r.u32()?,
+            frame_id: r.string(4096)?,
+        })
+    }
+
+    /// Write a header.
+    pub fn write(&self, w: &mut Writer) {
+        w.i32(self.sec);
+        w.u32(self.nanosec);
+        w.string(&self.frame_id);
+    }
+
     /// The stamp as nanoseconds since the epoch.
     pub fn stamp_ns(&self) -> i64 {
         i64::from(self.sec) * 1_000_000_000 + i64::from(self.nanosec)
@@ -147,11 +163,7 @@ pub fn decode(buf: &[u8], limits: &DecodeLimits) -> Result<DecodedCloud, Pc2Erro
         });
     }
     let mut r = Reader::new(buf)?;
-    let header = Header {
-        sec: r.i32()?,
-        nanosec: r.u32()?,
-        frame_id: r.string(4096)?,
-    };
+    let header = Header::read(&mut r)?;
     let height = r.u32()?;
     let width = r.u32()?;
     let nfields = r.length(1024, 13)?;
@@ -261,9 +273,7 @@ pub fn encode(cloud: &PointCloud, header: &Header, big_endian: bool) -> Vec<u8> 
     let with_rgb = cloud.colors.is_some();
     let point_step = if with_rgb { 16 } else { 12 };
     let mut w = Writer::new(big_endian);
-    w.i32(header.sec);
-    w.u32(header.nanosec);
-    w.string(&header.frame_id);
+    header.write(&mut w);
     w.u32(1);
     w.u32(cloud.len() as u32);
     let names: &[&str] = if with_rgb {
