@@ -3,3 +3,4 @@
 pub mod cdr;
 pub mod pointcloud2;
 pub mod pose;
+pub mod rmw;
