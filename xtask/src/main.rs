@@ -105,14 +105,23 @@ fn run_steps(steps: Vec<Step>) -> ExitCode {
     }
 }
 
-const FUZZ_TARGETS: [&str; 4] = ["parse_ply", "parse_pcd", "parse_xyz", "parse_npy"];
+/// Every fuzz target, with its cargo-fuzz folder: the core's file parsers and the bridge's
+/// decoders of network input.
+const FUZZ_TARGETS: [(&str, &str); 6] = [
+    ("wasm_core/fuzz", "parse_ply"),
+    ("wasm_core/fuzz", "parse_pcd"),
+    ("wasm_core/fuzz", "parse_xyz"),
+    ("wasm_core/fuzz", "parse_npy"),
+    ("bridge/fuzz", "decode_pointcloud2"),
+    ("bridge/fuzz", "decode_ros2_messages"),
+];
 
 fn fuzz_steps(seconds: u64) -> Vec<Step> {
     FUZZ_TARGETS
         .iter()
-        .map(|t| {
+        .map(|&(dir, t)| {
             let mut c = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()));
-            c.args(["fuzz", "run", "--fuzz-dir", "wasm_core/fuzz", t, "--"])
+            c.args(["fuzz", "run", "--fuzz-dir", dir, t, "--"])
                 .arg(format!("-max_total_time={seconds}"))
                 .arg("-rss_limit_mb=2048")
                 .current_dir(root())
