@@ -4,38 +4,20 @@
 
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::{Device, Tensor, TensorData};
-use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use tograsp_core::grasp::{panda::CONTROL_POINTS, transform_points, Task};
 use tograsp_core::metrics::average_precision;
 use tograsp_core::nets::affordance::{
     affordance_loss, AffordanceNet, AffordanceNetConfig, AffordancePlan, TASKS,
 };
 use tograsp_core::nets::cvae::{normal_latents, Cvae, CvaeBatch, CvaeConfig};
-use tograsp_core::nets::grouping::LevelSpec;
-use tograsp_core::nets::ien::{IenConfig, LatentEntry};
-use tograsp_core::nets::pointnet2::BackboneSpec;
 use tograsp_train::ien_train::centred;
-use tograsp_train::render::{Renderer, View, ViewConfig};
 
-fn mug_view(points: usize) -> View {
-    Renderer::new(&tograsp_train::demo::synthetic_mug())
-        .expect("mesh")
-        .render(
-            [0.9, 0.6],
-            &ViewConfig {
-                resolution: 96,
-                points,
-                ..ViewConfig::default()
-            },
-            1,
-        )
-        .expect("view")
-}
+mod common;
 
 #[test]
 fn the_affordance_network_learns_a_part_of_a_fixed_view() {
     let device = Device::flex().autodiff();
-    let view = mug_view(512);
+    let view = common::mug_view(512);
     let cfg = AffordanceNetConfig {
         points: 512,
         ..AffordanceNetConfig::lite()
@@ -81,33 +63,10 @@ fn the_affordance_network_learns_a_part_of_a_fixed_view() {
 #[test]
 fn the_cvae_reconstruction_falls_on_a_fixed_batch() {
     let device = Device::flex().autodiff();
-    let view = mug_view(1024);
-    let truth_poses: Vec<Isometry3<f32>> = (0..4)
-        .map(|i| {
-            let c =
-                view.object_to_camera * nalgebra::Point3::new(0.06, 0.03 + 0.01 * i as f32, 0.0);
-            Isometry3::from_parts(
-                Translation3::new(c.x - 0.09, c.y, c.z),
-                UnitQuaternion::from_euler_angles(0.0, std::f32::consts::FRAC_PI_2, 0.2 * i as f32),
-            )
-        })
-        .collect();
+    let view = common::mug_view(1024);
+    let truth_poses = common::handle_grasps(&view, 4);
     let cfg = CvaeConfig {
-        ien: IenConfig {
-            points: 256,
-            backbone: BackboneSpec {
-                levels: vec![LevelSpec {
-                    centres: 32,
-                    radius: 0.03,
-                    samples: 8,
-                }],
-                widths: vec![vec![32]],
-                global: vec![64],
-            },
-            latent: 2,
-            entry: LatentEntry::AfterBackbone,
-            head: vec![64],
-        },
+        ien: common::small_ien(),
         encoder: vec![64],
         kl_weight: 0.01,
     };

@@ -5,60 +5,18 @@
 use burn::module::Module;
 use burn::optim::AdamConfig;
 use burn::tensor::Device;
-use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use tograsp_core::grasp::{panda::CONTROL_POINTS, transform_points, Task};
-use tograsp_core::nets::grouping::LevelSpec;
-use tograsp_core::nets::ien::{sample_latents, Ien, IenConfig, LatentEntry};
-use tograsp_core::nets::pointnet2::BackboneSpec;
+use tograsp_core::nets::ien::{sample_latents, Ien};
 use tograsp_train::ien_train::{centred, train_step, Batch, TrainConfig};
-use tograsp_train::render::{Renderer, ViewConfig};
 
-fn small() -> IenConfig {
-    IenConfig {
-        points: 256,
-        backbone: BackboneSpec {
-            levels: vec![LevelSpec {
-                centres: 32,
-                radius: 0.03,
-                samples: 8,
-            }],
-            widths: vec![vec![32]],
-            global: vec![64],
-        },
-        latent: 2,
-        entry: LatentEntry::AfterBackbone,
-        head: vec![64],
-    }
-}
+mod common;
 
 #[test]
 fn imle_loss_falls_on_a_fixed_batch_and_checkpoints_reload() {
     let device = Device::flex().autodiff();
-    let mug = tograsp_train::demo::synthetic_mug();
-    let view = Renderer::new(&mug)
-        .expect("mesh")
-        .render(
-            [0.9, 0.6],
-            &ViewConfig {
-                resolution: 96,
-                points: 1024,
-                ..ViewConfig::default()
-            },
-            1,
-        )
-        .expect("view");
-    // Grasps around the handle side, approaching along −x in the camera frame.
-    let truth_poses: Vec<Isometry3<f32>> = (0..6)
-        .map(|i| {
-            let c =
-                view.object_to_camera * nalgebra::Point3::new(0.06, 0.03 + 0.01 * i as f32, 0.0);
-            Isometry3::from_parts(
-                Translation3::new(c.x - 0.09, c.y, c.z),
-                UnitQuaternion::from_euler_angles(0.0, std::f32::consts::FRAC_PI_2, 0.2 * i as f32),
-            )
-        })
-        .collect();
-    let net_cfg = small();
+    let view = common::mug_view(1024);
+    let truth_poses = common::handle_grasps(&view, 6);
+    let net_cfg = common::small_ien();
     let (pts, grasps, _) = centred(&view.points, &truth_poses, net_cfg.points);
     let cfg = TrainConfig {
         net: net_cfg.clone(),

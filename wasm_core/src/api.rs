@@ -185,7 +185,8 @@ pub fn points_of(xyz: &[f32]) -> Result<(Vec<[f32; 3]>, usize), ApiError> {
     if pts.is_empty() && all > 0 {
         return Err(ApiError::NoFinitePoints(all));
     }
-    Ok((pts.clone(), all - pts.len()))
+    let dropped = all - pts.len();
+    Ok((pts, dropped))
 }
 
 /// Every `ceil(n / max)`-th point when there are more than `max`.

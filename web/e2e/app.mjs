@@ -4,40 +4,26 @@
 // save a screenshot. Usage: node e2e/app.mjs <cloud file> <task> <screenshot.png>
 // Exit status 0 on success; prints one line per check.
 
-import { chromium } from "playwright-core";
-import { spawn } from "node:child_process";
 import { existsSync, mkdirSync } from "node:fs";
 import { dirname, resolve } from "node:path";
-import { createServer } from "node:net";
+import { serveAndLaunch, staticDir } from "./serve.mjs";
 
 const [cloud, task = "grasp", shot = "../out/e2e/app.png"] = process.argv.slice(2);
 if (!cloud || !existsSync(cloud)) {
   console.error(`usage: node e2e/app.mjs <cloud file> [task] [screenshot]; no such file: ${cloud}`);
   process.exit(2);
 }
-const staticDir = resolve(import.meta.dirname, "../../static");
 if (!existsSync(resolve(staticDir, "app/worker.js"))) {
   console.error("static/app is not built: run cargo xtask web");
   process.exit(2);
 }
-const port = await new Promise((ok) => {
-  const s = createServer().listen(0, "127.0.0.1", () => { const p = s.address().port; s.close(() => ok(p)); });
-});
-const server = spawn("python3", ["-m", "http.server", String(port), "--bind", "127.0.0.1", "--directory", staticDir], { stdio: "ignore" });
-const fail = async (msg) => { console.error(`FAIL: ${msg}`); server.kill(); await browser?.close(); process.exit(1); };
-let browser;
+const env = await serveAndLaunch(["--use-angle=swiftshader", "--enable-unsafe-swiftshader"]);
+const fail = async (msg) => { console.error(`FAIL: ${msg}`); await env.close(); process.exit(1); };
 try {
-  for (let i = 0; i < 50; i++) {
-    try { await fetch(`http://127.0.0.1:${port}/app/`); break; } catch { await new Promise((r) => setTimeout(r, 100)); }
-  }
-  browser = await chromium.launch({
-    executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
-    args: ["--no-sandbox", "--disable-dev-shm-usage", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
-  });
-  const page = await browser.newPage({ viewport: { width: 1200, height: 760 } });
+  const page = await env.browser.newPage({ viewport: { width: 1200, height: 760 } });
   const errors = [];
   page.on("pageerror", (e) => errors.push(String(e)));
-  await page.goto(`http://127.0.0.1:${port}/app/`);
+  await page.goto(env.url);
   await page.waitForFunction(() => document.getElementById("status").textContent.startsWith("ready"), null, { timeout: 60000 })
     .catch(async () => fail(`the page never got ready: ${await page.textContent("#status")}`));
   console.log(`ok: page ready (${await page.textContent("#backend")})`);
@@ -64,6 +50,5 @@ try {
   await page.screenshot({ path: shot });
   console.log(`ok: screenshot ${shot}`);
 } finally {
-  server.kill();
-  await browser?.close();
+  await env.close();
 }

@@ -3,29 +3,18 @@
 // faster of `runs` runs) as a Markdown table. Usage: node e2e/bench.mjs <cloud> [64,256,1024] [runs]
 // Compare with the native table: cargo run --release -p tograsp-train --bin tograsp-train -- bench-pipeline
 
-import { chromium } from "playwright-core";
-import { spawn } from "node:child_process";
 import { existsSync } from "node:fs";
-import { resolve } from "node:path";
-import { createServer } from "node:net";
+import { serveAndLaunch } from "./serve.mjs";
 
 const [cloud, counts = "64,256,1024", runs = "2"] = process.argv.slice(2);
 if (!cloud || !existsSync(cloud)) {
   console.error(`usage: node e2e/bench.mjs <cloud file> [counts] [runs]; no such file: ${cloud}`);
   process.exit(2);
 }
-const staticDir = resolve(import.meta.dirname, "../../static");
-const port = await new Promise((ok) => {
-  const s = createServer().listen(0, "127.0.0.1", () => { const p = s.address().port; s.close(() => ok(p)); });
-});
-const server = spawn("python3", ["-m", "http.server", String(port), "--bind", "127.0.0.1", "--directory", staticDir], { stdio: "ignore" });
-const browser = await chromium.launch({ executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium", args: ["--no-sandbox", "--disable-dev-shm-usage"] });
+const env = await serveAndLaunch();
 try {
-  for (let i = 0; i < 50; i++) {
-    try { await fetch(`http://127.0.0.1:${port}/app/`); break; } catch { await new Promise((r) => setTimeout(r, 100)); }
-  }
-  const page = await browser.newPage();
-  await page.goto(`http://127.0.0.1:${port}/app/`);
+  const page = await env.browser.newPage();
+  await page.goto(env.url);
   await page.waitForFunction(() => document.getElementById("status").textContent.startsWith("ready"), null, { timeout: 60000 });
   await page.setInputFiles("#file", cloud);
   await page.waitForFunction(() => !document.getElementById("run").disabled, null, { timeout: 60000 });
@@ -46,6 +35,5 @@ try {
     console.log(`| ${n} | ${f(best.fps_ms)} | ${f(best.ien_ms)} | ${f(best.evaluator_ms)} | ${f(best.affordance_ms)} | ${f(best.ranking_ms)} | ${f(best.total)} | ${f(best.worker_ms)} |`);
   }
 } finally {
-  server.kill();
-  await browser.close();
+  await env.close();
 }
