@@ -10,4 +10,5 @@
 //! - [`ros2::pose`]: `geometry_msgs/PoseStamped` and `PoseArray`, the grasps going to the robot.
 //! - [`ros2::rmw`]: rmw_zenoh key expressions and sample attachments, zenoh-bridge-ros2dds keys.
 
+pub mod camera;
 pub mod ros2;
