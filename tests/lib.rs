@@ -112,3 +112,77 @@ impl Drop for PeerFiles {
         let _ = std::fs::remove_dir_all(&self.dir);
     }
 }
+
+/// A long-running peer (`tests/peers/<script>`) whose stdout is read line by line; killed when
+/// dropped.
+pub struct LivePeer {
+    child: std::process::Child,
+    lines: std::sync::mpsc::Receiver<String>,
+}
+
+impl LivePeer {
+    /// Start `tests/peers/<script> <args…>` with piped stdin and stdout.
+    pub fn start(python: &PathBuf, script: &str, args: &[&str]) -> Self {
+        let mut child = Command::new(python)
+            .arg(workspace_root().join("tests/peers").join(script))
+            .args(args)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .spawn()
+            .expect("start the peer");
+        let out = child.stdout.take().expect("stdout");
+        let (tx, lines) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            use std::io::BufRead;
+            for line in std::io::BufReader::new(out).lines().map_while(Result::ok) {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        Self { child, lines }
+    }
+
+    /// The next line, waiting at most `secs` seconds; panics on timeout or exit.
+    pub fn line(&self, secs: u64) -> String {
+        self.lines
+            .recv_timeout(std::time::Duration::from_secs(secs))
+            .unwrap_or_else(|e| panic!("no line from the peer within {secs} s: {e}"))
+    }
+
+    /// Lines as JSON until one has `"event": event`; returns it and those before it.
+    pub fn until_event(
+        &self,
+        event: &str,
+        secs: u64,
+    ) -> (serde_json::Value, Vec<serde_json::Value>) {
+        let mut before = Vec::new();
+        loop {
+            let v: serde_json::Value = serde_json::from_str(&self.line(secs)).expect("JSON line");
+            if v["event"] == event {
+                return (v, before);
+            }
+            before.push(v);
+        }
+    }
+
+    /// Every line that arrives within `secs` seconds of quiet.
+    pub fn drain(&self, secs: u64) -> Vec<String> {
+        let mut v = Vec::new();
+        while let Ok(l) = self
+            .lines
+            .recv_timeout(std::time::Duration::from_secs(secs))
+        {
+            v.push(l);
+        }
+        v
+    }
+}
+
+impl Drop for LivePeer {
+    fn drop(&mut self) {
+        drop(self.child.stdin.take());
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}

@@ -4,18 +4,10 @@
 //! oversized or attachment-less samples are counted by kind and dropped; none stops the feed.
 
 use crate::ros2::pointcloud2::{decode, DecodeLimits, DecodedCloud, TYPE_HASH, TYPE_NAME};
-use crate::ros2::rmw::{ros2dds_key, Attachment, RmwError, TopicKey, HUMBLE_HASH};
+use crate::ros2::rmw::{ros2dds_key, Attachment, RmwError, TopicKey};
+use crate::session::Distro;
 use std::sync::{Arc, Mutex};
 use zenoh::Wait;
-
-/// Which ROS 2 distribution's keys to use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Distro {
-    /// Jazzy and later: the RIHS01 type hash in the key.
-    Jazzy,
-    /// Humble: `TypeHashNotSupported`.
-    Humble,
-}
 
 /// What to subscribe to.
 #[derive(Debug, Clone)]
@@ -84,11 +76,13 @@ pub enum CameraError {
 impl CameraIn {
     /// Subscribe on `session`.
     pub fn start(session: &zenoh::Session, cfg: &CameraConfig) -> Result<Self, CameraError> {
-        let hash = match cfg.distro {
-            Distro::Jazzy => TYPE_HASH,
-            Distro::Humble => HUMBLE_HASH,
-        };
-        let rmw_key = TopicKey::new(cfg.domain, &cfg.topic, TYPE_NAME, hash)?.expr();
+        let rmw_key = TopicKey::new(
+            cfg.domain,
+            &cfg.topic,
+            TYPE_NAME,
+            cfg.distro.hash(TYPE_HASH),
+        )?
+        .expr();
         let dds_key = ros2dds_key(&cfg.topic)?;
         let shared = Arc::new(Mutex::new(Shared::default()));
         let mut subscribers = Vec::new();
@@ -145,24 +139,4 @@ impl CameraIn {
     pub fn stats(&self) -> CameraStats {
         self.shared.lock().map(|s| s.stats).unwrap_or_default()
     }
-}
-
-/// A Zenoh configuration for the bridge: `mode` (peer or client), multicast scouting off, and the
-/// given listen and connect endpoints (e.g. `tcp/127.0.0.1:7447`).
-pub fn zenoh_config(
-    mode: &str,
-    listen: &[String],
-    connect: &[String],
-) -> Result<zenoh::Config, CameraError> {
-    let mut c = zenoh::Config::default();
-    let json = |v: &[String]| serde_json::to_string(v).unwrap_or_else(|_| "[]".into());
-    let set = |c: &mut zenoh::Config, k: &str, v: &str| {
-        c.insert_json5(k, v)
-            .map_err(|e| CameraError::Zenoh(format!("{k}: {e}")))
-    };
-    set(&mut c, "mode", &format!("{mode:?}"))?;
-    set(&mut c, "scouting/multicast/enabled", "false")?;
-    set(&mut c, "listen/endpoints", &json(listen))?;
-    set(&mut c, "connect/endpoints", &json(connect))?;
-    Ok(c)
 }

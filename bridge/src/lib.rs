@@ -1,8 +1,14 @@
 //! tograsp-bridge: the link between the robot and the browser.
 //!
 //! The bridge relays camera clouds from Zenoh (as ROS 2 publishes them through rmw_zenoh or
-//! zenoh-bridge-ros2dds) to browsers and the operator's selected grasp back to the robot. So far,
-//! the ROS 2 wire formats it speaks:
+//! zenoh-bridge-ros2dds) to browsers and the operator's selected grasp back to the robot.
+//!
+//! - [`session`]: the Zenoh session (peer or client, explicit endpoints, scouting off).
+//! - [`camera`]: PointCloud2 in on the rmw_zenoh and zenoh-bridge-ros2dds keys, latest-only.
+//! - [`grasp_out`]: the selected grasp out as PoseStamped + JSON detail, acknowledged by the
+//!   controller, retried with the same id, never duplicated.
+//!
+//! The ROS 2 wire formats it speaks:
 //!
 //! - [`ros2::cdr`]: a bounds-checked CDR reader and writer (both byte orders, XCDR1 alignment).
 //! - [`ros2::pointcloud2`]: `sensor_msgs/PointCloud2` → [`tograsp_core::PointCloud`] (any field
@@ -11,4 +17,6 @@
 //! - [`ros2::rmw`]: rmw_zenoh key expressions and sample attachments, zenoh-bridge-ros2dds keys.
 
 pub mod camera;
+pub mod grasp_out;
 pub mod ros2;
+pub mod session;

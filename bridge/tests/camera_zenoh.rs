@@ -3,41 +3,23 @@
 //! and on the zenoh-bridge-ros2dds key; the bridge's subscriber keeps the newest valid cloud and
 //! counts the rest.
 
-use std::time::{Duration, Instant};
-use tograsp_bridge::camera::{zenoh_config, CameraConfig, CameraIn, CameraStats, Distro};
+mod common;
+
+use std::time::Duration;
+use tograsp_bridge::camera::{CameraConfig, CameraIn};
 use tograsp_bridge::ros2::pointcloud2::{encode, DecodeLimits, Header};
 use tograsp_bridge::ros2::rmw::Attachment;
+use tograsp_bridge::session::Distro;
 use tograsp_core::PointCloud;
 use zenoh::Wait;
 
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .expect("bind")
-        .local_addr()
-        .expect("addr")
-        .port()
-}
-
-fn wait_for(cam: &CameraIn, want: impl Fn(&CameraStats) -> bool) -> CameraStats {
-    let t = Instant::now();
-    loop {
-        let s = cam.stats();
-        if want(&s) || t.elapsed() > Duration::from_secs(15) {
-            return s;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
 #[test]
 fn the_bridge_keeps_the_newest_valid_camera_cloud() {
-    let ep = format!("tcp/127.0.0.1:{}", free_port());
-    let bridge = zenoh::open(zenoh_config("peer", std::slice::from_ref(&ep), &[]).expect("cfg"))
-        .wait()
-        .expect("bridge session");
-    let camera = zenoh::open(zenoh_config("peer", &[], std::slice::from_ref(&ep)).expect("cfg"))
-        .wait()
-        .expect("camera session");
+    common::within(60, newest_valid_cloud);
+}
+
+fn newest_valid_cloud() {
+    let (bridge, camera, _) = common::sessions();
     let cam = CameraIn::start(
         &bridge,
         &CameraConfig {
@@ -84,9 +66,10 @@ fn the_bridge_keeps_the_newest_valid_camera_cloud() {
     );
     put(&cam.rmw_key, encode(&cloud(11), &header, false), None);
     put(&cam.rmw_key, vec![0, 1, 0, 0, 7, 7], Some(att(2)));
-    let s = wait_for(&cam, |s| {
-        s.received >= 1 && s.bad_attachment >= 1 && s.malformed >= 1
-    });
+    let s = common::wait_until(
+        || cam.stats(),
+        |s| s.received >= 1 && s.bad_attachment >= 1 && s.malformed >= 1,
+    );
     assert_eq!(
         (s.received, s.bad_attachment, s.malformed),
         (1, 1, 1),
@@ -101,7 +84,7 @@ fn the_bridge_keeps_the_newest_valid_camera_cloud() {
     // zenoh-bridge-ros2dds: plain key, no attachment; big endian too.
     put(&cam.dds_key, encode(&cloud(12), &header, true), None);
     put(&cam.dds_key, encode(&cloud(13), &header, false), None);
-    let s = wait_for(&cam, |s| s.received >= 3);
+    let s = common::wait_until(|| cam.stats(), |s| s.received >= 3);
     assert_eq!(s.received, 3, "{s:?}");
     let f = cam.take_latest().expect("newest");
     assert_eq!(f.key, "camera/depth/points");

@@ -94,6 +94,67 @@ pub fn ros2dds_key(topic: &str) -> Result<String, RmwError> {
     check_topic(topic)
 }
 
+/// Kind of a ROS graph entity in an rmw_zenoh liveliness token.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Entity {
+    /// A publisher (`MP`).
+    Publisher,
+    /// A subscription (`MS`).
+    Subscription,
+}
+
+/// The QoS field of a liveliness token for a reliable, volatile, keep-last-`depth` endpoint
+/// (rmw_zenoh leaves default policies empty: `::,10:,:,:,,`).
+pub fn default_qos_token(depth: u32) -> String {
+    format!("::,{depth}:,:,:,,")
+}
+
+/// rmw_zenoh's liveliness token of a node: `@ros2_lv/<domain>/<zid>/<nid>/<nid>/NN/%/%/<node>`
+/// (no enclave, root namespace). Tokens make the bridge's endpoints visible to `ros2 node list`
+/// and `ros2 topic info` through rmw_zenoh.
+pub fn node_token(domain: u32, zid: &str, node_id: u32, node: &str) -> Result<String, RmwError> {
+    check_name(node)?;
+    Ok(format!(
+        "@ros2_lv/{domain}/{zid}/{node_id}/{node_id}/NN/%/%/{node}"
+    ))
+}
+
+/// rmw_zenoh's liveliness token of a publisher or subscription of `key`'s topic:
+/// `@ros2_lv/<domain>/<zid>/<nid>/<eid>/MP|MS/%/%/<node>/<topic with / as %>/<type>/<hash>/<qos>`.
+pub fn endpoint_token(
+    key: &TopicKey,
+    zid: &str,
+    node_id: u32,
+    entity_id: u32,
+    node: &str,
+    entity: Entity,
+    qos: &str,
+) -> Result<String, RmwError> {
+    check_name(node)?;
+    let kind = match entity {
+        Entity::Publisher => "MP",
+        Entity::Subscription => "MS",
+    };
+    Ok(format!(
+        "@ros2_lv/{}/{zid}/{node_id}/{entity_id}/{kind}/%/%/{node}/%{}/{}/{}/{qos}",
+        key.domain,
+        key.topic.replace('/', "%"),
+        key.type_name,
+        key.hash
+    ))
+}
+
+fn check_name(node: &str) -> Result<(), RmwError> {
+    let ok = !node.is_empty()
+        && !node.starts_with(|c: char| c.is_ascii_digit())
+        && node.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if ok {
+        Ok(())
+    } else {
+        Err(RmwError::BadTopic(node.to_string()))
+    }
+}
+
 /// rmw_zenoh's per-sample attachment.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Attachment {
@@ -149,6 +210,26 @@ impl Attachment {
 mod tests {
     use super::*;
     use crate::ros2::pointcloud2::{TYPE_HASH, TYPE_NAME};
+
+    #[test]
+    fn liveliness_tokens_follow_rmw_zenoh() {
+        let k = TopicKey::new(
+            0,
+            "/tograsp/grasp",
+            "geometry_msgs::msg::dds_::PoseStamped_",
+            "RIHS01_ab",
+        )
+        .unwrap();
+        assert_eq!(
+            endpoint_token(&k, "45f0", 0, 3, "tograsp_bridge", Entity::Publisher, &default_qos_token(10)).unwrap(),
+            "@ros2_lv/0/45f0/0/3/MP/%/%/tograsp_bridge/%tograsp%grasp/geometry_msgs::msg::dds_::PoseStamped_/RIHS01_ab/::,10:,:,:,,"
+        );
+        assert_eq!(
+            node_token(7, "45f0", 0, "tograsp_bridge").unwrap(),
+            "@ros2_lv/7/45f0/0/0/NN/%/%/tograsp_bridge"
+        );
+        assert!(node_token(0, "z", 0, "bad/name").is_err());
+    }
 
     #[test]
     fn keys_follow_rmw_zenoh_and_parse_back() {

@@ -1,0 +1,177 @@
+//! Selected grasps to a controller over real Zenoh sessions: the pose arrives as PoseStamped with
+//! rmw_zenoh's attachment, the detail as JSON; unanswered sends retry with the same id and
+//! sequence; acknowledged ids are never republished; bad acknowledgements change nothing.
+
+mod common;
+
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+use tograsp_bridge::grasp_out::{
+    Ack, AckStatus, Delivery, GraspOut, GraspOutConfig, GraspOutError, SelectedGrasp,
+};
+use tograsp_bridge::ros2::pose::decode_pose_stamped;
+use tograsp_bridge::ros2::rmw::Attachment;
+use tograsp_core::grasp::json::GraspRecord;
+use tograsp_core::grasp::Task;
+use zenoh::Wait;
+
+fn selected(id: &str) -> SelectedGrasp {
+    SelectedGrasp {
+        grasp: GraspRecord {
+            id: id.into(),
+            task: Task::Grasp,
+            score: 0.8,
+            width: 0.04,
+            position: [0.1, -0.05, 0.6],
+            orientation_xyzw: [0.0, 0.0, 0.382_683_43, 0.923_879_5],
+        },
+        frame_id: "camera_color_optical_frame".into(),
+        stamp_ns: 1_700_000_000_123_456_789,
+    }
+}
+
+/// What the test controller saw: (sequence, frame, x) per pose, and the detail documents.
+#[derive(Default)]
+struct Seen {
+    poses: Vec<(i64, String, f64)>,
+    details: Vec<serde_json::Value>,
+}
+
+#[test]
+fn grasps_reach_the_controller_once_acknowledged_and_retry_with_the_same_id() {
+    common::within(90, deliver);
+}
+
+fn deliver() {
+    let (bridge, controller, _) = common::sessions();
+    let cfg = GraspOutConfig {
+        ack_timeout: Duration::from_millis(300),
+        ..GraspOutConfig::default()
+    };
+    let out = GraspOut::start(&bridge, &cfg).expect("grasp out");
+    assert!(out
+        .pose_key
+        .starts_with("0/tograsp/grasp/geometry_msgs::msg::dds_::PoseStamped_/RIHS01_10f3"));
+
+    let seen: Arc<Mutex<Seen>> = Arc::default();
+    let s = Arc::clone(&seen);
+    let _poses = controller
+        .declare_subscriber(out.pose_key.clone())
+        .callback(move |sample| {
+            let att = sample
+                .attachment()
+                .and_then(|a| Attachment::decode(&a.to_bytes()).ok())
+                .expect("rmw_zenoh attachment");
+            let (h, p) = decode_pose_stamped(&sample.payload().to_bytes()).expect("PoseStamped");
+            s.lock()
+                .expect("lock")
+                .poses
+                .push((att.sequence, h.frame_id, p.position[0]));
+        })
+        .wait()
+        .expect("pose subscriber");
+    // The controller answers every detail except those whose id starts with "silent", and answers
+    // "late" ids only from their second attempt on.
+    let s = Arc::clone(&seen);
+    let acker = controller.clone();
+    let _details = controller
+        .declare_subscriber(cfg.detail_key.clone())
+        .callback(move |sample| {
+            let d: serde_json::Value =
+                serde_json::from_slice(&sample.payload().to_bytes()).expect("detail JSON");
+            let id = d["id"].as_str().unwrap_or_default().to_string();
+            let attempt = d["attempt"].as_u64().unwrap_or(0);
+            s.lock().expect("lock").details.push(d);
+            if id.starts_with("silent") || (id.starts_with("late") && attempt < 2) {
+                return;
+            }
+            let status = if id.starts_with("no") {
+                "rejected"
+            } else {
+                "accepted"
+            };
+            let ack = serde_json::json!({"id": id, "status": status, "message": "ok"});
+            acker
+                .put("tograsp/grasp/ack", ack.to_string())
+                .wait()
+                .expect("ack");
+        })
+        .wait()
+        .expect("detail subscriber");
+    std::thread::sleep(Duration::from_millis(500));
+
+    // Answered at once; resending the same id publishes nothing and returns the recorded answer.
+    let want = Delivery::Acknowledged {
+        ack: Ack {
+            id: "g1".into(),
+            status: AckStatus::Accepted,
+            message: "ok".into(),
+        },
+        attempts: 1,
+    };
+    assert_eq!(out.send(&selected("g1")).expect("send"), want);
+    let again = out.send(&selected("g1")).expect("resend");
+    assert!(
+        matches!(again, Delivery::Acknowledged { attempts: 0, .. }),
+        "{again:?}"
+    );
+    // A rejection is an answer too.
+    let no = out.send(&selected("no-reach")).expect("send");
+    assert!(
+        matches!(&no, Delivery::Acknowledged { ack, attempts: 1 } if ack.status == AckStatus::Rejected),
+        "{no:?}"
+    );
+    // Answered on the second attempt: the retry carries the same sequence number.
+    let late = out.send(&selected("late-1")).expect("send");
+    assert!(
+        matches!(late, Delivery::Acknowledged { attempts: 2, .. }),
+        "{late:?}"
+    );
+    // Never answered: every attempt made, then reported.
+    let silent = out.send(&selected("silent-1")).expect("send");
+    assert_eq!(silent, Delivery::Unanswered { attempts: 3 });
+
+    // The same id for another grasp, and out-of-range values, are refused before publishing.
+    let mut other = selected("g1");
+    other.grasp.position[0] = 0.3;
+    assert!(matches!(out.send(&other), Err(GraspOutError::BadId(_))));
+    let mut nan = selected("nan");
+    nan.grasp.position[1] = f32::NAN;
+    assert!(matches!(out.send(&nan), Err(GraspOutError::Invalid(_))));
+    let mut frameless = selected("frameless");
+    frameless.frame_id.clear();
+    assert!(matches!(out.send(&frameless), Err(GraspOutError::BadFrame)));
+
+    // Hostile acknowledgements: garbage, oversized, unknown ids; counted, nothing else changes.
+    for bad in [
+        b"not json".to_vec(),
+        vec![b'{'; 10_000],
+        br#"{"id":"never-sent","status":"accepted"}"#.to_vec(),
+        br#"{"id":"g1","status":"maybe"}"#.to_vec(),
+    ] {
+        controller
+            .put("tograsp/grasp/ack", bad)
+            .wait()
+            .expect("put");
+    }
+    let stats = common::wait_until(|| out.stats(), |s| s.bad_acks >= 4);
+    assert_eq!(stats.bad_acks, 4, "{stats:?}");
+
+    let seen = seen.lock().expect("lock");
+    let by_x: Vec<(i64, &str)> = seen
+        .poses
+        .iter()
+        .map(|(q, f, _)| (*q, f.as_str()))
+        .collect();
+    // g1 once, no-reach once, late-1 twice, silent-1 three times: 7 poses, all in the cloud's frame.
+    assert_eq!(by_x.len(), 7, "{:?}", seen.poses);
+    assert!(by_x.iter().all(|(_, f)| *f == "camera_color_optical_frame"));
+    assert!(seen.poses.iter().all(|(_, _, x)| (x - 0.1).abs() < 1e-6));
+    let seqs: Vec<i64> = by_x.iter().map(|(q, _)| *q).collect();
+    assert_eq!(
+        seqs,
+        vec![1, 2, 3, 3, 4, 4, 4],
+        "retries keep the sequence number"
+    );
+    assert_eq!(stats.published, 7);
+}

@@ -1,0 +1,102 @@
+"""Independent Zenoh peers for tograsp's bridge tests (eclipse-zenoh + rosbags, not tograsp code).
+
+  zenoh_peer.py controller EP [--late]
+      A robot controller: connects to the bridge at EP (peer mode, multicast scouting off),
+      subscribes to the PoseStamped rmw_zenoh key 0/tograsp/grasp/geometry_msgs::msg::dds_::PoseStamped_/*
+      and to tograsp/grasp/detail, deserialises the pose with rosbags, checks the 33-byte rmw_zenoh
+      attachment, and acknowledges each detail on tograsp/grasp/ack (with --late: only from an id's
+      second attempt on). Prints one JSON line per event: ready, liveliness (the @ros2_lv tokens it
+      sees), pose, detail, ack. Reads stdin; exits when stdin closes.
+  zenoh_peer.py camera EP DIR COUNT
+      A camera: publishes the rosbags-serialised PointCloud2 files reference.py pointcloud2 DIR
+      wrote (little- then big-endian, alternating) COUNT times on the rmw_zenoh key of
+      /camera/depth/points with an rmw_zenoh attachment, 50 ms apart; prints "sent N".
+"""
+import json
+import os
+import struct
+import sys
+import time
+
+import zenoh
+
+PC2_KEY = "0/camera/depth/points/sensor_msgs::msg::dds_::PointCloud2_/RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5"
+
+
+def session(ep):
+    c = zenoh.Config()
+    c.insert_json5("mode", '"peer"')
+    c.insert_json5("scouting/multicast/enabled", "false")
+    c.insert_json5("listen/endpoints", "[]")
+    c.insert_json5("connect/endpoints", json.dumps([ep]))
+    return zenoh.open(c)
+
+
+def say(**event):
+    print(json.dumps(event), flush=True)
+
+
+def attachment(seq, gid=b"\x07" * 16):
+    return struct.pack("<qqB", seq, time.time_ns(), 16) + gid
+
+
+def controller(ep, late):
+    from rosbags.typesys import Stores, get_typestore
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    s = session(ep)
+    attempts = {}
+
+    def on_pose(sample):
+        att = sample.attachment.to_bytes() if sample.attachment is not None else b""
+        ok = len(att) == 33 and att[16] == 16
+        seq = struct.unpack_from("<q", att)[0] if ok else None
+        m = ts.deserialize_cdr(sample.payload.to_bytes(), "geometry_msgs/msg/PoseStamped")
+        p, q = m.pose.position, m.pose.orientation
+        say(event="pose", key=str(sample.key_expr), attachment_ok=ok, sequence=seq,
+            frame_id=m.header.frame_id, sec=m.header.stamp.sec, nanosec=m.header.stamp.nanosec,
+            position=[p.x, p.y, p.z], orientation_xyzw=[q.x, q.y, q.z, q.w])
+
+    def on_detail(sample):
+        d = json.loads(sample.payload.to_bytes())
+        say(event="detail", detail=d)
+        gid = d["id"]
+        attempts[gid] = attempts.get(gid, 0) + 1
+        if late and attempts[gid] < 2:
+            return
+        ack = {"id": gid, "status": "accepted", "message": "queued for execution"}
+        s.put("tograsp/grasp/ack", json.dumps(ack))
+        say(event="ack", ack=ack)
+
+    subs = [s.declare_subscriber("0/tograsp/grasp/geometry_msgs::msg::dds_::PoseStamped_/*", on_pose),
+            s.declare_subscriber("tograsp/grasp/detail", on_detail)]
+    time.sleep(0.5)
+    tokens = [str(r.ok.key_expr) for r in s.liveliness().get("@ros2_lv/**", timeout=2.0) if r.ok is not None]
+    say(event="liveliness", tokens=tokens)
+    say(event="ready")
+    sys.stdin.read()
+    for x in subs:
+        x.undeclare()
+    s.close()
+
+
+def camera(ep, d, count):
+    s = session(ep)
+    time.sleep(0.5)
+    frames = [open(os.path.join(d, f), "rb").read() for f in ("cloud_le.cdr", "cloud_be.cdr")]
+    pub = s.declare_publisher(PC2_KEY)
+    for i in range(count):
+        pub.put(frames[i % 2], attachment=attachment(i + 1))
+        time.sleep(0.05)
+    time.sleep(0.3)
+    print(f"sent {count}", flush=True)
+    s.close()
+
+
+if __name__ == "__main__":
+    cmd = sys.argv[1]
+    if cmd == "controller":
+        controller(sys.argv[2], "--late" in sys.argv)
+    elif cmd == "camera":
+        camera(sys.argv[2], sys.argv[3], int(sys.argv[4]))
+    else:
+        sys.exit(f"unknown command {cmd}")

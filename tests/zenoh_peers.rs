@@ -1,0 +1,153 @@
+//! The bridge against independent Zenoh peers (eclipse-zenoh 1.10.2 in Python, rosbags CDR): a
+//! camera publishes real PointCloud2 bytes that the bridge decodes, and a robot controller
+//! deserialises the bridge's PoseStamped, checks the rmw_zenoh attachment and acknowledges.
+
+use std::time::{Duration, Instant};
+use tograsp_bridge::camera::{CameraConfig, CameraIn};
+use tograsp_bridge::grasp_out::{AckStatus, Delivery, GraspOut, GraspOutConfig, SelectedGrasp};
+use tograsp_bridge::ros2::pointcloud2::DecodeLimits;
+use tograsp_bridge::session::{free_local_endpoint, Distro, SessionConfig};
+use tograsp_core::grasp::json::GraspRecord;
+use tograsp_core::grasp::Task;
+use tograsp_tests::{python, run_peer, LivePeer};
+
+fn selected(id: &str) -> SelectedGrasp {
+    SelectedGrasp {
+        grasp: GraspRecord {
+            id: id.into(),
+            task: Task::Pour,
+            score: 0.73,
+            width: 0.05,
+            position: [0.02, -0.11, 0.58],
+            orientation_xyzw: [0.5, -0.5, 0.5, 0.5],
+        },
+        frame_id: "camera_color_optical_frame".into(),
+        stamp_ns: 1_700_000_002_000_000_007,
+    }
+}
+
+#[test]
+fn a_python_controller_gets_the_grasp_once_in_the_clouds_frame_and_acknowledges() {
+    let Some(py) = python("a_python_controller_gets_the_grasp_once") else {
+        return;
+    };
+    let ep = free_local_endpoint().expect("port");
+    let bridge = SessionConfig::peer(std::slice::from_ref(&ep), &[])
+        .open()
+        .expect("bridge session");
+    let out = GraspOut::start(&bridge, &GraspOutConfig::default()).expect("grasp out");
+    for late in [false, true] {
+        let args: &[&str] = if late {
+            &["controller", &ep, "--late"]
+        } else {
+            &["controller", &ep]
+        };
+        let peer = LivePeer::start(&py, "zenoh_peer.py", args);
+        let (_, before) = peer.until_event("ready", 30);
+        let tokens = before
+            .iter()
+            .find(|e| e["event"] == "liveliness")
+            .and_then(|e| e["tokens"].as_array().cloned())
+            .unwrap_or_default();
+        assert!(
+            tokens.iter().any(|t| t.as_str().is_some_and(|t| t.contains("/MP/%/%/tograsp_bridge/%tograsp%grasp/geometry_msgs::msg::dds_::PoseStamped_/RIHS01_"))),
+            "the controller sees the bridge's publisher token: {tokens:?}"
+        );
+        let id = if late { "pour-late" } else { "pour-1" };
+        let sel = selected(id);
+        let d = out.send(&sel).expect("send");
+        let Delivery::Acknowledged { ack, attempts } = d else {
+            panic!("unanswered: {d:?}")
+        };
+        assert_eq!((ack.id.as_str(), ack.status), (id, AckStatus::Accepted));
+        assert_eq!(attempts, if late { 2 } else { 1 });
+        let events: Vec<serde_json::Value> = peer
+            .drain(1)
+            .iter()
+            .map(|l| serde_json::from_str(l).expect("JSON"))
+            .collect();
+        let poses: Vec<&serde_json::Value> =
+            events.iter().filter(|e| e["event"] == "pose").collect();
+        assert_eq!(poses.len(), attempts as usize, "{events:?}");
+        let seqs: Vec<i64> = poses
+            .iter()
+            .filter_map(|p| p["sequence"].as_i64())
+            .collect();
+        assert!(
+            seqs.windows(2).all(|w| w[0] == w[1]),
+            "one sequence per id: {seqs:?}"
+        );
+        for p in &poses {
+            assert_eq!(p["attachment_ok"], true);
+            assert_eq!(p["frame_id"], "camera_color_optical_frame");
+            assert_eq!(
+                (p["sec"].as_i64(), p["nanosec"].as_i64()),
+                (Some(1_700_000_002), Some(7))
+            );
+            let got: Vec<f64> = serde_json::from_value(p["position"].clone()).expect("xyz");
+            let q: Vec<f64> = serde_json::from_value(p["orientation_xyzw"].clone()).expect("q");
+            for (a, b) in got.iter().zip(sel.grasp.position) {
+                assert!((a - f64::from(b)).abs() < 1e-6, "{got:?}");
+            }
+            for (a, b) in q.iter().zip(sel.grasp.orientation_xyzw) {
+                assert!((a - f64::from(b)).abs() < 1e-6, "{q:?}");
+            }
+        }
+        // Distinct ids the controller acted on: exactly this one.
+        let acked: Vec<&serde_json::Value> =
+            events.iter().filter(|e| e["event"] == "ack").collect();
+        assert_eq!(acked.len(), 1, "{events:?}");
+    }
+}
+
+#[test]
+fn a_python_camera_streams_clouds_the_bridge_decodes() {
+    let Some(py) = python("a_python_camera_streams_clouds_the_bridge_decodes") else {
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("tograsp-zenoh-camera-{}", std::process::id()));
+    run_peer(&py, &["pointcloud2", &dir.to_string_lossy()], "");
+    let expected: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("expected.json")).expect("expected.json"),
+    )
+    .expect("json");
+    let ep = free_local_endpoint().expect("port");
+    let bridge = SessionConfig::peer(std::slice::from_ref(&ep), &[])
+        .open()
+        .expect("bridge session");
+    let cam = CameraIn::start(
+        &bridge,
+        &CameraConfig {
+            domain: 0,
+            topic: "/camera/depth/points".into(),
+            distro: Distro::Jazzy,
+            limits: DecodeLimits::default(),
+        },
+    )
+    .expect("subscribe");
+    let peer = LivePeer::start(
+        &py,
+        "zenoh_peer.py",
+        &["camera", &ep, &dir.to_string_lossy(), "4"],
+    );
+    assert_eq!(peer.line(30), "sent 4");
+    let t = Instant::now();
+    while cam.stats().received < 4 && t.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let stats = cam.stats();
+    assert_eq!(
+        (stats.received, stats.malformed, stats.bad_attachment),
+        (4, 0, 0),
+        "{stats:?}"
+    );
+    let f = cam.take_latest().expect("a cloud");
+    let want: Vec<[f32; 3]> = serde_json::from_value(expected["points"].clone()).expect("points");
+    assert_eq!(f.cloud.cloud.len(), want.len());
+    for (a, b) in f.cloud.cloud.points.iter().zip(&want) {
+        assert_eq!(a, b);
+    }
+    assert_eq!(f.cloud.header.frame_id, "camera_depth_optical_frame");
+    assert_eq!(f.attachment.map(|a| a.sequence), Some(4));
+    let _ = std::fs::remove_dir_all(&dir);
+}
