@@ -76,6 +76,17 @@ pub enum CameraError {
 impl CameraIn {
     /// Subscribe on `session`.
     pub fn start(session: &zenoh::Session, cfg: &CameraConfig) -> Result<Self, CameraError> {
+        Self::start_notifying(session, cfg, || {})
+    }
+
+    /// Subscribe on `session`, calling `notify` after each new cloud is stored (from Zenoh's
+    /// thread: it must be quick, e.g. wake a task that calls [`CameraIn::take_latest`]).
+    pub fn start_notifying(
+        session: &zenoh::Session,
+        cfg: &CameraConfig,
+        notify: impl Fn() + Send + Sync + 'static,
+    ) -> Result<Self, CameraError> {
+        let notify = Arc::new(notify);
         let rmw_key = TopicKey::new(
             cfg.domain,
             &cfg.topic,
@@ -90,6 +101,7 @@ impl CameraIn {
             let sh = Arc::clone(&shared);
             let limits = cfg.limits;
             let k = key.clone();
+            let wake = Arc::clone(&notify);
             let sub = session
                 .declare_subscriber(key.as_str())
                 .callback(move |sample| {
@@ -102,6 +114,7 @@ impl CameraIn {
                         Some(decode(&sample.payload().to_bytes(), &limits))
                     };
                     let Ok(mut s) = sh.lock() else { return };
+                    let fresh = matches!(decoded, Some(Ok(_)));
                     match decoded {
                         None => s.stats.bad_attachment += 1,
                         Some(Err(_)) => s.stats.malformed += 1,
@@ -116,6 +129,10 @@ impl CameraIn {
                                 attachment,
                             });
                         }
+                    }
+                    drop(s);
+                    if fresh {
+                        wake();
                     }
                 })
                 .wait()

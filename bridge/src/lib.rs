@@ -5,6 +5,8 @@
 //!
 //! - [`session`]: the Zenoh session (peer or client, explicit endpoints, scouting off).
 //! - [`camera`]: PointCloud2 in on the rmw_zenoh and zenoh-bridge-ros2dds keys, latest-only.
+//! - [`server`]: the app and the browser websocket ([`ws_protocol`]), configured by [`config`].
+//! - [`demo_camera`]: a cloud file played as a PointCloud2 camera.
 //! - [`grasp_out`]: the selected grasp out as PoseStamped + JSON detail, acknowledged by the
 //!   controller, retried with the same id, never duplicated.
 //!
@@ -17,6 +19,10 @@
 //! - [`ros2::rmw`]: rmw_zenoh key expressions and sample attachments, zenoh-bridge-ros2dds keys.
 
 pub mod camera;
+pub mod config;
+pub mod demo_camera;
 pub mod grasp_out;
 pub mod ros2;
+pub mod server;
 pub mod session;
+pub mod ws_protocol;

@@ -1,0 +1,212 @@
+//! The bridge's TOML configuration. Every section and field is optional; the defaults run the
+//! one-machine demo (HTTP on 127.0.0.1:8080, a Zenoh peer without a router, the camera on
+//! `/camera/depth/points`, grasps to `/tograsp/grasp`).
+//!
+//! ```toml
+//! [http]
+//! bind = "127.0.0.1:8080"       # 0.0.0.0 exposes the bridge to the network: set a token
+//! static_dir = "static"
+//! token = "…"                   # default: a fresh random token per run, printed at start
+//! allowed_origins = ["https://lab.example"]
+//! sends_per_minute = 30
+//! max_clients = 16
+//!
+//! [zenoh]
+//! mode = "peer"                 # or "client" through a zenohd router
+//! listen = ["tcp/127.0.0.1:7447"]
+//! connect = []
+//! file = "zenoh.json5"          # TLS, access control, authentication: passed through to Zenoh
+//!
+//! [camera]
+//! domain = 0
+//! topic = "/camera/depth/points"
+//! distro = "jazzy"              # or "humble"
+//! max_points = 200000           # decimated to this before the browsers get it
+//! max_message_bytes = 268435456
+//!
+//! [grasp]
+//! topic = "/tograsp/grasp"
+//! ack_timeout_ms = 1000
+//! attempts = 3
+//! ```
+
+use crate::camera::CameraConfig;
+use crate::grasp_out::GraspOutConfig;
+use crate::ros2::pointcloud2::DecodeLimits;
+use crate::session::{Distro, SessionConfig};
+use serde::Deserialize;
+use std::net::SocketAddr;
+use std::path::PathBuf;
+
+/// The whole configuration.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BridgeConfig {
+    /// The app and websocket server.
+    pub http: HttpConfig,
+    /// The Zenoh session.
+    pub zenoh: SessionConfig,
+    /// Camera clouds in.
+    pub camera: CameraSettings,
+    /// Grasps out.
+    pub grasp: GraspOutConfig,
+}
+
+/// The app and websocket server.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HttpConfig {
+    /// Address to serve on.
+    pub bind: SocketAddr,
+    /// Folder served (the built app).
+    pub static_dir: PathBuf,
+    /// The token sending needs; `None`: a random one per run.
+    pub token: Option<String>,
+    /// Origins besides the bridge's own allowed to open the websocket.
+    pub allowed_origins: Vec<String>,
+    /// Grasp sends allowed per connection per minute.
+    pub sends_per_minute: u32,
+    /// Websocket connections served at once.
+    pub max_clients: usize,
+}
+
+impl Default for HttpConfig {
+    fn default() -> Self {
+        Self {
+            bind: SocketAddr::from(([127, 0, 0, 1], 8080)),
+            static_dir: PathBuf::from("static"),
+            token: None,
+            allowed_origins: Vec::new(),
+            sends_per_minute: 30,
+            max_clients: 16,
+        }
+    }
+}
+
+/// Camera clouds in.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CameraSettings {
+    /// ROS domain id.
+    pub domain: u32,
+    /// The PointCloud2 topic.
+    pub topic: String,
+    /// Key flavour for rmw_zenoh.
+    pub distro: Distro,
+    /// Points relayed to browsers per cloud (decimated beyond).
+    pub max_points: usize,
+    /// Largest PointCloud2 message decoded.
+    pub max_message_bytes: usize,
+}
+
+impl Default for CameraSettings {
+    fn default() -> Self {
+        Self {
+            domain: 0,
+            topic: "/camera/depth/points".into(),
+            distro: Distro::Jazzy,
+            max_points: 200_000,
+            max_message_bytes: DecodeLimits::default().max_bytes,
+        }
+    }
+}
+
+impl CameraSettings {
+    /// The subscription these settings describe.
+    pub fn subscription(&self) -> CameraConfig {
+        CameraConfig {
+            domain: self.domain,
+            topic: self.topic.clone(),
+            distro: self.distro,
+            limits: DecodeLimits {
+                max_bytes: self.max_message_bytes,
+                ..DecodeLimits::default()
+            },
+        }
+    }
+}
+
+/// Why the configuration was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("{path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// Not TOML of this shape.
+    #[error("{path}: {message}")]
+    Syntax {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message.
+        message: String,
+    },
+}
+
+impl BridgeConfig {
+    /// Parse TOML text (`path` names it in errors).
+    pub fn from_toml(text: &str, path: &std::path::Path) -> Result<Self, ConfigError> {
+        toml::from_str(text).map_err(|e| ConfigError::Syntax {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })
+    }
+
+    /// Read and parse a TOML file.
+    pub fn load(path: &std::path::Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml(&text, path)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn the_documented_example_parses_and_defaults_fill_the_rest() {
+        let doc = include_str!("config.rs");
+        let toml_text: String = doc
+            .lines()
+            .skip_while(|l| !l.starts_with("//! ```toml"))
+            .skip(1)
+            .take_while(|l| !l.starts_with("//! ```"))
+            .map(|l| l.trim_start_matches("//!").trim_start().to_string() + "\n")
+            .collect();
+        let c = BridgeConfig::from_toml(&toml_text, Path::new("doc")).expect("example parses");
+        assert_eq!(c.http.sends_per_minute, 30);
+        assert_eq!(c.zenoh.listen, vec!["tcp/127.0.0.1:7447".to_string()]);
+        assert_eq!(c.grasp.ack_timeout, std::time::Duration::from_millis(1000));
+        assert_eq!(c.camera.distro, Distro::Jazzy);
+        assert_eq!(
+            BridgeConfig::from_toml("", Path::new("x")).expect("empty"),
+            BridgeConfig::default()
+        );
+    }
+
+    #[test]
+    fn unknown_keys_and_bad_values_are_errors() {
+        for bad in [
+            "[http]\nbindd = \"x\"",
+            "[camera]\ndistro = \"foxy\"",
+            "[http]\nbind = \"nowhere\"",
+            "[[[",
+        ] {
+            assert!(
+                matches!(
+                    BridgeConfig::from_toml(bad, Path::new("b.toml")),
+                    Err(ConfigError::Syntax { .. })
+                ),
+                "{bad}"
+            );
+        }
+    }
+}

@@ -1,0 +1,211 @@
+//! `tograsp-bridge`: serve the app and its websocket with camera clouds in and grasps out over
+//! Zenoh (`serve`), or play a cloud file as a camera (`camera`).
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::sync::Arc;
+use tograsp_bridge::config::BridgeConfig;
+use tograsp_bridge::demo_camera::DemoCamera;
+use tograsp_bridge::grasp_out::GraspOut;
+use tograsp_bridge::server::{random_token, relay_camera, router, ServerState};
+use tograsp_bridge::session::{Distro, SessionConfig};
+
+#[derive(Parser)]
+#[command(
+    name = "tograsp-bridge",
+    version,
+    about = "tograsp's bridge between the robot (Zenoh / ROS 2) and the browser"
+)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+/// Zenoh options shared by the commands (override the config file's `[zenoh]`).
+#[derive(clap::Args)]
+struct ZenohArgs {
+    /// `peer` or `client`.
+    #[arg(long)]
+    mode: Option<String>,
+    /// Endpoint to listen on (repeatable), e.g. tcp/127.0.0.1:7447.
+    #[arg(long)]
+    listen: Vec<String>,
+    /// Endpoint to connect to (repeatable).
+    #[arg(long)]
+    connect: Vec<String>,
+}
+
+impl ZenohArgs {
+    fn apply(&self, z: &mut SessionConfig) {
+        if let Some(m) = &self.mode {
+            z.mode = m.clone();
+        }
+        if !self.listen.is_empty() {
+            z.listen = self.listen.clone();
+        }
+        if !self.connect.is_empty() {
+            z.connect = self.connect.clone();
+        }
+    }
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Serve the app and the websocket; relay camera clouds in and grasps out.
+    Serve {
+        /// TOML configuration (see the README; every field optional).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Address to serve on (default 127.0.0.1:8080).
+        #[arg(long)]
+        bind: Option<SocketAddr>,
+        /// Folder to serve (default static).
+        #[arg(long = "static")]
+        static_dir: Option<PathBuf>,
+        /// The token sending needs (default: random per run).
+        #[arg(long)]
+        token: Option<String>,
+        /// Camera PointCloud2 topic.
+        #[arg(long)]
+        camera_topic: Option<String>,
+        #[command(flatten)]
+        zenoh: ZenohArgs,
+    },
+    /// Publish a cloud file (PLY, PCD, XYZ, NPY) as PointCloud2 at a fixed rate.
+    Camera {
+        /// The cloud file.
+        file: PathBuf,
+        /// Clouds per second.
+        #[arg(long, default_value_t = 1.0)]
+        rate: f64,
+        /// Clouds to send (default: until stopped).
+        #[arg(long)]
+        count: Option<u64>,
+        /// PointCloud2 topic.
+        #[arg(long, default_value = "/camera/depth/points")]
+        topic: String,
+        /// ROS domain id.
+        #[arg(long, default_value_t = 0)]
+        domain: u32,
+        /// Humble keys (TypeHashNotSupported) instead of Jazzy's.
+        #[arg(long)]
+        humble: bool,
+        /// Frame id in the headers.
+        #[arg(long, default_value = "camera_depth_optical_frame")]
+        frame_id: String,
+        #[command(flatten)]
+        zenoh: ZenohArgs,
+    },
+}
+
+fn main() -> Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| "info,zenoh=warn".into()),
+        )
+        .init();
+    match Cli::parse().cmd {
+        Cmd::Serve {
+            config,
+            bind,
+            static_dir,
+            token,
+            camera_topic,
+            zenoh,
+        } => {
+            let mut cfg = match &config {
+                Some(p) => BridgeConfig::load(p)?,
+                None => BridgeConfig::default(),
+            };
+            if let Some(b) = bind {
+                cfg.http.bind = b;
+            }
+            if let Some(s) = static_dir {
+                cfg.http.static_dir = s;
+            }
+            if let Some(t) = token {
+                cfg.http.token = Some(t);
+            }
+            if let Some(t) = camera_topic {
+                cfg.camera.topic = t;
+            }
+            zenoh.apply(&mut cfg.zenoh);
+            serve(cfg)
+        }
+        Cmd::Camera {
+            file,
+            rate,
+            count,
+            topic,
+            domain,
+            humble,
+            frame_id,
+            zenoh,
+        } => {
+            let bytes = std::fs::read(&file).with_context(|| file.display().to_string())?;
+            let name = file.file_name().map(|n| n.to_string_lossy().into_owned());
+            let cloud =
+                tograsp_core::io::parse_cloud(&bytes, name.as_deref(), &Default::default())?.cloud;
+            let mut z = SessionConfig::default();
+            zenoh.apply(&mut z);
+            let session = z.open()?;
+            let cam = DemoCamera {
+                domain,
+                topic,
+                distro: if humble {
+                    Distro::Humble
+                } else {
+                    Distro::Jazzy
+                },
+                frame_id,
+                rate_hz: rate,
+                count,
+            };
+            tracing::info!(points = cloud.len(), file = %file.display(), "camera publishing");
+            cam.run(&session, &cloud, |n| tracing::debug!(n, "cloud sent"))?;
+            Ok(())
+        }
+    }
+}
+
+fn serve(cfg: BridgeConfig) -> Result<()> {
+    let token = match &cfg.http.token {
+        Some(t) if !t.is_empty() => t.clone(),
+        _ => random_token()?,
+    };
+    let rt = tokio::runtime::Runtime::new()?;
+    rt.block_on(async move {
+        let session = cfg.zenoh.open()?;
+        let (clouds, _relay) = relay_camera(&session, &cfg.camera)?;
+        let grasp_out = Arc::new(GraspOut::start(&session, &cfg.grasp)?);
+        let listener = tokio::net::TcpListener::bind(cfg.http.bind)
+            .await
+            .with_context(|| format!("bind {}", cfg.http.bind))?;
+        let addr = listener.local_addr()?;
+        println!(
+            "tograsp bridge serving {} on http://{addr}/",
+            cfg.http.static_dir.display()
+        );
+        println!("open http://{addr}/?token={token} to send grasps");
+        println!(
+            "camera {} in, grasps out on {} (ack on {})",
+            cfg.camera.topic, grasp_out.pose_key, cfg.grasp.ack_key
+        );
+        let state = ServerState::new(
+            cfg.http.clone(),
+            token,
+            cfg.camera.topic.clone(),
+            clouds,
+            Some(grasp_out),
+        );
+        axum::serve(listener, router(state))
+            .with_graceful_shutdown(async {
+                let _ = tokio::signal::ctrl_c().await;
+            })
+            .await?;
+        Ok(())
+    })
+}
