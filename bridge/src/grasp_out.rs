@@ -392,3 +392,37 @@ fn now_ns() -> i64 {
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as i64)
 }
+
+/// A stand-in controller for demos and tests: answers every detail on `cfg.detail_key` with
+/// `status`, calling `log` with each detail document. Dropping the subscriber stops it.
+pub fn demo_controller(
+    session: &zenoh::Session,
+    cfg: &GraspOutConfig,
+    status: AckStatus,
+    log: impl Fn(&serde_json::Value) + Send + Sync + 'static,
+) -> Result<zenoh::pubsub::Subscriber<()>, GraspOutError> {
+    let answer = session.clone();
+    let ack_key = cfg.ack_key.clone();
+    session
+        .declare_subscriber(cfg.detail_key.clone())
+        .callback(move |sample| {
+            let bytes = sample.payload().to_bytes();
+            let Ok(detail) = serde_json::from_slice::<serde_json::Value>(&bytes) else {
+                return;
+            };
+            let Some(id) = detail["id"].as_str() else {
+                return;
+            };
+            log(&detail);
+            let ack = Ack {
+                id: id.to_string(),
+                status,
+                message: "demo controller".into(),
+            };
+            if let Ok(text) = serde_json::to_string(&ack) {
+                let _ = answer.put(ack_key.as_str(), text).wait();
+            }
+        })
+        .wait()
+        .map_err(zerr)
+}

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use tograsp_bridge::config::BridgeConfig;
 use tograsp_bridge::demo_camera::DemoCamera;
-use tograsp_bridge::grasp_out::GraspOut;
+use tograsp_bridge::grasp_out::{AckStatus, GraspOut};
 use tograsp_bridge::server::{random_token, relay_camera, router, ServerState};
 use tograsp_bridge::session::{Distro, SessionConfig};
 
@@ -73,6 +73,17 @@ enum Cmd {
         #[command(flatten)]
         zenoh: ZenohArgs,
     },
+    /// A stand-in robot controller for demos: log each grasp the bridge sends and accept it.
+    Controller {
+        /// Grasp settings (topic, keys) from this configuration's `[grasp]`.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Answer `rejected` instead.
+        #[arg(long)]
+        reject: bool,
+        #[command(flatten)]
+        zenoh: ZenohArgs,
+    },
     /// Publish a cloud file (PLY, PCD, XYZ, NPY) as PointCloud2 at a fixed rate.
     Camera {
         /// The cloud file.
@@ -134,6 +145,35 @@ fn main() -> Result<()> {
             }
             zenoh.apply(&mut cfg.zenoh);
             serve(cfg)
+        }
+        Cmd::Controller {
+            config,
+            reject,
+            zenoh,
+        } => {
+            let cfg = match &config {
+                Some(p) => BridgeConfig::load(p)?,
+                None => BridgeConfig::default(),
+            };
+            let mut z = cfg.zenoh.clone();
+            zenoh.apply(&mut z);
+            let session = z.open()?;
+            let status = if reject {
+                AckStatus::Rejected
+            } else {
+                AckStatus::Accepted
+            };
+            let _c =
+                tograsp_bridge::grasp_out::demo_controller(&session, &cfg.grasp, status, |d| {
+                    println!("controller: {d}");
+                })?;
+            println!(
+                "controller: answering grasps on {} ({status:?})",
+                cfg.grasp.ack_key
+            );
+            loop {
+                std::thread::park();
+            }
         }
         Cmd::Camera {
             file,

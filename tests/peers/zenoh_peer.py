@@ -1,7 +1,8 @@
 """Independent Zenoh peers for tograsp's bridge tests (eclipse-zenoh + rosbags, not tograsp code).
 
-  zenoh_peer.py controller EP [--late]
-      A robot controller: connects to the bridge at EP (peer mode, multicast scouting off),
+  zenoh_peer.py controller EP [--late] [--listen]
+      A robot controller: connects to the bridge at EP (with --listen: listens on EP for the
+      bridge to connect; peer mode, multicast scouting off),
       subscribes to the PoseStamped rmw_zenoh key 0/tograsp/grasp/geometry_msgs::msg::dds_::PoseStamped_/*
       and to tograsp/grasp/detail, deserialises the pose with rosbags, checks the 33-byte rmw_zenoh
       attachment, and acknowledges each detail on tograsp/grasp/ack (with --late: only from an id's
@@ -23,12 +24,12 @@ import zenoh
 PC2_KEY = "0/camera/depth/points/sensor_msgs::msg::dds_::PointCloud2_/RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5"
 
 
-def session(ep):
+def session(ep, listen=False):
     c = zenoh.Config()
     c.insert_json5("mode", '"peer"')
     c.insert_json5("scouting/multicast/enabled", "false")
-    c.insert_json5("listen/endpoints", "[]")
-    c.insert_json5("connect/endpoints", json.dumps([ep]))
+    c.insert_json5("listen/endpoints", json.dumps([ep] if listen else []))
+    c.insert_json5("connect/endpoints", json.dumps([] if listen else [ep]))
     return zenoh.open(c)
 
 
@@ -40,10 +41,10 @@ def attachment(seq, gid=b"\x07" * 16):
     return struct.pack("<qqB", seq, time.time_ns(), 16) + gid
 
 
-def controller(ep, late):
+def controller(ep, late, listen):
     from rosbags.typesys import Stores, get_typestore
     ts = get_typestore(Stores.ROS2_JAZZY)
-    s = session(ep)
+    s = session(ep, listen)
     attempts = {}
 
     def on_pose(sample):
@@ -95,7 +96,7 @@ def camera(ep, d, count):
 if __name__ == "__main__":
     cmd = sys.argv[1]
     if cmd == "controller":
-        controller(sys.argv[2], "--late" in sys.argv)
+        controller(sys.argv[2], "--late" in sys.argv, "--listen" in sys.argv)
     elif cmd == "camera":
         camera(sys.argv[2], sys.argv[3], int(sys.argv[4]))
     else:

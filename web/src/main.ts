@@ -1,9 +1,11 @@
-// The operator's page: load a cloud (upload, drag-and-drop or a bundled demo), pick a task, run
-// the pipeline in the worker, see the heatmap and the ranked grasps, select one, export it.
+// The operator's page: load a cloud (upload, drag-and-drop, a bundled demo, or the robot's camera
+// through tograsp-bridge), pick a task, run the pipeline in the worker, see the heatmap and the
+// ranked grasps, select one, export it or send it to the robot.
 
 import * as THREE from "three";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 import type { DetectResponse, FromWorker, GraspRecord, ToWorker } from "./protocol";
+import { BridgeLink, bridgeUrl, type CameraCloud, type Delivery } from "./bridge";
 
 const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
 const status = (text: string, kind: "info" | "error" = "info") => {
@@ -65,8 +67,10 @@ renderer.setAnimationLoop(() => {
 // ---- state ----
 let wireframe: number[] = [];
 let tasks: string[] = [];
-let cloud: { points: Float32Array; name: string } | null = null;
-let result: { response: DetectResponse; sampled: Float32Array; heat: Float32Array; task: string } | null = null;
+/** The cloud in view; camera clouds carry the frame and stamp their grasps go back in. */
+let cloud: { points: Float32Array; name: string; frame?: { frame_id: string; stamp_ns: number } } | null = null;
+let result: { response: DetectResponse; sampled: Float32Array; heat: Float32Array; task: string; tag: string } | null = null;
+let detections = 0;
 let selected = -1;
 let lastMs = 0;
 
@@ -153,25 +157,31 @@ function select(i: number) {
   drawGrasps();
   renderList();
   ($("export") as HTMLButtonElement).disabled = !result;
+  updateSend();
 }
 
 // ---- actions ----
+function showCloud(c: NonNullable<typeof cloud>) {
+  cloud = c;
+  result = null;
+  selected = -1;
+  drawCloud();
+  drawGrasps();
+  renderList();
+  frameCloud();
+  ($("run") as HTMLButtonElement).disabled = false;
+  updateSend();
+}
+
 async function loadBytes(bytes: ArrayBuffer, name: string) {
   status(`parsing ${name} …`);
   const t0 = performance.now();
   try {
     const c = await call<Extract<FromWorker, { type: "cloud" }>>({ type: "parse", bytes, name }, [bytes]);
     if (c.points.length === 0) throw new Error("the file holds no points");
-    cloud = { points: c.points, name };
-    result = null;
-    selected = -1;
-    drawCloud();
-    drawGrasps();
-    renderList();
-    frameCloud();
+    showCloud({ points: c.points, name });
     const extra = [c.dropped ? `${c.dropped} NaN/Inf points dropped` : "", c.decimated ? `decimated from ${c.total} to ${c.points.length / 3} points` : ""].filter(Boolean).join(", ");
     status(`${name}: ${c.total} points (${c.format}) in ${(performance.now() - t0).toFixed(0)} ms${extra ? "; " + extra : ""}`);
-    ($("run") as HTMLButtonElement).disabled = false;
   } catch (e) {
     status(`${name}: ${(e as Error).message}`, "error");
   }
@@ -191,7 +201,9 @@ async function run() {
   status(`detecting ${task} grasps in the worker …`);
   try {
     const d = await call<Extract<FromWorker, { type: "detection" }>>({ type: "detect", points: cloud.points.slice(), request });
-    result = { response: d.response, sampled: d.sampled, heat: d.heat, task };
+    detections += 1;
+    const tag = `${Date.now().toString(36)}-${detections}`;
+    result = { response: d.response, sampled: d.sampled, heat: d.heat, task, tag };
     lastMs = d.ms;
     selected = d.response.grasps.grasps.length ? 0 : -1;
     drawCloud();
@@ -259,7 +271,7 @@ async function start() {
   $("backend").textContent = `backend: ${info.backend}${info.hasAffordance ? "" : " · no affordance network: ranking by S_C"}`;
   const sel = $("task") as HTMLSelectElement;
   sel.innerHTML = tasks.map((t) => `<option>${t}</option>`).join("");
-  status("ready: drop a cloud (PLY, PCD, XYZ, NPY) or pick a demo");
+  if (!cloud) status("ready: drop a cloud (PLY, PCD, XYZ, NPY) or pick a demo");
   const demos = await fetch("demo/index.json").then((r) => (r.ok ? r.json() : [])).catch(() => []) as { name: string; url: string }[];
   const ds = $("demo") as HTMLSelectElement;
   ds.innerHTML = `<option value="">— demo clouds —</option>` + demos.map((d) => `<option value="${d.url}">${d.name}</option>`).join("");
@@ -284,6 +296,75 @@ drop.addEventListener("drop", async (e) => {
   const f = e.dataTransfer?.files[0];
   if (f) await loadBytes(await f.arrayBuffer(), f.name);
 });
+// ---- the robot, through tograsp-bridge (when the page was opened with ?token= or ?bridge=) ----
+let link: BridgeLink | null = null;
+let latestCamera: CameraCloud | null = null;
+let cameraClouds = 0;
+let lastDelivery: Delivery | null = null;
+
+function updateSend() {
+  const b = $("send") as HTMLButtonElement;
+  const allowed = !!link && (link.canSend || (!link.connected && link.everCanSend));
+  const ok = allowed && !!(result && selected >= 0 && cloud?.frame);
+  b.disabled = !ok;
+  b.title = !cloud?.frame ? "only grasps computed on a camera cloud have a robot frame" : link?.canSend ? "" : "open the page with the bridge's token to send";
+}
+
+function useCamera(c: CameraCloud) {
+  latestCamera = null;
+  ($("latest") as HTMLButtonElement).hidden = true;
+  showCloud({ points: c.points, name: `camera ${c.frame_id} #${c.seq}`, frame: { frame_id: c.frame_id, stamp_ns: c.stamp_ns } });
+  status(`camera cloud #${c.seq}: ${c.points.length / 3} points${c.decimated_from > c.points.length / 3 ? ` (decimated from ${c.decimated_from})` : ""} in ${c.frame_id}: press Run`);
+}
+
+function sendSelected() {
+  if (!link || !result || selected < 0 || !cloud?.frame) return;
+  const g = result.response.grasps.grasps[selected];
+  const id = `${result.tag}-${g.id}`;
+  const went = link.send({ grasp: { ...g, id }, frame_id: cloud.frame.frame_id, stamp_ns: cloud.frame.stamp_ns });
+  const d = $("delivery");
+  d.className = "";
+  d.textContent = went ? `grasp ${id} sent: waiting for the controller …` : `grasp ${id} queued: it goes out when the bridge is back`;
+}
+
+const url = bridgeUrl(window.location);
+if (url) {
+  $("robot").hidden = false;
+  link = new BridgeLink(url, {
+    state(connected, _canSend, text) {
+      const b = $("bridge");
+      b.textContent = text;
+      b.className = connected ? "" : "down";
+      updateSend();
+    },
+    cloud(c) {
+      cameraClouds += 1;
+      // The newest cloud replaces the view, unless the operator is looking at grasps: then it waits
+      // behind a button, so a selection is never swept away.
+      if (!result) useCamera(c);
+      else {
+        latestCamera = c;
+        const l = $("latest") as HTMLButtonElement;
+        l.hidden = false;
+        l.textContent = `Use the latest camera cloud (#${c.seq})`;
+      }
+    },
+    delivery(dv) {
+      lastDelivery = dv;
+      const d = $("delivery");
+      d.className = dv.status;
+      const tries = `${dv.attempts} attempt${dv.attempts === 1 ? "" : "s"}`;
+      d.textContent = dv.status === "unanswered"
+        ? `grasp ${dv.id}: no answer from the controller after ${tries}; press send to retry`
+        : `controller ${dv.status} grasp ${dv.id} (${tries})${dv.message ? ": " + dv.message : ""}`;
+    },
+    error(message) {
+      status(`bridge: ${message}`, "error");
+    },
+  });
+}
+$("latest").onclick = () => { if (latestCamera) useCamera(latestCamera); };
+$("send").onclick = sendSelected;
 $("run").onclick = run;
 $("export").onclick = exportJson;
 ($("task") as HTMLSelectElement).onchange = () => { if (result) status("task changed: press Run"); };
@@ -297,4 +378,6 @@ start();
   selected: () => selected,
   status: () => $("status").textContent,
   timings: () => (result ? { ...result.response.timings, worker_ms: lastMs } : null),
+  bridge: () => ({ connected: link?.connected ?? false, canSend: link?.canSend ?? false, cameraClouds }),
+  delivery: () => lastDelivery,
 };

@@ -14,6 +14,7 @@ export interface DetectResponse {
 
 /** One grasp (tograsp.grasps/v1). */
 export interface GraspRecord {
+  id: string;
   position: [number, number, number];
   orientation_xyzw: [number, number, number, number];
   width: number;

@@ -237,24 +237,100 @@ fn web_demos() -> std::io::Result<()> {
     std::fs::write(out.join("index.json"), format!("[{}]\n", list.join(", ")))
 }
 
-/// Serve `static/` (the app at `/app/`, the weights at `/models/`) on 127.0.0.1 until Ctrl-C.
-fn serve_static(port: &str) -> ExitCode {
-    println!("\nthe app: http://127.0.0.1:{port}/app/  (serving static/; Ctrl-C stops)");
-    let mut c = Command::new("python3");
-    c.args([
-        "-m",
-        "http.server",
-        port,
-        "--bind",
-        "127.0.0.1",
-        "--directory",
-        "static",
-    ])
-    .current_dir(root());
-    run_steps(vec![Step {
-        name: "serve",
-        cmd: c,
-    }])
+/// The whole loop on this machine until Ctrl-C: tograsp-bridge serves `static/` (the app at
+/// `/app/`) on 127.0.0.1:`port`, its demo camera streams the bundled mug as PointCloud2 over
+/// Zenoh, and its stand-in controller accepts the grasps the page sends.
+fn serve_bridge(port: &str) -> ExitCode {
+    let build = cargo(&[
+        "build",
+        "--release",
+        "-p",
+        "tograsp-bridge",
+        "--bin",
+        "tograsp-bridge",
+    ]);
+    let code = run_steps(vec![Step {
+        name: "build the bridge",
+        cmd: build,
+    }]);
+    if code != ExitCode::SUCCESS {
+        return code;
+    }
+    let bin = target_dir().join("release/tograsp-bridge");
+    let (bridge_ep, controller_ep) = ("tcp/127.0.0.1:7447", "tcp/127.0.0.1:7448");
+    let spawn = |args: &[&str]| Command::new(&bin).args(args).current_dir(root()).spawn();
+    let helpers = [
+        spawn(&["controller", "--listen", controller_ep]),
+        spawn(&[
+            "camera",
+            "static/demo/mug.pcd",
+            "--rate",
+            "0.5",
+            "--connect",
+            bridge_ep,
+        ]),
+    ];
+    let token = format!("demo-{}", std::process::id());
+    println!("\nthe app, with the demo camera and controller: http://127.0.0.1:{port}/app/?token={token}  (Ctrl-C stops)");
+    let bind = format!("127.0.0.1:{port}");
+    let status = Command::new(&bin)
+        .args([
+            "serve", "--bind", &bind, "--static", "static", "--token", &token,
+        ])
+        .args(["--listen", bridge_ep, "--connect", controller_ep])
+        .current_dir(root())
+        .status();
+    for mut h in helpers.into_iter().flatten() {
+        let _ = h.kill();
+        let _ = h.wait();
+    }
+    match status {
+        Ok(s) if s.success() => ExitCode::SUCCESS,
+        Ok(s) => {
+            eprintln!("tograsp-bridge serve: {s}");
+            ExitCode::FAILURE
+        }
+        Err(e) => {
+            eprintln!("tograsp-bridge serve: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The cloud the browser tests run on: a real capture when ../shared is there, else the demo mug.
+fn e2e_cloud() -> PathBuf {
+    let capture = shared_data().join("real_captures/grasp_mug/mug1_real.pcd");
+    if capture.exists() {
+        capture
+    } else {
+        root().join("static/demo/mug.pcd")
+    }
+}
+
+/// The browser end-to-end runs: the page on a file, then the whole robot loop (bridge, demo
+/// camera, an independent Python controller) on the same real capture.
+fn browser_e2e_steps(steps: &mut Vec<Step>, e2e: Command) {
+    steps.push(Step {
+        name: "browser end-to-end",
+        cmd: e2e,
+    });
+    steps.push(Step {
+        name: "build the bridge",
+        cmd: cargo(&["build", "-p", "tograsp-bridge", "--bin", "tograsp-bridge"]),
+    });
+    let cloud = e2e_cloud();
+    let mut robot = Command::new("node");
+    robot
+        .arg("e2e/robot.mjs")
+        .arg(target_dir().join("debug/tograsp-bridge"))
+        .arg(venv_python())
+        .arg(cloud)
+        .args(["grasp", "../out/e2e/robot.png"])
+        .current_dir(root().join("web"));
+    steps.push(Step {
+        name: "robot loop end-to-end (bridge, camera, Python controller, Chromium)",
+        cmd: robot,
+    });
 }
 
 fn test_steps() -> Vec<Step> {
@@ -323,20 +399,12 @@ fn test_steps() -> Vec<Step> {
         cmd: wasm_tests,
     });
     let mut e2e = Command::new("node");
-    let capture = shared_data().join("real_captures/grasp_mug/mug1_real.pcd");
-    let cloud = if capture.exists() {
-        capture
-    } else {
-        root().join("static/demo/mug.pcd")
-    };
+    let cloud = e2e_cloud();
     e2e.arg("e2e/app.mjs")
         .arg(cloud)
         .args(["grasp", "../out/e2e/app.png"])
         .current_dir(root().join("web"));
-    steps.push(Step {
-        name: "browser end-to-end",
-        cmd: e2e,
-    });
+    browser_e2e_steps(&mut steps, e2e);
     steps.extend(fuzz_steps(20));
     steps
 }
@@ -372,7 +440,7 @@ fn main() -> ExitCode {
             if code != ExitCode::SUCCESS || !serve {
                 return code;
             }
-            serve_static("8080")
+            serve_bridge("8080")
         }
         Some("web") if !wasm_bindgen_ok() => ExitCode::FAILURE,
         Some("web") => run_steps(web_steps()),
@@ -389,7 +457,7 @@ fn main() -> ExitCode {
             if code != ExitCode::SUCCESS {
                 return code;
             }
-            serve_static(args.get(1).map_or("8080", String::as_str))
+            serve_bridge(args.get(1).map_or("8080", String::as_str))
         }
         Some("bench") => run_steps(vec![
             Step {

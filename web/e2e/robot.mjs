@@ -1,0 +1,104 @@
+// End-to-end test of the whole loop on one machine, in Debian's Chromium: tograsp-bridge serves
+// the app; an independent Python controller (eclipse-zenoh + rosbags, tests/peers/zenoh_peer.py)
+// listens on Zenoh; the bridge's demo camera streams a real capture as PointCloud2. The page must
+// show the camera cloud, run a task, send the selected grasp, and show the controller's
+// acknowledgement; the controller must have received that grasp once, in the camera's frame. Then
+// the bridge is killed and restarted: the page reconnects, and a grasp sent while it was down is
+// delivered when it is back.
+// Usage: node e2e/robot.mjs <tograsp-bridge binary> <python> <cloud file> <task> <screenshot.png>
+
+import { chromium } from "playwright-core";
+import { spawn } from "node:child_process";
+import { createServer } from "node:net";
+import { createInterface } from "node:readline";
+import { mkdirSync } from "node:fs";
+import { dirname, resolve } from "node:path";
+import { staticDir } from "./serve.mjs";
+
+const [bin, python, cloud, task = "grasp", shot = "../out/e2e/robot.png"] = process.argv.slice(2);
+const freePort = () => new Promise((ok) => {
+  const s = createServer().listen(0, "127.0.0.1", () => { const p = s.address().port; s.close(() => ok(p)); });
+});
+const [httpPort, zBridge, zController] = [await freePort(), await freePort(), await freePort()];
+const token = "e2e-token-" + Math.random().toString(36).slice(2);
+const children = [];
+const start = (cmd, args) => {
+  const c = spawn(cmd, args, { stdio: ["pipe", "pipe", "inherit"] });
+  children.push(c);
+  return c;
+};
+const cleanup = () => children.forEach((c) => c.kill());
+const fail = (msg) => { console.error(`FAIL: ${msg}`); cleanup(); process.exit(1); };
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+// The controller: JSON lines on stdout.
+const events = [];
+const controller = start(python, [resolve(import.meta.dirname, "../../tests/peers/zenoh_peer.py"), "controller", `tcp/127.0.0.1:${zController}`, "--listen"]);
+createInterface({ input: controller.stdout }).on("line", (l) => { try { events.push(JSON.parse(l)); } catch { /* not JSON */ } });
+for (let i = 0; i < 100 && !events.some((e) => e.event === "ready"); i++) await sleep(100);
+if (!events.some((e) => e.event === "ready")) fail("the controller never got ready");
+
+const startBridge = async () => {
+  const b = start(bin, ["serve", "--bind", `127.0.0.1:${httpPort}`, "--static", staticDir, "--token", token,
+    "--listen", `tcp/127.0.0.1:${zBridge}`, "--connect", `tcp/127.0.0.1:${zController}`]);
+  b.stdout.resume();
+  for (let i = 0; i < 100; i++) {
+    try { await fetch(`http://127.0.0.1:${httpPort}/app/`); return b; } catch { await sleep(100); }
+  }
+  fail("the bridge did not serve");
+};
+let bridge = await startBridge();
+const camera = start(bin, ["camera", cloud, "--rate", "2", "--connect", `tcp/127.0.0.1:${zBridge}`]);
+camera.stdout.resume();
+
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
+  args: ["--no-sandbox", "--disable-dev-shm-usage", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
+});
+try {
+  const page = await browser.newPage({ viewport: { width: 1200, height: 760 } });
+  const errors = [];
+  page.on("pageerror", (e) => errors.push(String(e)));
+  await page.goto(`http://127.0.0.1:${httpPort}/app/?token=${token}`);
+  await page.waitForFunction(() => window.tograsp.bridge().canSend && window.tograsp.bridge().cameraClouds > 0 && !document.getElementById("run").disabled, null, { timeout: 90000 })
+    .catch(async () => fail(`no camera cloud: ${await page.textContent("#status")} / ${await page.textContent("#bridge")}`));
+  console.log(`ok: ${await page.textContent("#bridge")}; ${await page.textContent("#status")}`);
+  await page.selectOption("#task", task);
+  await page.click("#run");
+  await page.waitForFunction(() => window.tograsp.listed() > 0 || document.getElementById("status").className === "error", null, { timeout: 120000 });
+  const listed = await page.evaluate(() => window.tograsp.listed());
+  if (listed === 0) fail(`no grasps: ${await page.textContent("#status")}`);
+  console.log(`ok: ${listed} grasps on the camera cloud`);
+  await page.click("#grasps li:nth-child(1)");
+  await page.click("#send");
+  await page.waitForFunction(() => window.tograsp.delivery()?.status === "accepted", null, { timeout: 30000 })
+    .catch(async () => fail(`no acknowledgement: ${await page.textContent("#delivery")}`));
+  const d = await page.evaluate(() => window.tograsp.delivery());
+  console.log(`ok: ${await page.textContent("#delivery")}`);
+  await sleep(300);
+  const poses = events.filter((e) => e.event === "pose");
+  const details = events.filter((e) => e.event === "detail" && e.detail.id === d.id);
+  if (details.length !== 1 || poses.length !== 1) fail(`the controller got ${poses.length} poses and ${details.length} details for ${d.id}`);
+  if (!poses[0].attachment_ok || poses[0].frame_id !== "camera_depth_optical_frame") fail(`pose: ${JSON.stringify(poses[0])}`);
+  console.log(`ok: the controller got ${d.id} once in ${poses[0].frame_id} at ${poses[0].position.map((v) => v.toFixed(3))}`);
+  mkdirSync(dirname(resolve(shot)), { recursive: true });
+  await page.screenshot({ path: shot });
+  console.log(`ok: screenshot ${shot}`);
+
+  // The bridge goes away: the page says so; a grasp sent meanwhile waits and is delivered after.
+  bridge.kill();
+  await page.waitForFunction(() => !window.tograsp.bridge().connected, null, { timeout: 15000 })
+    .catch(() => fail("the page did not notice the lost bridge"));
+  console.log(`ok: ${await page.textContent("#bridge")}`);
+  await page.click("#grasps li:nth-child(2)");
+  await page.click("#send");
+  console.log(`ok: ${await page.textContent("#delivery")}`);
+  bridge = await startBridge();
+  await page.waitForFunction((first) => { const x = window.tograsp.delivery(); return x && x.id !== first && x.status === "accepted"; }, d.id, { timeout: 60000 })
+    .catch(async () => fail(`the queued grasp was not delivered: ${await page.textContent("#delivery")} / ${await page.textContent("#bridge")}`));
+  console.log(`ok: reconnected; ${await page.textContent("#delivery")}`);
+  if (errors.length) fail(`page errors: ${errors.join("; ")}`);
+} finally {
+  await browser.close();
+  cleanup();
+}
