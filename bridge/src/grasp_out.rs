@@ -21,13 +21,14 @@ use crate::ros2::pose::{encode_pose_stamped, Pose, POSE_STAMPED_HASH, POSE_STAMP
 use crate::ros2::rmw::{
     default_qos_token, endpoint_token, node_token, Attachment, Entity, RmwError, TopicKey,
 };
+pub use crate::selection::{Ack, AckStatus, SelectedGrasp};
 use crate::session::Distro;
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 use std::collections::{HashMap, VecDeque};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
-use tograsp_core::grasp::json::{GraspJsonError, GraspRecord};
+use tograsp_core::grasp::json::GraspJsonError;
 use zenoh::Wait;
 
 /// Largest acknowledgement accepted, bytes.
@@ -79,40 +80,6 @@ impl Default for GraspOutConfig {
             node: "tograsp_bridge".into(),
         }
     }
-}
-
-/// A grasp the operator chose, with the frame and stamp of the cloud it was computed on.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SelectedGrasp {
-    /// The grasp (`tograsp.grasps/v1` record; its `id` identifies the send).
-    pub grasp: GraspRecord,
-    /// Frame of the cloud.
-    pub frame_id: String,
-    /// Stamp of the cloud, nanoseconds since the epoch.
-    pub stamp_ns: i64,
-}
-
-/// The controller's answer.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Ack {
-    /// The grasp's id.
-    pub id: String,
-    /// Accepted or rejected.
-    pub status: AckStatus,
-    /// Free text from the controller.
-    #[serde(default)]
-    pub message: String,
-}
-
-/// What the controller decided.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum AckStatus {
-    /// The controller took the grasp.
-    Accepted,
-    /// The controller refused it (unreachable, busy, …).
-    Rejected,
 }
 
 /// How a send ended.

@@ -3,6 +3,9 @@
 //! The bridge relays camera clouds from Zenoh (as ROS 2 publishes them through rmw_zenoh or
 //! zenoh-bridge-ros2dds) to browsers and the operator's selected grasp back to the robot.
 //!
+//! The networking modules (the first five below) need the default `net` feature; without it the
+//! crate is only the wire formats and messages, as the fuzz targets use it.
+//!
 //! - [`session`]: the Zenoh session (peer or client, explicit endpoints, scouting off).
 //! - [`camera`]: PointCloud2 in on the rmw_zenoh and zenoh-bridge-ros2dds keys, latest-only.
 //! - [`server`]: the app and the browser websocket ([`ws_protocol`]), configured by [`config`].
@@ -18,11 +21,18 @@
 //! - [`ros2::pose`]: `geometry_msgs/PoseStamped` and `PoseArray`, the grasps going to the robot.
 //! - [`ros2::rmw`]: rmw_zenoh key expressions and sample attachments, zenoh-bridge-ros2dds keys.
 
+#[cfg(feature = "net")]
 pub mod camera;
+#[cfg(feature = "net")]
 pub mod config;
+#[cfg(feature = "net")]
 pub mod demo_camera;
+#[cfg(feature = "net")]
 pub mod grasp_out;
 pub mod ros2;
+pub mod selection;
+#[cfg(feature = "net")]
 pub mod server;
+#[cfg(feature = "net")]
 pub mod session;
 pub mod ws_protocol;

@@ -4,7 +4,7 @@
 //! - `{"type": "hello", "token": "…"}` — optional; the token may also come in the websocket URL
 //!   (`/ws?token=…`). Without the right token the connection may watch but not send.
 //! - `{"type": "send", "grasp": {tograsp.grasps/v1 record}, "frame_id": "…", "stamp_ns": …}` —
-//!   send the selected grasp to the robot (see [`crate::grasp_out`]).
+//!   send the selected grasp to the robot (see `grasp_out`).
 //!
 //! Bridge → browser:
 //! - text `{"type": "welcome", "can_send": bool, "camera": "<topic>", "version": "…"}`
@@ -16,7 +16,7 @@
 //!   "attempts", "message"}` — the controller's answer to a send.
 //! - text `{"type": "error", "message": "…"}` — a refused message; the connection stays open.
 
-use crate::grasp_out::SelectedGrasp;
+use crate::selection::SelectedGrasp;
 use serde::{Deserialize, Serialize};
 use tograsp_core::PointCloud;
 

@@ -107,13 +107,14 @@ fn run_steps(steps: Vec<Step>) -> ExitCode {
 
 /// Every fuzz target, with its cargo-fuzz folder: the core's file parsers and the bridge's
 /// decoders of network input.
-const FUZZ_TARGETS: [(&str, &str); 6] = [
+const FUZZ_TARGETS: [(&str, &str); 7] = [
     ("wasm_core/fuzz", "parse_ply"),
     ("wasm_core/fuzz", "parse_pcd"),
     ("wasm_core/fuzz", "parse_xyz"),
     ("wasm_core/fuzz", "parse_npy"),
     ("bridge/fuzz", "decode_pointcloud2"),
     ("bridge/fuzz", "decode_ros2_messages"),
+    ("bridge/fuzz", "parse_ws_messages"),
 ];
 
 fn fuzz_steps(seconds: u64) -> Vec<Step> {
