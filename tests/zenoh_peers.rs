@@ -102,19 +102,47 @@ fn a_python_controller_gets_the_grasp_once_in_the_clouds_frame_and_acknowledges(
 
 #[test]
 fn a_python_camera_streams_clouds_the_bridge_decodes() {
-    let Some(py) = python("a_python_camera_streams_clouds_the_bridge_decodes") else {
+    camera_to_bridge("a_python_camera_streams_clouds_the_bridge_decodes", false);
+}
+
+#[test]
+fn clients_of_a_router_reach_each_other_through_it() {
+    camera_to_bridge("clients_of_a_router_reach_each_other_through_it", true);
+}
+
+/// A Python camera publishes four rosbags-serialised clouds; the bridge keeps the newest. Peer to
+/// peer, or (`router`) both as clients of a Python router, as a multi-site deployment through
+/// zenohd would be.
+fn camera_to_bridge(test: &str, router: bool) {
+    let Some(py) = python(test) else {
         return;
     };
-    let dir = std::env::temp_dir().join(format!("tograsp-zenoh-camera-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!(
+        "tograsp-zenoh-camera-{}-{router}",
+        std::process::id()
+    ));
     run_peer(&py, &["pointcloud2", &dir.to_string_lossy()], "");
     let expected: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.join("expected.json")).expect("expected.json"),
     )
     .expect("json");
     let ep = free_local_endpoint().expect("port");
-    let bridge = SessionConfig::peer(std::slice::from_ref(&ep), &[])
-        .open()
-        .expect("bridge session");
+    let _router = router.then(|| {
+        let r = LivePeer::start(&py, "zenoh_peer.py", &["router", &ep]);
+        assert_eq!(r.line(30), "ready");
+        r
+    });
+    let bridge = if router {
+        SessionConfig {
+            mode: "client".into(),
+            connect: vec![ep.clone()],
+            ..SessionConfig::default()
+        }
+    } else {
+        SessionConfig::peer(std::slice::from_ref(&ep), &[])
+    }
+    .open()
+    .expect("bridge session");
     let cam = CameraIn::start(
         &bridge,
         &CameraConfig {
@@ -125,11 +153,12 @@ fn a_python_camera_streams_clouds_the_bridge_decodes() {
         },
     )
     .expect("subscribe");
-    let peer = LivePeer::start(
-        &py,
-        "zenoh_peer.py",
-        &["camera", &ep, &dir.to_string_lossy(), "4"],
-    );
+    let d = dir.to_string_lossy();
+    let mut args = vec!["camera", ep.as_str(), d.as_ref(), "4"];
+    if router {
+        args.push("--client");
+    }
+    let peer = LivePeer::start(&py, "zenoh_peer.py", &args);
     assert_eq!(peer.line(30), "sent 4");
     let t = Instant::now();
     while cam.stats().received < 4 && t.elapsed() < Duration::from_secs(10) {

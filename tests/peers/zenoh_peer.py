@@ -8,10 +8,14 @@
       attachment, and acknowledges each detail on tograsp/grasp/ack (with --late: only from an id's
       second attempt on). Prints one JSON line per event: ready, liveliness (the @ros2_lv tokens it
       sees), pose, detail, ack. Reads stdin; exits when stdin closes.
-  zenoh_peer.py camera EP DIR COUNT
+  zenoh_peer.py router EP
+      A zenohd-style router listening on EP (the Python binding in router mode); prints "ready",
+      runs until stdin closes.
+  zenoh_peer.py camera EP DIR COUNT [--client]
       A camera: publishes the rosbags-serialised PointCloud2 files reference.py pointcloud2 DIR
       wrote (little- then big-endian, alternating) COUNT times on the rmw_zenoh key of
-      /camera/depth/points with an rmw_zenoh attachment, 50 ms apart; prints "sent N".
+      /camera/depth/points with an rmw_zenoh attachment, 50 ms apart; prints "sent N". With
+      --client it connects to EP as a client of a router.
 """
 import json
 import os
@@ -24,9 +28,9 @@ import zenoh
 PC2_KEY = "0/camera/depth/points/sensor_msgs::msg::dds_::PointCloud2_/RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5"
 
 
-def session(ep, listen=False):
+def session(ep, listen=False, mode="peer"):
     c = zenoh.Config()
-    c.insert_json5("mode", '"peer"')
+    c.insert_json5("mode", json.dumps(mode))
     c.insert_json5("scouting/multicast/enabled", "false")
     c.insert_json5("listen/endpoints", json.dumps([ep] if listen else []))
     c.insert_json5("connect/endpoints", json.dumps([] if listen else [ep]))
@@ -80,8 +84,15 @@ def controller(ep, late, listen):
     s.close()
 
 
-def camera(ep, d, count):
-    s = session(ep)
+def router(ep):
+    s = session(ep, listen=True, mode="router")
+    print("ready", flush=True)
+    sys.stdin.read()
+    s.close()
+
+
+def camera(ep, d, count, client):
+    s = session(ep, mode="client" if client else "peer")
     time.sleep(0.5)
     frames = [open(os.path.join(d, f), "rb").read() for f in ("cloud_le.cdr", "cloud_be.cdr")]
     pub = s.declare_publisher(PC2_KEY)
@@ -98,6 +109,8 @@ if __name__ == "__main__":
     if cmd == "controller":
         controller(sys.argv[2], "--late" in sys.argv, "--listen" in sys.argv)
     elif cmd == "camera":
-        camera(sys.argv[2], sys.argv[3], int(sys.argv[4]))
+        camera(sys.argv[2], sys.argv[3], int(sys.argv[4]), "--client" in sys.argv)
+    elif cmd == "router":
+        router(sys.argv[2])
     else:
         sys.exit(f"unknown command {cmd}")
