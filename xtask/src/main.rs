@@ -469,6 +469,10 @@ fn main() -> ExitCode {
                 name: "render bench",
                 cmd: cargo(&["bench", "-p", "tograsp-train", "--bench", "render"]),
             },
+            Step {
+                name: "bridge relay bench",
+                cmd: cargo(&["bench", "-p", "tograsp-bridge", "--bench", "relay"]),
+            },
         ]),
         _ => {
             eprintln!("usage: cargo xtask <test | demo [--no-serve] | web | serve [PORT] | fuzz-smoke [SECONDS] | bench>");
