@@ -28,6 +28,13 @@
 //! topic = "/tograsp/grasp"
 //! ack_timeout_ms = 1000
 //! attempts = 3
+//!
+//! [headless]                    # tograsp-bridge headless
+//! task = "pour"
+//! candidates = 256
+//! top_k = 10
+//! models = "static/models"
+//! topic = "/tograsp/grasps"      # PoseArray; JSON on tograsp/grasps/json
 //! ```
 
 use crate::camera::CameraConfig;
@@ -50,6 +57,9 @@ pub struct BridgeConfig {
     pub camera: CameraSettings,
     /// Grasps out.
     pub grasp: GraspOutConfig,
+    /// Headless mode (`tograsp-bridge headless`).
+    #[cfg(feature = "headless")]
+    pub headless: crate::headless::HeadlessConfig,
 }
 
 /// The app and websocket server.

@@ -59,9 +59,7 @@ impl DemoCamera {
         )?;
         let zerr = |e: zenoh::Error| DemoCameraError::Zenoh(e.to_string());
         let publisher = session.declare_publisher(key.expr()).wait().map_err(zerr)?;
-        let mut gid = [0u8; 16];
-        let z = session.zid().to_le_bytes();
-        gid[..z.len().min(16)].copy_from_slice(&z[..z.len().min(16)]);
+        let gid = crate::session::publisher_gid(session, 3);
         let period = Duration::from_secs_f64(1.0 / self.rate_hz);
         let start = Instant::now();
         let mut n = 0u64;

@@ -210,10 +210,7 @@ impl GraspOut {
             .callback(move |sample| on_ack(&st, &sample.payload().to_bytes()))
             .wait()
             .map_err(zerr)?;
-        let mut gid = [0u8; 16];
-        let z = session.zid().to_le_bytes();
-        gid[..z.len().min(16)].copy_from_slice(&z[..z.len().min(16)]);
-        gid[15] ^= 1;
+        let gid = crate::session::publisher_gid(session, 1);
         Ok(Self {
             cfg: cfg.clone(),
             pose,

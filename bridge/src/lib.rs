@@ -9,6 +9,8 @@
 //! - [`session`]: the Zenoh session (peer or client, explicit endpoints, scouting off).
 //! - [`camera`]: PointCloud2 in on the rmw_zenoh and zenoh-bridge-ros2dds keys, latest-only.
 //! - [`server`]: the app and the browser websocket ([`ws_protocol`]), configured by [`config`].
+//! - [`headless`]: the native pipeline on each camera cloud, ranked grasps out as PoseArray + JSON
+//!   (feature `headless`).
 //! - [`demo_camera`]: a cloud file played as a PointCloud2 camera.
 //! - [`grasp_out`]: the selected grasp out as PoseStamped + JSON detail, acknowledged by the
 //!   controller, retried with the same id, never duplicated.
@@ -29,6 +31,8 @@ pub mod config;
 pub mod demo_camera;
 #[cfg(feature = "net")]
 pub mod grasp_out;
+#[cfg(feature = "headless")]
+pub mod headless;
 pub mod ros2;
 pub mod selection;
 #[cfg(feature = "net")]

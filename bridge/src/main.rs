@@ -73,6 +73,24 @@ enum Cmd {
         #[command(flatten)]
         zenoh: ZenohArgs,
     },
+    /// Without an operator: detect on each camera cloud and publish the ranked grasps (PoseArray +
+    /// JSON).
+    Headless {
+        /// TOML configuration (`[headless]`, `[camera]`, `[zenoh]`).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Task (overrides the configuration's).
+        #[arg(long)]
+        task: Option<String>,
+        /// Folder with the weights (default static/models).
+        #[arg(long)]
+        models: Option<PathBuf>,
+        /// Camera PointCloud2 topic.
+        #[arg(long)]
+        camera_topic: Option<String>,
+        #[command(flatten)]
+        zenoh: ZenohArgs,
+    },
     /// A stand-in robot controller for demos: log each grasp the bridge sends and accept it.
     Controller {
         /// Grasp settings (topic, keys) from this configuration's `[grasp]`.
@@ -127,10 +145,7 @@ fn main() -> Result<()> {
             camera_topic,
             zenoh,
         } => {
-            let mut cfg = match &config {
-                Some(p) => BridgeConfig::load(p)?,
-                None => BridgeConfig::default(),
-            };
+            let mut cfg = load_config(config.as_deref(), camera_topic, &zenoh)?;
             if let Some(b) = bind {
                 cfg.http.bind = b;
             }
@@ -140,24 +155,46 @@ fn main() -> Result<()> {
             if let Some(t) = token {
                 cfg.http.token = Some(t);
             }
-            if let Some(t) = camera_topic {
-                cfg.camera.topic = t;
-            }
-            zenoh.apply(&mut cfg.zenoh);
             serve(cfg)
+        }
+        Cmd::Headless {
+            config,
+            task,
+            models,
+            camera_topic,
+            zenoh,
+        } => {
+            let mut cfg = load_config(config.as_deref(), camera_topic, &zenoh)?;
+            if let Some(t) = task {
+                cfg.headless.task = t;
+            }
+            if let Some(m) = models {
+                cfg.headless.models = m;
+            }
+            let session = cfg.zenoh.open()?;
+            let h =
+                tograsp_bridge::headless::Headless::start(&session, &cfg.camera, &cfg.headless)?;
+            println!(
+                "headless: task {} on {}, grasps out on {} and {}",
+                cfg.headless.task, cfg.camera.topic, h.pose_key, cfg.headless.json_key
+            );
+            let mut last = h.stats();
+            loop {
+                std::thread::sleep(std::time::Duration::from_secs(5));
+                let s = h.stats();
+                if s != last {
+                    tracing::info!(published = s.published, failed = s.failed, "headless");
+                    last = s;
+                }
+            }
         }
         Cmd::Controller {
             config,
             reject,
             zenoh,
         } => {
-            let cfg = match &config {
-                Some(p) => BridgeConfig::load(p)?,
-                None => BridgeConfig::default(),
-            };
-            let mut z = cfg.zenoh.clone();
-            zenoh.apply(&mut z);
-            let session = z.open()?;
+            let cfg = load_config(config.as_deref(), None, &zenoh)?;
+            let session = cfg.zenoh.open()?;
             let status = if reject {
                 AckStatus::Rejected
             } else {
@@ -209,6 +246,23 @@ fn main() -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// The configuration file (or the defaults) with the options every command shares applied.
+fn load_config(
+    path: Option<&std::path::Path>,
+    camera_topic: Option<String>,
+    zenoh: &ZenohArgs,
+) -> Result<BridgeConfig> {
+    let mut cfg = match path {
+        Some(p) => BridgeConfig::load(p)?,
+        None => BridgeConfig::default(),
+    };
+    if let Some(t) = camera_topic {
+        cfg.camera.topic = t;
+    }
+    zenoh.apply(&mut cfg.zenoh);
+    Ok(cfg)
 }
 
 fn serve(cfg: BridgeConfig) -> Result<()> {

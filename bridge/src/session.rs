@@ -130,3 +130,14 @@ pub fn free_local_endpoint() -> std::io::Result<String> {
         .port();
     Ok(format!("tcp/127.0.0.1:{port}"))
 }
+
+/// An rmw_zenoh publisher gid for `session`'s entity number `entity`: the session's Zenoh id with
+/// the entity in the last byte, so each publisher of one bridge has its own.
+pub fn publisher_gid(session: &zenoh::Session, entity: u8) -> [u8; 16] {
+    let mut gid = [0u8; 16];
+    let z = session.zid().to_le_bytes();
+    let n = z.len().min(16);
+    gid[..n].copy_from_slice(&z[..n]);
+    gid[15] ^= entity;
+    gid
+}

@@ -38,6 +38,7 @@ use tograsp_core::PointCloud;
 pub struct ReportConfig {
     /// Folder holding the run folders (`ien-lite`, `evaluator-lite`, `affordance-lite`,
     /// `cvae-lite`, `affordance-point`, `affordance-point-edge`, `affordance-lite-500`,
+    /// `affordance-coords`,
     /// `ien-latent-<L>`).
     pub runs: PathBuf,
     /// Views per test object.
@@ -463,23 +464,36 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
     );
     let _ = writeln!(md, "Ground truth: the surface held between the pads of each task's good grasps (5 mm falloff), binarised at 0.5 for AP/AUC/aIOU. \
 Tasks an object lacks have no positive point and drop out of the means.\n");
-    let _ = writeln!(md, "| point | edge | MHSA | steps | AP | AUC | aIOU | MSE |\n|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "Descriptors: the lite network's rotation-invariant per-point shape descriptors beside the coordinates (`preprocess::descriptors`; the paper's network sees coordinates only).\n");
+    let _ = writeln!(md, "| point | edge | MHSA | descriptors | steps | AP | AUC | aIOU | MSE |\n|---|---|---|---|---|---|---|---|---|");
     let yes = |b: bool| if b { "✓" } else { "–" };
-    for (name, p, e, a) in [
-        ("affordance-point", true, false, false),
-        ("affordance-point-edge", true, true, false),
-        ("affordance-lite-500", true, true, true),
-        ("affordance-lite", true, true, true),
+    for (name, p, e, a, described) in [
+        ("affordance-point", true, false, false, false),
+        ("affordance-point-edge", true, true, false, false),
+        ("affordance-lite-500", true, true, true, false),
+        ("affordance-coords", true, true, true, false),
+        ("affordance-lite", true, true, true, true),
     ] {
-        let net_cfg = AffordanceNetConfig::lite().with_streams(p, e, a);
+        let net_cfg = AffordanceNetConfig {
+            descriptors: if described {
+                AffordanceNetConfig::lite().descriptors
+            } else {
+                None
+            },
+            ..AffordanceNetConfig::lite().with_streams(p, e, a)
+        };
+        let streams = format!(
+            "| {} | {} | {} | {} |",
+            yes(p),
+            yes(e),
+            yes(a),
+            yes(described)
+        );
         let path = dir(name).join("affordance.bpk");
         let Ok(net) = load_module(AffordanceNet::new(&net_cfg, device), &path) else {
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | no checkpoint of this architecture in `{}` | | | | |",
-                yes(p),
-                yes(e),
-                yes(a),
+                "{streams} no checkpoint of this architecture in `{}` | | | | |",
                 dir(name).display()
             );
             continue;
@@ -488,10 +502,7 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
             Some(s) => {
                 let _ = writeln!(
                     md,
-                    "| {} | {} | {} | {} | {:.4} | {:.4} | {:.4} | {:.4} |",
-                    yes(p),
-                    yes(e),
-                    yes(a),
+                    "{streams} {} | {:.4} | {:.4} | {:.4} | {:.4} |",
                     step(name),
                     s.mean_ap(),
                     s.mean_auc(),
@@ -500,14 +511,7 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
                 );
             }
             None => {
-                let _ = writeln!(
-                    md,
-                    "| {} | {} | {} | {} | no views | | | |",
-                    yes(p),
-                    yes(e),
-                    yes(a),
-                    step(name)
-                );
+                let _ = writeln!(md, "{streams} {} | no views | | | |", step(name));
             }
         }
     }

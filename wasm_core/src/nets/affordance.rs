@@ -13,6 +13,7 @@
 //! AffordanceNet normalises its shapes. Training loss: `0.4·CE + 0.6·Dice` ([`affordance_loss`]).
 
 use crate::grasp::Task;
+use crate::preprocess::descriptors::{point_descriptors, principal_axes, DESCRIPTORS};
 use crate::preprocess::{farthest_point_sampling, KdTree};
 use burn::module::Module;
 use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
@@ -38,6 +39,10 @@ pub struct AffordanceNetConfig {
     /// Turn each cloud into its principal axes (signs fixed by the third moment) before the
     /// network, so that the randomly rotated views all arrive in one pose family.
     pub principal_axes: bool,
+    /// Also feed the point and attention streams each point's rotation-invariant shape
+    /// descriptors ([`point_descriptors`] over this many neighbours); `None`: coordinates only,
+    /// as the paper.
+    pub descriptors: Option<usize>,
 }
 
 /// The EdgeConv stream's sizes.
@@ -84,13 +89,15 @@ impl AffordanceNetConfig {
             }),
             decoder: vec![512, 256, 128],
             principal_axes: true,
+            descriptors: None,
         }
     }
 
     /// Lite: the same streams, 16 neighbours, attention to 256 farthest-point samples, decoder
-    /// 256-128.
+    /// 256-128, and rotation-invariant shape descriptors (16 neighbours) beside the coordinates.
     pub fn lite() -> Self {
         Self {
+            descriptors: Some(16),
             edge: Some(EdgeSpec {
                 k: 16,
                 width: 64,
@@ -153,41 +160,13 @@ impl AffordanceNetConfig {
 /// axis' sign chosen so the third moment along it is positive: the same shape in any rotation maps
 /// to (nearly) the same coordinates.
 pub fn principal_frame(points: &[[f32; 3]]) -> Vec<[f32; 3]> {
-    use nalgebra::{Matrix3, SymmetricEigen, Vector3};
-    if points.is_empty() {
+    let Some((mean, axes)) = principal_axes(points) else {
         return Vec::new();
-    }
-    let n = points.len() as f32;
-    let mean = points
-        .iter()
-        .fold(Vector3::zeros(), |a, p| a + Vector3::from(*p))
-        / n;
-    let cov = points.iter().fold(Matrix3::zeros(), |a: Matrix3<f32>, p| {
-        let d = Vector3::from(*p) - mean;
-        a + d * d.transpose()
-    }) / n;
-    let eig = SymmetricEigen::new(cov);
-    let mut order = [0usize, 1, 2];
-    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
-    let axes: Vec<Vector3<f32>> = order
-        .iter()
-        .map(|&k| {
-            let e: Vector3<f32> = eig.eigenvectors.column(k).into();
-            let m3: f32 = points
-                .iter()
-                .map(|p| (Vector3::from(*p) - mean).dot(&e).powi(3))
-                .sum();
-            if m3 < 0.0 {
-                -e
-            } else {
-                e
-            }
-        })
-        .collect();
+    };
     points
         .iter()
         .map(|p| {
-            let d = Vector3::from(*p) - mean;
+            let d = nalgebra::Vector3::from(*p) - mean;
             [d.dot(&axes[0]), d.dot(&axes[1]), d.dot(&axes[2])]
         })
         .collect()
@@ -240,6 +219,8 @@ pub struct AffordancePlan {
     pub neighbours: Vec<i64>,
     /// `B·K` key indices (empty when attending to every point).
     pub keys: Vec<i64>,
+    /// `B·N·DESCRIPTORS` shape descriptors (empty without them).
+    pub descriptors: Vec<f32>,
 }
 
 impl AffordancePlan {
@@ -250,6 +231,7 @@ impl AffordancePlan {
         let mut xyz = Vec::with_capacity(batch * points * 3);
         let mut neighbours = Vec::new();
         let mut keys = Vec::new();
+        let mut descriptors = Vec::new();
         for (b, cloud) in clouds.iter().enumerate() {
             let r = cloud
                 .iter()
@@ -257,6 +239,9 @@ impl AffordancePlan {
                 .fold(0.0f32, f32::max);
             let s = if r > 0.0 { 1.0 / r } else { 1.0 };
             let scaled: Vec<[f32; 3]> = cloud.iter().map(|p| p.map(|v| v * s)).collect();
+            if let Some(k) = cfg.descriptors {
+                descriptors.extend(point_descriptors(&scaled, k).into_iter().flatten());
+            }
             if cfg.principal_axes {
                 xyz.extend(principal_frame(&scaled).into_iter().flatten());
             } else {
@@ -287,6 +272,7 @@ impl AffordancePlan {
             xyz,
             neighbours,
             keys,
+            descriptors,
         }
     }
 }
@@ -349,13 +335,14 @@ fn global_of(x: Tensor<3>) -> Tensor<3> {
 impl AffordanceNet {
     /// A freshly initialised network.
     pub fn new(cfg: &AffordanceNetConfig, device: &Device) -> Self {
-        let point = cfg.point.as_ref().map(|w| NormMlp::new(3, w, device));
+        let input = 3 + cfg.descriptors.map_or(0, |_| DESCRIPTORS);
+        let point = cfg.point.as_ref().map(|w| NormMlp::new(input, w, device));
         let edge = cfg.edge.map(|e| EdgeStream {
             conv: NormMlp::new(6, &[e.width], device),
             global: NormMlp::new(e.width, &[e.global], device),
         });
         let attention = cfg.attention.map(|a| AttentionStream {
-            embed: LinearConfig::new(3, a.embed).init(device),
+            embed: LinearConfig::new(input, a.embed).init(device),
             query: LinearConfig::new(a.embed, a.width).init(device),
             key: LinearConfig::new(a.embed, a.width).init(device),
             value: LinearConfig::new(a.embed, a.width).init(device),
@@ -382,9 +369,20 @@ impl AffordanceNet {
         let (b, n) = (plan.batch, plan.points);
         let xyz = Tensor::<1>::from_data(TensorData::new(plan.xyz.clone(), [b * n * 3]), device)
             .reshape([b, n, 3]);
+        // Per-point input of the point and attention streams: coordinates ⊕ descriptors.
+        let input = if plan.descriptors.is_empty() {
+            xyz.clone()
+        } else {
+            let d = Tensor::<1>::from_data(
+                TensorData::new(plan.descriptors.clone(), [plan.descriptors.len()]),
+                device,
+            )
+            .reshape([b, n, DESCRIPTORS]);
+            Tensor::cat(vec![xyz.clone(), d], 2)
+        };
         let mut feats = Vec::new();
         if let Some(p) = &self.point {
-            let f = p.forward(xyz.clone());
+            let f = p.forward(input.clone());
             feats.push(global_of(f.clone()));
             feats.push(f);
         }
@@ -405,7 +403,7 @@ impl AffordanceNet {
             feats.push(local);
         }
         if let (Some(a), Some(spec)) = (&self.attention, cfg.attention) {
-            let emb = relu(a.embed.forward(xyz));
+            let emb = relu(a.embed.forward(input));
             let ctx = match spec.keys {
                 Some(k) => emb
                     .clone()
@@ -491,7 +489,15 @@ mod tests {
     fn every_variant_gives_a_heat_per_point_and_task_in_unit_range() {
         let dev = Device::flex();
         let clouds = vec![blob(300, 1), blob(300, 2)];
-        for full in [AffordanceNetConfig::lite(), AffordanceNetConfig::paper()] {
+        let described = AffordanceNetConfig {
+            descriptors: Some(8),
+            ..AffordanceNetConfig::lite()
+        };
+        for full in [
+            AffordanceNetConfig::lite(),
+            AffordanceNetConfig::paper(),
+            described,
+        ] {
             for (p, e, a) in [
                 (true, true, true),
                 (true, false, false),

@@ -4,11 +4,14 @@
 //! - [`sampling::farthest_point_sampling`] (bucketed, exact) and its naive reference
 //!   [`sampling::farthest_point_sampling_naive`]; [`sampling::sample_exactly`] pads small clouds
 //! - [`neighbors::KdTree`], [`neighbors::knn`] and [`neighbors::ball_query`] (PointNet++ semantics)
+//! - [`descriptors::point_descriptors`]: rotation-invariant per-point shape descriptors, and
+//!   [`descriptors::principal_axes`]
 //! - [`normalize::Normalization`]: centre on the mean, scale to unit radius, and back again
 //!
 //! All of them work on `&[[f32; 3]]` and return indices, so colours, labels and heatmaps can follow
 //! the points with [`crate::PointCloud::select`] or a plain gather.
 
+pub mod descriptors;
 pub mod neighbors;
 pub mod normalize;
 pub mod outlier;

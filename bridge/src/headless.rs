@@ -1,0 +1,237 @@
+//! Headless mode, for robots without an operator: the native pipeline runs on each camera cloud
+//! (the newest one whenever the previous detection finishes; clouds that arrive meanwhile are
+//! skipped, never queued) for one configured task, and the ranked grasps are published as
+//! `geometry_msgs/PoseArray` on the rmw_zenoh key of [`HeadlessConfig::topic`] (frame and stamp of
+//! the cloud, rmw_zenoh attachment) and as a `tograsp.grasps/v1` JSON document on
+//! [`HeadlessConfig::json_key`] (same order: best first; ids `g0`, `g1`, …).
+
+use crate::camera::{CameraError, CameraIn};
+use crate::config::CameraSettings;
+use crate::ros2::pose::{encode_pose_array, Pose, POSE_ARRAY_HASH, POSE_ARRAY_TYPE};
+use crate::ros2::rmw::{Attachment, RmwError, TopicKey};
+use serde::Deserialize;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::Duration;
+use tograsp_core::api::{ApiError, DetectRequest, Detector};
+use zenoh::Wait;
+
+/// What headless mode detects and where it publishes.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HeadlessConfig {
+    /// The task (grasp, wrap, pour, contain, cut, wear, tooluse).
+    pub task: String,
+    /// Coarse candidates per cloud.
+    pub candidates: usize,
+    /// Grasps published per cloud.
+    pub top_k: usize,
+    /// Re-rank with the affordance heatmap.
+    pub fine: bool,
+    /// Folder with `ien-lite.bpk`, `evaluator-lite.bpk` and (optional) `affordance-lite.bpk`.
+    pub models: PathBuf,
+    /// The PoseArray topic.
+    pub topic: String,
+    /// Key of the JSON grasp set.
+    pub json_key: String,
+}
+
+impl Default for HeadlessConfig {
+    fn default() -> Self {
+        Self {
+            task: "grasp".into(),
+            candidates: 256,
+            top_k: 10,
+            fine: true,
+            models: PathBuf::from("static/models"),
+            topic: "/tograsp/grasps".into(),
+            json_key: "tograsp/grasps/json".into(),
+        }
+    }
+}
+
+/// Why headless mode could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum HeadlessError {
+    /// A weights file could not be read.
+    #[error("{path}: {source}")]
+    Weights {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The weights or the request were refused.
+    #[error(transparent)]
+    Api(#[from] ApiError),
+    /// The topic is not a ROS 2 name.
+    #[error(transparent)]
+    Topic(#[from] RmwError),
+    /// The camera subscription failed.
+    #[error(transparent)]
+    Camera(#[from] CameraError),
+    /// Zenoh refused a declaration.
+    #[error("zenoh: {0}")]
+    Zenoh(String),
+}
+
+/// Counts of what headless mode did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct HeadlessStats {
+    /// Clouds detected on and published.
+    pub published: u64,
+    /// Clouds whose detection failed (e.g. too few points).
+    pub failed: u64,
+}
+
+/// A running headless detector; dropping it stops the worker.
+pub struct Headless {
+    stop: Arc<AtomicBool>,
+    wake: Arc<(Mutex<bool>, Condvar)>,
+    worker: Option<std::thread::JoinHandle<()>>,
+    published: Arc<AtomicU64>,
+    failed: Arc<AtomicU64>,
+    /// The rmw_zenoh key poses go to.
+    pub pose_key: String,
+}
+
+fn read(path: PathBuf) -> Result<Vec<u8>, HeadlessError> {
+    std::fs::read(&path).map_err(|source| HeadlessError::Weights { path, source })
+}
+
+impl Headless {
+    /// Load the networks, subscribe to the camera and start detecting.
+    pub fn start(
+        session: &zenoh::Session,
+        camera: &CameraSettings,
+        cfg: &HeadlessConfig,
+    ) -> Result<Self, HeadlessError> {
+        let request = DetectRequest::from_json(
+            &serde_json::json!({
+                "task": cfg.task, "candidates": cfg.candidates, "top_k": cfg.top_k, "fine": cfg.fine
+            })
+            .to_string(),
+        )?;
+        request.options()?;
+        let affordance = cfg.models.join("affordance-lite.bpk");
+        let detector = Detector::from_bytes(
+            read(cfg.models.join("ien-lite.bpk"))?,
+            read(cfg.models.join("evaluator-lite.bpk"))?,
+            affordance.exists().then(|| read(affordance)).transpose()?,
+        )?;
+        let key = TopicKey::new(
+            camera.domain,
+            &cfg.topic,
+            POSE_ARRAY_TYPE,
+            camera.distro.hash(POSE_ARRAY_HASH),
+        )?;
+        let zerr = |e: zenoh::Error| HeadlessError::Zenoh(e.to_string());
+        let poses = session.declare_publisher(key.expr()).wait().map_err(zerr)?;
+        let json = session
+            .declare_publisher(cfg.json_key.clone())
+            .wait()
+            .map_err(zerr)?;
+        let wake: Arc<(Mutex<bool>, Condvar)> = Arc::default();
+        let w = Arc::clone(&wake);
+        let cam = CameraIn::start_notifying(session, &camera.subscription(), move || {
+            let (lock, cv) = &*w;
+            if let Ok(mut pending) = lock.lock() {
+                *pending = true;
+                cv.notify_one();
+            }
+        })?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let (published, failed) = (Arc::new(AtomicU64::new(0)), Arc::new(AtomicU64::new(0)));
+        let (s, wk, p, f) = (
+            Arc::clone(&stop),
+            Arc::clone(&wake),
+            Arc::clone(&published),
+            Arc::clone(&failed),
+        );
+        let gid = crate::session::publisher_gid(session, 2);
+        let worker = std::thread::spawn(move || {
+            let mut sequence = 0i64;
+            while !s.load(Ordering::Relaxed) {
+                {
+                    let (lock, cv) = &*wk;
+                    let Ok(mut pending) = lock.lock() else { return };
+                    while !*pending && !s.load(Ordering::Relaxed) {
+                        match cv.wait_timeout(pending, Duration::from_millis(200)) {
+                            Ok((g, _)) => pending = g,
+                            Err(_) => return,
+                        }
+                    }
+                    *pending = false;
+                }
+                let Some(frame) = cam.take_latest() else {
+                    continue;
+                };
+                let xyz: Vec<f32> = frame.cloud.cloud.points.iter().flatten().copied().collect();
+                let header = frame.cloud.header.clone();
+                let result = match detector.detect(&xyz, &request) {
+                    Ok(r) => r,
+                    Err(e) => {
+                        tracing::warn!("headless detection failed: {e}");
+                        f.fetch_add(1, Ordering::Relaxed);
+                        continue;
+                    }
+                };
+                let mut set = result.response.grasps;
+                set.frame_id = Some(header.frame_id.clone());
+                set.stamp_ns = Some(header.stamp_ns());
+                let list: Vec<Pose> = set
+                    .grasps
+                    .iter()
+                    .filter_map(|g| g.to_grasp().ok())
+                    .map(|g| Pose::of_grasp(&g))
+                    .collect();
+                sequence += 1;
+                let attachment = Attachment {
+                    sequence,
+                    timestamp_ns: header.stamp_ns(),
+                    gid,
+                };
+                let sent = poses
+                    .put(encode_pose_array(&header, &list, false))
+                    .attachment(attachment.encode())
+                    .wait()
+                    .and_then(|()| {
+                        json.put(serde_json::to_string(&set).unwrap_or_default())
+                            .encoding(zenoh::bytes::Encoding::APPLICATION_JSON)
+                            .wait()
+                    });
+                match sent {
+                    Ok(()) => p.fetch_add(1, Ordering::Relaxed),
+                    Err(_) => f.fetch_add(1, Ordering::Relaxed),
+                };
+            }
+        });
+        Ok(Self {
+            stop,
+            wake,
+            worker: Some(worker),
+            published,
+            failed,
+            pose_key: key.expr(),
+        })
+    }
+
+    /// What happened so far.
+    pub fn stats(&self) -> HeadlessStats {
+        HeadlessStats {
+            published: self.published.load(Ordering::Relaxed),
+            failed: self.failed.load(Ordering::Relaxed),
+        }
+    }
+}
+
+impl Drop for Headless {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        self.wake.1.notify_all();
+        if let Some(w) = self.worker.take() {
+            let _ = w.join();
+        }
+    }
+}

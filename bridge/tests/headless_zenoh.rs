@@ -1,0 +1,114 @@
+//! Headless mode over real Zenoh with the shipped weights: a camera cloud in, the ranked grasps
+//! out as PoseArray (rmw_zenoh key, attachment, the cloud's frame and stamp) and as JSON, in the
+//! same order; a cloud too small to detect on is counted as failed and the mode keeps going.
+
+mod common;
+
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+use tograsp_bridge::config::CameraSettings;
+use tograsp_bridge::demo_camera::DemoCamera;
+use tograsp_bridge::headless::{Headless, HeadlessConfig};
+use tograsp_bridge::ros2::pose::decode_pose_array;
+use tograsp_bridge::ros2::rmw::Attachment;
+use tograsp_bridge::session::Distro;
+use tograsp_core::grasp::json::GraspSet;
+use tograsp_core::PointCloud;
+use zenoh::Wait;
+
+/// A PoseArray payload and its attachment, as the robot received them.
+type Received = (Vec<u8>, Option<Attachment>);
+
+#[test]
+fn headless_mode_publishes_ranked_grasps_for_each_cloud() {
+    common::within(300, publishes);
+}
+
+fn publishes() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let bytes = std::fs::read(root.join("static/demo/mug.pcd")).expect("demo cloud");
+    let cloud = tograsp_core::io::parse_cloud(&bytes, Some("mug.pcd"), &Default::default())
+        .expect("parse")
+        .cloud;
+    let (bridge, robot, _) = common::sessions();
+    let cfg = HeadlessConfig {
+        task: "pour".into(),
+        candidates: 64,
+        top_k: 5,
+        models: root.join("static/models"),
+        ..HeadlessConfig::default()
+    };
+    let camera = CameraSettings::default();
+    let h = Headless::start(&bridge, &camera, &cfg).expect("headless");
+    assert!(h
+        .pose_key
+        .starts_with("0/tograsp/grasps/geometry_msgs::msg::dds_::PoseArray_/RIHS01_af0c"));
+    let got: Arc<Mutex<Vec<Received>>> = Arc::default();
+    let g = Arc::clone(&got);
+    let _poses = robot
+        .declare_subscriber(h.pose_key.clone())
+        .callback(move |s| {
+            let a = s
+                .attachment()
+                .and_then(|a| Attachment::decode(&a.to_bytes()).ok());
+            g.lock()
+                .expect("lock")
+                .push((s.payload().to_bytes().to_vec(), a));
+        })
+        .wait()
+        .expect("subscriber");
+    let sets: Arc<Mutex<Vec<GraspSet>>> = Arc::default();
+    let j = Arc::clone(&sets);
+    let _json = robot
+        .declare_subscriber(cfg.json_key.clone())
+        .callback(move |s| {
+            let set: GraspSet = serde_json::from_slice(&s.payload().to_bytes()).expect("grasp set");
+            j.lock().expect("lock").push(set);
+        })
+        .wait()
+        .expect("subscriber");
+    std::thread::sleep(Duration::from_millis(500));
+    let play = |cloud: &PointCloud| {
+        DemoCamera {
+            domain: 0,
+            topic: camera.topic.clone(),
+            distro: Distro::Jazzy,
+            frame_id: "camera_depth_optical_frame".into(),
+            rate_hz: 10.0,
+            count: Some(1),
+        }
+        .run(&robot, cloud, |_| {})
+        .expect("camera");
+    };
+    // Two points: nothing to detect on; counted, and the mode goes on.
+    play(&PointCloud::from_points(vec![
+        [0.0, 0.0, 0.5],
+        [0.01, 0.0, 0.5],
+    ]));
+    let s = common::wait_until(|| h.stats(), |s| s.failed >= 1);
+    assert_eq!((s.published, s.failed), (0, 1), "{s:?}");
+    play(&cloud);
+    let s = common::wait_until(|| h.stats(), |s| s.published >= 1);
+    assert_eq!(s.published, 1, "{s:?}");
+    let got = common::wait_until(|| got.lock().expect("lock").clone(), |g| !g.is_empty());
+    let sets = common::wait_until(|| sets.lock().expect("lock").clone(), |s| !s.is_empty());
+    let (header, poses) = decode_pose_array(&got[0].0).expect("PoseArray");
+    assert!(got[0].1.is_some(), "rmw_zenoh attachment");
+    assert_eq!(header.frame_id, "camera_depth_optical_frame");
+    let set = &sets[0];
+    assert_eq!(set.frame_id.as_deref(), Some("camera_depth_optical_frame"));
+    assert_eq!(set.stamp_ns, Some(header.stamp_ns()));
+    assert!(!poses.is_empty() && poses.len() <= 5, "{}", poses.len());
+    assert_eq!(poses.len(), set.grasps.len());
+    for (p, g) in poses.iter().zip(&set.grasps) {
+        assert!(g.task == tograsp_core::grasp::Task::Pour);
+        for k in 0..3 {
+            assert!((p.position[k] - f64::from(g.position[k])).abs() < 1e-6);
+        }
+    }
+    let scores: Vec<f32> = set.grasps.iter().map(|g| g.score).collect();
+    assert!(
+        scores.windows(2).all(|w| w[0] >= w[1]),
+        "best first: {scores:?}"
+    );
+}
