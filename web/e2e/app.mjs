@@ -1,10 +1,12 @@
 // End-to-end test of the served app in Debian's Chromium (playwright-core, no downloaded browser):
 // serve static/ with a real HTTP server, open the page, load a real capture through the file
 // input, run a task, check grasps are listed and drawn and the heatmap painted, select one, and
-// save a screenshot. Usage: node e2e/app.mjs <cloud file> <task> <screenshot.png>
+// save a screenshot; then a non-cloud file and a 10-million-point file must give clear messages
+// without freezing the page or losing the grasps on screen. Usage: node e2e/app.mjs <cloud file> <task> <screenshot.png>
 // Exit status 0 on success; prints one line per check.
 
-import { existsSync, mkdirSync } from "node:fs";
+import { existsSync, mkdirSync, unlinkSync, writeFileSync } from "node:fs";
+import { tmpdir } from "node:os";
 import { dirname, resolve } from "node:path";
 import { serveAndLaunch, staticDir } from "./serve.mjs";
 
@@ -45,6 +47,43 @@ try {
   const sel = await page.evaluate(() => window.tograsp.selected());
   if (sel !== 1) await fail(`clicking the second grasp selected ${sel}`);
   console.log("ok: selecting a grasp from the list");
+  // A file that is not a cloud: a clear message, the grasps on screen stay.
+  const junk = resolve(tmpdir(), `tograsp-e2e-junk-${process.pid}.ply`);
+  writeFileSync(junk, "this is not a point cloud\n");
+  await page.setInputFiles("#file", junk);
+  await page.waitForFunction(() => document.getElementById("status").className === "error", null, { timeout: 30000 })
+    .catch(async () => fail(`no error for a non-cloud file: ${await page.textContent("#status")}`));
+  if ((await page.evaluate(() => window.tograsp.listed())) !== state.listed) await fail("a bad file swept the grasps away");
+  console.log(`ok: non-cloud file: ${await page.textContent("#status")}`);
+  // Ten million points (binary PLY, 120 MB): parsed in the worker while the page keeps drawing,
+  // decimated with a message.
+  const big = resolve(tmpdir(), `tograsp-e2e-10M-${process.pid}.ply`);
+  const n = 10_000_000;
+  const head = Buffer.from(`ply\nformat binary_little_endian 1.0\nelement vertex ${n}\nproperty float x\nproperty float y\nproperty float z\nend_header\n`);
+  const body = Buffer.alloc(n * 12);
+  for (let i = 0; i < n; i++) {
+    body.writeFloatLE((i % 1000) * 1e-4, i * 12);
+    body.writeFloatLE(Math.floor(i / 1000) * 1e-5, i * 12 + 4);
+    body.writeFloatLE(0.5 + (i % 7) * 1e-3, i * 12 + 8);
+  }
+  writeFileSync(big, Buffer.concat([head, body]));
+  await page.evaluate(() => { window.__frames = 0; const tick = () => { window.__frames++; requestAnimationFrame(tick); }; requestAnimationFrame(tick); });
+  await new Promise((r) => setTimeout(r, 2000));
+  const idleRate = (await page.evaluate(() => window.__frames)) / 2;
+  await page.evaluate(() => { window.__frames = 0; });
+  const tBig = Date.now();
+  await page.setInputFiles("#file", big);
+  await page.waitForFunction(() => /tograsp-e2e-10M.*(decimated|:)/.test(document.getElementById("status").textContent) && !/parsing/.test(document.getElementById("status").textContent), null, { timeout: 120000 })
+    .catch(async () => fail(`the 10M-point file: ${await page.textContent("#status")}`));
+  const bigStatus = await page.textContent("#status");
+  const frames = await page.evaluate(() => window.__frames);
+  const secs = (Date.now() - tBig) / 1000;
+  if (!/decimated from 10000000/.test(bigStatus)) await fail(`the 10M-point file: ${bigStatus}`);
+  // The page keeps drawing while the worker parses: at least a quarter of its idle frame rate.
+  if (frames < (secs * idleRate) / 4) await fail(`the page froze: ${frames} frames in ${secs.toFixed(1)} s (idle: ${idleRate} per s)`);
+  console.log(`ok: 10M points in ${secs.toFixed(1)} s, page drew ${frames} frames meanwhile (idle ${idleRate}/s): ${bigStatus}`);
+  unlinkSync(junk);
+  unlinkSync(big);
   if (errors.length) await fail(`page errors: ${errors.join("; ")}`);
   mkdirSync(dirname(resolve(shot)), { recursive: true });
   await page.screenshot({ path: shot });
