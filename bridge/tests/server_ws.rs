@@ -9,7 +9,7 @@ use futures_util::{SinkExt, StreamExt};
 use std::sync::Arc;
 use std::time::Duration;
 use tograsp_bridge::config::{CameraSettings, HttpConfig};
-use tograsp_bridge::grasp_out::{GraspOut, GraspOutConfig};
+use tograsp_bridge::grasp_out::{demo_controller, AckStatus, GraspOut, GraspOutConfig};
 use tograsp_bridge::ros2::pointcloud2::{encode, Header};
 use tograsp_bridge::ros2::rmw::Attachment;
 use tograsp_bridge::server::{relay_camera, router, ServerState};
@@ -126,20 +126,13 @@ async fn scenario() {
     tokio::spawn(async move { axum::serve(listener, router(state)).await });
 
     // The controller acknowledges every grasp.
-    let acker = peer.clone();
-    let _controller = peer
-        .declare_subscriber("tograsp/grasp/detail")
-        .callback(move |s| {
-            let d: serde_json::Value =
-                serde_json::from_slice(&s.payload().to_bytes()).expect("json");
-            let ack = serde_json::json!({"id": d["id"], "status": "accepted", "message": "ok"});
-            acker
-                .put("tograsp/grasp/ack", ack.to_string())
-                .wait()
-                .expect("ack");
-        })
-        .wait()
-        .expect("controller");
+    let _controller = demo_controller(
+        &peer,
+        &GraspOutConfig::default(),
+        AckStatus::Accepted,
+        |_| {},
+    )
+    .expect("controller");
     tokio::time::sleep(Duration::from_millis(500)).await;
 
     // A watcher without the token gets the welcome and the camera's cloud, decimated to 50.
