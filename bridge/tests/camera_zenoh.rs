@@ -145,7 +145,16 @@ fn hostile_feed() {
             i,
         );
     }
-    let s = common::wait_until(|| cam.stats(), |s| s.received >= 250);
+    // Wait until the flood has drained (no new sample for 300 ms).
+    let mut s = cam.stats();
+    loop {
+        std::thread::sleep(Duration::from_millis(300));
+        let now = cam.stats();
+        if now == s {
+            break;
+        }
+        s = now;
+    }
     assert!(s.received >= 1 && s.superseded + 1 >= s.received, "{s:?}");
     assert!(cam.take_latest().is_some());
     assert!(cam.take_latest().is_none(), "one cloud kept, not a queue");
@@ -179,9 +188,15 @@ fn hostile_feed() {
     let camera = tograsp_bridge::session::SessionConfig::peer(&[], std::slice::from_ref(&ep))
         .open()
         .expect("restarted camera");
-    std::thread::sleep(Duration::from_millis(500));
-    put(&camera, &cam.rmw_key, encode(&cloud(41), &header, false), 1);
-    let f = common::wait_until(|| cam.take_latest(), Option::is_some)
-        .expect("a cloud after the restart");
+    // Until the new session has found the bridge, its puts reach nobody: publish until heard.
+    let f = common::wait_until(
+        || {
+            put(&camera, &cam.rmw_key, encode(&cloud(41), &header, false), 1);
+            std::thread::sleep(Duration::from_millis(100));
+            cam.take_latest()
+        },
+        Option::is_some,
+    )
+    .expect("a cloud after the restart");
     assert_eq!(f.cloud.cloud.len(), 41);
 }
