@@ -48,6 +48,14 @@ def attachment(seq, gid=b"\x07" * 16):
 def controller(ep, late, listen):
     from rosbags.typesys import Stores, get_typestore
     ts = get_typestore(Stores.ROS2_JAZZY)
+    # Warm rosbags up (its first (de)serialisation of a type builds code) before saying ready, so the
+    # first pose is decoded as fast as the later ones.
+    T = ts.types
+    warm = T["geometry_msgs/msg/PoseStamped"](
+        header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id="w"),
+        pose=T["geometry_msgs/msg/Pose"](position=T["geometry_msgs/msg/Point"](x=0.0, y=0.0, z=0.0),
+                                         orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)))
+    ts.deserialize_cdr(bytes(ts.serialize_cdr(warm, "geometry_msgs/msg/PoseStamped")), "geometry_msgs/msg/PoseStamped")
     s = session(ep, listen)
     attempts = {}
 

@@ -75,7 +75,10 @@ try {
     .catch(async () => fail(`no acknowledgement: ${await page.textContent("#delivery")}`));
   const d = await page.evaluate(() => window.tograsp.delivery());
   console.log(`ok: ${await page.textContent("#delivery")}`);
-  await sleep(300);
+  // The pose may be decoded a moment after the acknowledgement went out: wait for it, then a little
+  // longer for any duplicate.
+  for (let i = 0; i < 100 && !events.some((e) => e.event === "pose"); i++) await sleep(100);
+  await sleep(500);
   const poses = events.filter((e) => e.event === "pose");
   const details = events.filter((e) => e.event === "detail" && e.detail.id === d.id);
   if (details.length !== 1 || poses.length !== 1) fail(`the controller got ${poses.length} poses and ${details.length} details for ${d.id}`);
