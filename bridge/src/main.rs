@@ -283,7 +283,13 @@ fn serve(cfg: BridgeConfig) -> Result<()> {
             "tograsp bridge serving {} on http://{addr}/",
             cfg.http.static_dir.display()
         );
-        println!("open http://{addr}/?token={token} to send grasps");
+        // The built app lives at /app/ of the served tree; a custom tree may have it at its root.
+        let app = if cfg.http.static_dir.join("app/index.html").exists() {
+            "app/"
+        } else {
+            ""
+        };
+        println!("open http://{addr}/{app}?token={token} to send grasps");
         println!(
             "camera {} in, grasps out on {} (ack on {})",
             cfg.camera.topic, grasp_out.pose_key, cfg.grasp.ack_key
