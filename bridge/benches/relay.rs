@@ -4,7 +4,8 @@
 //! delivery: websocket send → PoseStamped → controller acknowledgement → delivery message.
 //! Prints a Markdown table. `RELAY_SECONDS` (default 10) sets the streaming time, `RELAY_CLIENTS`
 //! (default "1,4") the client counts, `RELAY_POINTS` the cloud size; the bridge's resident memory
-//! is sampled before and after (`RELAY_SECONDS=600` is the 10-minute soak).
+//! is sampled every 5 s, and the range from 10 s on is printed (`RELAY_SECONDS=600` is the
+//! 10-minute soak).
 //!
 //! Run: `cargo bench -p tograsp-bridge --bench relay` (or `cargo xtask bench`).
 
@@ -130,6 +131,18 @@ async fn relay_row(k: usize, points: usize, seconds: f64) {
     }
     tokio::time::sleep(Duration::from_millis(700)).await;
     let rss0 = rss_mib();
+    // Resident memory every 5 s while streaming, to see whether it grows with time.
+    let sampler = tokio::spawn(async move {
+        let mut v = Vec::new();
+        let mut tick = tokio::time::interval(Duration::from_secs(5));
+        loop {
+            tick.tick().await;
+            v.push(rss_mib());
+            if v.len() as f64 * 5.0 >= seconds {
+                return v;
+            }
+        }
+    });
     let key = TopicKey::new(0, "/camera/depth/points", TYPE_NAME, TYPE_HASH)
         .expect("key")
         .expr();
@@ -179,10 +192,16 @@ async fn relay_row(k: usize, points: usize, seconds: f64) {
     let mean = counts.iter().sum::<usize>() as f64 / counts.len().max(1) as f64;
     let p50 = percentile(&mut all, 0.5);
     let p99 = percentile(&mut all, 0.99);
+    let samples = sampler.await.unwrap_or_default();
+    // After the first samples (buffers warming up), the range of the rest.
+    let steady = &samples[samples.len().min(2)..];
+    let lo = steady.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = steady.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     println!(
-        "| {k} | {sent} | {mean:.0} | {:.1} | {p50:.1} | {p99:.1} | {rss0:.0} → {:.0} |",
+        "| {k} | {sent} | {mean:.0} | {:.1} | {p50:.1} | {p99:.1} | {rss0:.0} → {:.0} (from 10 s on: {lo:.0}–{hi:.0}, {} samples) |",
         mean / seconds,
-        rss_mib()
+        rss_mib(),
+        steady.len()
     );
 }
 
