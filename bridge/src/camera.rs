@@ -6,7 +6,8 @@
 use crate::ros2::pointcloud2::{decode, DecodeLimits, DecodedCloud, TYPE_HASH, TYPE_NAME};
 use crate::ros2::rmw::{ros2dds_key, Attachment, RmwError, TopicKey};
 use crate::session::Distro;
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::Duration;
 use zenoh::Wait;
 
 /// What to subscribe to.
@@ -54,7 +55,7 @@ struct Shared {
 
 /// A running camera subscription; dropping it undeclares the subscribers.
 pub struct CameraIn {
-    shared: Arc<Mutex<Shared>>,
+    shared: Arc<(Mutex<Shared>, Condvar)>,
     _subscribers: Vec<zenoh::pubsub::Subscriber<()>>,
     /// The rmw_zenoh key subscribed.
     pub rmw_key: String,
@@ -76,17 +77,6 @@ pub enum CameraError {
 impl CameraIn {
     /// Subscribe on `session`.
     pub fn start(session: &zenoh::Session, cfg: &CameraConfig) -> Result<Self, CameraError> {
-        Self::start_notifying(session, cfg, || {})
-    }
-
-    /// Subscribe on `session`, calling `notify` after each new cloud is stored (from Zenoh's
-    /// thread: it must be quick, e.g. wake a task that calls [`CameraIn::take_latest`]).
-    pub fn start_notifying(
-        session: &zenoh::Session,
-        cfg: &CameraConfig,
-        notify: impl Fn() + Send + Sync + 'static,
-    ) -> Result<Self, CameraError> {
-        let notify = Arc::new(notify);
         let rmw_key = TopicKey::new(
             cfg.domain,
             &cfg.topic,
@@ -95,13 +85,12 @@ impl CameraIn {
         )?
         .expr();
         let dds_key = ros2dds_key(&cfg.topic)?;
-        let shared = Arc::new(Mutex::new(Shared::default()));
+        let shared: Arc<(Mutex<Shared>, Condvar)> = Arc::default();
         let mut subscribers = Vec::new();
         for (key, needs_attachment) in [(rmw_key.clone(), true), (dds_key.clone(), false)] {
             let sh = Arc::clone(&shared);
             let limits = cfg.limits;
             let k = key.clone();
-            let wake = Arc::clone(&notify);
             let sub = session
                 .declare_subscriber(key.as_str())
                 .callback(move |sample| {
@@ -113,7 +102,8 @@ impl CameraIn {
                     } else {
                         Some(decode(&sample.payload().to_bytes(), &limits))
                     };
-                    let Ok(mut s) = sh.lock() else { return };
+                    let (lock, cv) = &*sh;
+                    let Ok(mut s) = lock.lock() else { return };
                     let fresh = matches!(decoded, Some(Ok(_)));
                     match decoded {
                         None => s.stats.bad_attachment += 1,
@@ -132,7 +122,7 @@ impl CameraIn {
                     }
                     drop(s);
                     if fresh {
-                        wake();
+                        cv.notify_all();
                     }
                 })
                 .wait()
@@ -149,11 +139,21 @@ impl CameraIn {
 
     /// Take the newest cloud, if one arrived since the last take.
     pub fn take_latest(&self) -> Option<Frame> {
-        self.shared.lock().ok()?.latest.take()
+        self.shared.0.lock().ok()?.latest.take()
+    }
+
+    /// Take the newest cloud, waiting up to `timeout` for one to arrive.
+    pub fn wait_latest(&self, timeout: Duration) -> Option<Frame> {
+        let (lock, cv) = &*self.shared;
+        let guard = lock.lock().ok()?;
+        let (mut s, _) = cv
+            .wait_timeout_while(guard, timeout, |s| s.latest.is_none())
+            .ok()?;
+        s.latest.take()
     }
 
     /// What arrived so far.
     pub fn stats(&self) -> CameraStats {
-        self.shared.lock().map(|s| s.stats).unwrap_or_default()
+        self.shared.0.lock().map(|s| s.stats).unwrap_or_default()
     }
 }

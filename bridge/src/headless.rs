@@ -12,7 +12,7 @@ use crate::ros2::rmw::{Attachment, RmwError, TopicKey};
 use serde::Deserialize;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Arc, Condvar, Mutex};
+use std::sync::Arc;
 use std::time::Duration;
 use tograsp_core::api::{ApiError, DetectRequest, Detector};
 use zenoh::Wait;
@@ -88,7 +88,6 @@ pub struct HeadlessStats {
 /// A running headless detector; dropping it stops the worker.
 pub struct Headless {
     stop: Arc<AtomicBool>,
-    wake: Arc<(Mutex<bool>, Condvar)>,
     worker: Option<std::thread::JoinHandle<()>>,
     published: Arc<AtomicU64>,
     failed: Arc<AtomicU64>,
@@ -132,20 +131,11 @@ impl Headless {
             .declare_publisher(cfg.json_key.clone())
             .wait()
             .map_err(zerr)?;
-        let wake: Arc<(Mutex<bool>, Condvar)> = Arc::default();
-        let w = Arc::clone(&wake);
-        let cam = CameraIn::start_notifying(session, &camera.subscription(), move || {
-            let (lock, cv) = &*w;
-            if let Ok(mut pending) = lock.lock() {
-                *pending = true;
-                cv.notify_one();
-            }
-        })?;
+        let cam = CameraIn::start(session, &camera.subscription())?;
         let stop = Arc::new(AtomicBool::new(false));
         let (published, failed) = (Arc::new(AtomicU64::new(0)), Arc::new(AtomicU64::new(0)));
-        let (s, wk, p, f) = (
+        let (s, p, f) = (
             Arc::clone(&stop),
-            Arc::clone(&wake),
             Arc::clone(&published),
             Arc::clone(&failed),
         );
@@ -153,18 +143,7 @@ impl Headless {
         let worker = std::thread::spawn(move || {
             let mut sequence = 0i64;
             while !s.load(Ordering::Relaxed) {
-                {
-                    let (lock, cv) = &*wk;
-                    let Ok(mut pending) = lock.lock() else { return };
-                    while !*pending && !s.load(Ordering::Relaxed) {
-                        match cv.wait_timeout(pending, Duration::from_millis(200)) {
-                            Ok((g, _)) => pending = g,
-                            Err(_) => return,
-                        }
-                    }
-                    *pending = false;
-                }
-                let Some(frame) = cam.take_latest() else {
+                let Some(frame) = cam.wait_latest(Duration::from_millis(200)) else {
                     continue;
                 };
                 let xyz: Vec<f32> = frame.cloud.cloud.points.iter().flatten().copied().collect();
@@ -209,7 +188,6 @@ impl Headless {
         });
         Ok(Self {
             stop,
-            wake,
             worker: Some(worker),
             published,
             failed,
@@ -229,7 +207,6 @@ impl Headless {
 impl Drop for Headless {
     fn drop(&mut self) {
         self.stop.store(true, Ordering::Relaxed);
-        self.wake.1.notify_all();
         if let Some(w) = self.worker.take() {
             let _ = w.join();
         }

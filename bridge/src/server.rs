@@ -28,7 +28,8 @@ use std::collections::HashMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use tokio::sync::{mpsc, watch, Notify};
+use tograsp_core::api::decimation_stride;
+use tokio::sync::{mpsc, watch};
 use tower_http::services::ServeDir;
 
 /// The newest camera cloud, encoded once for every browser.
@@ -278,44 +279,44 @@ fn delivery_message(
     }
 }
 
-/// Relay the camera's newest cloud into the slot, decimated to `max_points` and encoded once;
-/// returns the slot's receiver. Runs until the camera is dropped with the returned task.
+/// Relay the camera's newest cloud into the slot, decimated to `max_points` and encoded once, on
+/// a thread of its own (off the async workers); returns the slot's receiver and the thread, which
+/// ends when every receiver is gone.
 pub fn relay_camera(
     session: &zenoh::Session,
     cfg: &crate::config::CameraSettings,
-) -> Result<(CloudSlot, tokio::task::JoinHandle<()>), crate::camera::CameraError> {
-    let wake = Arc::new(Notify::new());
-    let w = Arc::clone(&wake);
-    let cam = CameraIn::start_notifying(session, &cfg.subscription(), move || w.notify_one())?;
+) -> Result<(CloudSlot, std::thread::JoinHandle<()>), crate::camera::CameraError> {
+    let cam = CameraIn::start(session, &cfg.subscription())?;
     let (slot, rx) = watch::channel(None);
     let max = cfg.max_points.max(1);
-    let task = tokio::spawn(async move {
+    let thread = std::thread::spawn(move || {
         let mut seq = 0u64;
-        loop {
-            wake.notified().await;
-            while let Some(frame) = cam.take_latest() {
-                let n = frame.cloud.cloud.len();
-                let cloud = if n > max {
-                    let idx: Vec<usize> = (0..n).step_by(n.div_ceil(max)).collect();
+        while !slot.is_closed() {
+            let Some(frame) = cam.wait_latest(Duration::from_millis(200)) else {
+                continue;
+            };
+            let n = frame.cloud.cloud.len();
+            let cloud = match decimation_stride(n, max) {
+                1 => frame.cloud.cloud,
+                stride => {
+                    let idx: Vec<usize> = (0..n).step_by(stride).collect();
                     frame.cloud.cloud.select(&idx)
-                } else {
-                    frame.cloud.cloud
-                };
-                let meta = CloudMeta {
-                    kind: "cloud".into(),
-                    frame_id: frame.cloud.header.frame_id.clone(),
-                    stamp_ns: frame.cloud.header.stamp_ns(),
-                    points: cloud.len(),
-                    colors: cloud.colors.is_some(),
-                    decimated_from: n,
-                    seq,
-                };
-                seq += 1;
-                slot.send_replace(Some(Bytes::from(encode_cloud(&cloud, &meta))));
-            }
+                }
+            };
+            let meta = CloudMeta {
+                kind: "cloud".into(),
+                frame_id: frame.cloud.header.frame_id.clone(),
+                stamp_ns: frame.cloud.header.stamp_ns(),
+                points: cloud.len(),
+                colors: cloud.colors.is_some(),
+                decimated_from: n,
+                seq,
+            };
+            seq += 1;
+            slot.send_replace(Some(Bytes::from(encode_cloud(&cloud, &meta))));
         }
     });
-    Ok((rx, task))
+    Ok((rx, thread))
 }
 
 /// How long the server waits for connections to finish on shutdown.

@@ -189,13 +189,22 @@ pub fn points_of(xyz: &[f32]) -> Result<(Vec<[f32; 3]>, usize), ApiError> {
     Ok((pts, dropped))
 }
 
+/// The stride that keeps at most `max` of `n` points: `ceil(n / max)`, or 1 (keep all) when `n`
+/// fits or `max` is 0.
+pub fn decimation_stride(n: usize, max: usize) -> usize {
+    if n <= max || max == 0 {
+        1
+    } else {
+        n.div_ceil(max)
+    }
+}
+
 /// Every `ceil(n / max)`-th point when there are more than `max`.
 pub fn decimate(points: Vec<[f32; 3]>, max: usize) -> (Vec<[f32; 3]>, bool) {
-    if points.len() <= max || max == 0 {
-        return (points, false);
+    match decimation_stride(points.len(), max) {
+        1 => (points, false),
+        stride => (points.into_iter().step_by(stride).collect(), true),
     }
-    let stride = points.len().div_ceil(max);
-    (points.into_iter().step_by(stride).collect(), true)
 }
 
 /// The loaded networks, ready to detect.
