@@ -15,6 +15,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use tograsp_core::api::{ApiError, DetectRequest, Detector};
+use tograsp_core::pipeline::Weights;
 use zenoh::Wait;
 
 /// What headless mode detects and where it publishes.
@@ -54,8 +55,8 @@ impl Default for HeadlessConfig {
 /// Why headless mode could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum HeadlessError {
-    /// A weights file could not be read.
-    #[error("{path}: {source}")]
+    /// A weights file in this folder could not be read.
+    #[error("weights in {path}: {source}")]
     Weights {
         /// The file.
         path: PathBuf,
@@ -95,10 +96,6 @@ pub struct Headless {
     pub pose_key: String,
 }
 
-fn read(path: PathBuf) -> Result<Vec<u8>, HeadlessError> {
-    std::fs::read(&path).map_err(|source| HeadlessError::Weights { path, source })
-}
-
 impl Headless {
     /// Load the networks, subscribe to the camera and start detecting.
     pub fn start(
@@ -113,12 +110,11 @@ impl Headless {
             .to_string(),
         )?;
         request.options()?;
-        let affordance = cfg.models.join("affordance-lite.bpk");
-        let detector = Detector::from_bytes(
-            read(cfg.models.join("ien-lite.bpk"))?,
-            read(cfg.models.join("evaluator-lite.bpk"))?,
-            affordance.exists().then(|| read(affordance)).transpose()?,
-        )?;
+        let w = Weights::read_dir(&cfg.models).map_err(|source| HeadlessError::Weights {
+            path: cfg.models.clone(),
+            source,
+        })?;
+        let detector = Detector::from_bytes(w.ien, w.evaluator, w.affordance)?;
         let key = TopicKey::new(
             camera.domain,
             &cfg.topic,

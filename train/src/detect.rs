@@ -20,22 +20,9 @@ pub const MODELS_DIR: &str = "static/models";
 /// Load the shipped lite weights from `dir`: `ien-lite.bpk`, `evaluator-lite.bpk` and, when
 /// present, `affordance-lite.bpk` (without it grasps are ranked by `S_C` alone).
 pub fn load_models(dir: &Path, device: &Device) -> Result<Models> {
-    let read = |n: &str| {
-        std::fs::read(dir.join(n)).with_context(|| format!("reading {}", dir.join(n).display()))
-    };
-    let affordance = dir.join("affordance-lite.bpk");
-    let weights = Weights {
-        ien: read("ien-lite.bpk")?,
-        evaluator: read("evaluator-lite.bpk")?,
-        affordance: if affordance.exists() {
-            Some(read("affordance-lite.bpk")?)
-        } else {
-            None
-        },
-    };
     Ok(Models::from_bytes(
         ModelConfig::lite(),
-        weights,
+        Weights::read_dir(dir)?,
         device.clone(),
     )?)
 }

@@ -96,6 +96,29 @@ pub struct Weights {
     pub affordance: Option<Vec<u8>>,
 }
 
+impl Weights {
+    /// The shipped lite weights in `dir` (`static/models`): `ien-lite.bpk`, `evaluator-lite.bpk`
+    /// and, when present, `affordance-lite.bpk`. Errors name the file.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn read_dir(dir: &std::path::Path) -> std::io::Result<Self> {
+        let read = |name: &str| {
+            let path = dir.join(name);
+            std::fs::read(&path)
+                .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", path.display())))
+        };
+        let affordance = dir.join("affordance-lite.bpk").exists();
+        Ok(Self {
+            ien: read("ien-lite.bpk")?,
+            evaluator: read("evaluator-lite.bpk")?,
+            affordance: if affordance {
+                Some(read("affordance-lite.bpk")?)
+            } else {
+                None
+            },
+        })
+    }
+}
+
 impl Models {
     /// Load burnpack weights on `device`.
     pub fn from_bytes(
