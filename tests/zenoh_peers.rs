@@ -3,10 +3,10 @@
 //! deserialises the bridge's PoseStamped, checks the rmw_zenoh attachment and acknowledges.
 
 use std::time::{Duration, Instant};
-use tograsp_bridge::camera::{CameraConfig, CameraIn};
+use tograsp_bridge::camera::CameraIn;
+use tograsp_bridge::config::CameraSettings;
 use tograsp_bridge::grasp_out::{AckStatus, Delivery, GraspOut, GraspOutConfig, SelectedGrasp};
-use tograsp_bridge::ros2::pointcloud2::DecodeLimits;
-use tograsp_bridge::session::{free_local_endpoint, Distro, SessionConfig};
+use tograsp_bridge::session::{free_local_endpoint, SessionConfig};
 use tograsp_core::grasp::json::GraspRecord;
 use tograsp_core::grasp::Task;
 use tograsp_tests::{python, run_peer, LivePeer};
@@ -143,16 +143,8 @@ fn camera_to_bridge(test: &str, router: bool) {
     }
     .open()
     .expect("bridge session");
-    let cam = CameraIn::start(
-        &bridge,
-        &CameraConfig {
-            domain: 0,
-            topic: "/camera/depth/points".into(),
-            distro: Distro::Jazzy,
-            limits: DecodeLimits::default(),
-        },
-    )
-    .expect("subscribe");
+    let cam =
+        CameraIn::start(&bridge, &CameraSettings::default().subscription()).expect("subscribe");
     let d = dir.to_string_lossy();
     let mut args = vec!["camera", ep.as_str(), d.as_ref(), "4"];
     if router {

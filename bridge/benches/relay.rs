@@ -9,6 +9,9 @@
 //!
 //! Run: `cargo bench -p tograsp-bridge --bench relay` (or `cargo xtask bench`).
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 use futures_util::{SinkExt, StreamExt};
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
@@ -17,7 +20,6 @@ use tograsp_bridge::grasp_out::{demo_controller, AckStatus, GraspOut, GraspOutCo
 use tograsp_bridge::ros2::pointcloud2::{encode, Header, TYPE_HASH, TYPE_NAME};
 use tograsp_bridge::ros2::rmw::{Attachment, TopicKey};
 use tograsp_bridge::server::{relay_camera, router, ServerState};
-use tograsp_bridge::session::{free_local_endpoint, SessionConfig};
 use tograsp_bridge::ws_protocol::decode_cloud;
 use tograsp_core::PointCloud;
 use tokio_tungstenite::tungstenite::Message;
@@ -94,19 +96,8 @@ async fn start_server(bridge: &zenoh::Session, max_points: usize) -> String {
     addr
 }
 
-fn sessions() -> (zenoh::Session, zenoh::Session) {
-    let ep = free_local_endpoint().expect("port");
-    let bridge = SessionConfig::peer(std::slice::from_ref(&ep), &[])
-        .open()
-        .expect("bridge");
-    let peer = SessionConfig::peer(&[], std::slice::from_ref(&ep))
-        .open()
-        .expect("peer");
-    (bridge, peer)
-}
-
 async fn relay_row(k: usize, points: usize, seconds: f64) {
-    let (bridge, camera) = sessions();
+    let (bridge, camera, _) = common::sessions();
     let addr = start_server(&bridge, points).await;
     let mut tasks = Vec::new();
     for _ in 0..k {
@@ -206,7 +197,7 @@ async fn relay_row(k: usize, points: usize, seconds: f64) {
 }
 
 async fn delivery_row() {
-    let (bridge, controller) = sessions();
+    let (bridge, controller, _) = common::sessions();
     let _c = demo_controller(
         &controller,
         &GraspOutConfig::default(),

@@ -7,10 +7,10 @@
 mod common;
 
 use std::time::Duration;
-use tograsp_bridge::camera::{CameraConfig, CameraIn};
-use tograsp_bridge::ros2::pointcloud2::{encode, DecodeLimits, Header};
+use tograsp_bridge::camera::CameraIn;
+use tograsp_bridge::config::CameraSettings;
+use tograsp_bridge::ros2::pointcloud2::{encode, Header};
 use tograsp_bridge::ros2::rmw::Attachment;
-use tograsp_bridge::session::Distro;
 use tograsp_core::PointCloud;
 use zenoh::Wait;
 
@@ -21,16 +21,8 @@ fn the_bridge_keeps_the_newest_valid_camera_cloud() {
 
 fn newest_valid_cloud() {
     let (bridge, camera, _) = common::sessions();
-    let cam = CameraIn::start(
-        &bridge,
-        &CameraConfig {
-            domain: 0,
-            topic: "/camera/depth/points".into(),
-            distro: Distro::Jazzy,
-            limits: DecodeLimits::default(),
-        },
-    )
-    .expect("subscribe");
+    let cam =
+        CameraIn::start(&bridge, &CameraSettings::default().subscription()).expect("subscribe");
     assert!(cam
         .rmw_key
         .starts_with("0/camera/depth/points/sensor_msgs::msg::dds_::PointCloud2_/RIHS01_"));
@@ -102,15 +94,11 @@ fn hostile_feed() {
     let (bridge, camera, ep) = common::sessions();
     let cam = CameraIn::start(
         &bridge,
-        &CameraConfig {
-            domain: 0,
-            topic: "/camera/depth/points".into(),
-            distro: Distro::Jazzy,
-            limits: DecodeLimits {
-                max_bytes: 64 * 1024,
-                ..DecodeLimits::default()
-            },
-        },
+        &CameraSettings {
+            max_message_bytes: 64 * 1024,
+            ..CameraSettings::default()
+        }
+        .subscription(),
     )
     .expect("subscribe");
     std::thread::sleep(Duration::from_millis(500));
