@@ -7,18 +7,13 @@
 // delivered when it is back.
 // Usage: node e2e/robot.mjs <tograsp-bridge binary> <python> <cloud file> <task> <screenshot.png>
 
-import { chromium } from "playwright-core";
 import { spawn } from "node:child_process";
-import { createServer } from "node:net";
 import { createInterface } from "node:readline";
 import { mkdirSync } from "node:fs";
 import { dirname, resolve } from "node:path";
-import { staticDir } from "./serve.mjs";
+import { freePort, launchChromium, staticDir } from "./serve.mjs";
 
 const [bin, python, cloud, task = "grasp", shot = "../out/e2e/robot.png"] = process.argv.slice(2);
-const freePort = () => new Promise((ok) => {
-  const s = createServer().listen(0, "127.0.0.1", () => { const p = s.address().port; s.close(() => ok(p)); });
-});
 const [httpPort, zBridge, zController] = [await freePort(), await freePort(), await freePort()];
 const token = "e2e-token-" + Math.random().toString(36).slice(2);
 const children = [];
@@ -51,10 +46,7 @@ let bridge = await startBridge();
 const camera = start(bin, ["camera", cloud, "--rate", "2", "--connect", `tcp/127.0.0.1:${zBridge}`]);
 camera.stdout.resume();
 
-const browser = await chromium.launch({
-  executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
-  args: ["--no-sandbox", "--disable-dev-shm-usage", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
-});
+const browser = await launchChromium(["--use-angle=swiftshader", "--enable-unsafe-swiftshader"]);
 try {
   const page = await browser.newPage({ viewport: { width: 1200, height: 760 } });
   const errors = [];
