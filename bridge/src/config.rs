@@ -35,6 +35,14 @@
 //! top_k = 10
 //! models = "static/models"
 //! topic = "/tograsp/grasps"      # PoseArray; JSON on tograsp/grasps/json
+//!
+//! [viser]                       # the viser 1.1.1 endpoint of `serve`, at /viser
+//! enabled = true
+//! client = "/root/.cache/tograsp/viser-1.1.1/index.html"  # viser's client page, from its wheel
+//! task = "grasp"
+//! candidates = 256
+//! top_k = 10
+//! max_points = 50000            # camera points shown
 //! ```
 
 use crate::camera::CameraConfig;
@@ -60,6 +68,9 @@ pub struct BridgeConfig {
     /// Headless mode (`tograsp-bridge headless`).
     #[cfg(feature = "headless")]
     pub headless: crate::headless::HeadlessConfig,
+    /// The viser 1.1.1 endpoint of `serve` (`/viser`).
+    #[cfg(feature = "headless")]
+    pub viser: crate::viser::server::ViserConfig,
 }
 
 /// The app and websocket server.

@@ -77,6 +77,16 @@ pub enum HeadlessError {
     Zenoh(String),
 }
 
+/// The detector from the weights in `models` (`ien-lite.bpk`, `evaluator-lite.bpk`, optional
+/// `affordance-lite.bpk`), as headless mode and the viser viewer load it.
+pub fn load_detector(models: &std::path::Path) -> Result<Detector, HeadlessError> {
+    let w = Weights::read_dir(models).map_err(|source| HeadlessError::Weights {
+        path: models.to_path_buf(),
+        source,
+    })?;
+    Ok(Detector::from_bytes(w.ien, w.evaluator, w.affordance)?)
+}
+
 /// Counts of what headless mode did.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct HeadlessStats {
@@ -110,11 +120,7 @@ impl Headless {
             .to_string(),
         )?;
         request.options()?;
-        let w = Weights::read_dir(&cfg.models).map_err(|source| HeadlessError::Weights {
-            path: cfg.models.clone(),
-            source,
-        })?;
-        let detector = Detector::from_bytes(w.ien, w.evaluator, w.affordance)?;
+        let detector = load_detector(&cfg.models)?;
         let key = TopicKey::new(
             camera.domain,
             &cfg.topic,

@@ -12,6 +12,8 @@
 //! - [`headless`]: the native pipeline on each camera cloud, ranked grasps out as PoseArray + JSON
 //!   (feature `headless`).
 //! - [`demo_camera`]: a cloud file played as a PointCloud2 camera.
+//! - [`viser`]: viser 1.1.1's websocket, so the official viser client is a second operator view
+//!   (its wire format and scene always; the endpoint with feature `headless`).
 //! - [`grasp_out`]: the selected grasp out as PoseStamped + JSON detail, acknowledged by the
 //!   controller, retried with the same id, never duplicated.
 //!
@@ -39,4 +41,5 @@ pub mod selection;
 pub mod server;
 #[cfg(feature = "net")]
 pub mod session;
+pub mod viser;
 pub mod ws_protocol;

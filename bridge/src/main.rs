@@ -11,6 +11,7 @@ use tograsp_bridge::demo_camera::DemoCamera;
 use tograsp_bridge::grasp_out::{AckStatus, GraspOut};
 use tograsp_bridge::server::{random_token, relay_camera, router, ServerState};
 use tograsp_bridge::session::{Distro, SessionConfig};
+use tograsp_bridge::viser::server::{routes as viser_routes, ViserHub};
 
 #[derive(Parser)]
 #[command(
@@ -70,6 +71,13 @@ enum Cmd {
         /// Camera PointCloud2 topic.
         #[arg(long)]
         camera_topic: Option<String>,
+        /// viser 1.1.1's client page (`viser/client/build/index.html` from its wheel), served at
+        /// /viser/.
+        #[arg(long)]
+        viser_client: Option<PathBuf>,
+        /// No viser endpoint.
+        #[arg(long)]
+        no_viser: bool,
         #[command(flatten)]
         zenoh: ZenohArgs,
     },
@@ -143,9 +151,17 @@ fn main() -> Result<()> {
             static_dir,
             token,
             camera_topic,
+            viser_client,
+            no_viser,
             zenoh,
         } => {
             let mut cfg = load_config(config.as_deref(), camera_topic, &zenoh)?;
+            if viser_client.is_some() {
+                cfg.viser.client = viser_client;
+            }
+            if no_viser {
+                cfg.viser.enabled = false;
+            }
             if let Some(b) = bind {
                 cfg.http.bind = b;
             }
@@ -294,6 +310,29 @@ fn serve(cfg: BridgeConfig) -> Result<()> {
             "camera {} in, grasps out on {} (ack on {})",
             cfg.camera.topic, grasp_out.pose_key, cfg.grasp.ack_key
         );
+        let viser = if cfg.viser.enabled {
+            match ViserHub::start(
+                &session,
+                &cfg.camera,
+                &cfg.viser,
+                Some(Arc::clone(&grasp_out)),
+            ) {
+                Ok(hub) => {
+                    let ws = format!("ws://{addr}/viser?token={token}");
+                    match cfg.viser.client {
+                        Some(_) => println!("viser client: http://{addr}/viser/?websocket={ws}"),
+                        None => println!("viser 1.1.1 endpoint: {ws} (no client page configured)"),
+                    }
+                    Some(hub)
+                }
+                Err(e) => {
+                    tracing::warn!("viser endpoint off: {e}");
+                    None
+                }
+            }
+        } else {
+            None
+        };
         let state = ServerState::new(
             cfg.http.clone(),
             token,
@@ -301,7 +340,11 @@ fn serve(cfg: BridgeConfig) -> Result<()> {
             clouds,
             Some(grasp_out),
         );
-        axum::serve(listener, router(state))
+        let app = match viser {
+            Some(hub) => router(Arc::clone(&state)).merge(viser_routes(state, hub)),
+            None => router(state),
+        };
+        axum::serve(listener, app)
             .with_graceful_shutdown(async {
                 let _ = tokio::signal::ctrl_c().await;
             })

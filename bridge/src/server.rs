@@ -78,7 +78,7 @@ pub fn random_token() -> std::io::Result<String> {
 }
 
 /// Compare without an early exit, so the time taken does not leak how much of a guess was right.
-fn same_token(a: &str, b: &str) -> bool {
+pub(crate) fn same_token(a: &str, b: &str) -> bool {
     a.len() == b.len()
         && a.bytes()
             .zip(b.bytes())
@@ -111,38 +111,62 @@ fn origin_allowed(headers: &HeaderMap, allowed: &[String]) -> bool {
     own || allowed.iter().any(|a| a == origin)
 }
 
+/// A websocket connection's place under `max_clients`, given back when dropped.
+pub(crate) struct ClientSlot(Arc<ServerState>);
+
+impl Drop for ClientSlot {
+    fn drop(&mut self) {
+        self.0.clients.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+/// Admit a websocket upgrade: its origin must be allowed (else 403) and a client place free
+/// (else 503). Both websockets (the app's and viser's) go through here.
+pub(crate) fn admit(headers: &HeaderMap, st: &Arc<ServerState>) -> Result<ClientSlot, Response> {
+    if !origin_allowed(headers, &st.http.allowed_origins) {
+        tracing::warn!(origin = ?headers.get(header::ORIGIN), "websocket refused: origin");
+        return Err((StatusCode::FORBIDDEN, "origin not allowed").into_response());
+    }
+    if st.clients.fetch_add(1, Ordering::SeqCst) >= st.http.max_clients {
+        st.clients.fetch_sub(1, Ordering::SeqCst);
+        return Err((StatusCode::SERVICE_UNAVAILABLE, "too many clients").into_response());
+    }
+    Ok(ClientSlot(Arc::clone(st)))
+}
+
+/// Whether the URL's `?token=` is this run's token.
+pub(crate) fn token_in(q: &HashMap<String, String>, st: &ServerState) -> bool {
+    q.get("token").is_some_and(|t| same_token(t, &st.token))
+}
+
 async fn upgrade(
     ws: WebSocketUpgrade,
     Query(q): Query<HashMap<String, String>>,
     headers: HeaderMap,
     State(st): State<Arc<ServerState>>,
 ) -> Response {
-    if !origin_allowed(&headers, &st.http.allowed_origins) {
-        tracing::warn!(origin = ?headers.get(header::ORIGIN), "websocket refused: origin");
-        return (StatusCode::FORBIDDEN, "origin not allowed").into_response();
-    }
-    if st.clients.fetch_add(1, Ordering::SeqCst) >= st.http.max_clients {
-        st.clients.fetch_sub(1, Ordering::SeqCst);
-        return (StatusCode::SERVICE_UNAVAILABLE, "too many clients").into_response();
-    }
-    let authorised = q.get("token").is_some_and(|t| same_token(t, &st.token));
+    let slot = match admit(&headers, &st) {
+        Ok(s) => s,
+        Err(refusal) => return refusal,
+    };
+    let authorised = token_in(&q, &st);
     ws.max_message_size(MAX_CLIENT_MESSAGE)
         .max_frame_size(MAX_CLIENT_MESSAGE)
         .on_upgrade(move |socket| async move {
-            serve_client(socket, Arc::clone(&st), authorised).await;
-            st.clients.fetch_sub(1, Ordering::SeqCst);
+            serve_client(socket, st, authorised).await;
+            drop(slot);
         })
 }
 
 /// A per-connection token bucket: `per_minute` sends, refilled continuously.
-struct Bucket {
+pub(crate) struct Bucket {
     per_minute: f64,
     level: f64,
     at: Instant,
 }
 
 impl Bucket {
-    fn new(per_minute: u32) -> Self {
+    pub(crate) fn new(per_minute: u32) -> Self {
         Self {
             per_minute: f64::from(per_minute),
             level: f64::from(per_minute),
@@ -150,7 +174,7 @@ impl Bucket {
         }
     }
 
-    fn take(&mut self) -> bool {
+    pub(crate) fn take(&mut self) -> bool {
         let now = Instant::now();
         let refill = now.duration_since(self.at).as_secs_f64() * self.per_minute / 60.0;
         self.level = (self.level + refill).min(self.per_minute);
@@ -250,7 +274,7 @@ async fn serve_client(socket: WebSocket, st: Arc<ServerState>, mut authorised: b
     }
 }
 
-fn delivery_message(
+pub(crate) fn delivery_message(
     id: String,
     r: Result<Result<Delivery, crate::grasp_out::GraspOutError>, tokio::task::JoinError>,
 ) -> ServerMessage {

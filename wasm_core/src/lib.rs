@@ -13,11 +13,13 @@
 //!   given as bytes.
 //! - `api` (feature `nets`): the app-facing calls in plain data (JSON requests, flat arrays), and
 //!   `js` (wasm32): their wasm-bindgen bindings for the browser's Web Worker.
+//! - [`colormap`]: the heat colour map the drawings and viewers share.
 //! - [`metrics`]: the paper's ESM and the 3D AffordanceNet metrics (AP, ROC-AUC, aIOU, MSE).
 
 #[cfg(feature = "nets")]
 pub mod api;
 pub mod cloud;
+pub mod colormap;
 pub mod grasp;
 pub mod io;
 #[cfg(all(feature = "nets", target_arch = "wasm32"))]
