@@ -37,6 +37,23 @@ if [ ! -x "$VENV/bin/python" ] || ! cmp -s "$REQ" "$VENV/.tograsp-requirements" 
   cp "$REQ" "$VENV/.tograsp-requirements"
 fi
 
+# viser 1.1.1's web client, unchanged, from its wheel (hash-pinned): the bridge serves it at /viser/
+# and the viser e2e test drives it.
+VISER_CLIENT="${TOGRASP_VISER_CLIENT:-$HOME/.cache/tograsp/viser-1.1.1}"
+if [ ! -s "$VISER_CLIENT/index.html" ]; then
+  log "viser 1.1.1 web client at $VISER_CLIENT"
+  wheels="$(mktemp -d)"
+  "$VENV/bin/pip" download -q --disable-pip-version-check --no-deps --require-hashes \
+    -r tests/peers/viser-client.txt -d "$wheels"
+  mkdir -p "$VISER_CLIENT"
+  "$VENV/bin/python" - "$wheels"/viser-1.1.1-py3-none-any.whl "$VISER_CLIENT/index.html" <<'PY'
+import sys, zipfile
+with zipfile.ZipFile(sys.argv[1]) as z, open(sys.argv[2], "wb") as out:
+    out.write(z.read("viser/client/build/index.html"))
+PY
+  rm -rf "$wheels"
+fi
+
 if ! command -v cargo-fuzz >/dev/null 2>&1; then
   log "cargo-fuzz"
   cargo install cargo-fuzz --version 0.13.2 --locked -q || cargo install cargo-fuzz --version 0.13.2 -q

@@ -139,6 +139,7 @@ enum Cmd {
 
 fn main() -> Result<()> {
     tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
                 .unwrap_or_else(|_| "info,zenoh=warn".into()),
@@ -315,6 +316,7 @@ fn serve(cfg: BridgeConfig) -> Result<()> {
                 &session,
                 &cfg.camera,
                 &cfg.viser,
+                &cfg.http.static_dir,
                 Some(Arc::clone(&grasp_out)),
             ) {
                 Ok(hub) => {

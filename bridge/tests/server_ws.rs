@@ -265,25 +265,12 @@ async fn scenario() {
         .await
         .expect("reconnect");
     assert_eq!(next_json(&mut again).await["type"], "welcome");
-    let page = http_get(&addr, "/").await;
+    let page = common::http_get(&addr, "/").await;
     assert!(
         page.starts_with("HTTP/1.1 200") && page.contains("<title>tograsp</title>"),
         "{page}"
     );
-    let traversal = http_get(&addr, "/../Cargo.toml").await;
+    let traversal = common::http_get(&addr, "/../Cargo.toml").await;
     assert!(!traversal.starts_with("HTTP/1.1 200"), "{traversal}");
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-async fn http_get(addr: &str, path: &str) -> String {
-    use tokio::io::{AsyncReadExt, AsyncWriteExt};
-    let mut s = tokio::net::TcpStream::connect(addr).await.expect("connect");
-    s.write_all(
-        format!("GET {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n").as_bytes(),
-    )
-    .await
-    .expect("write");
-    let mut out = String::new();
-    s.read_to_string(&mut out).await.expect("read");
-    out
 }

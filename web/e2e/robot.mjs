@@ -7,41 +7,21 @@
 // delivered when it is back.
 // Usage: node e2e/robot.mjs <tograsp-bridge binary> <python> <cloud file> <task> <screenshot.png>
 
-import { spawn } from "node:child_process";
-import { createInterface } from "node:readline";
 import { mkdirSync } from "node:fs";
 import { dirname, resolve } from "node:path";
-import { freePort, launchChromium, staticDir } from "./serve.mjs";
+import { freePort, launchChromium, processes, sleep, startBridge as serve, startController, staticDir } from "./serve.mjs";
 
 const [bin, python, cloud, task = "grasp", shot = "../out/e2e/robot.png"] = process.argv.slice(2);
 const [httpPort, zBridge, zController] = [await freePort(), await freePort(), await freePort()];
 const token = "e2e-token-" + Math.random().toString(36).slice(2);
-const children = [];
-const start = (cmd, args) => {
-  const c = spawn(cmd, args, { stdio: ["pipe", "pipe", "inherit"] });
-  children.push(c);
-  return c;
-};
-const cleanup = () => children.forEach((c) => c.kill());
-const fail = (msg) => { console.error(`FAIL: ${msg}`); cleanup(); process.exit(1); };
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+const procs = processes();
+const { start, cleanup, fail } = procs;
 
 // The controller: JSON lines on stdout.
-const events = [];
-const controller = start(python, [resolve(import.meta.dirname, "../../tests/peers/zenoh_peer.py"), "controller", `tcp/127.0.0.1:${zController}`, "--listen"]);
-createInterface({ input: controller.stdout }).on("line", (l) => { try { events.push(JSON.parse(l)); } catch { /* not JSON */ } });
-for (let i = 0; i < 100 && !events.some((e) => e.event === "ready"); i++) await sleep(100);
-if (!events.some((e) => e.event === "ready")) fail("the controller never got ready");
+const events = await startController(procs, python, zController);
 
-const startBridge = async () => {
-  const b = start(bin, ["serve", "--bind", `127.0.0.1:${httpPort}`, "--static", staticDir, "--token", token,
-    "--listen", `tcp/127.0.0.1:${zBridge}`, "--connect", `tcp/127.0.0.1:${zController}`]);
-  b.stdout.resume();
-  for (let i = 0; i < 100; i++) {
-    try { await fetch(`http://127.0.0.1:${httpPort}/app/`); return b; } catch { await sleep(100); }
-  }
-  fail("the bridge did not serve");
-};
+const startBridge = () => serve(procs, bin, ["--bind", `127.0.0.1:${httpPort}`, "--static", staticDir, "--token", token,
+  "--listen", `tcp/127.0.0.1:${zBridge}`, "--connect", `tcp/127.0.0.1:${zController}`], `http://127.0.0.1:${httpPort}/app/`);
 let bridge = await startBridge();
 const camera = start(bin, ["camera", cloud, "--rate", "2", "--connect", `tcp/127.0.0.1:${zBridge}`]);
 camera.stdout.resume();

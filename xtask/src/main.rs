@@ -44,6 +44,19 @@ fn venv_python() -> PathBuf {
         })
 }
 
+/// viser 1.1.1's client page, as `tools/setup.sh` extracts it from the viser wheel
+/// (`$TOGRASP_VISER_CLIENT/index.html`, else `~/.cache/tograsp/viser-1.1.1/index.html`).
+fn viser_client() -> PathBuf {
+    std::env::var_os("TOGRASP_VISER_CLIENT")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            let home =
+                std::env::var_os("HOME").map_or_else(|| PathBuf::from("/tmp"), PathBuf::from);
+            home.join(".cache/tograsp/viser-1.1.1")
+        })
+        .join("index.html")
+}
+
 /// The shared data folder (`$TOGRASP_DATA`, else `../shared/data`).
 fn shared_data() -> PathBuf {
     std::env::var_os("TOGRASP_DATA")
@@ -273,12 +286,19 @@ fn serve_bridge(port: &str) -> ExitCode {
     ];
     let token = format!("demo-{}", std::process::id());
     println!("\nthe app, with the demo camera and controller: http://127.0.0.1:{port}/app/?token={token}  (Ctrl-C stops)");
+    let client = viser_client();
+    let mut viser = Vec::new();
+    if client.exists() {
+        println!("the same in the viser 1.1.1 client: http://127.0.0.1:{port}/viser/?websocket=ws://127.0.0.1:{port}/viser?token={token}");
+        viser = vec!["--viser-client".into(), client.into_os_string()];
+    }
     let bind = format!("127.0.0.1:{port}");
     let status = Command::new(&bin)
         .args([
             "serve", "--bind", &bind, "--static", "static", "--token", &token,
         ])
         .args(["--listen", bridge_ep, "--connect", controller_ep])
+        .args(viser)
         .current_dir(root())
         .status();
     for mut h in helpers.into_iter().flatten() {
@@ -309,7 +329,8 @@ fn e2e_cloud() -> PathBuf {
 }
 
 /// The browser end-to-end runs: the page on a file, then the whole robot loop (bridge, demo
-/// camera, an independent Python controller) on the same real capture.
+/// camera, an independent Python controller) on the same real capture, from the app and from the
+/// official viser client.
 fn browser_e2e_steps(steps: &mut Vec<Step>, e2e: Command) {
     steps.push(Step {
         name: "browser end-to-end",
@@ -331,6 +352,19 @@ fn browser_e2e_steps(steps: &mut Vec<Step>, e2e: Command) {
     steps.push(Step {
         name: "robot loop end-to-end (bridge, camera, Python controller, Chromium)",
         cmd: robot,
+    });
+    let mut viser = Command::new("node");
+    viser
+        .arg("e2e/viser.mjs")
+        .arg(target_dir().join("debug/tograsp-bridge"))
+        .arg(venv_python())
+        .arg(viser_client())
+        .arg(e2e_cloud())
+        .args(["pour", "../out/e2e/viser.png"])
+        .current_dir(root().join("web"));
+    steps.push(Step {
+        name: "viser 1.1.1 client end-to-end (bridge, camera, Python controller, Chromium)",
+        cmd: viser,
     });
 }
 

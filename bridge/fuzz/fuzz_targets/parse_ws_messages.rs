@@ -1,8 +1,10 @@
-//! Fuzz the browser websocket's parsers — client messages and binary cloud frames: typed errors,
-//! never a panic; a decoded frame re-encodes to the same bytes' meaning.
+//! Fuzz the parsers of both browser websockets — the app's client messages and binary cloud
+//! frames, and viser 1.1.1 client frames: typed errors, never a panic; a decoded cloud frame
+//! re-encodes to the same bytes' meaning.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
+use tograsp_bridge::viser::wire;
 use tograsp_bridge::ws_protocol::{decode_cloud, encode_cloud, parse_client, MAX_CLIENT_MESSAGE};
 
 fuzz_target!(|data: &[u8]| {
@@ -17,5 +19,9 @@ fuzz_target!(|data: &[u8]| {
         let again = decode_cloud(&encode_cloud(&cloud, &meta)).expect("re-encoded frame decodes");
         assert_eq!(again.0, meta);
         assert_eq!(again.1.points.len(), cloud.points.len());
+    }
+    let v = wire::parse_client(data);
+    if data.len() > wire::MAX_CLIENT_MESSAGE {
+        assert!(v.is_err());
     }
 });

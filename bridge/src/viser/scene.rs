@@ -157,6 +157,7 @@ fn button(
 /// The control panel, created (sent on every connect: the client starts empty).
 pub fn panel(p: &Panel) -> Batch {
     let mut b = Batch::new();
+    b.push(hide_world_axes());
     b.push(message(
         "GuiMarkdownMessage",
         vec![
@@ -241,6 +242,19 @@ pub fn panel_update(p: &Panel) -> Batch {
         ],
     ));
     b
+}
+
+/// Hide the client's built-in world axes, as viser's own server does: they sit at the cloud
+/// frame's origin, the sensor, right where [`framing`] puts the eye.
+pub fn hide_world_axes() -> Value {
+    message(
+        "SetSceneNodeVisibilityMessage",
+        vec![
+            ("name", "/WorldAxes".into()),
+            ("visible", false.into()),
+            ("owner", "".into()),
+        ],
+    )
 }
 
 /// The end of a connect's replay (viser's `ReplayDoneMessage`).
@@ -489,7 +503,7 @@ mod tests {
         assert_eq!(p.grasps[0], "#1 · score 0.80 · 60 mm");
         p.can_send = false;
         assert!(send_disabled(&p));
-        assert_eq!(panel(&p).len(), 5);
+        assert_eq!(panel(&p).len(), 6);
         assert_eq!(panel_update(&p).len(), 4);
     }
 }

@@ -62,8 +62,8 @@ pub struct ViserConfig {
     pub top_k: usize,
     /// Re-rank with the affordance heatmap.
     pub fine: bool,
-    /// The weights folder.
-    pub models: PathBuf,
+    /// The weights folder (default: `models/` of the served tree, the weights the app loads).
+    pub models: Option<PathBuf>,
     /// Camera points shown (decimated to this).
     pub max_points: usize,
 }
@@ -77,7 +77,7 @@ impl Default for ViserConfig {
             candidates: 256,
             top_k: 10,
             fine: true,
-            models: PathBuf::from("static/models"),
+            models: None,
             max_points: 50_000,
         }
     }
@@ -152,6 +152,7 @@ impl ViserHub {
         session: &zenoh::Session,
         camera: &CameraSettings,
         cfg: &ViserConfig,
+        static_dir: &std::path::Path,
         grasp_out: Option<Arc<GraspOut>>,
     ) -> Result<Arc<Self>, ViserStartError> {
         let task: Task = cfg
@@ -159,7 +160,11 @@ impl ViserHub {
             .parse()
             .map_err(|e: tograsp_core::grasp::UnknownName| ViserStartError::Task(e.to_string()))?;
         request(cfg, task)?;
-        let detector = load_detector(&cfg.models)?;
+        let models = cfg
+            .models
+            .clone()
+            .unwrap_or_else(|| static_dir.join("models"));
+        let detector = load_detector(&models)?;
         let client_page = match &cfg.client {
             Some(path) => Some(Bytes::from(std::fs::read(path).map_err(|source| {
                 ViserStartError::Client {
@@ -466,8 +471,19 @@ fn detect_and_show(hub: &ViserHub, detector: &Detector, f: &Frame, task: Task, s
     let total: f64 = r.response.timings.total_ms();
     {
         let mut s = hub.lock();
+        let heat = column.as_ref().map_or_else(
+            || "no affordance network".to_string(),
+            |c| {
+                let (lo, hi) = c
+                    .iter()
+                    .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
+                        (lo.min(v), hi.max(v))
+                    });
+                format!("heat {lo:.2}–{hi:.2}")
+            },
+        );
         s.status.detection = format!(
-            "detection {seq} for **{}**: {} grasps ({} ranking) on {} points in {total:.0} ms",
+            "detection {seq} for **{}**: {} grasps ({} ranking) on {} points in {total:.0} ms; {heat}",
             task.name(),
             grasps.len(),
             r.response.ranking,
@@ -524,13 +540,20 @@ async fn endpoint(
         Err(refusal) => return refusal,
     };
     let authorised = token_in(&q, &st);
+    // Echo the viser version the client offers (any), as viser's server does, so that a client of
+    // another version is told why it is closed instead of failing the handshake.
     let offered = headers
         .get(header::SEC_WEBSOCKET_PROTOCOL)
         .and_then(|h| h.to_str().ok())
+        .and_then(|h| {
+            h.split(',')
+                .map(str::trim)
+                .find(|p| p.starts_with("viser-v"))
+        })
         .unwrap_or("")
         .to_string();
     let per_minute = st.http.sends_per_minute;
-    ws.protocols([SUBPROTOCOL])
+    ws.protocols([offered.clone()])
         .max_message_size(wire::MAX_CLIENT_MESSAGE)
         .max_frame_size(wire::MAX_CLIENT_MESSAGE)
         .on_upgrade(move |socket| async move {
@@ -579,14 +602,10 @@ async fn viewer(
     offered: String,
 ) {
     let (mut tx, mut rx) = socket.split();
-    if socket_protocol_missing(&offered) {
+    if offered != SUBPROTOCOL {
         // What viser's own server does for another client version: close 1002 with the reason
         // its client shows.
-        let client = offered
-            .split(',')
-            .map(str::trim)
-            .find_map(|p| p.strip_prefix("viser-v"))
-            .unwrap_or("unknown");
+        let client = offered.strip_prefix("viser-v").unwrap_or("unknown");
         let reason = format!("Version mismatch. Client: {client}, Server: 1.1.1");
         let _ = tx
             .send(Message::Close(Some(CloseFrame {
@@ -665,10 +684,6 @@ async fn viewer(
             break;
         }
     }
-}
-
-fn socket_protocol_missing(offered: &str) -> bool {
-    !offered.split(',').map(str::trim).any(|p| p == SUBPROTOCOL)
 }
 
 /// Act on a client message; `Some(reason)` when it was refused.

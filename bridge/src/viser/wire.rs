@@ -277,54 +277,10 @@ pub fn parse_client(bytes: &[u8]) -> Result<ClientMessage, ViserError> {
     Ok(ClientMessage::GuiValue { uuid, value })
 }
 
-/// Decoding for tests: frames read back the way the viser client reads them, with an independent
-/// zstd decoder.
+/// Decoding for tests, shared with the websocket test.
 #[cfg(test)]
-pub(crate) mod testing {
-    use super::*;
-    use std::io::Read;
-
-    pub(crate) fn unzstd(bytes: &[u8]) -> Vec<u8> {
-        let mut src = bytes;
-        let mut d = ruzstd::decoding::StreamingDecoder::new(&mut src).expect("zstd frame");
-        let mut out = Vec::new();
-        d.read_to_end(&mut out).expect("zstd content");
-        out
-    }
-
-    /// Decode a frame the way the viser client does (`decodeHybridMessage`).
-    pub(crate) fn decode_frame(frame: &[u8]) -> (Value, Vec<Vec<u8>>) {
-        let n = u64::from_le_bytes(frame[..8].try_into().unwrap()) as usize;
-        let z = u64::from_le_bytes(frame[8..16].try_into().unwrap()) as usize;
-        let packed = unzstd(&frame[16..16 + z]);
-        assert_eq!(packed.len(), n);
-        let v = rmpv::decode::read_value(&mut packed.as_slice()).unwrap();
-        let Value::Map(top) = &v else { panic!() };
-        let lengths: Vec<usize> = field(top, "binaryBufferLengths")
-            .and_then(Value::as_array)
-            .unwrap()
-            .iter()
-            .map(|l| l.as_u64().unwrap() as usize)
-            .collect();
-        let mut at = 16 + z;
-        let mut bufs = Vec::new();
-        for l in lengths {
-            at = at.next_multiple_of(8);
-            bufs.push(frame[at..at + l].to_vec());
-            at += l;
-        }
-        assert_eq!(at, frame.len());
-        (v, bufs)
-    }
-
-    /// Field `name` of a msgpack map's entries.
-    pub(crate) fn get<'a>(v: &'a Value, name: &str) -> &'a Value {
-        match v {
-            Value::Map(f) => field(f, name).unwrap_or_else(|| panic!("no field {name}")),
-            _ => panic!("not a map"),
-        }
-    }
-}
+#[path = "../../tests/common/viser_frames.rs"]
+pub(crate) mod testing;
 
 #[cfg(test)]
 mod tests {

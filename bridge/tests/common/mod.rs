@@ -1,7 +1,10 @@
 //! What the bridge's Zenoh tests share: two real peer sessions on 127.0.0.1 (multicast scouting
-//! off) and a watchdog that turns a hang into a failure with a message.
+//! off), a watchdog that turns a hang into a failure with a message, a plain HTTP GET, and the viser
+//! frame reader ([`viser_frames`]).
 
 #![allow(dead_code)]
+
+pub mod viser_frames;
 
 use std::time::{Duration, Instant};
 use tograsp_bridge::session::{free_local_endpoint, SessionConfig};
@@ -42,4 +45,18 @@ pub fn wait_until<T>(mut get: impl FnMut() -> T, want: impl Fn(&T) -> bool) -> T
         }
         std::thread::sleep(Duration::from_millis(20));
     }
+}
+
+/// A plain HTTP/1.1 GET of `path` on `addr`; the whole response as text.
+pub async fn http_get(addr: &str, path: &str) -> String {
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let mut s = tokio::net::TcpStream::connect(addr).await.expect("connect");
+    s.write_all(
+        format!("GET {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n").as_bytes(),
+    )
+    .await
+    .expect("write");
+    let mut out = String::new();
+    s.read_to_string(&mut out).await.expect("read");
+    out
 }
