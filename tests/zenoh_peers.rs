@@ -172,3 +172,95 @@ fn camera_to_bridge(test: &str, router: bool) {
     assert_eq!(f.attachment.map(|a| a.sequence), Some(4));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A zenohd-style router (the Python binding) goes away with the bridge, the camera and the
+/// controller all its clients: a grasp sent meanwhile is reported unanswered, not lost; when the
+/// router is back on the same port every client reconnects by itself, the resend with the same id
+/// is acknowledged, clouds flow again, and the controller acted on each id once.
+#[test]
+fn a_restarted_router_loses_no_grasp_and_clouds_resume() {
+    let Some(py) = python("a_restarted_router_loses_no_grasp_and_clouds_resume") else {
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("tograsp-zenoh-restart-{}", std::process::id()));
+    run_peer(&py, &["pointcloud2", &dir.to_string_lossy()], "");
+    let d = dir.to_string_lossy().to_string();
+    let ep = free_local_endpoint().expect("port");
+    let router = LivePeer::start(&py, "zenoh_peer.py", &["router", &ep]);
+    assert_eq!(router.line(30), "ready");
+    let bridge = SessionConfig {
+        mode: "client".into(),
+        connect: vec![ep.clone()],
+        ..SessionConfig::default()
+    }
+    .open()
+    .expect("bridge session");
+    let out = GraspOut::start(
+        &bridge,
+        &GraspOutConfig {
+            ack_timeout: Duration::from_millis(500),
+            attempts: 2,
+            ..GraspOutConfig::default()
+        },
+    )
+    .expect("grasp out");
+    let cam =
+        CameraIn::start(&bridge, &CameraSettings::default().subscription()).expect("subscribe");
+    let controller = LivePeer::start(&py, "zenoh_peer.py", &["controller", &ep, "--client"]);
+    controller.until_event("ready", 30);
+
+    let before = out.send(&selected("before-restart")).expect("send");
+    assert!(
+        matches!(before, Delivery::Acknowledged { .. }),
+        "{before:?}"
+    );
+    let camera = LivePeer::start(&py, "zenoh_peer.py", &["camera", &ep, &d, "2", "--client"]);
+    assert_eq!(camera.line(30), "sent 2");
+    let heard = cam.stats().received;
+    assert!(heard >= 1, "no cloud through the router");
+
+    drop(router);
+    let during = selected("during-restart");
+    let d1 = out.send(&during).expect("send while the router is down");
+    assert!(
+        matches!(d1, Delivery::Unanswered { .. }),
+        "nobody could have answered: {d1:?}"
+    );
+
+    let router = LivePeer::start(&py, "zenoh_peer.py", &["router", &ep]);
+    assert_eq!(router.line(30), "ready");
+    // The operator sends again (same id) until the clients are back: acknowledged, not duplicated.
+    let t = Instant::now();
+    let ack = loop {
+        match out.send(&during).expect("resend") {
+            Delivery::Acknowledged { ack, .. } => break ack,
+            Delivery::Unanswered { .. } if t.elapsed() < Duration::from_secs(60) => {}
+            Delivery::Unanswered { .. } => panic!("not reconnected after 60 s"),
+        }
+    };
+    assert_eq!(ack.id, "during-restart");
+    let camera = LivePeer::start(&py, "zenoh_peer.py", &["camera", &ep, &d, "2", "--client"]);
+    assert_eq!(camera.line(30), "sent 2");
+    let t = Instant::now();
+    while cam.stats().received <= heard && t.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(
+        cam.stats().received > heard,
+        "clouds did not resume: {:?}",
+        cam.stats()
+    );
+
+    let events: Vec<serde_json::Value> = controller
+        .drain(1)
+        .iter()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect();
+    let acked: Vec<&str> = events
+        .iter()
+        .filter(|e| e["event"] == "ack")
+        .filter_map(|e| e["ack"]["id"].as_str())
+        .collect();
+    assert_eq!(acked, ["before-restart", "during-restart"], "{events:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

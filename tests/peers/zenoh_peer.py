@@ -1,8 +1,9 @@
 """Independent Zenoh peers for tograsp's bridge tests (eclipse-zenoh + rosbags, not tograsp code).
 
-  zenoh_peer.py controller EP [--late] [--listen]
+  zenoh_peer.py controller EP [--late] [--listen | --client]
       A robot controller: connects to the bridge at EP (with --listen: listens on EP for the
-      bridge to connect; peer mode, multicast scouting off),
+      bridge to connect; peer mode, multicast scouting off; with --client: a client of the router
+      at EP),
       subscribes to the PoseStamped rmw_zenoh key 0/tograsp/grasp/geometry_msgs::msg::dds_::PoseStamped_/*
       and to tograsp/grasp/detail, deserialises the pose with rosbags, checks the 33-byte rmw_zenoh
       attachment, and acknowledges each detail on tograsp/grasp/ack (with --late: only from an id's
@@ -45,7 +46,7 @@ def attachment(seq, gid=b"\x07" * 16):
     return struct.pack("<qqB", seq, time.time_ns(), 16) + gid
 
 
-def controller(ep, late, listen):
+def controller(ep, late, listen, client=False):
     from rosbags.typesys import Stores, get_typestore
     ts = get_typestore(Stores.ROS2_JAZZY)
     # Warm rosbags up (its first (de)serialisation of a type builds code) before saying ready, so the
@@ -56,7 +57,7 @@ def controller(ep, late, listen):
         pose=T["geometry_msgs/msg/Pose"](position=T["geometry_msgs/msg/Point"](x=0.0, y=0.0, z=0.0),
                                          orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)))
     ts.deserialize_cdr(bytes(ts.serialize_cdr(warm, "geometry_msgs/msg/PoseStamped")), "geometry_msgs/msg/PoseStamped")
-    s = session(ep, listen)
+    s = session(ep, listen, mode="client" if client else "peer")
     attempts = {}
 
     def on_pose(sample):
@@ -115,7 +116,7 @@ def camera(ep, d, count, client):
 if __name__ == "__main__":
     cmd = sys.argv[1]
     if cmd == "controller":
-        controller(sys.argv[2], "--late" in sys.argv, "--listen" in sys.argv)
+        controller(sys.argv[2], "--late" in sys.argv, "--listen" in sys.argv, "--client" in sys.argv)
     elif cmd == "camera":
         camera(sys.argv[2], sys.argv[3], int(sys.argv[4]), "--client" in sys.argv)
     elif cmd == "router":
