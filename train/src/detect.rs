@@ -52,7 +52,7 @@ pub fn run_detect(
     let name = cloud.file_name().and_then(|n| n.to_str());
     let parsed = parse_cloud(&bytes, name, &ParseLimits::default())?;
     let t = Instant::now();
-    let detection = detect(models, &parsed.cloud, opts)?;
+    let detection = tograsp_core::nets::block_on(detect(models, &parsed.cloud, opts))?;
     let seconds = t.elapsed().as_secs_f64();
     std::fs::create_dir_all(out)?;
     let json = out.join("grasps.json");

@@ -178,7 +178,9 @@ pub fn evaluate_evaluator(
     for src in sources {
         for _ in 0..views {
             let v = labelled_view(src, cfg, &mut rng)?;
-            score.extend(net.score(&cfg.net, &v.cloud, &v.grasps, device));
+            score.extend(tograsp_core::nets::block_on(
+                net.score(&cfg.net, &v.cloud, &v.grasps, device),
+            ));
             truth.extend(v.labels.iter().map(|&l| l > 0.5));
         }
     }

@@ -131,9 +131,12 @@ pub fn evaluate_heat(
     for (k, src) in sources.iter().enumerate() {
         for v in 0..views {
             let hv = heat_view(src, cfg.points, seed ^ ((k * 1000 + v) as u64))?;
-            let pred = net
-                .heat(cfg, std::slice::from_ref(&hv.cloud), device)
-                .remove(0);
+            let pred = tograsp_core::nets::block_on(net.heat(
+                cfg,
+                std::slice::from_ref(&hv.cloud),
+                device,
+            ))
+            .remove(0);
             shapes.push((hv.heat, pred));
         }
     }

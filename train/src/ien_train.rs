@@ -182,7 +182,7 @@ pub fn evaluate_esm(
     device: &Device,
 ) -> Result<Vec<EsmRow>> {
     evaluate_esm_with(cfg.points, sources, views, seed, |cloud, task, s| {
-        net.propose(cfg, &[cloud.to_vec()], 100, task, s, device)
+        tograsp_core::nets::block_on(net.propose(cfg, &[cloud.to_vec()], 100, task, s, device))
             .remove(0)
     })
 }

@@ -25,6 +25,7 @@ use std::path::{Path, PathBuf};
 use tograsp_core::grasp::{Category, Task};
 use tograsp_core::metrics::{esm, EsmConfig};
 use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig};
+use tograsp_core::nets::block_on;
 use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::evaluator::{Evaluator, EvaluatorConfig};
 use tograsp_core::nets::ien::{Ien, IenConfig};
@@ -170,17 +171,16 @@ pub fn compare_methods(
                     seed: seed ^ v as u64,
                     fine: None,
                 };
-                let ien_poses = tograsp_core::pipeline::propose(models, &prepared, &opts);
-                let vae_poses = cvae
-                    .propose(
-                        cvae_cfg,
-                        std::slice::from_ref(&cloud),
-                        candidates,
-                        tg.task,
-                        opts.seed,
-                        device,
-                    )
-                    .remove(0);
+                let ien_poses = block_on(tograsp_core::pipeline::propose(models, &prepared, &opts));
+                let vae_poses = block_on(cvae.propose(
+                    cvae_cfg,
+                    std::slice::from_ref(&cloud),
+                    candidates,
+                    tg.task,
+                    opts.seed,
+                    device,
+                ))
+                .remove(0);
                 // Every method ranks the same successful coarse candidates (S_C ≥ 0.5): the
                 // baselines by S_C alone (α₂ = 0), ours by S_F.
                 let coarse = DetectOptions {
@@ -196,9 +196,9 @@ pub fn compare_methods(
                     ..opts
                 };
                 let picks = [
-                    rank_proposals(models, &prepared, &vae_poses, &coarse),
-                    rank_proposals(models, &prepared, &ien_poses, &coarse),
-                    rank_proposals(models, &prepared, &ien_poses, &fine),
+                    block_on(rank_proposals(models, &prepared, &vae_poses, &coarse)),
+                    block_on(rank_proposals(models, &prepared, &ien_poses, &coarse)),
+                    block_on(rank_proposals(models, &prepared, &ien_poses, &fine)),
                 ];
                 let row = match rows
                     .iter()
@@ -359,8 +359,7 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
         "## Table II: generators, IEN vs VAE (100 raw proposals per view, test split)\n"
     );
     let ien_rows = evaluate_esm_with(ien_cfg.points, &test, cfg.views, 7, |c, t, s| {
-        ien.propose(&ien_cfg, &[c.to_vec()], 100, t, s, device)
-            .remove(0)
+        block_on(ien.propose(&ien_cfg, &[c.to_vec()], 100, t, s, device)).remove(0)
     })?;
     let vae_rows = match &cvae {
         Some(net) => Some(evaluate_esm_with(
@@ -368,10 +367,7 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
             &test,
             cfg.views,
             7,
-            |c, t, s| {
-                net.propose(&cvae_cfg, &[c.to_vec()], 100, t, s, device)
-                    .remove(0)
-            },
+            |c, t, s| block_on(net.propose(&cvae_cfg, &[c.to_vec()], 100, t, s, device)).remove(0),
         )?),
         None => None,
     };
@@ -542,7 +538,7 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
             continue;
         };
         let rows = evaluate_esm_with(c.points, &test, cfg.views, 7, |cl, t, s| {
-            net.propose(&c, &[cl.to_vec()], 100, t, s, device).remove(0)
+            block_on(net.propose(&c, &[cl.to_vec()], 100, t, s, device)).remove(0)
         })?;
         let avg = mean(&rows.iter().map(|r| r.esm).collect::<Vec<_>>());
         if let Some(a) = avg {

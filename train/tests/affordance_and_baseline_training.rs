@@ -52,8 +52,7 @@ fn the_affordance_network_learns_a_part_of_a_fixed_view() {
     }
     let (first, last) = (losses[0], *losses.last().expect("losses"));
     assert!(last < 0.6 * first, "loss {first} → {last}");
-    let heat = net
-        .heat(&cfg, std::slice::from_ref(&cloud), &device)
+    let heat = tograsp_core::nets::block_on(net.heat(&cfg, std::slice::from_ref(&cloud), &device))
         .remove(0);
     let col: Vec<f32> = heat.chunks(TASKS).map(|r| r[Task::Grasp.index()]).collect();
     let ap = average_precision(&labels, &col);

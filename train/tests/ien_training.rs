@@ -63,15 +63,16 @@ fn imle_loss_falls_on_a_fixed_batch_and_checkpoints_reload() {
     let loaded = Ien::new(&net_cfg, &plain)
         .try_load_record(burn::store::ModuleRecord::load(&path).expect("load"))
         .expect("fits");
-    let a = net.propose(
+    let a = tograsp_core::nets::block_on(net.propose(
         &net_cfg,
         std::slice::from_ref(&pts),
         4,
         Task::Grasp,
         9,
         &device,
-    );
-    let b = loaded.propose(&net_cfg, &[pts], 4, Task::Grasp, 9, &plain);
+    ));
+    let b =
+        tograsp_core::nets::block_on(loaded.propose(&net_cfg, &[pts], 4, Task::Grasp, 9, &plain));
     for (p, q) in a[0].iter().zip(&b[0]) {
         assert!((p.translation.vector - q.translation.vector).norm() < 1e-5);
     }

@@ -22,14 +22,14 @@ fn shipped_weights_grasp_the_demo_mug() {
         .expect("parse")
         .cloud;
     for task in [Task::Grasp, Task::Pour] {
-        let d = detect(
+        let d = tograsp_core::nets::block_on(detect(
             &models,
             &cloud,
             &DetectOptions {
                 task,
                 ..Default::default()
             },
-        )
+        ))
         .expect("detect");
         assert_eq!(d.grasps.len(), 10);
         assert!(d.grasps.windows(2).all(|w| w[0].score >= w[1].score));

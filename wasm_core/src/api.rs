@@ -211,6 +211,7 @@ pub fn decimate(points: Vec<[f32; 3]>, max: usize) -> (Vec<[f32; 3]>, bool) {
 #[derive(Debug)]
 pub struct Detector {
     models: Models,
+    backend: &'static str,
 }
 
 impl Detector {
@@ -220,6 +221,18 @@ impl Detector {
         evaluator: Vec<u8>,
         affordance: Option<Vec<u8>>,
     ) -> Result<Self, ApiError> {
+        Self::from_bytes_on(ien, evaluator, affordance, Device::flex(), "flex (CPU)")
+    }
+
+    /// The same on `device`, reported as `backend` in every response (e.g. a WebGPU device from
+    /// `Device::wgpu_options().init_async()`, "WebGPU").
+    pub fn from_bytes_on(
+        ien: Vec<u8>,
+        evaluator: Vec<u8>,
+        affordance: Option<Vec<u8>>,
+        device: Device,
+        backend: &'static str,
+    ) -> Result<Self, ApiError> {
         let models = Models::from_bytes(
             ModelConfig::lite(),
             Weights {
@@ -227,9 +240,14 @@ impl Detector {
                 evaluator,
                 affordance,
             },
-            Device::flex(),
+            device,
         )?;
-        Ok(Self { models })
+        Ok(Self { models, backend })
+    }
+
+    /// The backend the networks run on, as responses name it.
+    pub fn backend(&self) -> &'static str {
+        self.backend
     }
 
     /// Whether the affordance network is loaded.
@@ -237,13 +255,25 @@ impl Detector {
         self.models.has_affordance()
     }
 
-    /// Detect on flat `xyz` points (input frame, metres) for `request`.
+    /// Detect on flat `xyz` points (input frame, metres) for `request`, blocking this thread
+    /// (native callers, on the CPU).
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn detect(&self, xyz: &[f32], request: &DetectRequest) -> Result<DetectResult, ApiError> {
+        crate::nets::block_on(self.detect_async(xyz, request))
+    }
+
+    /// Detect on flat `xyz` points (input frame, metres) for `request`; every read of the
+    /// networks' outputs is awaited, as WebGPU in a browser requires.
+    pub async fn detect_async(
+        &self,
+        xyz: &[f32],
+        request: &DetectRequest,
+    ) -> Result<DetectResult, ApiError> {
         let opts = request.options()?;
         let (pts, dropped) = points_of(xyz)?;
         let (pts, decimated) = decimate(pts, MAX_INPUT_POINTS);
         let input_points = pts.len();
-        let d = detect(&self.models, &PointCloud::from_points(pts), &opts)?;
+        let d = detect(&self.models, &PointCloud::from_points(pts), &opts).await?;
         let fine = d.parts.first().is_some_and(|p| p.visual.is_some());
         Ok(DetectResult {
             response: DetectResponse {
@@ -254,7 +284,7 @@ impl Detector {
                 input_points,
                 dropped_points: dropped,
                 decimated,
-                backend: "flex (CPU)",
+                backend: self.backend,
             },
             sampled: d.sampled.iter().flatten().copied().collect(),
             heat: d.heat.unwrap_or_default(),

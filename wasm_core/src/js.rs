@@ -3,13 +3,18 @@
 //!
 //! ```js
 //! const det = new Detector(ienBytes, evaluatorBytes, affordanceBytes /* or undefined */);
+//! // or, where navigator.gpu gives an adapter: await webgpuDetector(ienBytes, …)
 //! const cloud = parseCloud(fileBytes, "scan.pcd");          // flat xyz, dropped/decimated counts
-//! const out = det.detect(cloud.points, JSON.stringify({ task: "grasp", candidates: 256 }));
+//! const out = await det.detect(cloud.points, JSON.stringify({ task: "grasp", candidates: 256 }));
 //! JSON.parse(out.response); out.heat; out.sampled;          // Float32Arrays
 //! ```
+//!
+//! Detections are promises: on WebGPU every read of a network's output is an asynchronous copy
+//! back from the GPU (a browser allows no other), and on flex the promise resolves at once.
 
 use crate::api::{decimate, DetectRequest, Detector as Inner, MAX_INPUT_POINTS};
 use crate::io::{parse_cloud as parse, ParseLimits};
+use std::rc::Rc;
 use wasm_bindgen::prelude::*;
 
 fn js_err(e: impl std::fmt::Display) -> JsError {
@@ -19,7 +24,7 @@ fn js_err(e: impl std::fmt::Display) -> JsError {
 /// The loaded networks.
 #[wasm_bindgen]
 pub struct Detector {
-    inner: Inner,
+    inner: Rc<Inner>,
 }
 
 /// One detection's result.
@@ -59,8 +64,14 @@ impl Detector {
         affordance: Option<Vec<u8>>,
     ) -> Result<Detector, JsError> {
         Ok(Self {
-            inner: Inner::from_bytes(ien, evaluator, affordance).map_err(js_err)?,
+            inner: Rc::new(Inner::from_bytes(ien, evaluator, affordance).map_err(js_err)?),
         })
+    }
+
+    /// The backend the networks run on ("flex (CPU)" or "WebGPU").
+    #[wasm_bindgen(getter)]
+    pub fn backend(&self) -> String {
+        self.inner.backend().to_string()
     }
 
     /// Whether the affordance network is loaded (fine ranking available).
@@ -69,16 +80,39 @@ impl Detector {
         self.inner.has_affordance()
     }
 
-    /// Detect on flat xyz points with a JSON request.
-    pub fn detect(&self, points: &[f32], request: &str) -> Result<Detection, JsError> {
-        let req = DetectRequest::from_json(request).map_err(js_err)?;
-        let r = self.inner.detect(points, &req).map_err(js_err)?;
-        Ok(Detection {
-            response: serde_json::to_string(&r.response).map_err(js_err)?,
-            sampled: r.sampled,
-            heat: r.heat,
+    /// Detect on flat xyz points with a JSON request: a promise of a [`Detection`].
+    pub fn detect(&self, points: Vec<f32>, request: String) -> js_sys::Promise {
+        let inner = Rc::clone(&self.inner);
+        wasm_bindgen_futures::future_to_promise(async move {
+            let req = DetectRequest::from_json(&request).map_err(js_err)?;
+            let r = inner.detect_async(&points, &req).await.map_err(js_err)?;
+            Ok(Detection {
+                response: serde_json::to_string(&r.response).map_err(js_err)?,
+                sampled: r.sampled,
+                heat: r.heat,
+            }
+            .into())
         })
     }
+}
+
+/// Load the networks on WebGPU (burn's wgpu backend on the browser's adapter): rejects when no
+/// adapter or device can be had, so the caller falls back to [`Detector::new`] (flex).
+#[wasm_bindgen(js_name = webgpuDetector)]
+pub async fn webgpu_detector(
+    ien: Vec<u8>,
+    evaluator: Vec<u8>,
+    affordance: Option<Vec<u8>>,
+) -> Result<Detector, JsError> {
+    let device = burn::tensor::Device::wgpu_options()
+        .init_async()
+        .await
+        .map_err(js_err)?;
+    let inner =
+        Inner::from_bytes_on(ien, evaluator, affordance, device, "WebGPU").map_err(js_err)?;
+    Ok(Detector {
+        inner: Rc::new(inner),
+    })
 }
 
 /// A parsed cloud file.

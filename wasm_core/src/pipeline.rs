@@ -431,7 +431,7 @@ impl Prepared {
 /// evaluator's `S_C`, and with an affordance network and `opts.fine`, the heatmap's `S_V` and
 /// `S_F`. Any generator's poses can be ranked this way (the evaluation ranks the baselines' too).
 /// `timings.fps_ms` and `timings.ien_ms` are left at 0.
-pub fn rank_proposals(
+pub async fn rank_proposals(
     models: &Models,
     prepared: &Prepared,
     poses: &[Isometry3<f32>],
@@ -442,20 +442,25 @@ pub fn rank_proposals(
     let t = Instant::now();
     let coarse = models
         .evaluator
-        .score(&models.config.evaluator, &cloud, poses, &models.device);
+        .score(&models.config.evaluator, &cloud, poses, &models.device)
+        .await;
     timings.evaluator_ms = ms_since(t);
 
     let t = Instant::now();
     let heat_points = models.config.affordance.points.min(prepared.centred.len());
     let heat_cloud = prepared.centred[..heat_points].to_vec();
-    let heat = models.affordance.as_ref().map(|net| {
-        net.heat(
-            &models.config.affordance,
-            std::slice::from_ref(&heat_cloud),
-            &models.device,
-        )
-        .remove(0)
-    });
+    let heat = match &models.affordance {
+        Some(net) => net
+            .heat(
+                &models.config.affordance,
+                std::slice::from_ref(&heat_cloud),
+                &models.device,
+            )
+            .await
+            .into_iter()
+            .next(),
+        None => None,
+    };
     timings.affordance_ms = ms_since(t);
 
     let t = Instant::now();
@@ -512,7 +517,11 @@ pub fn rank_proposals(
 }
 
 /// Propose `opts.candidates` coarse grasps with the IEN on a prepared cloud (centred frame).
-pub fn propose(models: &Models, prepared: &Prepared, opts: &DetectOptions) -> Vec<Isometry3<f32>> {
+pub async fn propose(
+    models: &Models,
+    prepared: &Prepared,
+    opts: &DetectOptions,
+) -> Vec<Isometry3<f32>> {
     models
         .ien
         .propose(
@@ -523,13 +532,14 @@ pub fn propose(models: &Models, prepared: &Prepared, opts: &DetectOptions) -> Ve
             opts.seed,
             &models.device,
         )
+        .await
         .into_iter()
         .next()
         .unwrap_or_default()
 }
 
-/// Detect grasps for `opts.task` on `cloud`.
-pub fn detect(
+/// Detect grasps for `opts.task` on `cloud` (every network read awaited: see [`crate::nets::read`]).
+pub async fn detect(
     models: &Models,
     cloud: &PointCloud,
     opts: &DetectOptions,
@@ -541,9 +551,9 @@ pub fn detect(
     let prepared = Prepared::new(&models.config, cloud);
     let fps_ms = ms_since(t);
     let t = Instant::now();
-    let poses = propose(models, &prepared, opts);
+    let poses = propose(models, &prepared, opts).await;
     let ien_ms = ms_since(t);
-    let mut d = rank_proposals(models, &prepared, &poses, opts);
+    let mut d = rank_proposals(models, &prepared, &poses, opts).await;
     d.timings.fps_ms = fps_ms;
     d.timings.ien_ms = ien_ms;
     Ok(d)
@@ -552,6 +562,7 @@ pub fn detect(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::nets::block_on;
 
     fn bytes<M: Module>(m: M) -> Vec<u8> {
         m.into_record().into_bytes().unwrap().to_vec()
@@ -632,7 +643,7 @@ mod tests {
                 })
                 .collect(),
         );
-        let d = detect(
+        let d = block_on(detect(
             &m,
             &cloud,
             &DetectOptions {
@@ -640,7 +651,7 @@ mod tests {
                 top_k: 5,
                 ..Default::default()
             },
-        )
+        ))
         .unwrap();
         assert!(d.grasps.len() <= 5);
         assert_eq!(d.parts.len(), d.grasps.len());
@@ -679,7 +690,7 @@ mod tests {
         let m = untrained(&device);
         let tiny = PointCloud::from_points(vec![[0.0; 3]; 5]);
         assert_eq!(
-            detect(&m, &tiny, &DetectOptions::default()).unwrap_err(),
+            block_on(detect(&m, &tiny, &DetectOptions::default())).unwrap_err(),
             DetectError::TooFewPoints(5)
         );
     }
@@ -727,7 +738,7 @@ mod tests {
                 .map(|i| [0.0003 * (i % 100) as f32, 0.0003 * (i / 100) as f32, 0.0])
                 .collect(),
         );
-        let d = detect(
+        let d = block_on(detect(
             &m,
             &cloud,
             &DetectOptions {
@@ -735,7 +746,7 @@ mod tests {
                 fine: None,
                 ..Default::default()
             },
-        )
+        ))
         .unwrap();
         for (g, p) in d.grasps.iter().zip(&d.parts) {
             assert_eq!(p.visual, None);

@@ -9,7 +9,7 @@ mod common;
 
 #[test]
 fn native_detections_match_the_stored_results() {
-    let responses = common::run_all();
+    let responses = tograsp_core::nets::block_on(common::run_all(&common::flex_detector()));
     if std::env::var_os("TOGRASP_BLESS").is_some() {
         let v = serde_json::json!({
             "about": "tograsp-core api::Detector on static/demo/mug.pcd with static/models, native flex; compared by tests/wasm.rs in the browser",
@@ -23,7 +23,7 @@ fn native_detections_match_the_stored_results() {
         eprintln!("wrote {}", path.display());
         return;
     }
-    if let Err(e) = common::check_against_fixture(&responses) {
+    if let Err(e) = common::check_against_fixture(&responses, common::CPU) {
         panic!("{e}");
     }
 }

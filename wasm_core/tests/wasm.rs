@@ -1,6 +1,7 @@
 //! The browser half (wasm32, headless Chromium through wasm-pack): the parsers, farthest point
-//! sampling and the whole pipeline run in the browser, and the pipeline's grasps match the native
-//! results stored in `tests/fixtures/demo-mug-detections.json` within the stated tolerances.
+//! sampling and the whole pipeline run in the browser, on flex and on WebGPU (SwiftShader through
+//! `--enable-unsafe-webgpu`, webdriver.json), and the pipeline's grasps match the native results
+//! stored in `tests/fixtures/demo-mug-detections.json` within the stated tolerances.
 
 #![cfg(target_arch = "wasm32")]
 
@@ -29,9 +30,31 @@ fn farthest_point_sampling_matches_the_reference_in_the_browser() {
 }
 
 #[wasm_bindgen_test]
-fn browser_detections_match_the_native_ones() {
-    let responses = common::run_all();
-    if let Err(e) = common::check_against_fixture(&responses) {
+async fn browser_detections_on_flex_match_the_native_ones() {
+    let responses = common::run_all(&common::flex_detector()).await;
+    if let Err(e) = common::check_against_fixture(&responses, common::CPU) {
+        panic!("{e}");
+    }
+}
+
+#[wasm_bindgen_test]
+async fn browser_detections_on_webgpu_match_the_native_ones() {
+    let device = burn::tensor::Device::wgpu_options()
+        .init_async()
+        .await
+        .expect("a WebGPU device (Chromium with --enable-unsafe-webgpu gives SwiftShader's)");
+    let det = tograsp_core::api::Detector::from_bytes_on(
+        common::IEN.to_vec(),
+        common::EVALUATOR.to_vec(),
+        Some(common::AFFORDANCE.to_vec()),
+        device,
+        "WebGPU",
+    )
+    .expect("shipped weights load on WebGPU");
+    // The two fine-ranked requests (all three networks); SwiftShader takes tens of seconds each.
+    let responses = common::run_first(&det, 2).await;
+    assert_eq!(responses[0]["backend"], "WebGPU");
+    if let Err(e) = common::check_against_fixture(&responses, common::GPU) {
         panic!("{e}");
     }
 }

@@ -2,7 +2,10 @@
 // serve static/ with a real HTTP server, open the page, load a real capture through the file
 // input, run a task, check grasps are listed and drawn and the heatmap painted, select one, and
 // save a screenshot; then a non-cloud file and a 10-million-point file must give clear messages
-// without freezing the page or losing the grasps on screen. Usage: node e2e/app.mjs <cloud file> <task> <screenshot.png>
+// without freezing the page or losing the grasps on screen. All of that on flex (?backend=flex);
+// then the page opened without a choice must pick WebGPU (SwiftShader's adapter, through
+// --enable-unsafe-webgpu), say so, and list grasps that agree with flex's best one.
+// Usage: node e2e/app.mjs <cloud file> <task> <screenshot.png>
 // Exit status 0 on success; prints one line per check.
 
 import { existsSync, mkdirSync, unlinkSync, writeFileSync } from "node:fs";
@@ -19,13 +22,13 @@ if (!existsSync(resolve(staticDir, "app/worker.js"))) {
   console.error("static/app is not built: run cargo xtask web");
   process.exit(2);
 }
-const env = await serveAndLaunch(["--use-angle=swiftshader", "--enable-unsafe-swiftshader"]);
+const env = await serveAndLaunch(["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--enable-unsafe-webgpu"]);
 const fail = async (msg) => { console.error(`FAIL: ${msg}`); await env.close(); process.exit(1); };
 try {
   const page = await env.browser.newPage({ viewport: { width: 1200, height: 760 } });
   const errors = [];
   page.on("pageerror", (e) => errors.push(String(e)));
-  await page.goto(env.url);
+  await page.goto(`${env.url}?backend=flex`);
   await page.waitForFunction(() => document.getElementById("status").textContent.startsWith("ready"), null, { timeout: 60000 })
     .catch(async () => fail(`the page never got ready: ${await page.textContent("#status")}`));
   console.log(`ok: page ready (${await page.textContent("#backend")})`);
@@ -43,6 +46,7 @@ try {
   if (state.drawn !== state.listed) await fail(`${state.listed} grasps listed but ${state.drawn} drawn`);
   if ((await page.locator("#grasps li").count()) !== state.listed) await fail("the list does not show every grasp");
   console.log(`ok: ${state.listed} grasps listed and drawn, heatmap on ${state.heat} points, ${Date.now() - t0} ms; ${await page.textContent("#timings")}`);
+  const flexBest = await page.evaluate(() => window.tograsp.grasps()[0]);
   await page.click("#grasps li:nth-child(2)");
   const sel = await page.evaluate(() => window.tograsp.selected());
   if (sel !== 1) await fail(`clicking the second grasp selected ${sel}`);
@@ -88,6 +92,29 @@ try {
   mkdirSync(dirname(resolve(shot)), { recursive: true });
   await page.screenshot({ path: shot });
   console.log(`ok: screenshot ${shot}`);
+
+  // WebGPU: chosen by itself where the browser gives an adapter, named on the page, same answer.
+  const gpu = await env.browser.newPage({ viewport: { width: 1200, height: 760 } });
+  gpu.on("pageerror", (e) => errors.push(String(e)));
+  await gpu.goto(env.url);
+  await gpu.waitForFunction(() => document.getElementById("status").textContent.startsWith("ready"), null, { timeout: 120000 })
+    .catch(async () => fail(`the WebGPU page never got ready: ${await gpu.textContent("#status")}`));
+  const named = await gpu.textContent("#backend");
+  if (!/WebGPU/.test(named) || /flex/.test(named)) await fail(`with an adapter the page should run on WebGPU: ${named}`);
+  await gpu.setInputFiles("#file", cloud);
+  await gpu.waitForFunction(() => !document.getElementById("run").disabled, null, { timeout: 60000 });
+  await gpu.selectOption("#task", task);
+  await gpu.click("#run");
+  await gpu.waitForFunction(() => window.tograsp.listed() > 0 || document.getElementById("status").className === "error", null, { timeout: 300000 })
+    .catch(async () => fail(`no grasps on WebGPU: ${await gpu.textContent("#status")}`));
+  const gpuBest = await gpu.evaluate(() => window.tograsp.grasps()[0]);
+  if (!gpuBest) await fail(`no grasps on WebGPU: ${await gpu.textContent("#status")}`);
+  const d = Math.hypot(...gpuBest.position.map((v, k) => v - flexBest.position[k]));
+  if (d > 2e-3 || Math.abs(gpuBest.score - flexBest.score) > 2e-3) {
+    await fail(`WebGPU's best grasp differs from flex's: ${JSON.stringify(gpuBest)} vs ${JSON.stringify(flexBest)}`);
+  }
+  console.log(`ok: ${named}; best grasp within ${(d * 1000).toFixed(2)} mm of flex's; ${await gpu.textContent("#timings")}`);
+  if (errors.length) await fail(`page errors: ${errors.join("; ")}`);
 } finally {
   await env.close();
 }

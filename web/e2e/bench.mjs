@@ -1,38 +1,43 @@
 // In-browser benchmark: the served app in headless Chromium (Debian's, via playwright-core) runs
-// the lite pipeline on a cloud for each candidate count, and prints per-stage milliseconds (the
-// faster of `runs` runs) as a Markdown table. Usage: node e2e/bench.mjs <cloud> [64,256,1024] [runs]
+// the lite pipeline on a cloud for each backend (flex on the CPU, WebGPU — SwiftShader's software
+// adapter here, through --enable-unsafe-webgpu) and candidate count, and prints per-stage
+// milliseconds (the faster of `runs` runs) as Markdown tables.
+// Usage: node e2e/bench.mjs <cloud> [64,256,1024] [runs] [flex,webgpu]
 // Compare with the native table: cargo run --release -p tograsp-train --bin tograsp-train -- bench-pipeline
 
 import { existsSync } from "node:fs";
 import { serveAndLaunch } from "./serve.mjs";
 
-const [cloud, counts = "64,256,1024", runs = "2"] = process.argv.slice(2);
+const [cloud, counts = "64,256,1024", runs = "2", backends = "flex,webgpu"] = process.argv.slice(2);
 if (!cloud || !existsSync(cloud)) {
   console.error(`usage: node e2e/bench.mjs <cloud file> [counts] [runs]; no such file: ${cloud}`);
   process.exit(2);
 }
-const env = await serveAndLaunch();
+const env = await serveAndLaunch(["--enable-unsafe-webgpu"]);
 try {
-  const page = await env.browser.newPage();
-  await page.goto(env.url);
-  await page.waitForFunction(() => document.getElementById("status").textContent.startsWith("ready"), null, { timeout: 60000 });
-  await page.setInputFiles("#file", cloud);
-  await page.waitForFunction(() => !document.getElementById("run").disabled, null, { timeout: 60000 });
-  console.log(`browser pipeline (${await page.textContent("#backend")}), ${cloud}, task grasp, fine ranking on; ms, the faster of ${runs} runs`);
-  console.log("| candidates | FPS | IEN | evaluator | affordance | ranking | total (stages) | worker call |\n|---|---|---|---|---|---|---|---|");
-  for (const n of counts.split(",").map(Number)) {
-    let best = null;
-    for (let r = 0; r < Number(runs); r++) {
-      await page.fill("#candidates", String(n));
-      const before = await page.evaluate(() => window.tograsp.timings());
-      await page.click("#run");
-      await page.waitForFunction((b) => { const t = window.tograsp.timings(); return t && JSON.stringify(t) !== JSON.stringify(b); }, before, { timeout: 300000 });
-      const t = await page.evaluate(() => window.tograsp.timings());
-      const total = t.fps_ms + t.ien_ms + t.evaluator_ms + t.affordance_ms + t.ranking_ms;
-      if (!best || total < best.total) best = { ...t, total };
+  for (const backend of backends.split(",")) {
+    const page = await env.browser.newPage();
+    await page.goto(`${env.url}?backend=${backend}`);
+    await page.waitForFunction(() => document.getElementById("status").textContent.startsWith("ready"), null, { timeout: 60000 });
+    await page.setInputFiles("#file", cloud);
+    await page.waitForFunction(() => !document.getElementById("run").disabled, null, { timeout: 60000 });
+    console.log(`browser pipeline (${await page.textContent("#backend")}), ${cloud}, task grasp, fine ranking on; ms, the faster of ${runs} runs`);
+    console.log("| candidates | FPS | IEN | evaluator | affordance | ranking | total (stages) | worker call |\n|---|---|---|---|---|---|---|---|");
+    for (const n of counts.split(",").map(Number)) {
+      let best = null;
+      for (let r = 0; r < Number(runs); r++) {
+        await page.fill("#candidates", String(n));
+        const before = await page.evaluate(() => window.tograsp.timings());
+        await page.click("#run");
+        await page.waitForFunction((b) => { const t = window.tograsp.timings(); return t && JSON.stringify(t) !== JSON.stringify(b); }, before, { timeout: 300000 });
+        const t = await page.evaluate(() => window.tograsp.timings());
+        const total = t.fps_ms + t.ien_ms + t.evaluator_ms + t.affordance_ms + t.ranking_ms;
+        if (!best || total < best.total) best = { ...t, total };
+      }
+      const f = (x) => x.toFixed(1);
+      console.log(`| ${n} | ${f(best.fps_ms)} | ${f(best.ien_ms)} | ${f(best.evaluator_ms)} | ${f(best.affordance_ms)} | ${f(best.ranking_ms)} | ${f(best.total)} | ${f(best.worker_ms)} |`);
     }
-    const f = (x) => x.toFixed(1);
-    console.log(`| ${n} | ${f(best.fps_ms)} | ${f(best.ien_ms)} | ${f(best.evaluator_ms)} | ${f(best.affordance_ms)} | ${f(best.ranking_ms)} | ${f(best.total)} | ${f(best.worker_ms)} |`);
+    await page.close();
   }
 } finally {
   await env.close();

@@ -4,7 +4,7 @@
 
 import * as THREE from "three";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
-import type { DetectResponse, FromWorker, GraspRecord, ToWorker } from "./protocol";
+import type { BackendChoice, DetectResponse, FromWorker, GraspRecord, ToWorker } from "./protocol";
 import { BridgeLink, bridgeUrl, type CameraCloud, type Delivery } from "./bridge";
 
 const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
@@ -259,7 +259,9 @@ async function start() {
   const info = await new Promise<Extract<FromWorker, { type: "ready" }>>((resolve, reject) => {
     ready = resolve;
     readyFail = reject;
-    const msg: ToWorker = { type: "init", ien, evaluator, affordance };
+    const asked = new URLSearchParams(location.search).get("backend");
+    const backend: BackendChoice = asked === "flex" || asked === "webgpu" ? asked : "auto";
+    const msg: ToWorker = { type: "init", ien, evaluator, affordance, backend };
     worker.postMessage(msg, [ien, evaluator, ...(affordance ? [affordance] : [])]);
   }).catch((e: Error) => {
     status(`the networks failed to load: ${e.message}`, "error");
@@ -373,6 +375,7 @@ start();
 // For the end-to-end test and the console: what the page shows right now.
 (window as unknown as { tograsp: object }).tograsp = {
   listed: () => result?.response.grasps.grasps.length ?? 0,
+  grasps: () => result?.response.grasps.grasps ?? [],
   drawn: () => graspGroup.children.length,
   heatPoints: () => (result ? result.heat.length / Math.max(1, tasks.length) : 0),
   selected: () => selected,

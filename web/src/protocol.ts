@@ -22,8 +22,12 @@ export interface GraspRecord {
   task: string;
 }
 
+/** Which backend the worker loads the networks on: WebGPU when the browser gives an adapter
+ * (`auto`), or one of them by name (`?backend=flex` / `?backend=webgpu` in the page URL). */
+export type BackendChoice = "auto" | "webgpu" | "flex";
+
 export type ToWorker =
-  | { type: "init"; ien: ArrayBuffer; evaluator: ArrayBuffer; affordance: ArrayBuffer | null }
+  | { type: "init"; ien: ArrayBuffer; evaluator: ArrayBuffer; affordance: ArrayBuffer | null; backend: BackendChoice }
   | { type: "parse"; id: number; bytes: ArrayBuffer; name: string }
   | { type: "detect"; id: number; points: Float32Array; request: string };
 

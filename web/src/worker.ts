@@ -1,12 +1,34 @@
 // The detection worker: loads tograsp-core's WebAssembly build and the weights, then parses
 // clouds and runs detections off the page's thread, so the page never freezes.
 
-import init, { Detector, parseCloud, gripperWireframe, taskNames } from "../../static/app/pkg/tograsp_core.js";
-import type { FromWorker, ToWorker } from "./protocol";
+import init, { Detector, parseCloud, gripperWireframe, taskNames, webgpuDetector } from "../../static/app/pkg/tograsp_core.js";
+import type { BackendChoice, FromWorker, ToWorker } from "./protocol";
 
 let detector: Detector | null = null;
 const post = (m: FromWorker, transfer: Transferable[] = []) =>
   (self as unknown as Worker).postMessage(m, transfer);
+
+/** The networks on WebGPU when `choice` allows it and the browser gives an adapter, else on flex;
+ * the backend's name says which, and why not WebGPU when it was wanted. */
+async function load(ien: Uint8Array, evaluator: Uint8Array, affordance: Uint8Array | undefined, choice: BackendChoice) {
+  let why = "";
+  if (choice !== "flex") {
+    const gpu = (navigator as Navigator & { gpu?: { requestAdapter(): Promise<unknown> } }).gpu;
+    const adapter = gpu ? await gpu.requestAdapter().catch(() => null) : null;
+    if (adapter) {
+      try {
+        return { det: await webgpuDetector(ien, evaluator, affordance), backend: "WebGPU (burn wgpu)" };
+      } catch (e) {
+        why = `WebGPU failed: ${e instanceof Error ? e.message : String(e)}`;
+      }
+    } else {
+      why = gpu ? "no WebGPU adapter" : "no WebGPU in this browser";
+    }
+    if (choice === "webgpu") throw new Error(why);
+  }
+  const det = new Detector(ien, evaluator, affordance);
+  return { det, backend: `flex (CPU, wasm simd128)${why ? ` — ${why}` : ""}` };
+}
 
 self.onmessage = async (ev: MessageEvent<ToWorker>) => {
   const m = ev.data;
@@ -14,17 +36,19 @@ self.onmessage = async (ev: MessageEvent<ToWorker>) => {
   try {
     if (m.type === "init") {
       await init({ module_or_path: new URL("./pkg/tograsp_core_bg.wasm", import.meta.url) });
-      detector = new Detector(
+      const loaded = await load(
         new Uint8Array(m.ien),
         new Uint8Array(m.evaluator),
         m.affordance ? new Uint8Array(m.affordance) : undefined,
+        m.backend,
       );
+      detector = loaded.det;
       post({
         type: "ready",
         hasAffordance: detector.hasAffordance(),
         tasks: taskNames(),
         wireframe: Array.from(gripperWireframe(1.0)),
-        backend: "flex (CPU, wasm simd128)",
+        backend: loaded.backend,
       });
     } else if (m.type === "parse") {
       const c = parseCloud(new Uint8Array(m.bytes), m.name);
@@ -34,7 +58,7 @@ self.onmessage = async (ev: MessageEvent<ToWorker>) => {
     } else if (m.type === "detect") {
       if (!detector) throw new Error("the networks are not loaded yet");
       const t0 = performance.now();
-      const d = detector.detect(m.points, m.request);
+      const d = await detector.detect(m.points, m.request);
       const ms = performance.now() - t0;
       const sampled = d.sampled;
       const heat = d.heat;

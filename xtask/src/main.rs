@@ -428,7 +428,9 @@ fn test_steps() -> Vec<Step> {
         .arg(which("chromedriver"))
         .args(["--", "--test", "wasm"])
         .current_dir(root().join("wasm_core"))
-        .env("CARGO_TARGET_DIR", target_dir());
+        .env("CARGO_TARGET_DIR", target_dir())
+        // The WebGPU test runs on SwiftShader, a software GPU: minutes, not the default 20 s.
+        .env("WASM_BINDGEN_TEST_TIMEOUT", "900");
     steps.push(Step {
         name: "wasm tests in headless Chromium",
         cmd: wasm_tests,

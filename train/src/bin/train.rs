@@ -325,7 +325,7 @@ fn bench_pipeline(
             };
             let mut best: Option<tograsp_core::pipeline::StageTimings> = None;
             for _ in 0..2 {
-                let t = detect(&models, &cloud, &opts)?.timings;
+                let t = tograsp_core::nets::block_on(detect(&models, &cloud, &opts))?.timings;
                 if best.is_none_or(|b| t.total_ms() < b.total_ms()) {
                     best = Some(t);
                 }

@@ -430,7 +430,7 @@ impl AffordanceNet {
     }
 
     /// Heatmaps for centred clouds: per cloud, row-major `points × TASKS` in [0, 1].
-    pub fn heat(
+    pub async fn heat(
         &self,
         cfg: &AffordanceNetConfig,
         clouds: &[Vec<[f32; 3]>],
@@ -440,10 +440,7 @@ impl AffordanceNet {
             return vec![Vec::new(); clouds.len()];
         }
         let plan = AffordancePlan::new(cfg, clouds);
-        let flat = sigmoid(self.forward(cfg, &plan, device))
-            .into_data()
-            .try_to_vec::<f32>()
-            .unwrap_or_default();
+        let flat = super::read(sigmoid(self.forward(cfg, &plan, device))).await;
         let per = plan.points * TASKS;
         flat.chunks(per).map(<[f32]>::to_vec).collect()
     }
@@ -471,6 +468,7 @@ pub fn affordance_loss(logits: Tensor<3>, target: Tensor<3>, w_ce: f32, w_dice: 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::nets::block_on;
 
     fn blob(n: usize, seed: u64) -> Vec<[f32; 3]> {
         let mut r = crate::rng::SplitMix64::new(seed);
@@ -509,7 +507,7 @@ mod tests {
                     ..full.clone().with_streams(p, e, a)
                 };
                 let net = AffordanceNet::new(&cfg, &dev);
-                let h = net.heat(&cfg, &clouds, &dev);
+                let h = block_on(net.heat(&cfg, &clouds, &dev));
                 assert_eq!(h.len(), 2, "{}", cfg.streams_name());
                 assert!(h.iter().all(|c| c.len() == 300 * TASKS));
                 assert!(h.iter().flatten().all(|v| (0.0..=1.0).contains(v)));
@@ -565,7 +563,7 @@ mod tests {
             ..AffordanceNetConfig::lite()
         };
         let net = AffordanceNet::new(&cfg, &dev);
-        let h = net.heat(&cfg, &[blob(5, 3)], &dev);
+        let h = block_on(net.heat(&cfg, &[blob(5, 3)], &dev));
         assert_eq!(h[0].len(), 5 * TASKS);
     }
 
@@ -580,7 +578,7 @@ mod tests {
         let net = AffordanceNet::new(&cfg, &dev);
         let c = blob(200, 4);
         let big: Vec<[f32; 3]> = c.iter().map(|p| p.map(|v| v * 3.0)).collect();
-        let h = net.heat(&cfg, &[c.clone(), big], &dev);
+        let h = block_on(net.heat(&cfg, &[c.clone(), big], &dev));
         let d = h[0]
             .iter()
             .zip(&h[1])
@@ -588,7 +586,7 @@ mod tests {
             .fold(0.0, f32::max);
         assert!(d < 1e-4, "{d}");
         // Batched with another cloud or alone: the same heat.
-        let alone = net.heat(&cfg, &[c], &dev);
+        let alone = block_on(net.heat(&cfg, &[c], &dev));
         let d = alone[0]
             .iter()
             .zip(&h[0])

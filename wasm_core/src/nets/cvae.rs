@@ -159,7 +159,7 @@ impl Cvae {
 
     /// Generate `samples` grasps per cloud (centred) for `task` from `z ~ N(0, I)` drawn from
     /// `seed`.
-    pub fn propose(
+    pub async fn propose(
         &self,
         cfg: &CvaeConfig,
         clouds: &[Vec<[f32; 3]>],
@@ -175,6 +175,7 @@ impl Cvae {
             clouds.len(),
             samples,
         )
+        .await
     }
 }
 
@@ -188,6 +189,7 @@ pub fn normal_latents(n: usize, l: usize, seed: u64) -> Vec<f32> {
 mod tests {
     use super::*;
     use crate::grasp::{panda::CONTROL_POINTS, transform_points};
+    use crate::nets::block_on;
     use crate::nets::grouping::LevelSpec;
     use crate::nets::pointnet2::BackboneSpec;
 
@@ -245,7 +247,7 @@ mod tests {
         assert!(l.reconstruction > 0.0 && l.reconstruction.is_finite());
         let total: f32 = l.total.into_scalar();
         assert!((total - (l.reconstruction + 0.01 * l.kl)).abs() < 1e-5);
-        let p = net.propose(&cfg, &[cloud.clone(), cloud], 6, Task::Grasp, 1, &dev);
+        let p = block_on(net.propose(&cfg, &[cloud.clone(), cloud], 6, Task::Grasp, 1, &dev));
         assert_eq!(p.len(), 2);
         assert!(p.iter().all(|c| c.len() == 6));
         assert_ne!(p[0][0], p[0][1], "different latents, different grasps");

@@ -157,7 +157,7 @@ impl Evaluator {
     }
 
     /// Success probabilities for `grasps` on `cloud` (centred).
-    pub fn score(
+    pub async fn score(
         &self,
         cfg: &EvaluatorConfig,
         cloud: &[[f32; 3]],
@@ -167,10 +167,7 @@ impl Evaluator {
         if grasps.is_empty() {
             return Vec::new();
         }
-        sigmoid(self.logits(cfg, cloud, grasps, device))
-            .into_data()
-            .try_to_vec::<f32>()
-            .unwrap_or_default()
+        super::read(sigmoid(self.logits(cfg, cloud, grasps, device))).await
     }
 }
 
@@ -185,6 +182,7 @@ pub fn bce_with_logits(logits: Tensor<1>, labels: Tensor<1>) -> Tensor<1> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::nets::block_on;
 
     #[test]
     fn scores_are_probabilities_for_each_grasp() {
@@ -196,7 +194,7 @@ mod tests {
         ];
         for cfg in [EvaluatorConfig::lite(), EvaluatorConfig::paper()] {
             let net = Evaluator::new(&cfg, &dev);
-            let s = net.score(&cfg, &cloud, &grasps, &dev);
+            let s = block_on(net.score(&cfg, &cloud, &grasps, &dev));
             assert_eq!(s.len(), 2);
             assert!(s.iter().all(|v| (0.0..=1.0).contains(v)));
         }

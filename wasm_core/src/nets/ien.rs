@@ -203,7 +203,7 @@ impl Ien {
 
     /// Propose `samples` grasps for each cloud with latents drawn from `seed` (uniform in [0, 1]),
     /// as poses in the centred cloud frame.
-    pub fn propose(
+    pub async fn propose(
         &self,
         cfg: &IenConfig,
         clouds: &[Vec<[f32; 3]>],
@@ -218,6 +218,7 @@ impl Ien {
             clouds.len(),
             samples,
         )
+        .await
     }
 }
 
@@ -239,17 +240,13 @@ fn poses_of(head_out: Tensor<2>) -> PosePrediction {
 
 /// Predictions for `clouds × samples` rows as isometries, per cloud (rows whose quaternion is
 /// degenerate are left out).
-pub fn isometries(p: PosePrediction, clouds: usize, samples: usize) -> Vec<Vec<Isometry3<f32>>> {
-    let q = p
-        .quaternion
-        .into_data()
-        .try_to_vec::<f32>()
-        .unwrap_or_default();
-    let t = p
-        .translation
-        .into_data()
-        .try_to_vec::<f32>()
-        .unwrap_or_default();
+pub async fn isometries(
+    p: PosePrediction,
+    clouds: usize,
+    samples: usize,
+) -> Vec<Vec<Isometry3<f32>>> {
+    let q = super::read(p.quaternion).await;
+    let t = super::read(p.translation).await;
     (0..clouds)
         .map(|b| {
             (0..samples)
@@ -294,6 +291,7 @@ pub fn flat_xyz(clouds: &[Vec<[f32; 3]>], device: &Device) -> Tensor<2> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::nets::block_on;
     use crate::rng::SplitMix64;
 
     fn cloud(n: usize, seed: u64) -> Vec<[f32; 3]> {
@@ -334,7 +332,7 @@ mod tests {
             let cfg = tiny(entry);
             let net = Ien::new(&cfg, &dev);
             let clouds = vec![cloud(128, 1), cloud(128, 2)];
-            let poses = net.propose(&cfg, &clouds, 5, Task::Pour, 3, &dev);
+            let poses = block_on(net.propose(&cfg, &clouds, 5, Task::Pour, 3, &dev));
             assert_eq!(poses.len(), 2);
             assert!(poses.iter().all(|p| p.len() == 5), "{entry:?}");
             // Different latents give different grasps.

@@ -25,43 +25,70 @@ pub const REQUESTS: [&str; 3] = [
     r#"{"task": "grasp", "candidates": 64, "top_k": 8, "seed": 1, "fine": false}"#,
 ];
 
-/// Largest differences allowed between native and wasm32 results: metres for positions and
-/// widths, radians for orientations, and score units.
-pub const TOL_POSITION: f64 = 2e-4;
-/// Orientation tolerance, radians.
-pub const TOL_ANGLE: f64 = 2e-3;
-/// Score tolerance.
-pub const TOL_SCORE: f64 = 2e-4;
+/// Largest differences allowed from the stored native results: metres for positions and widths,
+/// radians for orientations, score units.
+#[derive(Debug, Clone, Copy)]
+pub struct Tolerance {
+    /// Positions and widths, metres.
+    pub position: f64,
+    /// Orientations, radians.
+    pub angle: f64,
+    /// Scores.
+    pub score: f64,
+}
+
+/// flex on wasm32 (simd128) against flex natively: the same arithmetic up to summation order.
+pub const CPU: Tolerance = Tolerance {
+    position: 2e-4,
+    angle: 2e-3,
+    score: 2e-4,
+};
+
+/// WebGPU (SwiftShader in the tests) against flex natively: other kernels, other summation
+/// orders, fused multiply-adds.
+pub const GPU: Tolerance = Tolerance {
+    position: 2e-3,
+    angle: 2e-2,
+    score: 2e-3,
+};
 
 /// The fixture's weights id for the shipped weights.
 pub fn shipped_weights_id() -> String {
     weights_id(&[IEN, EVALUATOR, AFFORDANCE])
 }
 
-/// Run every request on the demo mug with the shipped weights: the responses as JSON values.
-pub fn run_all() -> Vec<Value> {
-    let det = tograsp_core::api::Detector::from_bytes(
+/// The shipped weights on flex.
+pub fn flex_detector() -> tograsp_core::api::Detector {
+    tograsp_core::api::Detector::from_bytes(
         IEN.to_vec(),
         EVALUATOR.to_vec(),
         Some(AFFORDANCE.to_vec()),
     )
-    .expect("shipped weights load");
+    .expect("shipped weights load")
+}
+
+/// Run every request on the demo mug with `det`: the responses as JSON values.
+pub async fn run_all(det: &tograsp_core::api::Detector) -> Vec<Value> {
+    run_first(det, REQUESTS.len()).await
+}
+
+/// Run the first `n` requests (a software GPU is slow: the WebGPU test runs two).
+pub async fn run_first(det: &tograsp_core::api::Detector, n: usize) -> Vec<Value> {
     let cloud = tograsp_core::io::parse_cloud(MUG, Some("mug.pcd"), &Default::default())
         .expect("demo cloud parses")
         .cloud;
     let xyz: Vec<f32> = cloud.points.iter().flatten().copied().collect();
-    REQUESTS
-        .iter()
-        .map(|r| {
-            let req = tograsp_core::api::DetectRequest::from_json(r).expect("request");
-            let out = det.detect(&xyz, &req).expect("detect");
-            serde_json::to_value(&out.response).expect("json")
-        })
-        .collect()
+    let mut out = Vec::new();
+    for r in REQUESTS.iter().take(n) {
+        let req = tograsp_core::api::DetectRequest::from_json(r).expect("request");
+        let d = det.detect_async(&xyz, &req).await.expect("detect");
+        out.push(serde_json::to_value(&d.response).expect("json"));
+    }
+    out
 }
 
-/// Compare `responses` with the fixture (same weights required).
-pub fn check_against_fixture(responses: &[Value]) -> Result<(), String> {
+/// Compare `responses` with the fixture (same weights required) within `tol`.
+pub fn check_against_fixture(responses: &[Value], tol: Tolerance) -> Result<(), String> {
     let fixture: Value = serde_json::from_str(FIXTURE).map_err(|e| e.to_string())?;
     if fixture["weights"] != shipped_weights_id() {
         return Err(format!(
@@ -71,7 +98,9 @@ pub fn check_against_fixture(responses: &[Value]) -> Result<(), String> {
             shipped_weights_id()
         ));
     }
-    let want = fixture["responses"].as_array().cloned().unwrap_or_default();
+    let mut want = fixture["responses"].as_array().cloned().unwrap_or_default();
+    // A prefix of the requests may be checked.
+    want.truncate(responses.len().max(1));
     if want.len() != responses.len() {
         return Err(format!(
             "{} responses stored, {} computed",
@@ -80,7 +109,7 @@ pub fn check_against_fixture(responses: &[Value]) -> Result<(), String> {
         ));
     }
     for (i, (g, w)) in responses.iter().zip(&want).enumerate() {
-        compare(g, w).map_err(|e| format!("request {}: {e}", REQUESTS[i]))?;
+        compare(g, w, tol).map_err(|e| format!("request {}: {e}", REQUESTS[i]))?;
     }
     Ok(())
 }
@@ -106,7 +135,7 @@ fn num(v: &Value, path: &[&str]) -> f64 {
 }
 
 /// Compare one response's grasps with the stored ones; a description of the first difference.
-pub fn compare(got: &Value, want: &Value) -> Result<(), String> {
+pub fn compare(got: &Value, want: &Value, tol: Tolerance) -> Result<(), String> {
     let (g, w) = (
         got["grasps"]["grasps"]
             .as_array()
@@ -140,7 +169,7 @@ pub fn compare(got: &Value, want: &Value) -> Result<(), String> {
         let angle = 2.0 * dot.abs().min(1.0).acos();
         let ds = (num(a, &["score"]) - num(b, &["score"])).abs();
         let dw = (num(a, &["width"]) - num(b, &["width"])).abs();
-        if !(dp <= TOL_POSITION && angle <= TOL_ANGLE && ds <= TOL_SCORE && dw <= TOL_POSITION) {
+        if !(dp <= tol.position && angle <= tol.angle && ds <= tol.score && dw <= tol.position) {
             return Err(format!(
                 "grasp #{i}: position differs by {dp:.2e} m, orientation by {angle:.2e} rad, score by {ds:.2e}, width by {dw:.2e}"
             ));
