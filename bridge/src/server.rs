@@ -14,7 +14,8 @@ use crate::camera::CameraIn;
 use crate::config::HttpConfig;
 use crate::grasp_out::{AckStatus, Delivery, GraspOut};
 use crate::ws_protocol::{
-    encode_cloud, parse_client, ClientMessage, CloudMeta, ServerMessage, MAX_CLIENT_MESSAGE,
+    encode_cloud, parse_client, ClientMessage, CloudMeta, DeliveryStatus, ServerMessage,
+    MAX_CLIENT_MESSAGE,
 };
 use axum::body::Bytes;
 use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
@@ -282,15 +283,15 @@ pub(crate) fn delivery_message(
         Ok(Ok(Delivery::Acknowledged { ack, attempts })) => ServerMessage::Delivery {
             id,
             status: match ack.status {
-                AckStatus::Accepted => "accepted".into(),
-                AckStatus::Rejected => "rejected".into(),
+                AckStatus::Accepted => DeliveryStatus::Accepted,
+                AckStatus::Rejected => DeliveryStatus::Rejected,
             },
             attempts,
             message: ack.message,
         },
         Ok(Ok(Delivery::Unanswered { attempts })) => ServerMessage::Delivery {
             id,
-            status: "unanswered".into(),
+            status: DeliveryStatus::Unanswered,
             attempts,
             message: "the controller did not answer; send again to retry with the same id".into(),
         },

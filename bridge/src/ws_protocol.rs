@@ -75,8 +75,8 @@ pub enum ServerMessage {
     Delivery {
         /// The grasp's id.
         id: String,
-        /// `accepted`, `rejected` or `unanswered`.
-        status: String,
+        /// What became of it.
+        status: DeliveryStatus,
         /// Publications made.
         attempts: u32,
         /// Free text.
@@ -87,6 +87,29 @@ pub enum ServerMessage {
         /// What went wrong.
         message: String,
     },
+}
+
+/// What became of a sent grasp, as the browser is told.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DeliveryStatus {
+    /// The controller took it.
+    Accepted,
+    /// The controller refused it.
+    Rejected,
+    /// No answer after every attempt; sending again retries with the same id.
+    Unanswered,
+}
+
+impl DeliveryStatus {
+    /// The wire name (`accepted`, `rejected`, `unanswered`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Accepted => "accepted",
+            Self::Rejected => "rejected",
+            Self::Unanswered => "unanswered",
+        }
+    }
 }
 
 impl ServerMessage {

@@ -350,6 +350,7 @@ impl ViserHub {
                 } else {
                     format!(": {message}")
                 };
+                let status = status.name();
                 format!("grasp `{id}`: controller **{status}** ({attempts} publications){extra}")
             }
             ServerMessage::Error { message } => format!("send failed: {message}"),
