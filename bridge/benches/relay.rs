@@ -188,11 +188,16 @@ async fn relay_row(k: usize, points: usize, seconds: f64) {
     let steady = &samples[samples.len().min(2)..];
     let lo = steady.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = steady.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    // Runs shorter than 15 s have no steady-state samples to show.
+    let range = if steady.is_empty() {
+        String::new()
+    } else {
+        format!(" (from 10 s on: {lo:.0}–{hi:.0}, {} samples)", steady.len())
+    };
     println!(
-        "| {k} | {sent} | {mean:.0} | {:.1} | {p50:.1} | {p99:.1} | {rss0:.0} → {:.0} (from 10 s on: {lo:.0}–{hi:.0}, {} samples) |",
+        "| {k} | {sent} | {mean:.0} | {:.1} | {p50:.1} | {p99:.1} | {rss0:.0} → {:.0}{range} |",
         mean / seconds,
         rss_mib(),
-        steady.len()
     );
 }
 
