@@ -97,7 +97,9 @@ impl Detector {
 }
 
 /// Load the networks on WebGPU (burn's wgpu backend on the browser's adapter): rejects when no
-/// adapter or device can be had, so the caller falls back to [`Detector::new`] (flex).
+/// adapter or device can be had, so the caller falls back to [`Detector::new`] (flex). Only in
+/// builds with the `webgpu` feature.
+#[cfg(feature = "webgpu")]
 #[wasm_bindgen(js_name = webgpuDetector)]
 pub async fn webgpu_detector(
     ien: Vec<u8>,

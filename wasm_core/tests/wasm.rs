@@ -37,6 +37,7 @@ async fn browser_detections_on_flex_match_the_native_ones() {
     }
 }
 
+#[cfg(feature = "webgpu")]
 #[wasm_bindgen_test]
 async fn browser_detections_on_webgpu_match_the_native_ones() {
     let device = burn::tensor::Device::wgpu_options()

@@ -13,7 +13,8 @@ if (!cloud || !existsSync(cloud)) {
   console.error(`usage: node e2e/bench.mjs <cloud file> [counts] [runs]; no such file: ${cloud}`);
   process.exit(2);
 }
-const env = await serveAndLaunch(["--enable-unsafe-webgpu"]);
+// WebGPU needs its flag; flex alone runs in the browser as a user without a GPU has it.
+const env = await serveAndLaunch(backends.includes("webgpu") ? ["--enable-unsafe-webgpu"] : []);
 try {
   for (const backend of backends.split(",")) {
     const page = await env.browser.newPage();

@@ -1,10 +1,15 @@
-// The detection worker: loads tograsp-core's WebAssembly build and the weights, then parses
-// clouds and runs detections off the page's thread, so the page never freezes.
+// The detection worker: loads one of tograsp-core's two WebAssembly builds and the weights, then
+// parses clouds and runs detections off the page's thread, so the page never freezes. The WebGPU
+// build (30 MB) is fetched only where the browser gives an adapter; everyone else gets the flex
+// build (3 MB), which also runs flex faster than the WebGPU build does.
 
-import init, { Detector, parseCloud, gripperWireframe, taskNames, webgpuDetector } from "../../static/app/pkg/tograsp_core.js";
+import * as flex from "../../static/app/pkg/tograsp_core.js";
+import * as webgpu from "../../static/app/pkg-webgpu/tograsp_core.js";
 import type { BackendChoice, FromWorker, ToWorker } from "./protocol";
 
-let detector: Detector | null = null;
+type Core = typeof flex;
+let core: Core | null = null;
+let detector: flex.Detector | null = null;
 const post = (m: FromWorker, transfer: Transferable[] = []) =>
   (self as unknown as Worker).postMessage(m, transfer);
 
@@ -17,7 +22,9 @@ async function load(ien: Uint8Array, evaluator: Uint8Array, affordance: Uint8Arr
     const adapter = gpu ? await gpu.requestAdapter().catch(() => null) : null;
     if (adapter) {
       try {
-        return { det: await webgpuDetector(ien, evaluator, affordance), backend: "WebGPU (burn wgpu)" };
+        await webgpu.default({ module_or_path: new URL("./pkg-webgpu/tograsp_core_bg.wasm", import.meta.url) });
+        const det = await webgpu.webgpuDetector(ien, evaluator, affordance);
+        return { core: webgpu as unknown as Core, det: det as unknown as flex.Detector, backend: "WebGPU (burn wgpu)" };
       } catch (e) {
         why = `WebGPU failed: ${e instanceof Error ? e.message : String(e)}`;
       }
@@ -26,8 +33,9 @@ async function load(ien: Uint8Array, evaluator: Uint8Array, affordance: Uint8Arr
     }
     if (choice === "webgpu") throw new Error(why);
   }
-  const det = new Detector(ien, evaluator, affordance);
-  return { det, backend: `flex (CPU, wasm simd128)${why ? ` — ${why}` : ""}` };
+  await flex.default({ module_or_path: new URL("./pkg/tograsp_core_bg.wasm", import.meta.url) });
+  const det = new flex.Detector(ien, evaluator, affordance);
+  return { core: flex, det, backend: `flex (CPU, wasm simd128)${why ? ` — ${why}` : ""}` };
 }
 
 self.onmessage = async (ev: MessageEvent<ToWorker>) => {
@@ -35,7 +43,6 @@ self.onmessage = async (ev: MessageEvent<ToWorker>) => {
   const id = "id" in m ? m.id : -1;
   try {
     if (m.type === "init") {
-      await init({ module_or_path: new URL("./pkg/tograsp_core_bg.wasm", import.meta.url) });
       const loaded = await load(
         new Uint8Array(m.ien),
         new Uint8Array(m.evaluator),
@@ -43,15 +50,17 @@ self.onmessage = async (ev: MessageEvent<ToWorker>) => {
         m.backend,
       );
       detector = loaded.det;
+      core = loaded.core;
       post({
         type: "ready",
         hasAffordance: detector.hasAffordance(),
-        tasks: taskNames(),
-        wireframe: Array.from(gripperWireframe(1.0)),
+        tasks: core.taskNames(),
+        wireframe: Array.from(core.gripperWireframe(1.0)),
         backend: loaded.backend,
       });
     } else if (m.type === "parse") {
-      const c = parseCloud(new Uint8Array(m.bytes), m.name);
+      if (!core) throw new Error("the networks are not loaded yet");
+      const c = core.parseCloud(new Uint8Array(m.bytes), m.name);
       const points = c.points;
       post({ type: "cloud", id, points, format: c.format, dropped: c.dropped, total: c.total, decimated: c.decimated }, [points.buffer]);
       c.free();

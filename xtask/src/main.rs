@@ -169,11 +169,29 @@ fn wasm_bindgen_ok() -> bool {
 
 fn web_steps() -> Vec<Step> {
     let wasm = target_dir().join("wasm32-unknown-unknown/release/tograsp_core.wasm");
-    let mut bindgen = Command::new("wasm-bindgen");
-    bindgen
-        .args(["--target", "web", "--out-dir", "static/app/pkg"])
-        .arg(&wasm)
-        .current_dir(root());
+    // Two builds of the core: flex only (3 MB, the fastest on the CPU: compiling wgpu in slowed
+    // flex by about 1.5× in the browser) and with WebGPU (30 MB), loaded only where the browser
+    // gives an adapter. Each is built, then bound, before the other overwrites the .wasm.
+    let build = |features: &[&str]| {
+        let mut args = vec![
+            "build",
+            "-p",
+            "tograsp-core",
+            "--lib",
+            "--target",
+            "wasm32-unknown-unknown",
+            "--release",
+        ];
+        args.extend_from_slice(features);
+        cargo(&args)
+    };
+    let bindgen = |out: &str| {
+        let mut b = Command::new("wasm-bindgen");
+        b.args(["--target", "web", "--out-dir", out])
+            .arg(&wasm)
+            .current_dir(root());
+        b
+    };
     let mut npm_ci = Command::new("npm");
     npm_ci
         .args(["ci", "--no-audit", "--no-fund", "--loglevel=error"])
@@ -186,20 +204,20 @@ fn web_steps() -> Vec<Step> {
     demos.arg("web-demos").current_dir(root());
     vec![
         Step {
-            name: "wasm32 build (release, simd128)",
-            cmd: cargo(&[
-                "build",
-                "-p",
-                "tograsp-core",
-                "--lib",
-                "--target",
-                "wasm32-unknown-unknown",
-                "--release",
-            ]),
+            name: "wasm32 build, flex (release, simd128)",
+            cmd: build(&[]),
         },
         Step {
-            name: "wasm-bindgen",
-            cmd: bindgen,
+            name: "wasm-bindgen, flex",
+            cmd: bindgen("static/app/pkg"),
+        },
+        Step {
+            name: "wasm32 build, WebGPU (release, simd128)",
+            cmd: build(&["--features", "webgpu"]),
+        },
+        Step {
+            name: "wasm-bindgen, WebGPU",
+            cmd: bindgen("static/app/pkg-webgpu"),
         },
         Step {
             name: "npm ci",
@@ -399,6 +417,8 @@ fn test_steps() -> Vec<Step> {
                 "--target",
                 "wasm32-unknown-unknown",
                 "--all-targets",
+                "--features",
+                "webgpu",
                 "--",
                 "-D",
                 "warnings",
@@ -426,7 +446,7 @@ fn test_steps() -> Vec<Step> {
             "--chromedriver",
         ])
         .arg(which("chromedriver"))
-        .args(["--", "--test", "wasm"])
+        .args(["--", "--test", "wasm", "--features", "webgpu"])
         .current_dir(root().join("wasm_core"))
         .env("CARGO_TARGET_DIR", target_dir())
         // The WebGPU test runs on SwiftShader, a software GPU: minutes, not the default 20 s.
