@@ -1,4 +1,4 @@
-//! The app-facing API in plain data, shared by the browser bindings ([`crate::js`], wasm32) and
+//! The app-facing API in plain data, shared by the browser bindings (`js`, wasm32 only) and
 //! native callers: load the three networks from bytes, run a detection on flat `xyz` points with a
 //! JSON request, get a JSON-ready response plus the heatmap and sampled points as flat arrays.
 //!

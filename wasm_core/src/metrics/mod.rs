@@ -1,4 +1,4 @@
-//! Evaluation metrics: the paper's grasp similarity ([`esm`]) and the 3D AffordanceNet heatmap
+//! Evaluation metrics: the paper's grasp similarity ([`mod@esm`]) and the 3D AffordanceNet heatmap
 //! metrics ([`affordance`]).
 
 pub mod affordance;
