@@ -89,7 +89,9 @@ pub(crate) fn same_token(a: &str, b: &str) -> bool {
 
 /// The app and `/ws`.
 pub fn router(state: Arc<ServerState>) -> Router {
-    let files = ServeDir::new(&state.http.static_dir);
+    // `cargo xtask web` writes a gzip copy beside each .wasm (the WebGPU build is 30 MB, 4.8 MB
+    // gzipped); browsers that accept gzip get it.
+    let files = ServeDir::new(&state.http.static_dir).precompressed_gzip();
     Router::new()
         .route("/ws", get(upgrade))
         .fallback_service(files)

@@ -91,6 +91,9 @@ async fn scenario() {
         "<!doctype html><title>tograsp</title>",
     )
     .expect("index");
+    // Stand-ins: the server only picks which file to send.
+    std::fs::write(dir.join("core.wasm"), b"\0asm-bytes").expect("wasm");
+    std::fs::write(dir.join("core.wasm.gz"), b"GZ").expect("wasm.gz");
     let camera = CameraSettings {
         max_points: 50,
         ..CameraSettings::default()
@@ -272,5 +275,19 @@ async fn scenario() {
     );
     let traversal = common::http_get(&addr, "/../Cargo.toml").await;
     assert!(!traversal.starts_with("HTTP/1.1 200"), "{traversal}");
+    // A precompressed copy (`cargo xtask web` writes one beside each .wasm) goes to browsers that
+    // take gzip; others get the file itself.
+    let zipped = common::http_get_with(&addr, "/core.wasm", "Accept-Encoding: gzip\r\n").await;
+    let head = String::from_utf8_lossy(&zipped[..zipped.len().min(400)]).to_lowercase();
+    assert!(
+        head.contains("content-encoding: gzip") && zipped.ends_with(b"GZ"),
+        "{head}"
+    );
+    let plain = common::http_get_with(&addr, "/core.wasm", "").await;
+    assert!(
+        plain.ends_with(b"\0asm-bytes"),
+        "{}",
+        String::from_utf8_lossy(&plain)
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -202,6 +202,16 @@ fn web_steps() -> Vec<Step> {
         .current_dir(root().join("web"));
     let mut demos = Command::new(std::env::current_exe().unwrap_or_else(|_| "xtask".into()));
     demos.arg("web-demos").current_dir(root());
+    // Gzip copies beside the builds, which the bridge serves to browsers that take gzip
+    // (30 MB → 4.8 MB for WebGPU, 3.1 → 0.7 MB for flex).
+    let mut gzip = Command::new("gzip");
+    gzip.args([
+        "--keep",
+        "--force",
+        "static/app/pkg/tograsp_core_bg.wasm",
+        "static/app/pkg-webgpu/tograsp_core_bg.wasm",
+    ])
+    .current_dir(root());
     vec![
         Step {
             name: "wasm32 build, flex (release, simd128)",
@@ -218,6 +228,10 @@ fn web_steps() -> Vec<Step> {
         Step {
             name: "wasm-bindgen, WebGPU",
             cmd: bindgen("static/app/pkg-webgpu"),
+        },
+        Step {
+            name: "gzip copies of the builds",
+            cmd: gzip,
         },
         Step {
             name: "npm ci",

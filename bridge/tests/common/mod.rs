@@ -47,16 +47,22 @@ pub fn wait_until<T>(mut get: impl FnMut() -> T, want: impl Fn(&T) -> bool) -> T
     }
 }
 
-/// A plain HTTP/1.1 GET of `path` on `addr`; the whole response as text.
+/// A plain HTTP/1.1 GET of `path` on `addr`; the whole response as text (lossy).
 pub async fn http_get(addr: &str, path: &str) -> String {
+    String::from_utf8_lossy(&http_get_with(addr, path, "").await).into_owned()
+}
+
+/// The same with extra header lines (`"Name: value\r\n"` each); the raw response bytes.
+pub async fn http_get_with(addr: &str, path: &str, headers: &str) -> Vec<u8> {
     use tokio::io::{AsyncReadExt, AsyncWriteExt};
     let mut s = tokio::net::TcpStream::connect(addr).await.expect("connect");
     s.write_all(
-        format!("GET {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n").as_bytes(),
+        format!("GET {path} HTTP/1.1\r\nHost: {addr}\r\n{headers}Connection: close\r\n\r\n")
+            .as_bytes(),
     )
     .await
     .expect("write");
-    let mut out = String::new();
-    s.read_to_string(&mut out).await.expect("read");
+    let mut out = Vec::new();
+    s.read_to_end(&mut out).await.expect("read");
     out
 }
