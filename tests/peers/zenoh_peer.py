@@ -22,6 +22,7 @@ import json
 import os
 import struct
 import sys
+import threading
 import time
 
 import zenoh
@@ -38,8 +39,16 @@ def session(ep, listen=False, mode="peer"):
     return zenoh.open(c)
 
 
+_say_lock = threading.Lock()
+
+
 def say(**event):
-    print(json.dumps(event), flush=True)
+    # Zenoh callbacks run on several threads: one whole line per event, never interleaved (print
+    # writes the text and the newline separately, so two threads could merge their lines).
+    line = json.dumps(event) + "\n"
+    with _say_lock:
+        sys.stdout.write(line)
+        sys.stdout.flush()
 
 
 def attachment(seq, gid=b"\x07" * 16):

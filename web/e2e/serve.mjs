@@ -64,7 +64,9 @@ export async function startController(procs, python, port) {
   const events = [];
   const peer = resolve(import.meta.dirname, "../../tests/peers/zenoh_peer.py");
   const c = procs.start(python, [peer, "controller", `tcp/127.0.0.1:${port}`, "--listen"]);
-  createInterface({ input: c.stdout }).on("line", (l) => { try { events.push(JSON.parse(l)); } catch { /* not JSON */ } });
+  createInterface({ input: c.stdout }).on("line", (l) => {
+    try { events.push(JSON.parse(l)); } catch { console.error(`controller (not JSON): ${l.slice(0, 300)}`); }
+  });
   for (let i = 0; i < 100 && !events.some((e) => e.event === "ready"); i++) await sleep(100);
   if (!events.some((e) => e.event === "ready")) procs.fail("the controller never got ready");
   return events;

@@ -91,7 +91,7 @@ try {
   const poses = events.filter((e) => e.event === "pose");
   const details = events.filter((e) => e.event === "detail");
   if (poses.length !== 1 || details.length !== 1 || !details[0].detail.id.startsWith("viser-")) {
-    fail(`the controller got ${poses.length} poses and details ${JSON.stringify(details.map((d) => d.detail.id))}`);
+    fail(`the controller got ${poses.length} poses and details ${JSON.stringify(details.map((d) => d.detail.id))}; page: ${await status()}; controller: ${JSON.stringify(events.map((e) => e.event))}`);
   }
   if (!poses[0].attachment_ok || poses[0].frame_id !== "camera_depth_optical_frame") fail(`pose: ${JSON.stringify(poses[0])}`);
   console.log(`ok: the controller got ${details[0].detail.id} (${details[0].detail.task}) once in ${poses[0].frame_id} at ${poses[0].position.map((v) => v.toFixed(3))}`);
