@@ -77,6 +77,22 @@ pub enum HeadlessError {
     Zenoh(String),
 }
 
+/// A checked detection request (task name, coarse candidates, grasps kept, fine ranking), as
+/// headless mode and the viser viewer build them from their settings.
+pub fn detect_request(
+    task: &str,
+    candidates: usize,
+    top_k: usize,
+    fine: bool,
+) -> Result<DetectRequest, HeadlessError> {
+    let request = DetectRequest::from_json(
+        &serde_json::json!({ "task": task, "candidates": candidates, "top_k": top_k, "fine": fine })
+            .to_string(),
+    )?;
+    request.options()?;
+    Ok(request)
+}
+
 /// The detector from the weights in `models` (`ien-lite.bpk`, `evaluator-lite.bpk`, optional
 /// `affordance-lite.bpk`), as headless mode and the viser viewer load it.
 pub fn load_detector(models: &std::path::Path) -> Result<Detector, HeadlessError> {
@@ -113,13 +129,7 @@ impl Headless {
         camera: &CameraSettings,
         cfg: &HeadlessConfig,
     ) -> Result<Self, HeadlessError> {
-        let request = DetectRequest::from_json(
-            &serde_json::json!({
-                "task": cfg.task, "candidates": cfg.candidates, "top_k": cfg.top_k, "fine": cfg.fine
-            })
-            .to_string(),
-        )?;
-        request.options()?;
+        let request = detect_request(&cfg.task, cfg.candidates, cfg.top_k, cfg.fine)?;
         let detector = load_detector(&cfg.models)?;
         let key = TopicKey::new(
             camera.domain,

@@ -24,37 +24,27 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// `$var`, else `in_home` under `$HOME` (`/tmp` without one).
+fn env_or_home(var: &str, in_home: &str) -> PathBuf {
+    std::env::var_os(var).map(PathBuf::from).unwrap_or_else(|| {
+        std::env::var_os("HOME")
+            .map_or_else(|| PathBuf::from("/tmp"), PathBuf::from)
+            .join(in_home)
+    })
+}
+
 fn target_dir() -> PathBuf {
-    std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            let home =
-                std::env::var_os("HOME").map_or_else(|| PathBuf::from("/tmp"), PathBuf::from);
-            home.join(".cache/tograsp/target")
-        })
+    env_or_home("CARGO_TARGET_DIR", ".cache/tograsp/target")
 }
 
 fn venv_python() -> PathBuf {
-    std::env::var_os("TOGRASP_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            let home =
-                std::env::var_os("HOME").map_or_else(|| PathBuf::from("/tmp"), PathBuf::from);
-            home.join(".cache/tograsp-venv/bin/python")
-        })
+    env_or_home("TOGRASP_PYTHON", ".cache/tograsp-venv/bin/python")
 }
 
 /// viser 1.1.1's client page, as `tools/setup.sh` extracts it from the viser wheel
 /// (`$TOGRASP_VISER_CLIENT/index.html`, else `~/.cache/tograsp/viser-1.1.1/index.html`).
 fn viser_client() -> PathBuf {
-    std::env::var_os("TOGRASP_VISER_CLIENT")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            let home =
-                std::env::var_os("HOME").map_or_else(|| PathBuf::from("/tmp"), PathBuf::from);
-            home.join(".cache/tograsp/viser-1.1.1")
-        })
-        .join("index.html")
+    env_or_home("TOGRASP_VISER_CLIENT", ".cache/tograsp/viser-1.1.1").join("index.html")
 }
 
 /// The shared data folder (`$TOGRASP_DATA`, else `../shared/data`).

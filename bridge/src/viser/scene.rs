@@ -262,29 +262,35 @@ pub fn replay_done() -> Value {
     message("ReplayDoneMessage", vec![])
 }
 
+/// A scene node of the broadcast scope (`owner: ""`, not virtual) with its `props`.
+fn scene_node(kind: &str, name: &str, props: Vec<(&str, Value)>) -> Value {
+    message(
+        kind,
+        vec![
+            ("name", name.into()),
+            ("owner", "".into()),
+            ("virtual", false.into()),
+            ("props", map(props)),
+        ],
+    )
+}
+
 /// A point cloud node; `colors` is one colour per point or a single colour for all.
 pub fn point_cloud(name: &str, points: &[[f32; 3]], colors: &[Rgb], point_size: f32) -> Batch {
     let mut b = Batch::new();
     let pts = b.f32s(points.iter().flatten().copied());
     let col = b.u8s(colors.iter().flatten().copied());
-    b.push(message(
+    b.push(scene_node(
         "PointCloudMessage",
+        name,
         vec![
-            ("name", name.into()),
-            ("owner", "".into()),
-            ("virtual", false.into()),
-            (
-                "props",
-                map(vec![
-                    ("points", pts),
-                    ("colors", col),
-                    ("point_size", Value::F64(f64::from(point_size))),
-                    ("point_shape", "rounded".into()),
-                    ("precision", "float32".into()),
-                    ("scale", Value::F64(1.0)),
-                    ("point_shading", "flat".into()),
-                ]),
-            ),
+            ("points", pts),
+            ("colors", col),
+            ("point_size", Value::F64(f64::from(point_size))),
+            ("point_shape", "rounded".into()),
+            ("precision", "float32".into()),
+            ("scale", Value::F64(1.0)),
+            ("point_shading", "flat".into()),
         ],
     ));
     b
@@ -326,22 +332,15 @@ pub fn grippers(name: &str, grasps: &[GraspRecord], colors: &[Rgb], thickness: f
     let mut b = Batch::new();
     let pts = b.f32s(segments.iter().flatten().copied());
     let col = b.u8s(seg_colors);
-    b.push(message(
+    b.push(scene_node(
         "LineSegmentsMessage",
+        name,
         vec![
-            ("name", name.into()),
-            ("owner", "".into()),
-            ("virtual", false.into()),
-            (
-                "props",
-                map(vec![
-                    ("points", pts),
-                    ("thickness", Value::F64(f64::from(thickness))),
-                    ("colors", col),
-                    ("scale", Value::F64(1.0)),
-                    ("thickness_units", "screen".into()),
-                ]),
-            ),
+            ("points", pts),
+            ("thickness", Value::F64(f64::from(thickness))),
+            ("colors", col),
+            ("scale", Value::F64(1.0)),
+            ("thickness_units", "screen".into()),
         ],
     ));
     b

@@ -18,7 +18,7 @@ use super::wire::{self, message, Batch, ClientMessage, GuiValue, SUBPROTOCOL};
 use crate::camera::{CameraIn, Frame};
 use crate::config::CameraSettings;
 use crate::grasp_out::GraspOut;
-use crate::headless::{load_detector, HeadlessError};
+use crate::headless::{detect_request, load_detector, HeadlessError};
 use crate::selection::SelectedGrasp;
 use crate::server::{admit, delivery_message, token_in, Bucket, ServerState};
 use crate::ws_protocol::ServerMessage;
@@ -362,14 +362,7 @@ impl ViserHub {
 
 /// The detector's request for `task` under `cfg`.
 fn request(cfg: &ViserConfig, task: Task) -> Result<DetectRequest, HeadlessError> {
-    let r = DetectRequest::from_json(
-        &serde_json::json!({
-            "task": task.name(), "candidates": cfg.candidates, "top_k": cfg.top_k, "fine": cfg.fine
-        })
-        .to_string(),
-    )?;
-    r.options()?;
-    Ok(r)
+    detect_request(task.name(), cfg.candidates, cfg.top_k, cfg.fine)
 }
 
 fn decimated(frame: &Frame, max: usize) -> (Vec<[f32; 3]>, Option<Vec<[u8; 3]>>) {
