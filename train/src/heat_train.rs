@@ -5,7 +5,7 @@
 
 use crate::ien_train::centred_at;
 use crate::render::ViewConfig;
-use crate::run::Run;
+use crate::run::{has_checkpoint, load_module, Run};
 use crate::samples::SampleSource;
 use anyhow::Result;
 use burn::optim::GradientsParams;
@@ -39,6 +39,9 @@ pub struct HeatTrainConfig {
     pub checkpoint_every: usize,
     /// Run folder.
     pub out: PathBuf,
+    /// Weights to start from when the run folder has no checkpoint yet (fine-tuning, e.g. the
+    /// shipped `static/models/affordance-lite.bpk`); `None`: fresh weights.
+    pub init: Option<PathBuf>,
 }
 
 /// A view subsampled to the network's size, centred, with its heat rows (`points × TASKS`).
@@ -68,12 +71,12 @@ pub fn train_heat(
     device: &Device,
 ) -> Result<AffordanceNet> {
     anyhow::ensure!(!sources.is_empty(), "no training objects");
-    let mut run = Run::open(
-        &cfg.out,
-        "affordance",
-        AffordanceNet::new(&cfg.net, device),
-        cfg.steps,
-    )?;
+    let mut net = AffordanceNet::new(&cfg.net, device);
+    if let Some(init) = cfg.init.as_ref().filter(|_| !has_checkpoint(&cfg.out)) {
+        net = load_module(net, init)?;
+        println!("starting from {}", init.display());
+    }
+    let mut run = Run::open(&cfg.out, "affordance", net, cfg.steps)?;
     for step in run.start..cfg.steps {
         let mut rng = SplitMix64::new(cfg.seed ^ (step as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
         let views = (0..cfg.batch)

@@ -4,7 +4,7 @@
 //! of its bounding box and placed in front of the camera at a distance where its bounding sphere
 //! fills the field of view. The camera follows the optical convention (x right, y down, z forward).
 //! Each pixel's ray is cast against the mesh's BVH (parry3d); hits become points in the camera
-//! frame. Then Gaussian jitter, random dropout and farthest point sampling to a fixed size.
+//! frame. Then Gaussian jitter (its σ drawn per view), random dropout and farthest point sampling to a fixed size.
 //! Everything is deterministic for a given seed.
 
 use crate::mesh::Mesh;
@@ -21,7 +21,10 @@ pub struct ViewConfig {
     pub resolution: usize,
     /// Field of view, degrees.
     pub fov_deg: f32,
-    /// Standard deviation of the per-point jitter, metres.
+    /// Largest standard deviation of the per-point jitter, metres: each view draws its own σ
+    /// uniformly in `[0, jitter_sigma)`, because real depth cameras range from sub-millimetre noise
+    /// (the Mech-Mind captures in the shared data) to a few millimetres, and a network trained at
+    /// one fixed σ reads smooth real surfaces as another kind of object.
     pub jitter_sigma: f32,
     /// Jitter is clipped to ± this, metres.
     pub jitter_clip: f32,
@@ -36,7 +39,7 @@ impl Default for ViewConfig {
         Self {
             resolution: 160,
             fov_deg: 40.0,
-            jitter_sigma: 0.001,
+            jitter_sigma: 0.002,
             jitter_clip: 0.005,
             dropout_max: 0.3,
             points: 2048,
@@ -144,14 +147,14 @@ impl Renderer {
         let total = hits.len();
         let mut rng = SplitMix64::new(seed);
         let drop = rng.uniform(0.0, f64::from(cfg.dropout_max)) as f32;
+        let sigma = rng.uniform(0.0, f64::from(cfg.jitter_sigma)) as f32;
         let mut kept: Vec<[f32; 3]> = Vec::with_capacity(total);
         for p in hits {
             if (rng.next_f64() as f32) < drop {
                 continue;
             }
             kept.push(p.map(|x| {
-                let j = (rng.normal() as f32 * cfg.jitter_sigma)
-                    .clamp(-cfg.jitter_clip, cfg.jitter_clip);
+                let j = (rng.normal() as f32 * sigma).clamp(-cfg.jitter_clip, cfg.jitter_clip);
                 x + j
             }));
         }

@@ -131,6 +131,11 @@ impl<M: Module + Clone> Run<M> {
     }
 }
 
+/// Whether the run folder `out` holds a checkpoint that [`Run::open`] resumes from.
+pub fn has_checkpoint(out: &Path) -> bool {
+    out.join("state.json").is_file()
+}
+
 /// Load burnpack parameters from `path` into `net` (an error when the file is missing or its
 /// shapes do not fit).
 pub fn load_module<M: Module>(net: M, path: &Path) -> Result<M> {

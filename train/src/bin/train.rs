@@ -198,6 +198,9 @@ enum Cmd {
         /// Run folder.
         #[arg(long, default_value = "runs/affordance-lite")]
         out: PathBuf,
+        /// Start from these weights when the run folder has no checkpoint (fine-tuning).
+        #[arg(long)]
+        init: Option<PathBuf>,
     },
     /// 3D AffordanceNet metrics (AP, ROC-AUC, aIOU, MSE) of a trained affordance network on the
     /// test split.
@@ -440,9 +443,11 @@ fn main() -> Result<()> {
             lr,
             seed,
             out,
+            init,
         } => {
             let sources = training_sources(&[])?;
             let cfg = HeatTrainConfig {
+                init,
                 net: config.affordance(&streams)?,
                 steps,
                 batch,
