@@ -1,130 +1,158 @@
-//! Diagnostic: compare the affordance network's input and output on rendered test-split views
-//! against the real captures, to find what makes the real ones cold.
+//! Domain-gap check for the visual affordance network: its heat per task (max / mean) and its
+//! input statistics (spread of the principal-frame coordinates, mean of each shape descriptor) on
+//! real captures, next to rendered views of dataset mugs — noisy as training renders them and
+//! perfectly smooth — and on the real captures with Gaussian noise added.
+//!
+//! A network whose heat goes cold on smooth renders and comes back with added noise has learnt the
+//! training renderer's noise, not the object. This is how that was found for the 4,250-step
+//! weights (every real capture cold, descriptor "scattering" 0.02–0.05 on real clouds against
+//! 0.17–0.30 on renders).
+//!
+//! ```text
+//! cargo run --release -p tograsp-train --example heat_gap -- [weights.bpk] [cloud files…]
+//! ```
+//! Defaults: the shipped weights and the real captures in `../shared/data/real_captures`.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
+use std::path::PathBuf;
 use tograsp_core::io::{parse_cloud, ParseLimits};
 use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig, AffordancePlan, TASKS};
-use tograsp_core::preprocess::farthest_point_sampling;
-use tograsp_core::preprocess::Normalization;
+use tograsp_core::preprocess::descriptors::DESCRIPTORS;
+use tograsp_core::preprocess::{sample_exactly, Normalization};
+use tograsp_core::rng::SplitMix64;
+use tograsp_core::Task;
 use tograsp_train::affordance::AffordanceConfig;
 use tograsp_train::data::DataRoot;
 use tograsp_train::frames::align_file;
-use tograsp_train::heat_train::heat_view;
+use tograsp_train::render::ViewConfig;
 use tograsp_train::run::load_module;
 use tograsp_train::samples::SampleSource;
 
-fn stats(name: &str, cfg: &AffordanceNetConfig, net: &AffordanceNet, cloud: &[[f32; 3]]) {
-    let device = burn::tensor::Device::default();
+/// One table row: the heat per task and the input statistics of `cloud` (centred, network-sized).
+fn row(name: &str, cfg: &AffordanceNetConfig, net: &AffordanceNet, cloud: &[[f32; 3]]) {
+    let device = burn::tensor::Device::flex();
     let plan = AffordancePlan::new(cfg, &[cloud.to_vec()]);
-    let d = tograsp_core::preprocess::descriptors::DESCRIPTORS;
-    let n = plan.points;
-    let mut dm = vec![0f32; d];
-    for r in plan.descriptors.chunks_exact(d) {
-        for k in 0..d {
-            dm[k] += r[k] / n as f32;
+    let n = plan.points.max(1) as f32;
+    let mut desc = vec![0f32; DESCRIPTORS];
+    for r in plan.descriptors.chunks_exact(DESCRIPTORS) {
+        for (m, v) in desc.iter_mut().zip(r) {
+            *m += v / n;
         }
     }
-    let mut sd = [0f32; 3];
+    let mut spread = [0f32; 3];
     for p in plan.xyz.chunks_exact(3) {
-        for k in 0..3 {
-            sd[k] += p[k] * p[k] / n as f32;
+        for (s, v) in spread.iter_mut().zip(p) {
+            *s += v * v / n;
         }
     }
-    let h = tograsp_core::nets::block_on(net.heat(cfg, &[cloud.to_vec()], &device)).remove(0);
-    let mut line = String::new();
-    for t in 0..TASKS {
-        let col: Vec<f32> = h.chunks_exact(TASKS).map(|r| r[t]).collect();
-        let mx = col.iter().copied().fold(0.0f32, f32::max);
-        let mean = col.iter().sum::<f32>() / col.len() as f32;
-        line += &format!(" {mx:.2}/{mean:.2}");
-    }
-    println!(
-        "{name:28} heat max/mean{line} | xyz sd {:.2} {:.2} {:.2} | desc {}",
-        sd[0].sqrt(),
-        sd[1].sqrt(),
-        sd[2].sqrt(),
-        dm.iter()
-            .map(|v| format!("{v:.3}"))
+    let heat = tograsp_core::nets::block_on(net.heat(cfg, &[cloud.to_vec()], &device)).remove(0);
+    let cells: Vec<String> = (0..TASKS)
+        .map(|t| {
+            let col = heat.chunks_exact(TASKS).map(|r| r[t]);
+            let (max, sum) = col.fold((0f32, 0f32), |(m, s), v| (m.max(v), s + v));
+            format!("{max:.2}/{:.2}", sum / n)
+        })
+        .collect();
+    let fmt = |v: &[f32]| {
+        v.iter()
+            .map(|x| format!("{x:.2}"))
             .collect::<Vec<_>>()
             .join(" ")
+    };
+    println!(
+        "| {name} | {} | {} | {} |",
+        cells.join(" | "),
+        fmt(&spread.map(f32::sqrt)),
+        fmt(&desc)
     );
 }
 
-fn centred(points: &[[f32; 3]], k: usize) -> Vec<[f32; 3]> {
-    let idx = farthest_point_sampling(points, k, 0);
-    let pts: Vec<[f32; 3]> = idx.iter().map(|&i| points[i]).collect();
+/// `points` sampled to the network's size and centred, as the pipeline feeds them.
+fn prepared(points: &[[f32; 3]], k: usize) -> Vec<[f32; 3]> {
+    let pts: Vec<[f32; 3]> = sample_exactly(points, k)
+        .iter()
+        .map(|&i| points[i])
+        .collect();
     Normalization::centre_only(&pts).apply_all(&pts)
 }
 
 fn main() -> Result<()> {
-    let cfg = AffordanceNetConfig::lite();
-    let device = burn::tensor::Device::default();
-    let path = std::env::args()
-        .nth(1)
-        .unwrap_or("static/models/affordance-lite.bpk".into());
-    let net = load_module(AffordanceNet::new(&cfg, &device), path.as_ref())?;
-    let root = DataRoot::discover()?;
-    for f in [
-        "grasp_mug/mug1_real.pcd",
-        "grasp_mug/mug2_real.pcd",
-        "mechmind/p.xyz",
-        "mechmind/p2.xyz",
-        "mechmind/p3.xyz",
-        "mechmind/p4.xyz",
-        "mechmind/test2.xyz",
-    ] {
-        let p = std::path::Path::new("../shared/data/real_captures").join(f);
-        let bytes = std::fs::read(&p)?;
-        let parsed = parse_cloud(&bytes, Some(f), &ParseLimits::default())?;
-        stats(f, &cfg, &net, &centred(&parsed.cloud.points, cfg.points));
-        let pts = &parsed.cloud.points;
-        let kept: Vec<[f32; 3]> =
-            tograsp_core::preprocess::statistical_outlier_removal(pts, 16, 1.0)
-                .iter()
-                .map(|&i| pts[i])
+    let mut args = std::env::args().skip(1);
+    let weights = args
+        .next()
+        .map_or_else(|| "static/models/affordance-lite.bpk".into(), PathBuf::from);
+    let mut clouds: Vec<PathBuf> = args.map(PathBuf::from).collect();
+    let root = DataRoot::discover().ok();
+    if clouds.is_empty() {
+        let Some(root) = &root else {
+            println!("no cloud files given and ../shared/data is not at hand: nothing to compare");
+            return Ok(());
+        };
+        let real = root.root.join("real_captures");
+        for dir in ["grasp_mug", "mechmind", "mechmind2"] {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(real.join(dir))
+                .with_context(|| format!("reading {}", real.join(dir).display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
                 .collect();
-        stats(&format!("{f} sor"), &cfg, &net, &centred(&kept, cfg.points));
-        let mut rng = tograsp_core::rng::SplitMix64::new(5);
-        for sigma in [0.0005f32, 0.001, 0.0015] {
+            found.sort();
+            clouds.extend(found);
+        }
+    }
+    let cfg = AffordanceNetConfig::lite();
+    let net = load_module(
+        AffordanceNet::new(&cfg, &burn::tensor::Device::flex()),
+        &weights,
+    )?;
+    println!("weights {}; heat max/mean per task", weights.display());
+    let tasks: Vec<String> = Task::ALL.iter().map(|t| t.to_string()).collect();
+    println!(
+        "| cloud | {} | xyz spread | descriptor means |\n|---|{}---|---|",
+        tasks.join(" | "),
+        "---|".repeat(TASKS)
+    );
+    let mut rng = SplitMix64::new(5);
+    for path in &clouds {
+        let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("cloud");
+        let pts = parse_cloud(&bytes, Some(name), &ParseLimits::default())?
+            .cloud
+            .points;
+        row(name, &cfg, &net, &prepared(&pts, cfg.points));
+        for sigma in [0.0005f32, 0.001] {
             let noisy: Vec<[f32; 3]> = pts
                 .iter()
                 .map(|p| p.map(|v| v + sigma * rng.normal() as f32))
                 .collect();
-            stats(
-                &format!("{f} +{sigma}"),
-                &cfg,
-                &net,
-                &centred(&noisy, cfg.points),
-            );
+            let label = format!("{name} + {:.1} mm noise", sigma * 1000.0);
+            row(&label, &cfg, &net, &prepared(&noisy, cfg.points));
         }
     }
+    let Some(root) = root else {
+        println!("../shared/data is not at hand: no rendered views to compare with");
+        return Ok(());
+    };
     let split = root.split()?;
     let dir = root.grasps_dir().join("grasps");
-    for n in split
-        .test
-        .iter()
-        .chain(split.train.iter())
-        .filter(|n| n.starts_with("Mug_"))
-        .step_by(3)
-        .take(5)
-    {
+    for name in split.test.iter().filter(|n| n.starts_with("Mug_")).take(3) {
         let src = SampleSource::new(
-            align_file(&root, &dir.join(n))?,
+            align_file(&root, &dir.join(name))?,
             &AffordanceConfig::default(),
         )?;
-        for s in 0..2 {
-            let hv = heat_view(&src, cfg.points, 100 + s)?;
-            stats(&format!("{n:.20} v{s}"), &cfg, &net, &hv.cloud);
-            let smooth = tograsp_train::render::ViewConfig {
-                jitter_sigma: 0.0,
-                ..Default::default()
+        let short = &name[..name.len().min(16)];
+        for (label, jitter) in [
+            ("rendered", ViewConfig::default().jitter_sigma),
+            ("smooth", 0.0),
+        ] {
+            let view = ViewConfig {
+                jitter_sigma: jitter,
+                ..ViewConfig::default()
             };
-            let v = src.sample(&smooth, 100 + s)?.view.points;
-            stats(
-                &format!("{n:.20} v{s} smooth"),
+            let v = src.sample(&view, 100)?.view.points;
+            row(
+                &format!("{short} {label}"),
                 &cfg,
                 &net,
-                &centred(&v, cfg.points),
+                &prepared(&v, cfg.points),
             );
         }
     }

@@ -21,8 +21,8 @@ pub struct ViewConfig {
     pub resolution: usize,
     /// Field of view, degrees.
     pub fov_deg: f32,
-    /// Largest standard deviation of the per-point jitter, metres: each view draws its own σ
-    /// uniformly in `[0, jitter_sigma)`, because real depth cameras range from sub-millimetre noise
+    /// Largest standard deviation of the per-point jitter, metres: each view draws its own σ in
+    /// `[0, jitter_sigma)`, weighted towards smooth (`σ = jitter_sigma·u²`, u uniform), because real depth cameras range from sub-millimetre noise
     /// (the Mech-Mind captures in the shared data) to a few millimetres, and a network trained at
     /// one fixed σ reads smooth real surfaces as another kind of object.
     pub jitter_sigma: f32,
@@ -147,7 +147,9 @@ impl Renderer {
         let total = hits.len();
         let mut rng = SplitMix64::new(seed);
         let drop = rng.uniform(0.0, f64::from(cfg.dropout_max)) as f32;
-        let sigma = rng.uniform(0.0, f64::from(cfg.jitter_sigma)) as f32;
+        // σ = max·u², u uniform: a third of the views under a tenth of the largest σ (near-smooth
+        // sensors), the rest spread up to it.
+        let sigma = (rng.next_f64().powi(2) * f64::from(cfg.jitter_sigma)) as f32;
         let mut kept: Vec<[f32; 3]> = Vec::with_capacity(total);
         for p in hits {
             if (rng.next_f64() as f32) < drop {
