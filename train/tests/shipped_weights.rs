@@ -67,3 +67,58 @@ fn shipped_weights_grasp_the_demo_mug() {
         }
     }
 }
+
+/// The shipped affordance network must read the authors' real captures (Mech-Mind, nearly
+/// noise-free) as mugs, as it reads rendered ones: the mug's tasks (grasp, pour, contain) clearly
+/// warmer than the tasks mugs lack (cut, wear, tooluse), and `grasp` hot on a part, not on the whole
+/// cloud. (Weights trained at one fixed render noise painted every real capture cold, so the fine
+/// ranking could not move a grasp.)
+#[test]
+fn shipped_affordance_network_reads_real_mugs_as_mugs() {
+    let Some(data) =
+        tograsp_tests::shared_data("shipped_affordance_network_reads_real_mugs_as_mugs")
+    else {
+        return;
+    };
+    let device = Device::flex();
+    let models = tograsp_train::detect::load_models(&root().join("static/models"), &device)
+        .expect("shipped weights load");
+    for name in ["mug1_real.pcd", "mug2_real.pcd"] {
+        let path = data.join("real_captures/grasp_mug").join(name);
+        let bytes = std::fs::read(&path).expect("real capture");
+        let cloud = parse_cloud(&bytes, Some(name), &ParseLimits::default())
+            .expect("parse")
+            .cloud;
+        let d = tograsp_core::nets::block_on(detect(
+            &models,
+            &cloud,
+            &DetectOptions {
+                task: Task::Grasp,
+                ..Default::default()
+            },
+        ))
+        .expect("detect");
+        let heat = d.heat.as_ref().expect("a heatmap");
+        let mean = |tasks: &[Task]| {
+            let cols: Vec<f32> = tasks
+                .iter()
+                .flat_map(|&t| tograsp_core::pipeline::heat_column(heat, t))
+                .collect();
+            cols.iter().sum::<f32>() / cols.len() as f32
+        };
+        let mug = mean(&[Task::Grasp, Task::Pour, Task::Contain]);
+        let other = mean(&[Task::Cut, Task::Wear, Task::Tooluse]);
+        let grasp = tograsp_core::pipeline::heat_column(heat, Task::Grasp);
+        let hot = grasp.iter().filter(|&&v| v >= 0.5).count() as f32 / grasp.len() as f32;
+        eprintln!(
+            "{name}: mean heat of the mug's tasks {mug:.3}, of the others {other:.3}; grasp hot on {:.1}%",
+            hot * 100.0
+        );
+        assert!(mug > 0.1 && mug > 10.0 * other, "{name}: not read as a mug");
+        assert!(
+            (0.005..=0.6).contains(&hot),
+            "{name}: grasp hot on {:.1}% of the points",
+            hot * 100.0
+        );
+    }
+}
