@@ -18,12 +18,13 @@ use std::path::PathBuf;
 use tograsp_core::io::{parse_cloud, ParseLimits};
 use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig, AffordancePlan, TASKS};
 use tograsp_core::preprocess::descriptors::DESCRIPTORS;
-use tograsp_core::preprocess::{sample_exactly, Normalization};
+use tograsp_core::preprocess::sample_exactly;
 use tograsp_core::rng::SplitMix64;
 use tograsp_core::Task;
 use tograsp_train::affordance::AffordanceConfig;
 use tograsp_train::data::DataRoot;
 use tograsp_train::frames::align_file;
+use tograsp_train::ien_train::centred_at;
 use tograsp_train::render::ViewConfig;
 use tograsp_train::run::load_module;
 use tograsp_train::samples::SampleSource;
@@ -67,13 +68,9 @@ fn row(name: &str, cfg: &AffordanceNetConfig, net: &AffordanceNet, cloud: &[[f32
     );
 }
 
-/// `points` sampled to the network's size and centred, as the pipeline feeds them.
+/// `points` sampled to the network's size and centred, as training and the pipeline feed them.
 fn prepared(points: &[[f32; 3]], k: usize) -> Vec<[f32; 3]> {
-    let pts: Vec<[f32; 3]> = sample_exactly(points, k)
-        .iter()
-        .map(|&i| points[i])
-        .collect();
-    Normalization::centre_only(&pts).apply_all(&pts)
+    centred_at(points, &sample_exactly(points, k), &[]).0
 }
 
 fn main() -> Result<()> {

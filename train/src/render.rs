@@ -4,7 +4,8 @@
 //! of its bounding box and placed in front of the camera at a distance where its bounding sphere
 //! fills the field of view. The camera follows the optical convention (x right, y down, z forward).
 //! Each pixel's ray is cast against the mesh's BVH (parry3d); hits become points in the camera
-//! frame. Then Gaussian jitter (its σ drawn per view), random dropout and farthest point sampling to a fixed size.
+//! frame. Then Gaussian jitter (its σ drawn per view), random dropout and farthest point sampling
+//! to a fixed size.
 //! Everything is deterministic for a given seed.
 
 use crate::mesh::Mesh;
@@ -22,9 +23,10 @@ pub struct ViewConfig {
     /// Field of view, degrees.
     pub fov_deg: f32,
     /// Largest standard deviation of the per-point jitter, metres: each view draws its own σ in
-    /// `[0, jitter_sigma)`, weighted towards smooth (`σ = jitter_sigma·u²`, u uniform), because real depth cameras range from sub-millimetre noise
-    /// (the Mech-Mind captures in the shared data) to a few millimetres, and a network trained at
-    /// one fixed σ reads smooth real surfaces as another kind of object.
+    /// `[0, jitter_sigma)`, weighted towards smooth (`σ = jitter_sigma·u²`, u uniform), because
+    /// real depth cameras range from sub-millimetre noise (the Mech-Mind captures in the shared
+    /// data) to a few millimetres, and a network trained at one fixed σ reads smooth real surfaces
+    /// as another kind of object.
     pub jitter_sigma: f32,
     /// Jitter is clipped to ± this, metres.
     pub jitter_clip: f32,
