@@ -2,27 +2,34 @@
 //! the IEN (a task, clouds that have it, ground-truth grasps as control points): control-point
 //! reconstruction + weighted KL.
 
-use crate::ien_train::{make_batch, TrainConfig};
+use crate::ien_train::{make_batch, Batch, TrainConfig};
+use crate::parallel::Devices;
 use crate::run::Run;
 use crate::samples::SampleSource;
 use anyhow::Result;
-use burn::optim::GradientsParams;
-use burn::tensor::Device;
+use burn::tensor::{Device, Tensor};
+use std::ops::Range;
 use tograsp_core::nets::cvae::{normal_latents, Cvae, CvaeBatch, CvaeConfig};
 
-/// Train (or resume) the CVAE in `base.out`; `base.net` must be `cvae.ien` (its `samples` is
-/// unused: each ground truth is encoded once).
+/// Train (or resume) the CVAE in `base.out` on `devices` (the batch's clouds shared out among
+/// them); `base.net` must be `cvae.ien` (its `samples` is unused: each ground truth is encoded
+/// once).
 pub fn train_cvae(
     sources: &[SampleSource],
     base: &TrainConfig,
     cvae: &CvaeConfig,
-    device: &Device,
+    devices: &Devices,
 ) -> Result<Cvae> {
     anyhow::ensure!(
         base.net == cvae.ien,
         "the batch config must be the CVAE decoder's"
     );
-    let mut run = Run::open(&base.out, "cvae", Cvae::new(cvae, device), base.steps)?;
+    let mut run = Run::open(
+        &base.out,
+        "cvae",
+        Cvae::new(cvae, devices.main()),
+        base.steps,
+    )?;
     for step in run.start..base.steps {
         let batch = make_batch(sources, base, step)?;
         let eps = normal_latents(
@@ -30,27 +37,44 @@ pub fn train_cvae(
             cvae.ien.latent,
             base.seed ^ (step as u64).wrapping_mul(0x632b_e59b_d9b4_e019),
         );
-        let l = run.net.loss(
-            cvae,
-            &CvaeBatch {
-                clouds: &batch.clouds,
-                truth: &batch.truth,
-                truths: base.truths,
-                task: batch.task,
-                eps: &eps,
-            },
-            device,
+        let (net, value) = devices.step(
+            run.net,
+            &mut run.optim,
+            base.lr,
+            batch.clouds.len(),
+            |n, r, d| cvae_loss(n, base, cvae, &batch, &eps, r, d),
         );
-        let grads = GradientsParams::from_grads(l.total.backward(), &run.net);
-        run.net = run.optim.step(base.lr, run.net, grads);
-        run.record(
-            step + 1,
-            batch.task.name(),
-            l.reconstruction + cvae.kl_weight * l.kl,
-        )?;
+        run.net = net;
+        run.record(step + 1, batch.task.name(), value)?;
         if (step + 1) % base.checkpoint_every == 0 || step + 1 == base.steps {
             run.checkpoint(step + 1)?;
         }
     }
     Ok(run.finish())
+}
+
+/// The CVAE's reconstruction + weighted KL on the clouds `range` of `batch` (mean over clouds and
+/// their ground truths); `eps` holds `truths · latent` normal draws per cloud of the batch.
+pub fn cvae_loss(
+    net: &Cvae,
+    base: &TrainConfig,
+    cvae: &CvaeConfig,
+    batch: &Batch,
+    eps: &[f32],
+    range: Range<usize>,
+    device: &Device,
+) -> Tensor<1> {
+    let (per_truth, per_eps) = (base.truths * 21, base.truths * cvae.ien.latent);
+    net.loss(
+        cvae,
+        &CvaeBatch {
+            clouds: &batch.clouds[range.clone()],
+            truth: &batch.truth[range.start * per_truth..range.end * per_truth],
+            truths: base.truths,
+            task: batch.task,
+            eps: &eps[range.start * per_eps..range.end * per_eps],
+        },
+        device,
+    )
+    .total
 }

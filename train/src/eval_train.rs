@@ -5,11 +5,11 @@
 //! the object is.
 
 use crate::ien_train::centred;
+use crate::parallel::Devices;
 use crate::render::ViewConfig;
 use crate::run::Run;
 use crate::samples::SampleSource;
 use anyhow::Result;
-use burn::optim::GradientsParams;
 use burn::tensor::{Device, Tensor, TensorData};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use std::path::PathBuf;
@@ -114,7 +114,9 @@ pub fn labelled_view(
     })
 }
 
-fn loss_of(
+/// The binary cross-entropy of `net`'s scores on `views`' labelled grasps (mean over grasps; every
+/// view has the same number).
+pub fn bce_loss(
     net: &Evaluator,
     cfg: &EvalTrainConfig,
     views: &[Labelled],
@@ -135,16 +137,17 @@ fn loss_of(
     )
 }
 
-/// Train (or resume) the evaluator in `cfg.out`.
+/// Train (or resume) the evaluator in `cfg.out` on `devices` (the step's views shared out
+/// among them).
 pub fn train_evaluator(
     sources: &[SampleSource],
     cfg: &EvalTrainConfig,
-    device: &Device,
+    devices: &Devices,
 ) -> Result<Evaluator> {
     let mut run = Run::open(
         &cfg.out,
         "evaluator",
-        Evaluator::new(&cfg.net, device),
+        Evaluator::new(&cfg.net, devices.main()),
         cfg.steps,
     )?;
     for step in run.start..cfg.steps {
@@ -152,10 +155,10 @@ pub fn train_evaluator(
         let views = (0..cfg.views)
             .map(|_| labelled_view(&sources[rng.below(sources.len())], cfg, &mut rng))
             .collect::<Result<Vec<_>>>()?;
-        let loss = loss_of(&run.net, cfg, &views, device);
-        let value: f32 = loss.clone().into_scalar();
-        let grads = GradientsParams::from_grads(loss.backward(), &run.net);
-        run.net = run.optim.step(cfg.lr, run.net, grads);
+        let (net, value) = devices.step(run.net, &mut run.optim, cfg.lr, views.len(), |n, r, d| {
+            bce_loss(n, cfg, &views[r], d)
+        });
+        run.net = net;
         run.record(step + 1, "bce", value)?;
         if (step + 1) % cfg.checkpoint_every == 0 || step + 1 == cfg.steps {
             run.checkpoint(step + 1)?;

@@ -4,11 +4,11 @@
 //! input, each view's axis signs are flipped at random during training.
 
 use crate::ien_train::centred_at;
+use crate::parallel::Devices;
 use crate::render::ViewConfig;
 use crate::run::{has_checkpoint, load_module, Run};
 use crate::samples::SampleSource;
 use anyhow::Result;
-use burn::optim::GradientsParams;
 use burn::tensor::{Device, Tensor, TensorData};
 use std::path::PathBuf;
 use tograsp_core::metrics::{evaluate_heatmaps, HeatmapScores};
@@ -64,14 +64,15 @@ pub fn heat_view(src: &SampleSource, points: usize, seed: u64) -> Result<HeatVie
     Ok(HeatView { cloud, heat })
 }
 
-/// Train (or resume) the affordance network in `cfg.out`.
+/// Train (or resume) the affordance network in `cfg.out` on `devices` (the step's views shared
+/// out among them).
 pub fn train_heat(
     sources: &[SampleSource],
     cfg: &HeatTrainConfig,
-    device: &Device,
+    devices: &Devices,
 ) -> Result<AffordanceNet> {
     anyhow::ensure!(!sources.is_empty(), "no training objects");
-    let mut net = AffordanceNet::new(&cfg.net, device);
+    let mut net = AffordanceNet::new(&cfg.net, devices.main());
     if let Some(init) = cfg.init.as_ref().filter(|_| !has_checkpoint(&cfg.out)) {
         net = load_module(net, init)?;
         println!("starting from {}", init.display());
@@ -85,39 +86,55 @@ pub fn train_heat(
                 heat_view(src, cfg.net.points, rng.next_u64())
             })
             .collect::<Result<Vec<_>>>()?;
-        let clouds: Vec<Vec<[f32; 3]>> = views.iter().map(|v| v.cloud.clone()).collect();
-        let mut plan = AffordancePlan::new(&cfg.net, &clouds);
-        if cfg.net.principal_axes {
-            for b in 0..plan.batch {
-                let f = [
+        let flips: Vec<[bool; 3]> = (0..views.len())
+            .map(|_| {
+                [
                     rng.next_f64() < 0.5,
                     rng.next_f64() < 0.5,
                     rng.next_f64() < 0.5,
-                ];
-                plan.flip_axes(b, f);
-            }
-        }
-        let target: Vec<f32> = views.iter().flat_map(|v| v.heat.iter().copied()).collect();
-        let target = Tensor::<1>::from_data(
-            TensorData::new(target, [plan.batch * plan.points * TASKS]),
-            device,
-        )
-        .reshape([plan.batch, plan.points, TASKS]);
-        let loss = affordance_loss(
-            run.net.forward(&cfg.net, &plan, device),
-            target,
-            cfg.w_ce,
-            cfg.w_dice,
-        );
-        let value: f32 = loss.clone().into_scalar();
-        let grads = GradientsParams::from_grads(loss.backward(), &run.net);
-        run.net = run.optim.step(cfg.lr, run.net, grads);
+                ]
+            })
+            .collect();
+        let (net, value) = devices.step(run.net, &mut run.optim, cfg.lr, views.len(), |n, r, d| {
+            heat_loss(n, cfg, &views[r.clone()], &flips[r], d)
+        });
+        run.net = net;
         run.record(step + 1, "ce+dice", value)?;
         if (step + 1) % cfg.checkpoint_every == 0 || step + 1 == cfg.steps {
             run.checkpoint(step + 1)?;
         }
     }
     Ok(run.finish())
+}
+
+/// The paper's `0.4·CE + 0.6·Dice` of `net` on `views` (mean over views); with the
+/// principal-axes input, view `b`'s axis signs are flipped by `flips[b]`.
+pub fn heat_loss(
+    net: &AffordanceNet,
+    cfg: &HeatTrainConfig,
+    views: &[HeatView],
+    flips: &[[bool; 3]],
+    device: &Device,
+) -> Tensor<1> {
+    let clouds: Vec<Vec<[f32; 3]>> = views.iter().map(|v| v.cloud.clone()).collect();
+    let mut plan = AffordancePlan::new(&cfg.net, &clouds);
+    if cfg.net.principal_axes {
+        for (b, f) in flips.iter().enumerate().take(plan.batch) {
+            plan.flip_axes(b, *f);
+        }
+    }
+    let target: Vec<f32> = views.iter().flat_map(|v| v.heat.iter().copied()).collect();
+    let target = Tensor::<1>::from_data(
+        TensorData::new(target, [plan.batch * plan.points * TASKS]),
+        device,
+    )
+    .reshape([plan.batch, plan.points, TASKS]);
+    affordance_loss(
+        net.forward(&cfg.net, &plan, device),
+        target,
+        cfg.w_ce,
+        cfg.w_dice,
+    )
 }
 
 /// 3D AffordanceNet's metrics of `net` on `views` fresh views of each of `sources`: every view is

@@ -1,11 +1,12 @@
 //! Training the implicit estimation network on views rendered on the fly, with the IMLE
 //! control-point loss; CSV log, PNG loss curve, checkpoints and resume; ESM evaluation.
 
+use crate::parallel::Devices;
 use crate::render::ViewConfig;
 use crate::run::Run;
 use crate::samples::SampleSource;
 use anyhow::Result;
-use burn::optim::{GradientsParams, ModuleOptimizer};
+use burn::optim::ModuleOptimizer;
 use burn::tensor::{Device, Tensor, TensorData};
 use nalgebra::{Isometry3, Translation3, Vector3};
 use std::path::PathBuf;
@@ -116,9 +117,15 @@ pub fn make_batch(sources: &[SampleSource], cfg: &TrainConfig, step: usize) -> R
     })
 }
 
-/// Train (or resume) a run in `cfg.out`; returns the trained network.
-pub fn train(sources: &[SampleSource], cfg: &TrainConfig, device: &Device) -> Result<Ien> {
-    let mut run = Run::open(&cfg.out, "ien", Ien::new(&cfg.net, device), cfg.steps)?;
+/// Train (or resume) a run in `cfg.out` on `devices` (the batch's clouds shared out among them);
+/// returns the trained network.
+pub fn train(sources: &[SampleSource], cfg: &TrainConfig, devices: &Devices) -> Result<Ien> {
+    let mut run = Run::open(
+        &cfg.out,
+        "ien",
+        Ien::new(&cfg.net, devices.main()),
+        cfg.steps,
+    )?;
     for step in run.start..cfg.steps {
         let batch = make_batch(sources, cfg, step)?;
         let z = sample_latents(
@@ -126,7 +133,7 @@ pub fn train(sources: &[SampleSource], cfg: &TrainConfig, device: &Device) -> Re
             cfg.net.latent,
             cfg.seed ^ step as u64,
         );
-        let (next, value) = train_step(run.net, &mut run.optim, cfg, &batch, &z, device);
+        let (next, value) = train_step(run.net, &mut run.optim, cfg, &batch, &z, devices);
         run.net = next;
         run.record(step + 1, batch.task.name(), value)?;
         if (step + 1) % cfg.checkpoint_every == 0 || step + 1 == cfg.steps {
@@ -136,26 +143,49 @@ pub fn train(sources: &[SampleSource], cfg: &TrainConfig, device: &Device) -> Re
     Ok(run.finish())
 }
 
-/// One optimiser step on `batch` with latents `z`; returns the updated network and the loss.
+/// One optimiser step on `batch` with latents `z` (`samples · latent` per cloud), its clouds
+/// shared out among `devices`; returns the updated network and the loss.
 pub fn train_step(
     net: Ien,
     optim: &mut ModuleOptimizer,
     cfg: &TrainConfig,
     batch: &Batch,
     z: &[f32],
-    device: &Device,
+    devices: &Devices,
 ) -> (Ien, f32) {
-    let b = batch.clouds.len();
-    let pred = net.forward(&cfg.net, &batch.clouds, z, cfg.samples, batch.task, device);
+    let (per_truth, per_z) = (cfg.truths * 21, cfg.samples * cfg.net.latent);
+    devices.step(net, optim, cfg.lr, batch.clouds.len(), |net, r, device| {
+        let (lo, hi) = (r.start, r.end);
+        imle_batch_loss(
+            net,
+            cfg,
+            batch.task,
+            &batch.clouds[lo..hi],
+            &batch.truth[lo * per_truth..hi * per_truth],
+            &z[lo * per_z..hi * per_z],
+            device,
+        )
+    })
+}
+
+/// The IMLE control-point loss of `clouds` (mean over clouds and their ground truths).
+fn imle_batch_loss(
+    net: &Ien,
+    cfg: &TrainConfig,
+    task: Task,
+    clouds: &[Vec<[f32; 3]>],
+    truth: &[f32],
+    z: &[f32],
+    device: &Device,
+) -> Tensor<1> {
+    let b = clouds.len();
+    let pred = net.forward(&cfg.net, clouds, z, cfg.samples, task, device);
     let cp = control_points(pred.rotation, pred.translation).reshape([b, cfg.samples, 7, 3]);
     let truth = Tensor::<4>::from_data(
-        TensorData::new(batch.truth.clone(), [b, cfg.truths, 7, 3]),
+        TensorData::new(truth.to_vec(), [b, cfg.truths, 7, 3]),
         device,
     );
-    let loss = imle_loss(cp, truth);
-    let value: f32 = loss.clone().into_scalar();
-    let grads = GradientsParams::from_grads(loss.backward(), &net);
-    (optim.step(cfg.lr, net, grads), value)
+    imle_loss(cp, truth)
 }
 
 /// ESM of one (category, task) cell.

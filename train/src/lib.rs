@@ -9,6 +9,7 @@
 //! - [`detect`]: the whole pipeline on a cloud file, with the shipped weights.
 //! - [`demo`]: the bundled demo cloud (a procedural mug) and the demo run.
 //! - [`run`]: a training run's folder — resume, CSV log, checkpoints, loss curve.
+//! - [`parallel`]: the devices a run trains on (flex, wgpu, several) and the data-parallel step.
 //! - [`eval_train`]: training and evaluating the grasp evaluation network.
 //! - [`ien_train`]: training and evaluating the implicit estimation network.
 //! - [`heat_train`]: training and evaluating the visual affordance network.
@@ -28,6 +29,7 @@ pub mod heat_train;
 pub mod ien_train;
 pub mod inspect;
 pub mod mesh;
+pub mod parallel;
 pub mod render;
 pub mod report;
 pub mod run;

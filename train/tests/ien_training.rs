@@ -8,12 +8,14 @@ use burn::tensor::Device;
 use tograsp_core::grasp::{panda::CONTROL_POINTS, transform_points, Task};
 use tograsp_core::nets::ien::{sample_latents, Ien};
 use tograsp_train::ien_train::{centred, train_step, Batch, TrainConfig};
+use tograsp_train::parallel::Devices;
 
 mod common;
 
 #[test]
 fn imle_loss_falls_on_a_fixed_batch_and_checkpoints_reload() {
-    let device = Device::flex().autodiff();
+    let devices = Devices::flex();
+    let device = devices.main().clone();
     let view = common::mug_view(1024);
     let truth_poses = common::handle_grasps(&view, 6);
     let net_cfg = common::small_ien();
@@ -47,7 +49,7 @@ fn imle_loss_falls_on_a_fixed_batch_and_checkpoints_reload() {
     let z = sample_latents(2 * cfg.samples, 2, 5);
     let mut losses = Vec::new();
     for _ in 0..60 {
-        let (next, loss) = train_step(net, &mut optim, &cfg, &batch, &z, &device);
+        let (next, loss) = train_step(net, &mut optim, &cfg, &batch, &z, &devices);
         net = next;
         losses.push(loss);
     }

@@ -18,6 +18,7 @@ use tograsp_train::eval_train::{evaluate_evaluator, train_evaluator, EvalTrainCo
 use tograsp_train::frames::align_file;
 use tograsp_train::heat_train::{evaluate_heat, train_heat, HeatTrainConfig};
 use tograsp_train::ien_train::{evaluate_esm, train, TrainConfig};
+use tograsp_train::parallel::Devices;
 use tograsp_train::run::load_module;
 use tograsp_train::samples::SampleSource;
 
@@ -27,6 +28,12 @@ use tograsp_train::samples::SampleSource;
     about = "Train and evaluate tograsp's networks"
 )]
 struct Cli {
+    /// Where to train and evaluate: `flex` (the CPU), `wgpu` (the preferred GPU), `wgpu:N` (the
+    /// N-th discrete GPU), `wgpu:integrated:N`, `wgpu:cpu`; a comma-separated list trains
+    /// data-parallel on all of them (each step's batch shared out, gradients summed on the first).
+    /// wgpu needs the build with `--features wgpu`.
+    #[arg(long, global = true, default_value = "flex")]
+    device: String,
     #[command(subcommand)]
     cmd: Cmd,
 }
@@ -357,8 +364,13 @@ fn training_sources(categories: &[String]) -> Result<Vec<SampleSource>> {
 }
 
 fn main() -> Result<()> {
-    let device = burn::tensor::Device::flex();
-    match Cli::parse().cmd {
+    let cli = Cli::parse();
+    let devices = Devices::parse(&cli.device)?;
+    let device = devices.main().clone().without_autodiff();
+    if cli.device != "flex" {
+        println!("devices: {devices}");
+    }
+    match cli.cmd {
         Cmd::Ien {
             config,
             steps,
@@ -386,7 +398,7 @@ fn main() -> Result<()> {
                 checkpoint_every: 50,
                 out,
             };
-            train(&sources, &cfg, &device.autodiff())?;
+            train(&sources, &cfg, &devices)?;
             Ok(())
         }
         Cmd::Evaluator {
@@ -400,7 +412,7 @@ fn main() -> Result<()> {
         } => {
             let sources = training_sources(&[])?;
             let cfg = config.evaluator(out, steps, views, grasps, lr, seed);
-            train_evaluator(&sources, &cfg, &device.autodiff())?;
+            train_evaluator(&sources, &cfg, &devices)?;
             Ok(())
         }
         Cmd::Cvae {
@@ -432,7 +444,7 @@ fn main() -> Result<()> {
                 checkpoint_every: 50,
                 out,
             };
-            train_cvae(&sources, &base, &cvae, &device.autodiff())?;
+            train_cvae(&sources, &base, &cvae, &devices)?;
             Ok(())
         }
         Cmd::Affordance {
@@ -459,7 +471,7 @@ fn main() -> Result<()> {
                 out,
             };
             println!("affordance streams: {}", cfg.net.streams_name());
-            train_heat(&sources, &cfg, &device.autodiff())?;
+            train_heat(&sources, &cfg, &devices)?;
             Ok(())
         }
         Cmd::EvalAffordance {

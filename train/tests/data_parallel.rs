@@ -1,0 +1,232 @@
+//! Data-parallel training takes the same step as one device: for each network's training loss
+//! (IEN, evaluator, affordance, CVAE), one SGD step with the batch shared out among two devices
+//! (two flex workers here; GPUs with `--device wgpu:0,wgpu:1`) moves every parameter as one step
+//! on one device does, up to float rounding, and reports the same batch loss.
+
+use burn::module::{Module, ModuleVisitor, Param};
+use burn::optim::SgdConfig;
+use burn::tensor::{Device, Tensor};
+use std::ops::Range;
+use tograsp_core::grasp::{panda::CONTROL_POINTS, transform_points, Task};
+use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig, TASKS};
+use tograsp_core::nets::cvae::{normal_latents, Cvae, CvaeConfig};
+use tograsp_core::nets::evaluator::{Evaluator, EvaluatorConfig};
+use tograsp_core::nets::ien::{sample_latents, Ien};
+use tograsp_train::cvae_train::cvae_loss;
+use tograsp_train::eval_train::{bce_loss, perturb, EvalTrainConfig, Labelled};
+use tograsp_train::heat_train::{heat_loss, HeatTrainConfig, HeatView};
+use tograsp_train::ien_train::{centred, train_step, Batch, TrainConfig};
+use tograsp_train::parallel::Devices;
+
+mod common;
+
+/// Every float parameter, flattened in visiting order.
+fn params<M: Module>(m: &M) -> Vec<f32> {
+    struct Flat(Vec<f32>);
+    impl ModuleVisitor for Flat {
+        fn visit_float<const D: usize>(&mut self, p: &Param<Tensor<D>>) {
+            let v = p
+                .val()
+                .into_data()
+                .try_to_vec::<f32>()
+                .expect("f32 parameter");
+            self.0.extend(v);
+        }
+    }
+    let mut f = Flat(Vec::new());
+    m.visit(&mut f);
+    f.0
+}
+
+/// One SGD step on one device and on two; the parameter updates and losses must agree.
+fn same_step<M, F>(what: &str, net: M, items: usize, loss: F)
+where
+    M: Module + Clone + Send,
+    F: Fn(&M, Range<usize>, &Device) -> Tensor<1> + Sync,
+{
+    let step = |devices: &Devices| {
+        devices.step(net.clone(), &mut SgdConfig::new().init(), 0.1, items, &loss)
+    };
+    let one = step(&Devices::flex());
+    let two = step(&Devices::parse("flex,flex").expect("two flex devices"));
+    agree(what, &net, one, two);
+}
+
+/// `one` and `two` (network and loss after a step from `before`) took the same step.
+fn agree<M: Module>(what: &str, before: &M, (a, la): (M, f32), (b, lb): (M, f32)) {
+    assert!(
+        (la - lb).abs() <= 1e-4 * la.abs().max(1.0),
+        "{what}: loss {la} on one device, {lb} on two"
+    );
+    let (p0, pa, pb) = (params(before), params(&a), params(&b));
+    assert_eq!(pa.len(), pb.len());
+    let largest = |x: &[f32], y: &[f32]| {
+        x.iter()
+            .zip(y)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0f32, f32::max)
+    };
+    let (moved, differ) = (largest(&pa, &p0), largest(&pa, &pb));
+    assert!(moved > 1e-6, "{what}: the step moved nothing");
+    assert!(
+        differ <= 1e-3 * moved,
+        "{what}: two devices' step differs by {differ} (largest move {moved})"
+    );
+}
+
+fn handle_batch(points: usize, truths: usize) -> (Batch, Vec<[f32; 3]>) {
+    let view = common::mug_view(1024);
+    let poses = common::handle_grasps(&view, truths);
+    let (pts, grasps, _) = centred(&view.points, &poses, points);
+    let truth: Vec<f32> = (0..4)
+        .flat_map(|k| {
+            // Each cloud pulls toward its own rotation of the ground truths, so the shards differ.
+            let mut g = grasps.clone();
+            g.rotate_left(k % truths);
+            g.iter()
+                .flat_map(|g| transform_points(g, &CONTROL_POINTS).into_iter().flatten())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let batch = Batch {
+        task: Task::Grasp,
+        clouds: vec![pts.clone(); 4],
+        truth,
+    };
+    (batch, pts)
+}
+
+#[test]
+fn the_ien_takes_the_same_step_on_two_devices() {
+    let net_cfg = common::small_ien();
+    let (batch, _) = handle_batch(net_cfg.points, 6);
+    let cfg = TrainConfig {
+        net: net_cfg.clone(),
+        steps: 0,
+        batch: 4,
+        samples: 8,
+        truths: 6,
+        lr: 0.1,
+        seed: 1,
+        checkpoint_every: 1,
+        out: std::env::temp_dir(),
+    };
+    let z = sample_latents(4 * cfg.samples, net_cfg.latent, 5);
+    let net = Ien::new(&net_cfg, Devices::flex().main());
+    let step = |devices: &Devices| {
+        train_step(
+            net.clone(),
+            &mut SgdConfig::new().init(),
+            &cfg,
+            &batch,
+            &z,
+            devices,
+        )
+    };
+    let one = step(&Devices::flex());
+    let two = step(&Devices::parse("flex,flex").expect("devices"));
+    agree("ien", &net, one, two);
+}
+
+#[test]
+fn the_evaluator_takes_the_same_step_on_two_devices() {
+    let view = common::mug_view(1024);
+    let good = common::handle_grasps(&view, 4);
+    let mut rng = tograsp_core::rng::SplitMix64::new(3);
+    let cfg = EvalTrainConfig {
+        net: EvaluatorConfig::lite(),
+        points: 1024,
+        steps: 0,
+        views: 3,
+        grasps: 8,
+        lr: 0.1,
+        seed: 1,
+        checkpoint_every: 1,
+        out: std::env::temp_dir(),
+    };
+    let views: Vec<Labelled> = (0..3)
+        .map(|k| {
+            let mut grasps = good.clone();
+            grasps.extend(good.iter().map(|g| perturb(g, &mut rng)));
+            let mut labels = vec![1.0; 4];
+            labels.extend([0.0; 4]);
+            grasps.rotate_left(k);
+            labels.rotate_left(k);
+            let (cloud, grasps, _) = centred(&view.points, &grasps, cfg.points);
+            Labelled {
+                cloud,
+                grasps,
+                labels,
+            }
+        })
+        .collect();
+    let net = Evaluator::new(&cfg.net, Devices::flex().main());
+    same_step("evaluator", net, views.len(), |n, r, d| {
+        bce_loss(n, &cfg, &views[r], d)
+    });
+}
+
+#[test]
+fn the_affordance_network_takes_the_same_step_on_two_devices() {
+    let cfg = HeatTrainConfig {
+        net: AffordanceNetConfig {
+            points: 256,
+            ..AffordanceNetConfig::lite()
+        },
+        steps: 0,
+        batch: 3,
+        lr: 0.1,
+        w_ce: 0.4,
+        w_dice: 0.6,
+        seed: 1,
+        checkpoint_every: 1,
+        out: std::env::temp_dir(),
+        init: None,
+    };
+    let view = common::mug_view(512);
+    let (cloud, _, _) = centred(&view.points, &[], cfg.net.points);
+    // Three views with a different hot part each (the Dice term is per view and task).
+    let views: Vec<HeatView> = (0..3)
+        .map(|k| HeatView {
+            heat: cloud
+                .iter()
+                .flat_map(|p| {
+                    let mut row = [0.0f32; TASKS];
+                    row[k] = if p[k] > 0.0 { 1.0 } else { 0.0 };
+                    row
+                })
+                .collect(),
+            cloud: cloud.clone(),
+        })
+        .collect();
+    let flips = [[false; 3], [true, false, true], [false, true, false]];
+    let net = AffordanceNet::new(&cfg.net, Devices::flex().main());
+    same_step("affordance", net, views.len(), |n, r, d| {
+        heat_loss(n, &cfg, &views[r.clone()], &flips[r], d)
+    });
+}
+
+#[test]
+fn the_cvae_takes_the_same_step_on_two_devices() {
+    let cvae = CvaeConfig {
+        ien: common::small_ien(),
+        ..CvaeConfig::lite()
+    };
+    let (batch, _) = handle_batch(cvae.ien.points, 6);
+    let base = TrainConfig {
+        net: cvae.ien.clone(),
+        steps: 0,
+        batch: 4,
+        samples: 0,
+        truths: 6,
+        lr: 0.1,
+        seed: 1,
+        checkpoint_every: 1,
+        out: std::env::temp_dir(),
+    };
+    let eps = normal_latents(4 * base.truths, cvae.ien.latent, 9);
+    let net = Cvae::new(&cvae, Devices::flex().main());
+    same_step("cvae", net, batch.clouds.len(), |n, r, d| {
+        cvae_loss(n, &base, &cvae, &batch, &eps, r, d)
+    });
+}
