@@ -8,7 +8,8 @@ cd "$(dirname "$0")/.."
 log() { printf '\n== setup: %s\n' "$*"; }
 
 need_apt=()
-for pkg in libhdf5-dev pkg-config python3-venv chromium chromium-driver; do
+# mesa-vulkan-drivers: lavapipe, a software Vulkan device, so the wgpu training test runs here.
+for pkg in libhdf5-dev pkg-config python3-venv chromium chromium-driver mesa-vulkan-drivers; do
   dpkg -s "$pkg" >/dev/null 2>&1 || need_apt+=("$pkg")
 done
 # Node.js for the front-end build: any packaged node ≥ 18 with npm will do.

@@ -5,14 +5,14 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 T="cargo run --release -q -p tograsp-train --bin tograsp-train --"
-$T ien --steps 20000 --out runs/ien-lite                 # shipped: static/models/ien-lite.bpk
-$T evaluator --steps 6000 --out runs/evaluator-lite      # shipped: static/models/evaluator-lite.bpk
-$T affordance --steps 3000 --out runs/affordance-lite    # shipped: static/models/affordance-lite.bpk
-$T cvae --steps 6000 --out runs/cvae-lite                # Baseline1's generator
-# The affordance ablation at equal steps (keep a copy of the full network's step-500 checkpoint as
-# runs/affordance-lite-500/affordance.bpk while it trains).
-$T affordance --streams point --steps 500 --out runs/affordance-point
-$T affordance --streams point,edge --steps 500 --out runs/affordance-point-edge
-# The latent-length sweep.
-for L in 1 2 4 8; do $T ien --latent "$L" --steps 1000 --out "runs/ien-latent-$L"; done
+# The shipped networks (copy each run's .bpk to static/models/<name>-lite.bpk).
+$T ien --steps 20000 --out runs/ien-lite                 # static/models/ien-lite.bpk
+$T evaluator --steps 6000 --out runs/evaluator-lite      # static/models/evaluator-lite.bpk
+# The shipped affordance network: 4,250 steps, then 500 steps fine-tuned at half the rate (its first
+# 4,250 steps ran before the renderer drew the jitter per view, so a rerun now differs).
+$T affordance --steps 4250 --out runs/affordance-lite
+$T affordance --init runs/affordance-lite/affordance.bpk --lr 5e-4 --steps 500 \
+  --out runs/affordance-ft                               # static/models/affordance-lite.bpk
+# Baseline1, the ablation and the latent sweep; then the page.
+bash tools/train-report-runs.sh
 $T report    # docs/results.md, docs/results-methods.csv, docs/img/latent-sweep.png

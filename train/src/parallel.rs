@@ -42,6 +42,10 @@ pub enum DeviceError {
         "unknown device `{0}` (use `flex`, `wgpu`, `wgpu:N`, `wgpu:integrated:N` or `wgpu:cpu`)"
     )]
     Unknown(String),
+    /// wgpu found no such adapter (no GPU, no Vulkan/Metal/DX12 driver, or fewer GPUs than the
+    /// index).
+    #[error("`{0}` is not available here: {1}")]
+    Unavailable(String, String),
     /// A wgpu device was asked of a build without the `wgpu` feature.
     #[error("`{0}` needs the GPU build: `cargo run --release -p tograsp-train --features wgpu --bin tograsp-train -- …`")]
     NoWgpu(String),
@@ -65,21 +69,37 @@ impl DeviceSpec {
         }
     }
 
-    /// The burn device (without autodiff), or why this build cannot make it.
+    /// The burn device (without autodiff), or why this build or machine cannot make it. A wgpu
+    /// device is opened here (one small tensor), so a missing adapter is an error now rather
+    /// than a panic in the first training step.
     pub fn device(&self) -> Result<Device, DeviceError> {
+        #[cfg(feature = "wgpu")]
+        {
+            use burn::tensor::DeviceKind;
+            let kind = match self {
+                Self::Flex => return Ok(Device::flex()),
+                Self::Wgpu => DeviceKind::DefaultDevice,
+                Self::WgpuDiscrete(n) => DeviceKind::DiscreteGpu(*n),
+                Self::WgpuIntegrated(n) => DeviceKind::IntegratedGpu(*n),
+                Self::WgpuCpu => DeviceKind::Cpu,
+            };
+            let device = Device::wgpu(kind);
+            let probe = device.clone();
+            // cubecl reports a missing adapter by panicking on first use.
+            std::panic::catch_unwind(move || Tensor::<1>::zeros([1], &probe).into_scalar::<f32>())
+                .map(|_| device)
+                .map_err(|e| {
+                    let why = e
+                        .downcast_ref::<String>()
+                        .cloned()
+                        .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+                        .unwrap_or_else(|| "no adapter".into());
+                    DeviceError::Unavailable(self.to_string(), why)
+                })
+        }
+        #[cfg(not(feature = "wgpu"))]
         match self {
             Self::Flex => Ok(Device::flex()),
-            #[cfg(feature = "wgpu")]
-            Self::Wgpu => Ok(Device::wgpu(burn::tensor::DeviceKind::DefaultDevice)),
-            #[cfg(feature = "wgpu")]
-            Self::WgpuDiscrete(n) => Ok(Device::wgpu(burn::tensor::DeviceKind::DiscreteGpu(*n))),
-            #[cfg(feature = "wgpu")]
-            Self::WgpuIntegrated(n) => {
-                Ok(Device::wgpu(burn::tensor::DeviceKind::IntegratedGpu(*n)))
-            }
-            #[cfg(feature = "wgpu")]
-            Self::WgpuCpu => Ok(Device::wgpu(burn::tensor::DeviceKind::Cpu)),
-            #[cfg(not(feature = "wgpu"))]
             other => Err(DeviceError::NoWgpu(other.to_string())),
         }
     }

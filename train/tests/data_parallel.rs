@@ -38,25 +38,35 @@ fn params<M: Module>(m: &M) -> Vec<f32> {
     f.0
 }
 
-/// One SGD step on one device and on two; the parameter updates and losses must agree.
+/// One SGD step on one flex device and on two; the parameter updates and losses must agree.
 fn same_step<M, F>(what: &str, net: M, items: usize, loss: F)
 where
     M: Module + Clone + Send,
     F: Fn(&M, Range<usize>, &Device) -> Tensor<1> + Sync,
 {
+    let two = Devices::parse("flex,flex").expect("two flex devices");
+    same_step_on(what, net, items, loss, &Devices::flex(), &two);
+}
+
+/// One SGD step on devices `a` and on devices `b` (the network starting on each list's main
+/// device); the parameter updates and losses must agree.
+fn same_step_on<M, F>(what: &str, net: M, items: usize, loss: F, a: &Devices, b: &Devices)
+where
+    M: Module + Clone + Send,
+    F: Fn(&M, Range<usize>, &Device) -> Tensor<1> + Sync,
+{
     let step = |devices: &Devices| {
-        devices.step(net.clone(), &mut SgdConfig::new().init(), 0.1, items, &loss)
+        let start = net.clone().fork(devices.main());
+        devices.step(start, &mut SgdConfig::new().init(), 0.1, items, &loss)
     };
-    let one = step(&Devices::flex());
-    let two = step(&Devices::parse("flex,flex").expect("two flex devices"));
-    agree(what, &net, one, two);
+    agree(what, &net, step(a), step(b));
 }
 
 /// `one` and `two` (network and loss after a step from `before`) took the same step.
 fn agree<M: Module>(what: &str, before: &M, (a, la): (M, f32), (b, lb): (M, f32)) {
     assert!(
         (la - lb).abs() <= 1e-4 * la.abs().max(1.0),
-        "{what}: loss {la} on one device, {lb} on two"
+        "{what}: loss {la} on the first devices, {lb} on the second"
     );
     let (p0, pa, pb) = (params(before), params(&a), params(&b));
     assert_eq!(pa.len(), pb.len());
@@ -70,7 +80,7 @@ fn agree<M: Module>(what: &str, before: &M, (a, la): (M, f32), (b, lb): (M, f32)
     assert!(moved > 1e-6, "{what}: the step moved nothing");
     assert!(
         differ <= 1e-3 * moved,
-        "{what}: two devices' step differs by {differ} (largest move {moved})"
+        "{what}: the second devices' step differs by {differ} (largest move {moved})"
     );
 }
 
@@ -128,8 +138,9 @@ fn the_ien_takes_the_same_step_on_two_devices() {
     agree("ien", &net, one, two);
 }
 
-#[test]
-fn the_evaluator_takes_the_same_step_on_two_devices() {
+/// Three labelled views of the mug (its handle grasps and those knocked off), with the lite
+/// evaluator's training config.
+fn evaluator_views() -> (EvalTrainConfig, Vec<Labelled>) {
     let view = common::mug_view(1024);
     let good = common::handle_grasps(&view, 4);
     let mut rng = tograsp_core::rng::SplitMix64::new(3);
@@ -160,6 +171,12 @@ fn the_evaluator_takes_the_same_step_on_two_devices() {
             }
         })
         .collect();
+    (cfg, views)
+}
+
+#[test]
+fn the_evaluator_takes_the_same_step_on_two_devices() {
+    let (cfg, views) = evaluator_views();
     let net = Evaluator::new(&cfg.net, Devices::flex().main());
     same_step("evaluator", net, views.len(), |n, r, d| {
         bce_loss(n, &cfg, &views[r], d)
@@ -229,4 +246,47 @@ fn the_cvae_takes_the_same_step_on_two_devices() {
     same_step("cvae", net, batch.clouds.len(), |n, r, d| {
         cvae_loss(n, &base, &cvae, &batch, &eps, r, d)
     });
+}
+
+/// burn's wgpu backend (a GPU, or lavapipe's software Vulkan where there is none, as on CI):
+/// training steps there as on flex, alone and data-parallel beside flex.
+#[cfg(feature = "wgpu")]
+mod wgpu {
+    use super::*;
+
+    #[test]
+    fn the_evaluator_steps_on_wgpu_as_on_flex_and_across_wgpu_and_flex() {
+        let (cfg, views) = evaluator_views();
+        let net = Evaluator::new(&cfg.net, Devices::flex().main());
+        let loss = |n: &Evaluator, r: Range<usize>, d: &Device| bce_loss(n, &cfg, &views[r], d);
+        let flex = Devices::flex();
+        let gpu = Devices::parse("wgpu").expect("wgpu device");
+        let mixed = Devices::parse("wgpu,flex").expect("wgpu and flex");
+        same_step_on(
+            "evaluator on wgpu",
+            net.clone(),
+            views.len(),
+            loss,
+            &flex,
+            &gpu,
+        );
+        same_step_on(
+            "evaluator on wgpu+flex",
+            net,
+            views.len(),
+            loss,
+            &flex,
+            &mixed,
+        );
+    }
+
+    #[test]
+    fn a_gpu_that_is_not_there_is_a_typed_error() {
+        match Devices::parse("flex,wgpu:99") {
+            Err(tograsp_train::parallel::DeviceError::Unavailable(name, _)) => {
+                assert_eq!(name, "wgpu:99")
+            }
+            other => panic!("expected Unavailable, got {other:?}"),
+        }
+    }
 }

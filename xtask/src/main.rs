@@ -436,6 +436,20 @@ fn test_steps() -> Vec<Step> {
             name: "doc-tests",
             cmd: cargo(&["test", "--workspace", "--doc"]),
         },
+        // burn's wgpu backend, natively (lavapipe's software Vulkan where there is no GPU):
+        // training steps on wgpu, and data-parallel across wgpu and flex, as on flex.
+        Step {
+            name: "training on wgpu and across wgpu + flex",
+            cmd: cargo(&[
+                "test",
+                "-p",
+                "tograsp-train",
+                "--features",
+                "wgpu",
+                "--test",
+                "data_parallel",
+            ]),
+        },
     ];
     // The browser: the app build (wasm32 + bindings + front end), the core's tests in headless
     // Chromium (wasm-pack), and the served page driven end to end in Chromium.

@@ -54,7 +54,7 @@ impl Size {
         }
     }
 
-    fn affordance(self, streams: &[String]) -> Result<AffordanceNetConfig> {
+    fn affordance(self, streams: &[String], coords_only: bool) -> Result<AffordanceNetConfig> {
         let has = |s: &str| streams.iter().any(|x| x == s);
         if let Some(bad) = streams
             .iter()
@@ -67,7 +67,15 @@ impl Size {
             Size::Lite => AffordanceNetConfig::lite(),
             Size::Paper => AffordanceNetConfig::paper(),
         };
-        Ok(base.with_streams(has("point"), has("edge"), has("mhsa")))
+        let cfg = base.with_streams(has("point"), has("edge"), has("mhsa"));
+        Ok(if coords_only {
+            AffordanceNetConfig {
+                descriptors: None,
+                ..cfg
+            }
+        } else {
+            cfg
+        })
     }
 
     fn evaluator(
@@ -190,6 +198,10 @@ enum Cmd {
         /// Feature streams (the ablation): any of point, edge, mhsa.
         #[arg(long, value_delimiter = ',', default_value = "point,edge,mhsa")]
         streams: Vec<String>,
+        /// Feed the point and attention streams coordinates only, without the lite config's
+        /// shape descriptors (the paper's input; the ablation's coordinates-only row).
+        #[arg(long)]
+        coords_only: bool,
         /// Total optimiser steps.
         #[arg(long, default_value_t = 3000)]
         steps: usize,
@@ -218,6 +230,10 @@ enum Cmd {
         /// Feature streams (must match the run).
         #[arg(long, value_delimiter = ',', default_value = "point,edge,mhsa")]
         streams: Vec<String>,
+        /// Feed the point and attention streams coordinates only, without the lite config's
+        /// shape descriptors (the paper's input; the ablation's coordinates-only row).
+        #[arg(long)]
+        coords_only: bool,
         /// Run folder.
         #[arg(long, default_value = "runs/affordance-lite")]
         out: PathBuf,
@@ -245,7 +261,10 @@ enum Cmd {
     /// on existing, held-out and novel objects), the affordance ablation, the latent sweep plot
     /// and the evaluator's accuracy, next to the paper's numbers.
     Report {
-        /// Folder of the run folders.
+        /// Folder of the shipped networks measured (IEN, evaluator, affordance).
+        #[arg(long, default_value = "static/models")]
+        models: PathBuf,
+        /// Folder of the run folders (the VAE, the ablation, the latent sweep).
         #[arg(long, default_value = "runs")]
         runs: PathBuf,
         /// Views per test object.
@@ -450,6 +469,7 @@ fn main() -> Result<()> {
         Cmd::Affordance {
             config,
             streams,
+            coords_only,
             steps,
             batch,
             lr,
@@ -460,7 +480,7 @@ fn main() -> Result<()> {
             let sources = training_sources(&[])?;
             let cfg = HeatTrainConfig {
                 init,
-                net: config.affordance(&streams)?,
+                net: config.affordance(&streams, coords_only)?,
                 steps,
                 batch,
                 lr,
@@ -477,11 +497,12 @@ fn main() -> Result<()> {
         Cmd::EvalAffordance {
             config,
             streams,
+            coords_only,
             out,
             views,
             train_objects,
         } => {
-            let cfg = config.affordance(&streams)?;
+            let cfg = config.affordance(&streams, coords_only)?;
             let net = load_module(
                 AffordanceNet::new(&cfg, &device),
                 &out.join("affordance.bpk"),
@@ -542,6 +563,7 @@ fn main() -> Result<()> {
             paper_max,
         } => bench_pipeline(&candidates, paper_max, &device),
         Cmd::Report {
+            models,
             runs,
             views,
             train_views,
@@ -549,6 +571,7 @@ fn main() -> Result<()> {
             out,
         } => {
             let cfg = tograsp_train::report::ReportConfig {
+                models,
                 runs,
                 views,
                 train_views,
