@@ -463,89 +463,7 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
     }
     std::fs::write(out_dir.join("results-methods.csv"), &csv)?;
 
-    // Affordance ablation.
-    let _ = writeln!(
-        md,
-        "## Affordance network ablation (test split, 3D AffordanceNet metrics)\n"
-    );
-    let _ = writeln!(md, "Ground truth: the surface held between the pads of each task's good grasps (5 mm falloff), binarised at 0.5 for AP/AUC/aIOU. \
-Tasks an object lacks have no positive point and drop out of the means.\n");
-    let _ = writeln!(md, "Descriptors: the lite network's rotation-invariant per-point shape descriptors beside the coordinates (`preprocess::descriptors`; the paper's network sees coordinates only).\n");
-    let _ = writeln!(md, "| network | point | edge | MHSA | descriptors | steps | AP | AUC | aIOU | MSE |\n|---|---|---|---|---|---|---|---|---|---|");
-    let yes = |b: bool| if b { "✓" } else { "–" };
-    let shipped = models_dir.join("affordance-lite.bpk");
-    let rows = ABLATION
-        .iter()
-        .map(|&(name, p, e, a, d)| {
-            (
-                format!("`{name}`"),
-                dir(name).join("affordance.bpk"),
-                step(name),
-                p,
-                e,
-                a,
-                d,
-            )
-        })
-        .chain(std::iter::once((
-            "shipped".to_string(),
-            shipped,
-            "see `static/models`".to_string(),
-            true,
-            true,
-            true,
-            true,
-        )));
-    for (label, path, steps, p, e, a, described) in rows {
-        let net_cfg = AffordanceNetConfig {
-            descriptors: if described {
-                AffordanceNetConfig::lite().descriptors
-            } else {
-                None
-            },
-            ..AffordanceNetConfig::lite().with_streams(p, e, a)
-        };
-        let streams = format!(
-            "| {label} | {} | {} | {} | {} |",
-            yes(p),
-            yes(e),
-            yes(a),
-            yes(described)
-        );
-        let Ok(net) = load_module(AffordanceNet::new(&net_cfg, device), &path) else {
-            let _ = writeln!(
-                md,
-                "{streams} no checkpoint of this architecture at `{}` | | | | |",
-                path.display()
-            );
-            continue;
-        };
-        match evaluate_heat(&net, &net_cfg, &test, cfg.views, 13, device)? {
-            Some(s) => {
-                let _ = writeln!(
-                    md,
-                    "{streams} {steps} | {:.4} | {:.4} | {:.4} | {:.4} |",
-                    s.mean_ap(),
-                    s.mean_auc(),
-                    s.mean_aiou(),
-                    s.total_mse()
-                );
-            }
-            None => {
-                let _ = writeln!(md, "{streams} {steps} | no views | | | |");
-            }
-        }
-    }
-    let _ = writeln!(md, "\nThe paper's (on 3D AffordanceNet, not this data):\n\n| point | edge | MHSA | AP | AUC | aIOU |\n|---|---|---|---|---|---|");
-    for (p, e, a, ap, auc, iou) in PAPER_ABLATION {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {ap:.4} | {auc:.4} | {iou:.4} |",
-            yes(p),
-            yes(e),
-            yes(a)
-        );
-    }
+    let ablation_at = md.len();
 
     // Latent sweep.
     let _ = writeln!(
@@ -608,6 +526,94 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
     let (acc, auc, n) = evaluate_evaluator(&ev, &ecfg, &test, cfg.views, 11, device)?;
     let _ = writeln!(md, "## Grasp evaluator (lite)\n\nTest split, {n} grasps (half the dataset's successes; half its failures and successes knocked 2–5 cm or 30–70° off): \
 accuracy at 0.5 **{acc:.3}**, ROC-AUC **{auc:.3}**.\n");
+
+    // Affordance ablation, measured last (its runs may still be training while the tables above
+    // are measured) and put in its place in the page.
+    let mut abl = String::new();
+    let _ = writeln!(
+        abl,
+        "## Affordance network ablation (test split, 3D AffordanceNet metrics)\n"
+    );
+    let _ = writeln!(abl, "Ground truth: the surface held between the pads of each task's good grasps (5 mm falloff), binarised at 0.5 for AP/AUC/aIOU. \
+Tasks an object lacks have no positive point and drop out of the means.\n");
+    let _ = writeln!(abl, "Descriptors: the lite network's rotation-invariant per-point shape descriptors beside the coordinates (`preprocess::descriptors`; the paper's network sees coordinates only).\n");
+    let _ = writeln!(abl, "| network | point | edge | MHSA | descriptors | steps | AP | AUC | aIOU | MSE |\n|---|---|---|---|---|---|---|---|---|---|");
+    let yes = |b: bool| if b { "✓" } else { "–" };
+    let shipped = models_dir.join("affordance-lite.bpk");
+    let rows = ABLATION
+        .iter()
+        .map(|&(name, p, e, a, d)| {
+            (
+                format!("`{name}`"),
+                dir(name).join("affordance.bpk"),
+                step(name),
+                p,
+                e,
+                a,
+                d,
+            )
+        })
+        .chain(std::iter::once((
+            "shipped".to_string(),
+            shipped,
+            "see `static/models`".to_string(),
+            true,
+            true,
+            true,
+            true,
+        )));
+    for (label, path, steps, p, e, a, described) in rows {
+        let net_cfg = AffordanceNetConfig {
+            descriptors: if described {
+                AffordanceNetConfig::lite().descriptors
+            } else {
+                None
+            },
+            ..AffordanceNetConfig::lite().with_streams(p, e, a)
+        };
+        let streams = format!(
+            "| {label} | {} | {} | {} | {} |",
+            yes(p),
+            yes(e),
+            yes(a),
+            yes(described)
+        );
+        let Ok(net) = load_module(AffordanceNet::new(&net_cfg, device), &path) else {
+            let _ = writeln!(
+                abl,
+                "{streams} no checkpoint of this architecture at `{}` | | | | |",
+                path.display()
+            );
+            continue;
+        };
+        match evaluate_heat(&net, &net_cfg, &test, cfg.views, 13, device)? {
+            Some(s) => {
+                let _ = writeln!(
+                    abl,
+                    "{streams} {steps} | {:.4} | {:.4} | {:.4} | {:.4} |",
+                    s.mean_ap(),
+                    s.mean_auc(),
+                    s.mean_aiou(),
+                    s.total_mse()
+                );
+            }
+            None => {
+                let _ = writeln!(abl, "{streams} {steps} | no views | | | |");
+            }
+        }
+    }
+    let _ = writeln!(abl, "\nThe paper's (on 3D AffordanceNet, not this data):\n\n| point | edge | MHSA | AP | AUC | aIOU |\n|---|---|---|---|---|---|");
+    for (p, e, a, ap, auc, iou) in PAPER_ABLATION {
+        let _ = writeln!(
+            abl,
+            "| {} | {} | {} | {ap:.4} | {auc:.4} | {iou:.4} |",
+            yes(p),
+            yes(e),
+            yes(a)
+        );
+    }
+
+    md.insert_str(ablation_at, &abl);
 
     // Curves: the shipped networks' (drawn when they were trained, kept in docs/img) and those
     // of the runs measured here.
