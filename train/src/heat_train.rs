@@ -73,7 +73,11 @@ pub fn train_heat(
 ) -> Result<AffordanceNet> {
     anyhow::ensure!(!sources.is_empty(), "no training objects");
     let mut net = AffordanceNet::new(&cfg.net, devices.main());
-    if let Some(init) = cfg.init.as_ref().filter(|_| !has_checkpoint(&cfg.out)) {
+    if let Some(init) = cfg
+        .init
+        .as_ref()
+        .filter(|_| !has_checkpoint(&cfg.out, "affordance"))
+    {
         net = load_module(net, init)?;
         println!("starting from {}", init.display());
     }

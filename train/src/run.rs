@@ -35,7 +35,18 @@ impl<M: Module + Clone> Run<M> {
         let mut start = 0;
         let mut optim = AdamConfig::new().init();
         let state = std::fs::read_to_string(out.join("state.json"));
-        if let (Ok(rec), Ok(state)) = (ModuleRecord::load(out.join(format!("{name}.bpk"))), state) {
+        let weights = out.join(format!("{name}.bpk"));
+        if let Ok(state) = state {
+            // A state file promises a checkpoint: one that will not load is an error, never a
+            // silent fresh start over the folder's log and curve.
+            let rec = ModuleRecord::load(&weights).map_err(|e| {
+                anyhow::anyhow!(
+                    "{}: state.json names a checkpoint, but {} does not load ({e}); move the folder \
+                     aside to start afresh",
+                    out.display(),
+                    weights.display()
+                )
+            })?;
             net = net.try_load_record(rec).map_err(|e| {
                 anyhow::anyhow!(
                     "{}: checkpoint does not fit this config: {e}",
@@ -131,9 +142,10 @@ impl<M: Module + Clone> Run<M> {
     }
 }
 
-/// Whether the run folder `out` holds a checkpoint that [`Run::open`] resumes from.
-pub fn has_checkpoint(out: &Path) -> bool {
-    out.join("state.json").is_file()
+/// Whether the run folder `out` holds a checkpoint of the network `name` that [`Run::open`]
+/// resumes from (its state file and weights).
+pub fn has_checkpoint(out: &Path, name: &str) -> bool {
+    out.join("state.json").is_file() && out.join(format!("{name}.bpk")).is_file()
 }
 
 /// Load burnpack parameters from `path` into `net` (an error when the file is missing or its
@@ -252,6 +264,13 @@ mod tests {
             .map(|l| l.split(',').next().unwrap().to_string())
             .collect();
         assert_eq!(steps, ["1", "2", "3", "4"]);
+        assert!(has_checkpoint(&dir, "toy"));
+
+        // A state file whose weights are gone is an error, not a fresh start.
+        std::fs::remove_file(dir.join("toy.bpk")).unwrap();
+        assert!(!has_checkpoint(&dir, "toy"));
+        let err = Run::open(&dir, "toy", net(), 10).err().expect("an error");
+        assert!(err.to_string().contains("does not load"), "{err}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
