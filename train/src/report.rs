@@ -654,11 +654,12 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
 
 /// ESM against latent length, as a line chart.
 fn draw_sweep(points: &[(usize, f32, String)], png: &Path) -> Result<()> {
-    let (w, h) = (520u32, 320u32);
+    let (w, h) = (600u32, 320u32);
     let mut c = Canvas::new(w, h, [250, 250, 252]).ok_or_else(|| anyhow::anyhow!("canvas"))?;
     let hi = points.iter().map(|p| p.1).fold(f32::MIN, f32::max) * 1.05;
     let lo = points.iter().map(|p| p.1).fold(f32::MAX, f32::min) * 0.95;
-    let (x0, y0, x1, y1) = (60.0, 40.0, w as f32 - 20.0, h as f32 - 40.0);
+    // Margins wide enough for the first and last points' labels.
+    let (x0, y0, x1, y1) = (60.0, 40.0, w as f32 - 60.0, h as f32 - 40.0);
     let n = points.len().max(2) - 1;
     let pt = |i: usize, v: f32| {
         (
@@ -684,7 +685,7 @@ fn draw_sweep(points: &[(usize, f32, String)], png: &Path) -> Result<()> {
     c.text(
         x0,
         10.0,
-        "IEN lite: test ESM against latent length",
+        "IEN lite: test ESM vs latent length",
         2.0,
         [30, 30, 40],
     );

@@ -218,7 +218,7 @@ pub fn draw_curve(log: &Path, png: &Path, name: &str) -> Result<()> {
     c.text(
         x0,
         8.0,
-        &format!("{name} training loss: max {hi:.3}, last 50-step mean {last:.4}"),
+        &format!("{name} loss: max {hi:.3}, last-50 mean {last:.4}"),
         2.0,
         [30, 30, 40],
     );
