@@ -21,6 +21,10 @@ pub fn train_cvae(
     devices: &Devices,
 ) -> Result<Cvae> {
     anyhow::ensure!(
+        base.batch > 0 && base.truths > 0,
+        "--batch and --truths must be at least 1"
+    );
+    anyhow::ensure!(
         base.net == cvae.ien,
         "the batch config must be the CVAE decoder's"
     );

@@ -144,6 +144,10 @@ pub fn train_evaluator(
     cfg: &EvalTrainConfig,
     devices: &Devices,
 ) -> Result<Evaluator> {
+    anyhow::ensure!(
+        cfg.views > 0 && cfg.grasps >= 2,
+        "--views must be at least 1 and --grasps at least 2 (half positives, half negatives)"
+    );
     let mut run = Run::open(
         &cfg.out,
         "evaluator",

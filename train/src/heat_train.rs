@@ -72,6 +72,7 @@ pub fn train_heat(
     devices: &Devices,
 ) -> Result<AffordanceNet> {
     anyhow::ensure!(!sources.is_empty(), "no training objects");
+    anyhow::ensure!(cfg.batch > 0, "--batch must be at least 1");
     let mut net = AffordanceNet::new(&cfg.net, devices.main());
     if let Some(init) = cfg
         .init

@@ -120,6 +120,10 @@ pub fn make_batch(sources: &[SampleSource], cfg: &TrainConfig, step: usize) -> R
 /// Train (or resume) a run in `cfg.out` on `devices` (the batch's clouds shared out among them);
 /// returns the trained network.
 pub fn train(sources: &[SampleSource], cfg: &TrainConfig, devices: &Devices) -> Result<Ien> {
+    anyhow::ensure!(
+        cfg.batch > 0 && cfg.samples > 0 && cfg.truths > 0,
+        "--batch, --samples and --truths must be at least 1"
+    );
     let mut run = Run::open(
         &cfg.out,
         "ien",
