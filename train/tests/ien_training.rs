@@ -80,3 +80,24 @@ fn imle_loss_falls_on_a_fixed_batch_and_checkpoints_reload() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn an_empty_batch_is_refused_before_training_starts() {
+    let dir = std::env::temp_dir().join(format!("tograsp-ien-empty-{}", std::process::id()));
+    let cfg = TrainConfig {
+        net: common::small_ien(),
+        steps: 1,
+        batch: 0,
+        samples: 8,
+        truths: 6,
+        lr: 1e-3,
+        seed: 1,
+        checkpoint_every: 1,
+        out: dir.clone(),
+    };
+    let err = tograsp_train::ien_train::train(&[], &cfg, &Devices::flex())
+        .err()
+        .expect("refused");
+    assert!(err.to_string().contains("--batch"), "{err}");
+    assert!(!dir.exists(), "no run folder is made for a refused run");
+}
