@@ -95,9 +95,7 @@ fn an_empty_batch_is_refused_before_training_starts() {
         checkpoint_every: 1,
         out: dir.clone(),
     };
-    let err = tograsp_train::ien_train::train(&[], &cfg, &Devices::flex())
-        .err()
-        .expect("refused");
+    let err = tograsp_train::ien_train::train(&[], &cfg, &Devices::flex()).expect_err("refused");
     assert!(err.to_string().contains("--batch"), "{err}");
     assert!(!dir.exists(), "no run folder is made for a refused run");
 }
