@@ -292,10 +292,6 @@ fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodR
     );
 }
 
-fn load_bytes(path: &Path) -> Result<Vec<u8>> {
-    std::fs::read(path).with_context(|| format!("reading {}", path.display()))
-}
-
 /// The sources of `names` (loaded by the caller's loader).
 pub type Loader<'a> = dyn Fn(&[String]) -> Result<Vec<SampleSource>> + 'a;
 
@@ -353,15 +349,13 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
         &dir("cvae-lite").join("cvae.bpk"),
     )
     .ok();
-    let models = Models::from_bytes(
-        ModelConfig::lite(),
-        Weights {
-            ien: load_bytes(&models_dir.join("ien-lite.bpk"))?,
-            evaluator: load_bytes(&models_dir.join("evaluator-lite.bpk"))?,
-            affordance: Some(load_bytes(&models_dir.join("affordance-lite.bpk"))?),
-        },
-        device.clone(),
-    )?;
+    let weights = Weights::read_dir(models_dir)?;
+    anyhow::ensure!(
+        weights.affordance.is_some(),
+        "{}: no affordance-lite.bpk, which Ours re-ranks with",
+        models_dir.display()
+    );
+    let models = Models::from_bytes(ModelConfig::lite(), weights, device.clone())?;
 
     // Table II.
     let _ = writeln!(
