@@ -68,12 +68,12 @@ pub fn cvae_loss(
     range: Range<usize>,
     device: &Device,
 ) -> Tensor<1> {
-    let (per_truth, per_eps) = (base.truths * 21, base.truths * cvae.ien.latent);
+    let per_eps = base.truths * cvae.ien.latent;
     net.loss(
         cvae,
         &CvaeBatch {
             clouds: &batch.clouds[range.clone()],
-            truth: &batch.truth[range.start * per_truth..range.end * per_truth],
+            truth: batch.truth_of(range.clone(), base.truths),
             truths: base.truths,
             task: batch.task,
             eps: &eps[range.start * per_eps..range.end * per_eps],

@@ -9,6 +9,7 @@ use anyhow::Result;
 use burn::optim::ModuleOptimizer;
 use burn::tensor::{Device, Tensor, TensorData};
 use nalgebra::{Isometry3, Translation3, Vector3};
+use std::ops::Range;
 use std::path::PathBuf;
 use tograsp_core::grasp::{panda::CONTROL_POINTS, transform_points, Task};
 use tograsp_core::metrics::{esm, EsmConfig};
@@ -48,6 +49,14 @@ pub struct Batch {
     pub clouds: Vec<Vec<[f32; 3]>>,
     /// `B · G · 7 · 3` control-point coordinates.
     pub truth: Vec<f32>,
+}
+
+impl Batch {
+    /// The ground-truth control points of the clouds in `clouds` (`truths` grasps each).
+    pub fn truth_of(&self, clouds: Range<usize>, truths: usize) -> &[f32] {
+        let per = truths * CONTROL_POINTS.len() * 3;
+        &self.truth[clouds.start * per..clouds.end * per]
+    }
 }
 
 /// Centre a sample's view and its grasps, subsample to `points`.
@@ -157,16 +166,15 @@ pub fn train_step(
     z: &[f32],
     devices: &Devices,
 ) -> (Ien, f32) {
-    let (per_truth, per_z) = (cfg.truths * 21, cfg.samples * cfg.net.latent);
+    let per_z = cfg.samples * cfg.net.latent;
     devices.step(net, optim, cfg.lr, batch.clouds.len(), |net, r, device| {
-        let (lo, hi) = (r.start, r.end);
         imle_batch_loss(
             net,
             cfg,
             batch.task,
-            &batch.clouds[lo..hi],
-            &batch.truth[lo * per_truth..hi * per_truth],
-            &z[lo * per_z..hi * per_z],
+            &batch.clouds[r.clone()],
+            batch.truth_of(r.clone(), cfg.truths),
+            &z[r.start * per_z..r.end * per_z],
             device,
         )
     })
