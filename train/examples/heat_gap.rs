@@ -85,15 +85,7 @@ fn main() -> Result<()> {
             println!("no cloud files given and ../shared/data is not at hand: nothing to compare");
             return Ok(());
         };
-        let real = root.root.join("real_captures");
-        for dir in ["grasp_mug", "mechmind", "mechmind2"] {
-            let mut found: Vec<PathBuf> = std::fs::read_dir(real.join(dir))
-                .with_context(|| format!("reading {}", real.join(dir).display()))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .collect();
-            found.sort();
-            clouds.extend(found);
-        }
+        clouds = root.real_captures()?;
     }
     let cfg = AffordanceNetConfig::lite();
     let net = load_module(

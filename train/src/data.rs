@@ -86,6 +86,23 @@ impl DataRoot {
         Ok(v)
     }
 
+    /// The authors' real camera captures (`real_captures/{grasp_mug,mechmind,mechmind2}/*`), sorted
+    /// within each folder.
+    pub fn real_captures(&self) -> Result<Vec<PathBuf>, DataError> {
+        let mut all = Vec::new();
+        for sub in ["grasp_mug", "mechmind", "mechmind2"] {
+            let dir = self.root.join("real_captures").join(sub);
+            let rd = std::fs::read_dir(&dir).map_err(|source| DataError::Io {
+                path: dir.clone(),
+                source,
+            })?;
+            let mut v: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
+            v.sort();
+            all.extend(v);
+        }
+        Ok(all)
+    }
+
     /// The authors' split. Per-category files (`splits/<Category>.json`) list `train` and `test`
     /// files; `splits/test.json` lists the novel objects. As released, 7 of the 13 novel files also
     /// appear in per-category training lists; a novel object must be unseen, so every file whose

@@ -25,6 +25,7 @@ pub mod detect;
 pub mod draw;
 pub mod eval_train;
 pub mod frames;
+pub mod handle;
 pub mod heat_train;
 pub mod ien_train;
 pub mod inspect;

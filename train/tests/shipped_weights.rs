@@ -122,3 +122,43 @@ fn shipped_affordance_network_reads_real_mugs_as_mugs() {
         );
     }
 }
+
+/// The paper's real-capture goal, where the shipped weights reach it: on the authors' mug1
+/// capture, task `grasp` with the fine ranking puts the best grasp on the handle (found by
+/// geometry), and more of the ten best than the evaluator alone does. On mug2 the geometry must
+/// still find the handle (the fine ranking does not reach it there yet; README, "On the real
+/// captures").
+#[test]
+fn the_fine_ranking_puts_the_best_grasp_on_mug1s_handle() {
+    let Some(data) =
+        tograsp_tests::shared_data("the_fine_ranking_puts_the_best_grasp_on_mug1s_handle")
+    else {
+        return;
+    };
+    let device = Device::flex();
+    let models = tograsp_train::detect::load_models(&root().join("static/models"), &device)
+        .expect("shipped weights load");
+    let dir = data.join("real_captures/grasp_mug");
+    let rows = tograsp_train::handle::evaluate_real_mugs(
+        &models,
+        &[dir.join("mug1_real.pcd"), dir.join("mug2_real.pcd")],
+        256,
+        None,
+    )
+    .expect("evaluate");
+    eprint!("{}", tograsp_train::handle::real_mug_table(&rows));
+    assert_eq!(rows.len(), 2, "a handle found on both mugs");
+    for r in &rows {
+        let share = r.handle_points as f64 / r.points as f64;
+        assert!(r.body.1 > 0.85, "{}: {} on the body", r.name, r.body.1);
+        assert!((0.02..0.1).contains(&share), "{}: handle {share}", r.name);
+    }
+    let mug1 = &rows[0];
+    assert!(mug1.fine.best_on_handle, "mug1: best grasp off the handle");
+    assert!(
+        mug1.fine.top_on_handle > mug1.coarse.top_on_handle,
+        "mug1: S_F {} vs S_C {} of the best ten on the handle",
+        mug1.fine.top_on_handle,
+        mug1.coarse.top_on_handle
+    );
+}

@@ -244,6 +244,35 @@ enum Cmd {
         /// shows on both, poor generalisation only on the test split.
         #[arg(long)]
         train_objects: bool,
+        /// Sensor noise σ in millimetres added before the heatmap (0: none); default the
+        /// config's (what detection uses).
+        #[arg(long)]
+        sensor_noise_mm: Option<f32>,
+        /// Noisy copies averaged per heatmap; default the config's.
+        #[arg(long)]
+        noise_passes: Option<usize>,
+    },
+    /// The paper's real-capture goal, measured: on each real capture of a mug (the authors'
+    /// Mech-Mind clouds, or the files given), find the handle by geometry and say whether task
+    /// `grasp` puts the best grasps on it, with the fine ranking and with the evaluator alone.
+    EvalReal {
+        /// Cloud files (default: every capture in ../shared/data/real_captures).
+        clouds: Vec<PathBuf>,
+        /// Folder with the weights.
+        #[arg(long, default_value = "static/models")]
+        models: PathBuf,
+        /// Coarse candidates.
+        #[arg(long, default_value_t = 256)]
+        candidates: usize,
+        /// Sensor noise σ in millimetres before the heatmap (0: none); default the config's.
+        #[arg(long)]
+        sensor_noise_mm: Option<f32>,
+        /// Noisy copies averaged per heatmap; default the config's.
+        #[arg(long)]
+        noise_passes: Option<usize>,
+        /// Also draw each capture's handle, as found, into this folder.
+        #[arg(long)]
+        pictures: Option<PathBuf>,
     },
     /// Accuracy and ROC-AUC of a trained evaluator on the test split.
     EvalEvaluator {
@@ -501,8 +530,12 @@ fn main() -> Result<()> {
             out,
             views,
             train_objects,
+            sensor_noise_mm,
+            noise_passes,
         } => {
-            let cfg = config.affordance(&streams, coords_only)?;
+            let cfg = config
+                .affordance(&streams, coords_only)?
+                .with_sensor_noise(sensor_noise_mm, noise_passes);
             let net = load_module(
                 AffordanceNet::new(&cfg, &device),
                 &out.join("affordance.bpk"),
@@ -519,7 +552,7 @@ fn main() -> Result<()> {
             let s = evaluate_heat(&net, &cfg, &sources, views, 13, &device)?
                 .ok_or_else(|| anyhow::anyhow!("no views to evaluate"))?;
             println!(
-                "{}, {} objects × {views} views ({}): AP {:.4}, AUC {:.4}, aIOU {:.4}, MSE {:.4}",
+                "{}, {} objects × {views} views ({}, {}): AP {:.4}, AUC {:.4}, aIOU {:.4}, MSE {:.4}",
                 if train_objects {
                     "training objects, new views"
                 } else {
@@ -527,6 +560,11 @@ fn main() -> Result<()> {
                 },
                 sources.len(),
                 cfg.streams_name(),
+                cfg.sensor_noise.map_or("no sensor noise".to_string(), |n| format!(
+                    "sensor noise {} mm × {}",
+                    n.sigma * 1000.0,
+                    n.passes
+                )),
                 s.mean_ap(),
                 s.mean_auc(),
                 s.mean_aiou(),
@@ -541,6 +579,31 @@ fn main() -> Result<()> {
                     s.aiou[i]
                 );
             }
+            Ok(())
+        }
+        Cmd::EvalReal {
+            mut clouds,
+            models,
+            candidates,
+            sensor_noise_mm,
+            noise_passes,
+            pictures,
+        } => {
+            if clouds.is_empty() {
+                clouds = DataRoot::discover()?.real_captures()?;
+            }
+            let mut m = tograsp_train::detect::load_models(&models, &device)?;
+            m.config.affordance = m
+                .config
+                .affordance
+                .with_sensor_noise(sensor_noise_mm, noise_passes);
+            let rows = tograsp_train::handle::evaluate_real_mugs(
+                &m,
+                &clouds,
+                candidates,
+                pictures.as_deref(),
+            )?;
+            print!("{}", tograsp_train::handle::real_mug_table(&rows));
             Ok(())
         }
         Cmd::EvalEvaluator { config, out, views } => {

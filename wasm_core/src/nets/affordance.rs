@@ -15,6 +15,7 @@
 use crate::grasp::Task;
 use crate::preprocess::descriptors::{point_descriptors, principal_axes, DESCRIPTORS};
 use crate::preprocess::{farthest_point_sampling, KdTree};
+use crate::rng::SplitMix64;
 use burn::module::Module;
 use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
 use burn::tensor::activation::{relu, sigmoid, softmax};
@@ -43,6 +44,48 @@ pub struct AffordanceNetConfig {
     /// descriptors ([`point_descriptors`] over this many neighbours); `None`: coordinates only,
     /// as the paper.
     pub descriptors: Option<usize>,
+    /// Sensor noise added to a cloud before its heatmap is painted (inference only; training
+    /// views carry the renderer's own noise). `None`: the cloud as it comes.
+    pub sensor_noise: Option<SensorNoise>,
+}
+
+/// Matching a cloud's noise to the training views': the renderer jitters each view's depth by
+/// `σ = 2 mm·u²`, and a network trained on such views reads an over-smooth capture (the Mech-Mind
+/// camera's smoothed depth) as a different object; its heat goes cold. [`AffordanceNet::heat`]
+/// therefore paints `passes` copies of each cloud, each with its own seeded Gaussian noise of
+/// `sigma` metres per coordinate, and averages their heatmaps. Deterministic: the same cloud gets
+/// the same heat, natively and in wasm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorNoise {
+    /// Standard deviation per coordinate, metres.
+    pub sigma: f32,
+    /// Noisy copies whose heatmaps are averaged (each costs one more cloud in the batch).
+    pub passes: usize,
+    /// Seed of the noise.
+    pub seed: u64,
+}
+
+impl Default for SensorNoise {
+    fn default() -> Self {
+        Self {
+            sigma: 0.001,
+            passes: 2,
+            seed: 0x5e_4503,
+        }
+    }
+}
+
+impl SensorNoise {
+    /// `cloud` with this noise's copy `pass` added.
+    pub fn apply(&self, cloud: &[[f32; 3]], pass: usize) -> Vec<[f32; 3]> {
+        let mut rng =
+            SplitMix64::new(self.seed ^ (pass as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        let s = f64::from(self.sigma);
+        cloud
+            .iter()
+            .map(|p| p.map(|v| v + (s * rng.normal()) as f32))
+            .collect()
+    }
 }
 
 /// The EdgeConv stream's sizes.
@@ -90,6 +133,7 @@ impl AffordanceNetConfig {
             decoder: vec![512, 256, 128],
             principal_axes: true,
             descriptors: None,
+            sensor_noise: None,
         }
     }
 
@@ -112,6 +156,24 @@ impl AffordanceNetConfig {
             decoder: vec![256, 128],
             ..Self::paper()
         }
+    }
+
+    /// `self` with its sensor noise changed: `sigma_mm` millimetres (0 turns it off) and
+    /// `passes` copies. `None` keeps that part as it is; when the config had no noise, the other
+    /// part starts from [`SensorNoise::default`].
+    pub fn with_sensor_noise(mut self, sigma_mm: Option<f32>, passes: Option<usize>) -> Self {
+        if sigma_mm.is_none() && passes.is_none() {
+            return self;
+        }
+        let mut n = self.sensor_noise.unwrap_or_default();
+        if let Some(mm) = sigma_mm {
+            n.sigma = mm / 1000.0;
+        }
+        if let Some(k) = passes {
+            n.passes = k;
+        }
+        self.sensor_noise = Some(n).filter(|n| n.sigma > 0.0 && n.passes > 0);
+        self
     }
 
     /// `self` with only the chosen streams (the ablation's variants). With none chosen the point
@@ -429,7 +491,8 @@ impl AffordanceNet {
             .forward(self.decoder.forward(Tensor::cat(feats, 2)))
     }
 
-    /// Heatmaps for centred clouds: per cloud, row-major `points × TASKS` in [0, 1].
+    /// Heatmaps for centred clouds (metres): per cloud, row-major `points × TASKS` in [0, 1];
+    /// with [`AffordanceNetConfig::sensor_noise`], the mean over that many noisy copies.
     pub async fn heat(
         &self,
         cfg: &AffordanceNetConfig,
@@ -439,10 +502,27 @@ impl AffordanceNet {
         if clouds.is_empty() || clouds[0].is_empty() {
             return vec![Vec::new(); clouds.len()];
         }
-        let plan = AffordancePlan::new(cfg, clouds);
+        let noise = cfg.sensor_noise.filter(|n| n.sigma > 0.0 && n.passes > 0);
+        let passes = noise.map_or(1, |n| n.passes);
+        let inputs: Vec<Vec<[f32; 3]>> = match noise {
+            Some(n) => (0..passes)
+                .flat_map(|k| clouds.iter().map(move |c| n.apply(c, k)))
+                .collect(),
+            None => clouds.to_vec(),
+        };
+        let plan = AffordancePlan::new(cfg, &inputs);
         let flat = super::read(sigmoid(self.forward(cfg, &plan, device))).await;
         let per = plan.points * TASKS;
-        flat.chunks(per).map(<[f32]>::to_vec).collect()
+        // Copy k of cloud b sits at batch row k·B + b: average each cloud's copies.
+        let mut heat = vec![vec![0f32; per]; clouds.len()];
+        for (row, h) in flat.chunks(per).enumerate() {
+            if let Some(acc) = heat.get_mut(row % clouds.len()) {
+                for (a, v) in acc.iter_mut().zip(h) {
+                    *a += v / passes as f32;
+                }
+            }
+        }
+        heat
     }
 }
 
@@ -569,10 +649,12 @@ mod tests {
 
     #[test]
     fn the_heat_does_not_depend_on_the_clouds_scale_or_point_order_of_others() {
-        // Unit-radius normalisation inside: a cloud and the same cloud ×3 give the same heat.
+        // Unit-radius normalisation inside: a cloud and the same cloud ×3 give the same heat
+        // (without the sensor noise, which is in metres and so does not scale with the cloud).
         let dev = Device::flex();
         let cfg = AffordanceNetConfig {
             points: 200,
+            sensor_noise: None,
             ..AffordanceNetConfig::lite()
         };
         let net = AffordanceNet::new(&cfg, &dev);
@@ -593,6 +675,79 @@ mod tests {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f32::max);
         assert!(d < 1e-4, "{d}");
+    }
+
+    #[test]
+    fn sensor_noise_overrides() {
+        let lite = AffordanceNetConfig::lite();
+        assert_eq!(lite.sensor_noise, None, "off unless asked for");
+        assert_eq!(lite.clone().with_sensor_noise(None, None), lite);
+        let on = lite.clone().with_sensor_noise(Some(2.0), None).sensor_noise;
+        assert_eq!(
+            on,
+            Some(SensorNoise {
+                sigma: 0.002,
+                ..SensorNoise::default()
+            })
+        );
+        let more = lite.clone().with_sensor_noise(None, Some(4)).sensor_noise;
+        assert_eq!(more.map(|n| n.passes), Some(4));
+        assert_eq!(
+            lite.clone()
+                .with_sensor_noise(Some(0.0), Some(4))
+                .sensor_noise,
+            None
+        );
+        assert_eq!(
+            lite.with_sensor_noise(Some(1.0), Some(0)).sensor_noise,
+            None
+        );
+    }
+
+    #[test]
+    fn sensor_noise_is_seeded_per_copy_and_averaged() {
+        let dev = Device::flex();
+        let quiet = AffordanceNetConfig {
+            points: 200,
+            sensor_noise: None,
+            ..AffordanceNetConfig::lite()
+        };
+        let net = AffordanceNet::new(&quiet, &dev);
+        let c = blob(200, 4);
+        let n = SensorNoise {
+            sigma: 0.05,
+            passes: 3,
+            seed: 7,
+        };
+        // Each copy's noise has the stated size, and the copies differ.
+        let copies: Vec<Vec<[f32; 3]>> = (0..n.passes).map(|k| n.apply(&c, k)).collect();
+        for copy in &copies {
+            let (mut s2, mut m) = (0.0f64, 0usize);
+            for (p, q) in c.iter().zip(copy) {
+                for k in 0..3 {
+                    s2 += f64::from(q[k] - p[k]).powi(2);
+                    m += 1;
+                }
+            }
+            let sd = (s2 / m as f64).sqrt();
+            assert!((sd - 0.05).abs() < 0.01, "{sd}");
+        }
+        assert_ne!(copies[0], copies[1]);
+        // The heat with noise is the mean of the quiet heats of those exact copies.
+        let noisy = AffordanceNetConfig {
+            sensor_noise: Some(n),
+            ..quiet.clone()
+        };
+        let got = block_on(net.heat(&noisy, std::slice::from_ref(&c), &dev)).remove(0);
+        let each = block_on(net.heat(&quiet, &copies, &dev));
+        let d = got
+            .iter()
+            .enumerate()
+            .map(|(i, g)| (g - each.iter().map(|h| h[i]).sum::<f32>() / 3.0).abs())
+            .fold(0.0, f32::max);
+        assert!(d < 1e-5, "{d}");
+        // Deterministic: the same cloud gets the same heat again.
+        assert_eq!(got, block_on(net.heat(&noisy, &[c], &dev)).remove(0));
     }
 
     #[test]

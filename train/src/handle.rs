@@ -1,0 +1,497 @@
+//! A mug's handle in a real capture, found by geometry: the real captures have no labels, and the
+//! paper's goal on them ("task `grasp` puts the best grasps on the handle") needs one to be
+//! measured rather than looked at.
+//!
+//! A mug's body is a cylinder, so seen along its axis its points lie on a circle. [`find_handle`]
+//! tries the cloud's principal axes and the camera's axes as that axis, fits a circle to the
+//! projected points by RANSAC (radius 2–7 cm, inliers within 3 mm) and keeps the axis with the most
+//! inliers, then searches tilts of up to 15° around it. The handle is what sticks out of the body: points more than [`HANDLE_MARGIN`] outside
+//! the circle, within the body's height. [`HandleScores`] then says how a detection treats it:
+//! whether the best grasp holds the handle, how many of the kept ones do, and how well the task's
+//! heat separates handle from body (ROC-AUC over the network's points).
+
+use nalgebra::{Matrix3, Vector2, Vector3};
+use tograsp_core::grasp::Task;
+use tograsp_core::metrics::affordance::roc_auc;
+use tograsp_core::pipeline::{heat_column, Detection};
+use tograsp_core::preprocess::KdTree;
+use tograsp_core::rng::SplitMix64;
+
+/// How far outside the body's circle a point must lie to be the handle (metres).
+pub const HANDLE_MARGIN: f32 = 0.008;
+/// Share of the points that must lie on the body's circle (the real mugs: 87–95%).
+const MIN_ON_BODY: f32 = 0.6;
+/// How far outside the body a handle may reach (metres).
+pub const HANDLE_REACH: f32 = 0.05;
+/// Inlier band of the circle fit (metres).
+const INLIER: f32 = 0.003;
+/// 10° bins of the body's circle its points must reach (a side view shows about 180°).
+const MIN_ARC_BINS: usize = 10;
+/// Radii a mug's body may have (metres).
+const RADIUS: (f32, f32) = (0.02, 0.07);
+/// A grasp holds the handle when the cloud point nearest its middle point is a handle point no
+/// further than this (metres).
+pub const HOLD_DISTANCE: f32 = 0.02;
+
+/// The body's fitted cylinder and the handle's points.
+#[derive(Debug, Clone)]
+pub struct Handle {
+    /// The body's axis (unit).
+    pub axis: Vector3<f32>,
+    /// The body's radius (metres).
+    pub radius: f32,
+    /// Share of the (fitting) points on the body's circle, less those well inside it.
+    pub inliers: f32,
+    /// Per input point: part of the handle.
+    pub mask: Vec<bool>,
+}
+
+impl Handle {
+    /// Handle points.
+    pub fn count(&self) -> usize {
+        self.mask.iter().filter(|&&m| m).count()
+    }
+}
+
+/// The handle of the mug in `points` (metres), or `None` when no axis gives a mug-sized circle
+/// holding most of the points, or nothing sticks out of it (between 0.5% and 30% of the points
+/// must, and hardly any further than [`HANDLE_REACH`]).
+pub fn find_handle(points: &[[f32; 3]]) -> Option<Handle> {
+    let finite: Vec<Vector3<f32>> = points
+        .iter()
+        .filter(|p| p.iter().all(|v| v.is_finite()))
+        .map(|p| Vector3::from(*p))
+        .collect();
+    if finite.len() < 50 || finite.len() != points.len() {
+        return None;
+    }
+    let mut axes = vec![Vector3::x(), Vector3::y(), Vector3::z()];
+    axes.extend(principal_directions(&finite));
+    // Fit on at most 4,000 points; label every point.
+    let step = (finite.len() / 4000).max(1);
+    let fit_pts: Vec<Vector3<f32>> = finite.iter().step_by(step).copied().collect();
+    let (coarse, ..) = axes
+        .iter()
+        .filter_map(|a| fit_circle(&fit_pts, a, 1000).map(|(c, r, n)| (*a, c, r, n)))
+        .max_by_key(|f| f.3)?;
+    // A mug stands a little tilted to the camera: search tilts of up to 15° around that axis.
+    let (tu, tv) = basis(&coarse);
+    let tilts = (-5..=5).flat_map(|i| (-5..=5).map(move |j| (i as f32, j as f32)));
+    let (axis, centre, radius, inliers) = tilts
+        .map(|(i, j)| (coarse + tu * (i * 0.052) + tv * (j * 0.052)).normalize())
+        .filter_map(|a| fit_circle(&fit_pts, &a, 300).map(|(c, r, n)| (a, c, r, n)))
+        .max_by_key(|f| f.3)?;
+    let (u, v) = basis(&axis);
+    let along: Vec<f32> = finite.iter().map(|p| p.dot(&axis)).collect();
+    let radial: Vec<f32> = finite
+        .iter()
+        .map(|p| (Vector2::new(p.dot(&u), p.dot(&v)) - centre).norm())
+        .collect();
+    let on_body: Vec<f32> = along
+        .iter()
+        .zip(&radial)
+        .filter(|(_, r)| (**r - radius).abs() < INLIER)
+        .map(|(a, _)| *a)
+        .collect();
+    let lo = on_body.iter().copied().fold(f32::INFINITY, f32::min) - 0.005;
+    let hi = on_body.iter().copied().fold(f32::NEG_INFINITY, f32::max) + 0.005;
+    // A handle reaches at most a few centimetres out; a cloud with much beyond that is not a
+    // lone mug (or the fit found some other curve, such as a curved knife blade).
+    let reach = radius + HANDLE_REACH;
+    if radial.iter().filter(|&&r| r > reach).count() * 50 > finite.len() {
+        return None;
+    }
+    let mask: Vec<bool> = along
+        .iter()
+        .zip(&radial)
+        .map(|(a, r)| (radius + HANDLE_MARGIN..=reach).contains(r) && (lo..=hi).contains(a))
+        .collect();
+    let handle = Handle {
+        axis,
+        radius,
+        inliers: inliers as f32 / fit_pts.len() as f32,
+        mask,
+    };
+    let share = handle.count() as f32 / points.len() as f32;
+    ((0.005..=0.3).contains(&share) && handle.inliers >= MIN_ON_BODY).then_some(handle)
+}
+
+/// The eigenvectors of the points' covariance.
+fn principal_directions(points: &[Vector3<f32>]) -> Vec<Vector3<f32>> {
+    let n = points.len() as f32;
+    let mean = points.iter().sum::<Vector3<f32>>() / n;
+    let cov = points
+        .iter()
+        .map(|p| (p - mean) * (p - mean).transpose())
+        .sum::<Matrix3<f32>>()
+        / n;
+    let eig = cov.symmetric_eigen();
+    (0..3)
+        .map(|k| eig.eigenvectors.column(k).normalize())
+        .filter(|a| a.iter().all(|v| v.is_finite()))
+        .collect()
+}
+
+/// Two unit vectors completing `axis` to an orthonormal frame.
+fn basis(axis: &Vector3<f32>) -> (Vector3<f32>, Vector3<f32>) {
+    let helper = if axis.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let u = axis.cross(&helper).normalize();
+    (u, axis.cross(&u))
+}
+
+/// RANSAC circle of the points projected along `axis`: centre, radius, and its score (points on
+/// the circle less points well inside it).
+fn fit_circle(
+    points: &[Vector3<f32>],
+    axis: &Vector3<f32>,
+    tries: usize,
+) -> Option<(Vector2<f32>, f32, usize)> {
+    let (u, v) = basis(axis);
+    let flat: Vec<Vector2<f32>> = points
+        .iter()
+        .map(|p| Vector2::new(p.dot(&u), p.dot(&v)))
+        .collect();
+    let mut rng = SplitMix64::new(11);
+    let mut best: Option<(Vector2<f32>, f32, usize)> = None;
+    for _ in 0..tries {
+        let [a, b, c] = [0; 3].map(|_| flat[rng.below(flat.len())]);
+        let Some((centre, r)) = circumcircle(a, b, c) else {
+            continue;
+        };
+        if !(RADIUS.0..=RADIUS.1).contains(&r) {
+            continue;
+        }
+        let on: Vec<&Vector2<f32>> = flat
+            .iter()
+            .filter(|p| ((*p - centre).norm() - r).abs() < INLIER)
+            .collect();
+        // Seen along its axis a cylinder is a thin ring, not a filled disc: points well inside
+        // the circle count against it (a flat object's outline is filled).
+        let inside = flat
+            .iter()
+            .filter(|p| (*p - centre).norm() < r - 2.0 * INLIER)
+            .count();
+        let score = on.len().saturating_sub(inside);
+        if best.is_some_and(|b| score <= b.2) {
+            continue;
+        }
+        // A body seen from one side shows a wide arc of its circle; a flat or straight object
+        // (a knife, a box's face) lies on a short arc of a large circle at best.
+        let mut bins = [false; 36];
+        for p in &on {
+            let a = (p.y - centre.y).atan2(p.x - centre.x);
+            let k = ((a + std::f32::consts::PI) / std::f32::consts::TAU * 36.0) as usize;
+            bins[k.min(35)] = true;
+        }
+        if bins.iter().filter(|&&b| b).count() >= MIN_ARC_BINS {
+            best = Some((centre, r, score));
+        }
+    }
+    // Refine the winner by least squares on its inliers (Kåsa fit), twice.
+    let (mut centre, mut r, score) = best?;
+    for _ in 0..2 {
+        let on: Vec<Vector2<f32>> = flat
+            .iter()
+            .filter(|p| ((*p - centre).norm() - r).abs() < INLIER)
+            .copied()
+            .collect();
+        match least_squares_circle(&on) {
+            Some((c, rr)) if (RADIUS.0..=RADIUS.1).contains(&rr) => (centre, r) = (c, rr),
+            _ => break,
+        }
+    }
+    Some((centre, r, score))
+}
+
+/// The algebraic least-squares circle through `points`: solve `2cx·x + 2cy·y + k = x² + y²`.
+fn least_squares_circle(points: &[Vector2<f32>]) -> Option<(Vector2<f32>, f32)> {
+    if points.len() < 3 {
+        return None;
+    }
+    let (mut ata, mut atb) = (Matrix3::<f64>::zeros(), Vector3::<f64>::zeros());
+    for p in points {
+        let row = Vector3::new(2.0 * f64::from(p.x), 2.0 * f64::from(p.y), 1.0);
+        ata += row * row.transpose();
+        atb += row * f64::from(p.norm_squared());
+    }
+    let sol = ata.lu().solve(&atb)?;
+    let r2 = sol.z + sol.x * sol.x + sol.y * sol.y;
+    (r2 > 0.0).then(|| (Vector2::new(sol.x as f32, sol.y as f32), r2.sqrt() as f32))
+}
+
+/// The circle through three points, if they are not (nearly) collinear.
+fn circumcircle(a: Vector2<f32>, b: Vector2<f32>, c: Vector2<f32>) -> Option<(Vector2<f32>, f32)> {
+    let d = 2.0 * (a.x * (b.y - c.y) + b.x * (c.y - a.y) + c.x * (a.y - b.y));
+    if d.abs() < 1e-9 {
+        return None;
+    }
+    let (a2, b2, c2) = (a.norm_squared(), b.norm_squared(), c.norm_squared());
+    let centre = Vector2::new(
+        (a2 * (b.y - c.y) + b2 * (c.y - a.y) + c2 * (a.y - b.y)) / d,
+        (a2 * (c.x - b.x) + b2 * (a.x - c.x) + c2 * (b.x - a.x)) / d,
+    );
+    Some((centre, (a - centre).norm()))
+}
+
+/// Draw `points` with the handle's in red (a check that the geometry found the handle).
+pub fn draw_handle(
+    points: &[[f32; 3]],
+    handle: &Handle,
+    title: &str,
+    png: &std::path::Path,
+) -> anyhow::Result<()> {
+    use crate::draw::{Camera, Canvas, Rgb};
+    let size = 420u32;
+    let cam = Camera::framing(
+        points,
+        nalgebra::UnitQuaternion::from_euler_angles(-0.5, 0.45, 0.0),
+        size,
+    );
+    let mut c =
+        Canvas::new(size, size + 30, [250, 250, 252]).ok_or_else(|| anyhow::anyhow!("canvas"))?;
+    let cols: Vec<Rgb> = handle
+        .mask
+        .iter()
+        .map(|&m| if m { [220, 40, 40] } else { [150, 160, 180] })
+        .collect();
+    c.points(&cam, points, &cols, 1.2);
+    c.text(8.0, size as f32 + 6.0, title, 1.5, [30, 30, 40]);
+    c.save_png(png)
+}
+
+/// How one detection treats the handle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandleScores {
+    /// The best grasp holds the handle.
+    pub best_on_handle: bool,
+    /// Of the [`TOP`] best grasps, those holding the handle.
+    pub top_on_handle: usize,
+    /// Of every ranked grasp (the candidates that survive the geometric checks, and with the fine
+    /// ranking the evaluator's `S_C` threshold), those holding the handle.
+    pub ranked_on_handle: usize,
+    /// Grasps ranked.
+    pub ranked: usize,
+    /// ROC-AUC of the task's heat for "handle" over the network's points (`None` without a
+    /// heatmap).
+    pub heat_auc: Option<f64>,
+}
+
+/// The best grasps [`HandleScores::top_on_handle`] counts.
+pub const TOP: usize = 10;
+
+/// Score detection `d` (task `task`; every ranked grasp kept) of the cloud `points` against its
+/// `handle`.
+pub fn score_handle(
+    points: &[[f32; 3]],
+    handle: &Handle,
+    d: &Detection,
+    task: Task,
+) -> HandleScores {
+    let tree = KdTree::new(points);
+    let on_handle = |p: &[f32; 3], reach: f32| {
+        tree.nearest(p, 1)
+            .first()
+            .is_some_and(|&(i, dist)| handle.mask[i] && dist.sqrt() <= reach)
+    };
+    let on: Vec<bool> = d
+        .grasps
+        .iter()
+        .map(|g| on_handle(&g.middle_point(), HOLD_DISTANCE))
+        .collect();
+    let heat_auc = d.heat.as_ref().map(|h| {
+        let col = heat_column(h, task);
+        let truth: Vec<bool> = d.sampled[..col.len()]
+            .iter()
+            .map(|p| on_handle(p, f32::INFINITY))
+            .collect();
+        roc_auc(&truth, &col)
+    });
+    let count = |v: &[bool]| v.iter().filter(|&&o| o).count();
+    HandleScores {
+        best_on_handle: on.first().copied().unwrap_or(false),
+        top_on_handle: count(&on[..on.len().min(TOP)]),
+        ranked_on_handle: count(&on),
+        ranked: on.len(),
+        heat_auc,
+    }
+}
+
+/// One real capture's row: its handle and how the fine ranking and the evaluator alone treat it.
+#[derive(Debug, Clone)]
+pub struct RealMugRow {
+    /// File name.
+    pub name: String,
+    /// Points read.
+    pub points: usize,
+    /// Handle points found.
+    pub handle_points: usize,
+    /// The body's radius (metres) and the share of points on its circle.
+    pub body: (f32, f32),
+    /// With the fine ranking (`S_F`).
+    pub fine: HandleScores,
+    /// With the evaluator alone (`S_C`, Baseline2).
+    pub coarse: HandleScores,
+}
+
+/// Detect task `grasp` on each cloud file in `clouds` that holds a mug with a handle, once with
+/// the fine ranking and once by `S_C` alone (same candidates: same seed). Clouds without a handle
+/// found are skipped.
+pub fn evaluate_real_mugs(
+    models: &tograsp_core::pipeline::Models,
+    clouds: &[std::path::PathBuf],
+    candidates: usize,
+    pictures: Option<&std::path::Path>,
+) -> anyhow::Result<Vec<RealMugRow>> {
+    use tograsp_core::pipeline::{detect, DetectOptions};
+    let mut rows = Vec::new();
+    for path in clouds {
+        let bytes = std::fs::read(path)?;
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("cloud");
+        let cloud = tograsp_core::io::parse_cloud(
+            &bytes,
+            Some(name),
+            &tograsp_core::io::ParseLimits::default(),
+        )?
+        .cloud;
+        let Some(handle) = find_handle(&cloud.points) else {
+            continue;
+        };
+        if let Some(dir) = pictures {
+            std::fs::create_dir_all(dir)?;
+            let stem = name.split('.').next().unwrap_or(name);
+            draw_handle(
+                &cloud.points,
+                &handle,
+                &format!("{name}: handle (red), found by geometry"),
+                &dir.join(format!("handle-{stem}.png")),
+            )?;
+        }
+        let run = |fine: bool| -> anyhow::Result<HandleScores> {
+            let opts = DetectOptions {
+                task: Task::Grasp,
+                candidates,
+                top_k: candidates,
+                fine: if fine {
+                    DetectOptions::default().fine
+                } else {
+                    None
+                },
+                ..Default::default()
+            };
+            let d = tograsp_core::nets::block_on(detect(models, &cloud, &opts))?;
+            Ok(score_handle(&cloud.points, &handle, &d, Task::Grasp))
+        };
+        rows.push(RealMugRow {
+            name: name.to_string(),
+            points: cloud.len(),
+            handle_points: handle.count(),
+            body: (handle.radius, handle.inliers),
+            fine: run(true)?,
+            coarse: run(false)?,
+        });
+    }
+    Ok(rows)
+}
+
+/// `rows` as a Markdown table.
+pub fn real_mug_table(rows: &[RealMugRow]) -> String {
+    let mut s = format!(
+        "| capture | points | body radius, points on it | handle points | best grasp on the handle, S_F / S_C | of the best {TOP} on the handle, S_F / S_C | of all ranked on the handle, S_F / S_C | `grasp` heat AUC, handle vs rest |\n|---|---|---|---|---|---|---|---|\n"
+    );
+    let yes = |b: bool| if b { "yes" } else { "no" };
+    for r in rows {
+        s.push_str(&format!(
+            "| {} | {} | {:.1} cm, {:.0}% | {} ({:.1}%) | {} / {} | {} / {} | {}/{} / {}/{} | {} |\n",
+            r.name,
+            r.points,
+            100.0 * r.body.0,
+            100.0 * r.body.1,
+            r.handle_points,
+            100.0 * r.handle_points as f64 / r.points.max(1) as f64,
+            yes(r.fine.best_on_handle),
+            yes(r.coarse.best_on_handle),
+            r.fine.top_on_handle,
+            r.coarse.top_on_handle,
+            r.fine.ranked_on_handle,
+            r.fine.ranked,
+            r.coarse.ranked_on_handle,
+            r.coarse.ranked,
+            r.fine
+                .heat_auc
+                .map_or("–".to_string(), |a| format!("{a:.3}")),
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A mug seen from the side: half a cylinder (radius 4 cm, axis y) and a handle loop on its
+    /// left, 1.2–4 cm out.
+    fn mug() -> (Vec<[f32; 3]>, usize) {
+        let mut pts = Vec::new();
+        for i in 0..60 {
+            let y = -0.05 + 0.1 * i as f32 / 59.0;
+            for j in 0..40 {
+                let t = std::f32::consts::PI * (j as f32 / 39.0);
+                pts.push([0.04 * t.cos(), y, 0.3 - 0.04 * t.sin()]);
+            }
+        }
+        let body = pts.len();
+        for i in 0..80 {
+            let t = std::f32::consts::TAU * i as f32 / 80.0;
+            pts.push([-0.066 - 0.014 * t.cos(), 0.025 * t.sin(), 0.3]);
+        }
+        (pts, body)
+    }
+
+    #[test]
+    fn the_handle_of_a_synthetic_mug_is_what_sticks_out() {
+        let (pts, body) = mug();
+        let h = find_handle(&pts).expect("a mug");
+        assert!(h.axis.y.abs() > 0.99, "axis {:?}", h.axis);
+        assert!((h.radius - 0.04).abs() < 0.002, "radius {}", h.radius);
+        assert!(h.mask[..body].iter().all(|m| !m), "body points marked");
+        let handle = h.mask[body..].iter().filter(|&&m| m).count();
+        assert!(handle >= 70, "{handle} of 80 handle points found");
+    }
+
+    #[test]
+    fn a_tilted_mug_is_found_too() {
+        // Tilted 10° about the camera's x axis.
+        let (pts, body) = mug();
+        let (c, s) = (10f32.to_radians().cos(), 10f32.to_radians().sin());
+        let tilted: Vec<[f32; 3]> = pts
+            .iter()
+            .map(|p| {
+                [
+                    p[0],
+                    c * p[1] - s * (p[2] - 0.3),
+                    s * p[1] + c * (p[2] - 0.3) + 0.3,
+                ]
+            })
+            .collect();
+        let h = find_handle(&tilted).expect("a mug");
+        assert!(h.inliers > 0.9, "{} on the body", h.inliers);
+        assert!(h.mask[..body].iter().all(|m| !m), "body points marked");
+        assert!(h.mask[body..].iter().filter(|&&m| m).count() >= 70);
+    }
+
+    #[test]
+    fn no_handle_in_a_plane_or_bad_input() {
+        let plane: Vec<[f32; 3]> = (0..400)
+            .map(|i| [(i % 20) as f32 * 0.005, (i / 20) as f32 * 0.005, 0.3])
+            .collect();
+        assert!(find_handle(&plane).is_none());
+        assert!(find_handle(&[]).is_none());
+        let (mut pts, _) = mug();
+        pts[3] = [f32::NAN, 0.0, 0.0];
+        assert!(find_handle(&pts).is_none());
+    }
+}
