@@ -621,6 +621,34 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
             std::fs::copy(&src, out_dir.join(format!("img/loss-{n}.png")))?;
         }
     }
+    // The real captures: the paper's goal there, measured against handles found by geometry.
+    if let Ok(real) = crate::data::DataRoot::discover().and_then(|r| r.real_captures()) {
+        let rows = crate::handle::evaluate_real_mugs(
+            &models,
+            &real,
+            cfg.candidates,
+            Some(&out_dir.join("img")),
+        )?;
+        let _ = writeln!(
+            md,
+            "## Real captures (task `grasp`, the authors' Mech-Mind clouds)\n\n\
+The paper's goal: the best grasps on the mug's handle. The captures have no labels, so each mug's handle is found by geometry \
+(`train/src/handle.rs`: the body's circle seen along its axis, the handle what sticks out of it; captures where none is found, the knives, are left out). \
+A grasp holds the handle when the cloud point nearest its middle point is a handle point within 2 cm. \
+{} candidates, the same for both rankings; \"all ranked\" counts what is left after the geometric checks (and, for S_F, the S_C ≥ 0.5 threshold). \
+`cargo run --release -p tograsp-train --bin tograsp-train -- eval-real` prints this table alone.\n\n{}",
+            cfg.candidates,
+            crate::handle::real_mug_table(&rows)
+        );
+        let pics: Vec<String> = rows
+            .iter()
+            .map(|r| {
+                let stem = r.name.split('.').next().unwrap_or(&r.name);
+                format!("![{}](img/handle-{stem}.png)", r.name)
+            })
+            .collect();
+        let _ = writeln!(md, "{}\n", pics.join(" "));
+    }
     let _ = writeln!(md, "## Training curves\n");
     let curves = [
         ("IEN (shipped)", "ien-loss.png".to_string()),
