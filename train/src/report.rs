@@ -29,7 +29,6 @@ use tograsp_core::metrics::{esm, EsmConfig};
 use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig};
 use tograsp_core::nets::block_on;
 use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
-use tograsp_core::nets::evaluator::{Evaluator, EvaluatorConfig};
 use tograsp_core::nets::ien::{Ien, IenConfig};
 use tograsp_core::pipeline::{
     rank_proposals, DetectOptions, FineRanking, ModelConfig, Models, Prepared, Weights,
@@ -341,14 +340,6 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
     );
 
     // Networks.
-    let ien_cfg = IenConfig::lite();
-    let ien = load_module(Ien::new(&ien_cfg, device), &models_dir.join("ien-lite.bpk"))?;
-    let cvae_cfg = CvaeConfig::lite();
-    let cvae = load_module(
-        Cvae::new(&cvae_cfg, device),
-        &dir("cvae-lite").join("cvae.bpk"),
-    )
-    .ok();
     let weights = Weights::read_dir(models_dir)?;
     anyhow::ensure!(
         weights.affordance.is_some(),
@@ -356,6 +347,14 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
         models_dir.display()
     );
     let models = Models::from_bytes(ModelConfig::lite(), weights, device.clone())?;
+    let ien_cfg = models.config.ien.clone();
+    let ien = models.ien();
+    let cvae_cfg = CvaeConfig::lite();
+    let cvae = load_module(
+        Cvae::new(&cvae_cfg, device),
+        &dir("cvae-lite").join("cvae.bpk"),
+    )
+    .ok();
 
     // Table II.
     let _ = writeln!(
@@ -503,7 +502,7 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
 
     // Evaluator.
     let ecfg = EvalTrainConfig {
-        net: EvaluatorConfig::lite(),
+        net: models.config.evaluator.clone(),
         points: ien_cfg.points,
         steps: 0,
         views: 1,
@@ -513,11 +512,8 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
         checkpoint_every: 1,
         out: dir("evaluator-lite"),
     };
-    let ev = load_module(
-        Evaluator::new(&ecfg.net, device),
-        &models_dir.join("evaluator-lite.bpk"),
-    )?;
-    let (acc, auc, n) = evaluate_evaluator(&ev, &ecfg, &test, cfg.views, 11, device)?;
+    let (acc, auc, n) =
+        evaluate_evaluator(models.evaluator(), &ecfg, &test, cfg.views, 11, device)?;
     let _ = writeln!(md, "## Grasp evaluator (lite)\n\nTest split, {n} grasps (half the dataset's successes; half its failures and successes knocked 2–5 cm or 30–70° off): \
 accuracy at 0.5 **{acc:.3}**, ROC-AUC **{auc:.3}**.\n");
 

@@ -161,6 +161,16 @@ impl Models {
         }
     }
 
+    /// The implicit estimation network.
+    pub fn ien(&self) -> &Ien {
+        &self.ien
+    }
+
+    /// The grasp evaluator.
+    pub fn evaluator(&self) -> &Evaluator {
+        &self.evaluator
+    }
+
     /// Whether an affordance network is loaded (fine ranking available).
     pub fn has_affordance(&self) -> bool {
         self.affordance.is_some()
