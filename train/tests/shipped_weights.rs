@@ -123,15 +123,13 @@ fn shipped_affordance_network_reads_real_mugs_as_mugs() {
     }
 }
 
-/// The paper's real-capture goal, where the shipped weights reach it: on the authors' mug1
-/// capture, task `grasp` with the fine ranking puts the best grasp on the handle (found by
-/// geometry), and more of the ten best than the evaluator alone does. On mug2 the geometry must
-/// still find the handle (the fine ranking does not reach it there yet; README, "On the real
-/// captures").
+/// The paper's real-capture goal: on the authors' two mug captures, task `grasp` with the fine
+/// ranking puts the best grasp on the handle (found by geometry), and more of the ten best than
+/// the evaluator alone does.
 #[test]
-fn the_fine_ranking_puts_the_best_grasp_on_mug1s_handle() {
+fn the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles() {
     let Some(data) =
-        tograsp_tests::shared_data("the_fine_ranking_puts_the_best_grasp_on_mug1s_handle")
+        tograsp_tests::shared_data("the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles")
     else {
         return;
     };
@@ -152,13 +150,17 @@ fn the_fine_ranking_puts_the_best_grasp_on_mug1s_handle() {
         let share = r.handle_points as f64 / r.points as f64;
         assert!(r.body.1 > 0.85, "{}: {} on the body", r.name, r.body.1);
         assert!((0.02..0.1).contains(&share), "{}: handle {share}", r.name);
+        assert!(
+            r.fine.best_on_handle,
+            "{}: best grasp off the handle",
+            r.name
+        );
+        assert!(
+            r.fine.top_on_handle > r.coarse.top_on_handle,
+            "{}: S_F {} vs S_C {} of the best ten on the handle",
+            r.name,
+            r.fine.top_on_handle,
+            r.coarse.top_on_handle
+        );
     }
-    let mug1 = &rows[0];
-    assert!(mug1.fine.best_on_handle, "mug1: best grasp off the handle");
-    assert!(
-        mug1.fine.top_on_handle > mug1.coarse.top_on_handle,
-        "mug1: S_F {} vs S_C {} of the best ten on the handle",
-        mug1.fine.top_on_handle,
-        mug1.coarse.top_on_handle
-    );
 }
