@@ -608,7 +608,7 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
     // Curves: the shipped networks' (drawn when they were trained, kept in docs/img) and those
     // of the runs measured here.
     std::fs::create_dir_all(out_dir.join("img"))?;
-    let runs_measured = ["cvae-lite"]
+    let runs_measured = ["cvae-lite", "affordance-ft2"]
         .into_iter()
         .chain(ABLATION.iter().map(|a| a.0));
     for n in runs_measured {
@@ -656,6 +656,10 @@ A grasp holds the handle when the cloud point nearest its middle point is a hand
         (
             "affordance (shipped: fine-tune on per-view jitter)",
             "loss-affordance-ft.png".to_string(),
+        ),
+        (
+            "affordance (shipped: second fine-tune at lr 2e-4, `tools/affordance-finetune.sh`; its 750-step copy)",
+            "loss-affordance-ft2.png".to_string(),
         ),
         ("VAE", "loss-cvae-lite.png".to_string()),
     ]
