@@ -50,6 +50,14 @@ pub struct DataRoot {
     pub root: PathBuf,
 }
 
+/// The entries of `dir`, or a [`DataError::Io`] naming it.
+fn list_dir(dir: &Path) -> Result<std::fs::ReadDir, DataError> {
+    std::fs::read_dir(dir).map_err(|source| DataError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })
+}
+
 impl DataRoot {
     /// `$TOGRASP_DATA`, else the first of `../shared/data` and `../../shared/data` (relative to
     /// the current directory) that exists.
@@ -73,10 +81,7 @@ impl DataRoot {
     /// All grasp files (`grasps/*.h5`) of the six categories, sorted by name.
     pub fn grasp_files(&self) -> Result<Vec<PathBuf>, DataError> {
         let dir = self.grasps_dir().join("grasps");
-        let rd = std::fs::read_dir(&dir).map_err(|source| DataError::Io {
-            path: dir.clone(),
-            source,
-        })?;
+        let rd = list_dir(&dir)?;
         let mut v: Vec<PathBuf> = rd
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.extension().is_some_and(|e| e == "h5"))
@@ -92,10 +97,7 @@ impl DataRoot {
         let mut all = Vec::new();
         for sub in ["grasp_mug", "mechmind", "mechmind2"] {
             let dir = self.root.join("real_captures").join(sub);
-            let rd = std::fs::read_dir(&dir).map_err(|source| DataError::Io {
-                path: dir.clone(),
-                source,
-            })?;
+            let rd = list_dir(&dir)?;
             let mut v: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
             v.sort();
             all.extend(v);
@@ -111,10 +113,7 @@ impl DataRoot {
     pub fn split(&self) -> Result<Split, DataError> {
         let dir = self.grasps_dir().join("splits");
         let mut split = Split::default();
-        let rd = std::fs::read_dir(&dir).map_err(|source| DataError::Io {
-            path: dir.clone(),
-            source,
-        })?;
+        let rd = list_dir(&dir)?;
         let mut files: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
         files.sort();
         for path in files

@@ -43,8 +43,14 @@ async function countPixels(page, png, test) {
     return n;
   }, { b64: png.toString("base64"), test });
 }
+// Green: the selected gripper ([40, 200, 60], drawn lighter by the client) — though heat near 0.6
+// is green too, so this alone does not tell the gripper from the heatmap.
 const GREENISH = "g > r + 40 && g > b + 40";
-const HEAT_BLUE = "b > r + 50 && b > g + 50";
+// The heat map's cool half (dark blue [40, 40, 120] at 0, cyan [40, 140, 200] at 0.3, towards
+// green at 0.55): hues from cyan to blue, which neither the grey camera cloud nor the grippers
+// (orange to pale, and green) have. A heatmap over an object has some of it unless every point is
+// above about 0.45.
+const HEAT_COOL = "b > r + 50 && b + 15 > g";
 
 const browser = await launchChromium(["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist"]);
 try {
@@ -75,12 +81,12 @@ try {
     .catch(async () => fail(`send stays disabled: ${await status()}`));
   await sleep(1500);
   const after = await page.screenshot();
-  // Before: the grey camera cloud. After: the sampled points in heat colours (cold is dark blue)
-  // and the selected gripper drawn thick in green.
+  // Before: the grey camera cloud. After: the sampled points in heat colours and the selected
+  // gripper drawn thick in green.
   const green = [await countPixels(page, before, GREENISH), await countPixels(page, after, GREENISH)];
-  const heat = [await countPixels(page, before, HEAT_BLUE), await countPixels(page, after, HEAT_BLUE)];
+  const heat = [await countPixels(page, before, HEAT_COOL), await countPixels(page, after, HEAT_COOL)];
   if (green[1] < 100 || green[0] > 20) fail(`the selected grasp is not drawn: green pixels ${green[0]} → ${green[1]}`);
-  if (heat[1] < 2000 || heat[0] > 20) fail(`the heatmap is not drawn: blue pixels ${heat[0]} → ${heat[1]}`);
+  if (heat[1] < 2000 || heat[0] > 20) fail(`the heatmap is not drawn: cool heat pixels ${heat[0]} → ${heat[1]}`);
   console.log(`ok: the scene shows the heatmap (${heat[1]} pixels) and the selected grasp (${green[1]} pixels; ${heat[0]} and ${green[0]} before detection)`);
 
   await page.click("#tograsp-send");
