@@ -11,9 +11,14 @@
 //! heat separates handle from body (ROC-AUC over the network's points).
 
 use nalgebra::{Matrix3, Vector2, Vector3};
+use std::path::{Path, PathBuf};
 use tograsp_core::grasp::Task;
 use tograsp_core::metrics::affordance::roc_auc;
-use tograsp_core::pipeline::{heat_column, Detection};
+use tograsp_core::nets::block_on;
+use tograsp_core::pipeline::{
+    heat_column, propose, rank_proposals, DetectOptions, Detection, Models, Prepared,
+};
+use tograsp_core::preprocess::descriptors::principal_axes;
 use tograsp_core::preprocess::KdTree;
 use tograsp_core::rng::SplitMix64;
 
@@ -57,16 +62,12 @@ impl Handle {
 /// holding most of the points, or nothing sticks out of it (between 0.5% and 30% of the points
 /// must, and hardly any further than [`HANDLE_REACH`]).
 pub fn find_handle(points: &[[f32; 3]]) -> Option<Handle> {
-    let finite: Vec<Vector3<f32>> = points
-        .iter()
-        .filter(|p| p.iter().all(|v| v.is_finite()))
-        .map(|p| Vector3::from(*p))
-        .collect();
-    if finite.len() < 50 || finite.len() != points.len() {
+    if points.len() < 50 || !points.iter().flatten().all(|v| v.is_finite()) {
         return None;
     }
+    let finite: Vec<Vector3<f32>> = points.iter().map(|p| Vector3::from(*p)).collect();
     let mut axes = vec![Vector3::x(), Vector3::y(), Vector3::z()];
-    axes.extend(principal_directions(&finite));
+    axes.extend(principal_axes(points).map_or(Vec::new(), |(_, a)| a.to_vec()));
     // Fit on at most 4,000 points; label every point.
     let step = (finite.len() / 4000).max(1);
     let fit_pts: Vec<Vector3<f32>> = finite.iter().step_by(step).copied().collect();
@@ -114,22 +115,6 @@ pub fn find_handle(points: &[[f32; 3]]) -> Option<Handle> {
     };
     let share = handle.count() as f32 / points.len() as f32;
     ((0.005..=0.3).contains(&share) && handle.inliers >= MIN_ON_BODY).then_some(handle)
-}
-
-/// The eigenvectors of the points' covariance.
-fn principal_directions(points: &[Vector3<f32>]) -> Vec<Vector3<f32>> {
-    let n = points.len() as f32;
-    let mean = points.iter().sum::<Vector3<f32>>() / n;
-    let cov = points
-        .iter()
-        .map(|p| (p - mean) * (p - mean).transpose())
-        .sum::<Matrix3<f32>>()
-        / n;
-    let eig = cov.symmetric_eigen();
-    (0..3)
-        .map(|k| eig.eigenvectors.column(k).normalize())
-        .filter(|a| a.iter().all(|v| v.is_finite()))
-        .collect()
 }
 
 /// Two unit vectors completing `axis` to an orthonormal frame.
@@ -237,12 +222,17 @@ fn circumcircle(a: Vector2<f32>, b: Vector2<f32>, c: Vector2<f32>) -> Option<(Ve
     Some((centre, (a - centre).norm()))
 }
 
+/// The file `eval-real` and the report draw capture `name`'s handle into (`handle-<stem>.png`).
+pub fn picture_file(name: &str) -> String {
+    format!("handle-{}.png", name.split('.').next().unwrap_or(name))
+}
+
 /// Draw `points` with the handle's in red (a check that the geometry found the handle).
 pub fn draw_handle(
     points: &[[f32; 3]],
     handle: &Handle,
     title: &str,
-    png: &std::path::Path,
+    png: &Path,
 ) -> anyhow::Result<()> {
     use crate::draw::{Camera, Canvas, Rgb};
     let size = 420u32;
@@ -341,12 +331,11 @@ pub struct RealMugRow {
 /// the fine ranking and once by `S_C` alone (same candidates: same seed). Clouds without a handle
 /// found are skipped.
 pub fn evaluate_real_mugs(
-    models: &tograsp_core::pipeline::Models,
-    clouds: &[std::path::PathBuf],
+    models: &Models,
+    clouds: &[PathBuf],
     candidates: usize,
-    pictures: Option<&std::path::Path>,
+    pictures: Option<&Path>,
 ) -> anyhow::Result<Vec<RealMugRow>> {
-    use tograsp_core::pipeline::{detect, DetectOptions};
     let mut rows = Vec::new();
     for path in clouds {
         let bytes = std::fs::read(path)?;
@@ -362,36 +351,34 @@ pub fn evaluate_real_mugs(
         };
         if let Some(dir) = pictures {
             std::fs::create_dir_all(dir)?;
-            let stem = name.split('.').next().unwrap_or(name);
             draw_handle(
                 &cloud.points,
                 &handle,
                 &format!("{name}: handle (red), found by geometry"),
-                &dir.join(format!("handle-{stem}.png")),
+                &dir.join(picture_file(name)),
             )?;
         }
-        let run = |fine: bool| -> anyhow::Result<HandleScores> {
-            let opts = DetectOptions {
-                task: Task::Grasp,
-                candidates,
-                top_k: candidates,
-                fine: if fine {
-                    DetectOptions::default().fine
-                } else {
-                    None
-                },
-                ..Default::default()
-            };
-            let d = tograsp_core::nets::block_on(detect(models, &cloud, &opts))?;
-            Ok(score_handle(&cloud.points, &handle, &d, Task::Grasp))
+        // One set of candidates, ranked both ways.
+        let fine = DetectOptions {
+            task: Task::Grasp,
+            candidates,
+            top_k: candidates,
+            ..Default::default()
+        };
+        let coarse = DetectOptions { fine: None, ..fine };
+        let prepared = Prepared::new(&models.config, &cloud);
+        let poses = block_on(propose(models, &prepared, &fine));
+        let score = |opts: &DetectOptions| {
+            let d = block_on(rank_proposals(models, &prepared, &poses, opts));
+            score_handle(&cloud.points, &handle, &d, Task::Grasp)
         };
         rows.push(RealMugRow {
             name: name.to_string(),
             points: cloud.len(),
             handle_points: handle.count(),
             body: (handle.radius, handle.inliers),
-            fine: run(true)?,
-            coarse: run(false)?,
+            fine: score(&fine),
+            coarse: score(&coarse),
         });
     }
     Ok(rows)

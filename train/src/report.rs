@@ -639,8 +639,11 @@ A grasp holds the handle when the cloud point nearest its middle point is a hand
         let pics: Vec<String> = rows
             .iter()
             .map(|r| {
-                let stem = r.name.split('.').next().unwrap_or(&r.name);
-                format!("![{}](img/handle-{stem}.png)", r.name)
+                format!(
+                    "![{}](img/{})",
+                    r.name,
+                    crate::handle::picture_file(&r.name)
+                )
             })
             .collect();
         let _ = writeln!(md, "{}\n", pics.join(" "));
