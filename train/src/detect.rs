@@ -10,6 +10,7 @@ use std::time::Instant;
 use tograsp_core::grasp::json::GraspSet;
 use tograsp_core::grasp::{panda, transform_points, Task};
 use tograsp_core::io::{parse_cloud, ParseLimits};
+use tograsp_core::nets::affordance::AffordanceNetConfig;
 use tograsp_core::pipeline::{
     detect, heat_column, DetectOptions, Detection, ModelConfig, Models, Weights,
 };
@@ -25,6 +26,26 @@ pub fn load_models(dir: &Path, device: &Device) -> Result<Models> {
         Weights::read_dir(dir)?,
         device.clone(),
     )?)
+}
+
+/// The sensor-noise options of the commands that paint heatmaps (`detect`, `eval-real`,
+/// `eval-affordance`): see [`tograsp_core::nets::affordance::SensorNoise`].
+#[derive(Debug, Clone, Copy, Default, clap::Args)]
+pub struct SensorNoiseArgs {
+    /// Sensor noise σ in millimetres added to the affordance network's input (0: none; for a
+    /// camera smoother than the training renders); default the config's (what detection uses).
+    #[arg(long)]
+    pub sensor_noise_mm: Option<f32>,
+    /// Noisy copies averaged per heatmap; default the config's.
+    #[arg(long)]
+    pub noise_passes: Option<usize>,
+}
+
+impl SensorNoiseArgs {
+    /// `cfg` with these options applied.
+    pub fn apply(&self, cfg: AffordanceNetConfig) -> AffordanceNetConfig {
+        cfg.with_sensor_noise(self.sensor_noise_mm, self.noise_passes)
+    }
 }
 
 /// What a detect run produced.

@@ -61,13 +61,8 @@ enum Cmd {
         /// Rank by the evaluator's score alone (the paper's Baseline2).
         #[arg(long)]
         coarse_only: bool,
-        /// Sensor noise σ in millimetres added to the affordance network's input (0: none; for a
-        /// camera noisier than the training renders); default the shipped config's.
-        #[arg(long)]
-        sensor_noise_mm: Option<f32>,
-        /// Noisy copies averaged per heatmap; default the shipped config's.
-        #[arg(long)]
-        noise_passes: Option<usize>,
+        #[command(flatten)]
+        noise: tograsp_train::detect::SensorNoiseArgs,
         /// Folder with the weights.
         #[arg(long, default_value = "static/models")]
         models: PathBuf,
@@ -316,17 +311,13 @@ fn main() -> Result<()> {
             alpha_coarse,
             alpha_visual,
             coarse_only,
-            sensor_noise_mm,
-            noise_passes,
+            noise,
             models,
             out,
         } => {
             let device = burn::tensor::Device::flex();
             let mut m = tograsp_train::detect::load_models(&models, &device)?;
-            m.config.affordance = m
-                .config
-                .affordance
-                .with_sensor_noise(sensor_noise_mm, noise_passes);
+            m.config.affordance = noise.apply(m.config.affordance);
             let opts = tograsp_core::pipeline::DetectOptions {
                 task,
                 candidates,

@@ -14,6 +14,7 @@ use tograsp_core::nets::ien::IenConfig;
 use tograsp_train::affordance::AffordanceConfig;
 use tograsp_train::cvae_train::train_cvae;
 use tograsp_train::data::DataRoot;
+use tograsp_train::detect::SensorNoiseArgs;
 use tograsp_train::eval_train::{evaluate_evaluator, train_evaluator, EvalTrainConfig};
 use tograsp_train::frames::align_file;
 use tograsp_train::heat_train::{evaluate_heat, train_heat, HeatTrainConfig};
@@ -244,13 +245,8 @@ enum Cmd {
         /// shows on both, poor generalisation only on the test split.
         #[arg(long)]
         train_objects: bool,
-        /// Sensor noise σ in millimetres added before the heatmap (0: none); default the
-        /// config's (what detection uses).
-        #[arg(long)]
-        sensor_noise_mm: Option<f32>,
-        /// Noisy copies averaged per heatmap; default the config's.
-        #[arg(long)]
-        noise_passes: Option<usize>,
+        #[command(flatten)]
+        noise: SensorNoiseArgs,
     },
     /// The paper's real-capture goal, measured: on each real capture of a mug (the authors'
     /// Mech-Mind clouds, or the files given), find the handle by geometry and say whether task
@@ -264,12 +260,8 @@ enum Cmd {
         /// Coarse candidates.
         #[arg(long, default_value_t = 256)]
         candidates: usize,
-        /// Sensor noise σ in millimetres before the heatmap (0: none); default the config's.
-        #[arg(long)]
-        sensor_noise_mm: Option<f32>,
-        /// Noisy copies averaged per heatmap; default the config's.
-        #[arg(long)]
-        noise_passes: Option<usize>,
+        #[command(flatten)]
+        noise: SensorNoiseArgs,
         /// Also draw each capture's handle, as found, into this folder.
         #[arg(long)]
         pictures: Option<PathBuf>,
@@ -530,12 +522,9 @@ fn main() -> Result<()> {
             out,
             views,
             train_objects,
-            sensor_noise_mm,
-            noise_passes,
+            noise,
         } => {
-            let cfg = config
-                .affordance(&streams, coords_only)?
-                .with_sensor_noise(sensor_noise_mm, noise_passes);
+            let cfg = noise.apply(config.affordance(&streams, coords_only)?);
             let net = load_module(
                 AffordanceNet::new(&cfg, &device),
                 &out.join("affordance.bpk"),
@@ -585,18 +574,14 @@ fn main() -> Result<()> {
             mut clouds,
             models,
             candidates,
-            sensor_noise_mm,
-            noise_passes,
+            noise,
             pictures,
         } => {
             if clouds.is_empty() {
                 clouds = DataRoot::discover()?.real_captures()?;
             }
             let mut m = tograsp_train::detect::load_models(&models, &device)?;
-            m.config.affordance = m
-                .config
-                .affordance
-                .with_sensor_noise(sensor_noise_mm, noise_passes);
+            m.config.affordance = noise.apply(m.config.affordance);
             let rows = tograsp_train::handle::evaluate_real_mugs(
                 &m,
                 &clouds,

@@ -76,6 +76,11 @@ impl Default for SensorNoise {
 }
 
 impl SensorNoise {
+    /// `self`, unless it adds nothing (σ = 0 or no copies).
+    pub fn active(self) -> Option<Self> {
+        (self.sigma > 0.0 && self.passes > 0).then_some(self)
+    }
+
     /// `cloud` with this noise's copy `pass` added.
     pub fn apply(&self, cloud: &[[f32; 3]], pass: usize) -> Vec<[f32; 3]> {
         let mut rng =
@@ -172,7 +177,7 @@ impl AffordanceNetConfig {
         if let Some(k) = passes {
             n.passes = k;
         }
-        self.sensor_noise = Some(n).filter(|n| n.sigma > 0.0 && n.passes > 0);
+        self.sensor_noise = n.active();
         self
     }
 
@@ -502,7 +507,7 @@ impl AffordanceNet {
         if clouds.is_empty() || clouds[0].is_empty() {
             return vec![Vec::new(); clouds.len()];
         }
-        let noise = cfg.sensor_noise.filter(|n| n.sigma > 0.0 && n.passes > 0);
+        let noise = cfg.sensor_noise.and_then(SensorNoise::active);
         let passes = noise.map_or(1, |n| n.passes);
         let inputs: Vec<Vec<[f32; 3]>> = match noise {
             Some(n) => (0..passes)
