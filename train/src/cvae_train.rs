@@ -33,6 +33,7 @@ pub fn train_cvae(
         "cvae",
         Cvae::new(cvae, devices.main()),
         base.steps,
+        base.init.as_deref(),
     )?;
     for step in run.start..base.steps {
         let batch = make_batch(sources, base, step)?;

@@ -39,6 +39,9 @@ pub struct EvalTrainConfig {
     pub checkpoint_every: usize,
     /// Run folder.
     pub out: PathBuf,
+    /// Weights to start from when the run folder has no checkpoint yet (fine-tuning);
+    /// `None`: fresh weights.
+    pub init: Option<PathBuf>,
 }
 
 /// One view's labelled grasps, centred.
@@ -153,6 +156,7 @@ pub fn train_evaluator(
         "evaluator",
         Evaluator::new(&cfg.net, devices.main()),
         cfg.steps,
+        cfg.init.as_deref(),
     )?;
     for step in run.start..cfg.steps {
         let mut rng = SplitMix64::new(cfg.seed ^ (step as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));

@@ -6,7 +6,7 @@
 use crate::ien_train::centred_at;
 use crate::parallel::Devices;
 use crate::render::ViewConfig;
-use crate::run::{has_checkpoint, load_module, Run};
+use crate::run::Run;
 use crate::samples::SampleSource;
 use anyhow::Result;
 use burn::tensor::{Device, Tensor, TensorData};
@@ -73,16 +73,13 @@ pub fn train_heat(
 ) -> Result<AffordanceNet> {
     anyhow::ensure!(!sources.is_empty(), "no training objects");
     anyhow::ensure!(cfg.batch > 0, "--batch must be at least 1");
-    let mut net = AffordanceNet::new(&cfg.net, devices.main());
-    if let Some(init) = cfg
-        .init
-        .as_ref()
-        .filter(|_| !has_checkpoint(&cfg.out, "affordance"))
-    {
-        net = load_module(net, init)?;
-        println!("starting from {}", init.display());
-    }
-    let mut run = Run::open(&cfg.out, "affordance", net, cfg.steps)?;
+    let mut run = Run::open(
+        &cfg.out,
+        "affordance",
+        AffordanceNet::new(&cfg.net, devices.main()),
+        cfg.steps,
+        cfg.init.as_deref(),
+    )?;
     for step in run.start..cfg.steps {
         let mut rng = SplitMix64::new(cfg.seed ^ (step as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
         let views = (0..cfg.batch)

@@ -39,6 +39,9 @@ pub struct TrainConfig {
     pub checkpoint_every: usize,
     /// Run folder (log, curve, checkpoint).
     pub out: PathBuf,
+    /// Weights to start from when the run folder has no checkpoint yet (fine-tuning);
+    /// `None`: fresh weights.
+    pub init: Option<PathBuf>,
 }
 
 /// One training cloud: centred points and centred ground-truth control points.
@@ -138,6 +141,7 @@ pub fn train(sources: &[SampleSource], cfg: &TrainConfig, devices: &Devices) -> 
         "ien",
         Ien::new(&cfg.net, devices.main()),
         cfg.steps,
+        cfg.init.as_deref(),
     )?;
     for step in run.start..cfg.steps {
         let batch = make_batch(sources, cfg, step)?;

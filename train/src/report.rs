@@ -511,6 +511,7 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
         seed: 0,
         checkpoint_every: 1,
         out: dir("evaluator-lite"),
+        init: None,
     };
     let (acc, auc, n) =
         evaluate_evaluator(models.evaluator(), &ecfg, &test, cfg.views, 11, device)?;

@@ -29,9 +29,21 @@ pub struct Run<M> {
 
 impl<M: Module + Clone> Run<M> {
     /// Open `out` for a network called `name`; resume from its checkpoint when there is one
-    /// (an error when the checkpoint does not fit `net`'s shapes).
-    pub fn open(out: &Path, name: &str, mut net: M, total: usize) -> Result<Self> {
+    /// (an error when the checkpoint does not fit `net`'s shapes). A folder without a
+    /// checkpoint starts from the weights in `init` when given (fine-tuning, e.g. from a
+    /// shipped `static/models/*.bpk`), else from `net` as it is; a resumed run ignores `init`.
+    pub fn open(
+        out: &Path,
+        name: &str,
+        mut net: M,
+        total: usize,
+        init: Option<&Path>,
+    ) -> Result<Self> {
         std::fs::create_dir_all(out)?;
+        if let Some(init) = init.filter(|_| !has_checkpoint(out, name)) {
+            net = load_module(net, init)?;
+            println!("starting from {}", init.display());
+        }
         let mut start = 0;
         let mut optim = AdamConfig::new().init();
         let state = std::fs::read_to_string(out.join("state.json"));
@@ -244,7 +256,7 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         let dev = Device::flex();
         let net = || -> Linear { LinearConfig::new(2, 2).init(&dev) };
-        let mut run = Run::open(&dir, "toy", net(), 10).unwrap();
+        let mut run = Run::open(&dir, "toy", net(), 10, None).unwrap();
         assert_eq!(run.start, 0);
         for step in 1..=5 {
             run.record(step, "t", 1.0 / step as f32).unwrap();
@@ -253,7 +265,7 @@ mod tests {
             }
         }
         drop(run.finish()); // cut after step 5, last checkpoint at 3
-        let mut run = Run::open(&dir, "toy", net(), 10).unwrap();
+        let mut run = Run::open(&dir, "toy", net(), 10, None).unwrap();
         assert_eq!(run.start, 3);
         run.record(4, "t", 0.25).unwrap();
         drop(run.finish());
@@ -269,8 +281,53 @@ mod tests {
         // A state file whose weights are gone is an error, not a fresh start.
         std::fs::remove_file(dir.join("toy.bpk")).unwrap();
         assert!(!has_checkpoint(&dir, "toy"));
-        let err = Run::open(&dir, "toy", net(), 10).err().expect("an error");
+        let err = Run::open(&dir, "toy", net(), 10, None)
+            .err()
+            .expect("an error");
         assert!(err.to_string().contains("does not load"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_fresh_run_starts_from_its_init_weights_and_a_resumed_one_from_its_checkpoint() {
+        let dir = std::env::temp_dir().join(format!("tograsp-run-init-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let dev = Device::flex();
+        let net = || -> Linear { LinearConfig::new(2, 2).init(&dev) };
+        let weights = |n: &Linear| n.weight.val().into_data().try_to_vec::<f32>().unwrap();
+        let shipped = net();
+        let init = dir.join("shipped.bpk");
+        save_module(&shipped, &init).unwrap();
+
+        let run_dir = dir.join("ft");
+        let fresh = net();
+        assert_ne!(weights(&fresh), weights(&shipped));
+        let run = Run::open(&run_dir, "toy", fresh, 10, Some(&init)).unwrap();
+        assert_eq!(run.start, 0);
+        assert_eq!(weights(&run.net), weights(&shipped));
+        let mut run = run;
+        let tuned = net();
+        run.net = tuned.clone();
+        run.checkpoint(2).unwrap();
+        drop(run.finish());
+
+        let run = Run::open(&run_dir, "toy", net(), 10, Some(&init)).unwrap();
+        assert_eq!(run.start, 2);
+        assert_eq!(
+            weights(&run.net),
+            weights(&tuned),
+            "the checkpoint wins over init"
+        );
+        drop(run.finish());
+
+        // Init weights of the wrong shape are an error, not a silent fresh start.
+        let wide = LinearConfig::new(3, 2).init(&dev);
+        save_module(&wide, &init).unwrap();
+        let err = Run::open(&dir.join("ft2"), "toy", net(), 10, Some(&init))
+            .err()
+            .expect("an error");
+        assert!(err.to_string().contains("does not fit"), "{err}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -120,6 +120,7 @@ fn the_ien_takes_the_same_step_on_two_devices() {
         seed: 1,
         checkpoint_every: 1,
         out: std::env::temp_dir(),
+        init: None,
     };
     let z = sample_latents(4 * cfg.samples, net_cfg.latent, 5);
     let net = Ien::new(&net_cfg, Devices::flex().main());
@@ -154,6 +155,7 @@ fn evaluator_views() -> (EvalTrainConfig, Vec<Labelled>) {
         seed: 1,
         checkpoint_every: 1,
         out: std::env::temp_dir(),
+        init: None,
     };
     let views: Vec<Labelled> = (0..3)
         .map(|k| {
@@ -240,6 +242,7 @@ fn the_cvae_takes_the_same_step_on_two_devices() {
         seed: 1,
         checkpoint_every: 1,
         out: std::env::temp_dir(),
+        init: None,
     };
     let eps = normal_latents(4 * base.truths, cvae.ien.latent, 9);
     let net = Cvae::new(&cvae, Devices::flex().main());

@@ -30,6 +30,7 @@ fn imle_loss_falls_on_a_fixed_batch_and_checkpoints_reload() {
         seed: 1,
         checkpoint_every: 1,
         out: std::env::temp_dir(),
+        init: None,
     };
     let truth: Vec<f32> = (0..2)
         .flat_map(|_| {
@@ -94,6 +95,7 @@ fn an_empty_batch_is_refused_before_training_starts() {
         seed: 1,
         checkpoint_every: 1,
         out: dir.clone(),
+        init: None,
     };
     let err = tograsp_train::ien_train::train(&[], &cfg, &Devices::flex()).expect_err("refused");
     assert!(err.to_string().contains("--batch"), "{err}");

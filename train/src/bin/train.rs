@@ -101,8 +101,18 @@ impl Size {
             seed,
             checkpoint_every: 50,
             out,
+            init: None,
         }
     }
+}
+
+/// `--init`: fine-tuning, shared by the training commands.
+#[derive(clap::Args)]
+struct InitArg {
+    /// Start from these weights (e.g. `static/models/ien-lite.bpk`) when the run folder has no
+    /// checkpoint yet; a resumed run goes on from its checkpoint.
+    #[arg(long)]
+    init: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -139,6 +149,8 @@ enum Cmd {
         /// Only these categories (default: all).
         #[arg(long, value_delimiter = ',')]
         categories: Vec<String>,
+        #[command(flatten)]
+        init: InitArg,
     },
     /// Train the grasp evaluation network (resumes from the run folder's checkpoint).
     Evaluator {
@@ -163,6 +175,8 @@ enum Cmd {
         /// Run folder.
         #[arg(long, default_value = "runs/evaluator-lite")]
         out: PathBuf,
+        #[command(flatten)]
+        init: InitArg,
     },
     /// Train Baseline1, the conditional VAE (resumes from the run folder's checkpoint).
     Cvae {
@@ -190,6 +204,8 @@ enum Cmd {
         /// Run folder.
         #[arg(long, default_value = "runs/cvae-lite")]
         out: PathBuf,
+        #[command(flatten)]
+        init: InitArg,
     },
     /// Train the visual affordance network (resumes from the run folder's checkpoint).
     Affordance {
@@ -218,9 +234,8 @@ enum Cmd {
         /// Run folder.
         #[arg(long, default_value = "runs/affordance-lite")]
         out: PathBuf,
-        /// Start from these weights when the run folder has no checkpoint (fine-tuning).
-        #[arg(long)]
-        init: Option<PathBuf>,
+        #[command(flatten)]
+        init: InitArg,
     },
     /// 3D AffordanceNet metrics (AP, ROC-AUC, aIOU, MSE) of a trained affordance network on the
     /// test split.
@@ -422,6 +437,7 @@ fn main() -> Result<()> {
             seed,
             out,
             categories,
+            init,
         } => {
             let sources = training_sources(&categories)?;
             let cfg = TrainConfig {
@@ -437,6 +453,7 @@ fn main() -> Result<()> {
                 seed,
                 checkpoint_every: 50,
                 out,
+                init: init.init,
             };
             train(&sources, &cfg, &devices)?;
             Ok(())
@@ -449,9 +466,13 @@ fn main() -> Result<()> {
             lr,
             seed,
             out,
+            init,
         } => {
             let sources = training_sources(&[])?;
-            let cfg = config.evaluator(out, steps, views, grasps, lr, seed);
+            let cfg = EvalTrainConfig {
+                init: init.init,
+                ..config.evaluator(out, steps, views, grasps, lr, seed)
+            };
             train_evaluator(&sources, &cfg, &devices)?;
             Ok(())
         }
@@ -464,6 +485,7 @@ fn main() -> Result<()> {
             lr,
             seed,
             out,
+            init,
         } => {
             let sources = training_sources(&[])?;
             let cvae = CvaeConfig {
@@ -483,6 +505,7 @@ fn main() -> Result<()> {
                 seed,
                 checkpoint_every: 50,
                 out,
+                init: init.init,
             };
             train_cvae(&sources, &base, &cvae, &devices)?;
             Ok(())
@@ -500,7 +523,7 @@ fn main() -> Result<()> {
         } => {
             let sources = training_sources(&[])?;
             let cfg = HeatTrainConfig {
-                init,
+                init: init.init,
                 net: config.affordance(&streams, coords_only)?,
                 steps,
                 batch,
