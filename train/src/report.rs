@@ -52,6 +52,9 @@ pub struct ReportConfig {
     pub candidates: usize,
     /// Where to write the page; CSVs and the sweep plot go beside it.
     pub out: PathBuf,
+    /// The real captures whose mug handles the page's last table measures (none: no such
+    /// table).
+    pub real_captures: Vec<PathBuf>,
 }
 
 /// The paper's Table II, per category in [`PAPER_CATEGORIES`] order: (IEN, VAE).
@@ -619,10 +622,10 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
         }
     }
     // The real captures: the paper's goal there, measured against handles found by geometry.
-    if let Ok(real) = crate::data::DataRoot::discover().and_then(|r| r.real_captures()) {
+    if !cfg.real_captures.is_empty() {
         let rows = crate::handle::evaluate_real_mugs(
             &models,
-            &real,
+            &cfg.real_captures,
             cfg.candidates,
             Some(&out_dir.join("img")),
         )?;

@@ -641,6 +641,11 @@ fn main() -> Result<()> {
             candidates,
             out,
         } => {
+            let root = DataRoot::discover()?;
+            let real_captures = root.real_captures().unwrap_or_else(|e| {
+                eprintln!("the page leaves out the real captures: {e}");
+                Vec::new()
+            });
             let cfg = tograsp_train::report::ReportConfig {
                 models,
                 runs,
@@ -648,8 +653,9 @@ fn main() -> Result<()> {
                 train_views,
                 candidates,
                 out,
+                real_captures,
             };
-            let split = DataRoot::discover()?.split()?;
+            let split = root.split()?;
             let md = tograsp_train::report::write_report(&cfg, &split, &|n| load(n, &[]), &device)?;
             println!("{md}");
             Ok(())
