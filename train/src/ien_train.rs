@@ -12,8 +12,8 @@ use nalgebra::{Isometry3, Translation3, Vector3};
 use std::ops::Range;
 use std::path::PathBuf;
 use tograsp_core::grasp::{panda::CONTROL_POINTS, transform_points, Task};
-use tograsp_core::metrics::{esm, EsmConfig};
-use tograsp_core::nets::geometry::{control_points, imle_loss};
+use tograsp_core::metrics::{coverage, esm, EsmConfig};
+use tograsp_core::nets::geometry::{control_points, imle_loss, precision_loss};
 use tograsp_core::nets::ien::{sample_latents, Ien, IenConfig};
 use tograsp_core::preprocess::{farthest_point_sampling, Normalization};
 use tograsp_core::rng::SplitMix64;
@@ -33,6 +33,9 @@ pub struct TrainConfig {
     pub truths: usize,
     /// Adam learning rate.
     pub lr: f64,
+    /// Weight of the precision term ([`precision_loss`]: each sample pulled to its nearest
+    /// ground truth) beside the IMLE loss; 0: IMLE alone, as the paper trains.
+    pub precision: f32,
     /// Seed of the whole run.
     pub seed: u64,
     /// Steps between checkpoints.
@@ -184,7 +187,8 @@ pub fn train_step(
     })
 }
 
-/// The IMLE control-point loss of `clouds` (mean over clouds and their ground truths).
+/// The IMLE control-point loss of `clouds` (mean over clouds and their ground truths), plus
+/// `cfg.precision` times the precision term.
 fn imle_batch_loss(
     net: &Ien,
     cfg: &TrainConfig,
@@ -201,7 +205,11 @@ fn imle_batch_loss(
         TensorData::new(truth.to_vec(), [b, cfg.truths, 7, 3]),
         device,
     );
-    imle_loss(cp, truth)
+    if cfg.precision > 0.0 {
+        imle_loss(cp.clone(), truth.clone()) + precision_loss(cp, truth).mul_scalar(cfg.precision)
+    } else {
+        imle_loss(cp, truth)
+    }
 }
 
 /// ESM of one (category, task) cell.
@@ -213,6 +221,9 @@ pub struct EsmRow {
     pub task: Task,
     /// Mean ESM over the views.
     pub esm: f32,
+    /// Mean coverage over the views ([`tograsp_core::metrics::coverage`]: each ground truth's
+    /// distance to its nearest proposal).
+    pub coverage: f32,
     /// Views measured.
     pub views: usize,
 }
@@ -251,7 +262,10 @@ pub fn evaluate_esm_with(
             for tg in &s.grasps {
                 let (pts, grasps, _) = centred(&s.view.points, &tg.good, points);
                 let pred = propose(&pts, tg.task, seed ^ v as u64);
-                let Some(e) = esm(&pred, &grasps, &EsmConfig::default()) else {
+                let cfg = EsmConfig::default();
+                let (Some(e), Some(c)) =
+                    (esm(&pred, &grasps, &cfg), coverage(&pred, &grasps, &cfg))
+                else {
                     continue;
                 };
                 match rows
@@ -260,12 +274,14 @@ pub fn evaluate_esm_with(
                 {
                     Some(r) => {
                         r.esm += e;
+                        r.coverage += c;
                         r.views += 1;
                     }
                     None => rows.push(EsmRow {
                         category,
                         task: tg.task,
                         esm: e,
+                        coverage: c,
                         views: 1,
                     }),
                 }
@@ -274,6 +290,7 @@ pub fn evaluate_esm_with(
     }
     for r in &mut rows {
         r.esm /= r.views as f32;
+        r.coverage /= r.views as f32;
     }
     rows.sort_by_key(|r| (r.category, r.task));
     Ok(rows)

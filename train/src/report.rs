@@ -108,12 +108,13 @@ fn mean(v: &[f32]) -> Option<f32> {
     (!v.is_empty()).then(|| v.iter().sum::<f32>() / v.len() as f32)
 }
 
-fn cat_mean(rows: &[EsmRow], c: Category) -> Option<f32> {
+/// The mean over category `c`'s cells of `field` (ESM or coverage).
+fn cat_mean(rows: &[EsmRow], c: Category, field: fn(&EsmRow) -> f32) -> Option<f32> {
     mean(
         &rows
             .iter()
             .filter(|r| r.category == c)
-            .map(|r| r.esm)
+            .map(field)
             .collect::<Vec<_>>(),
     )
 }
@@ -377,32 +378,38 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
         )?),
         None => None,
     };
-    let _ = writeln!(md, "| | Mug | Bottle | Bowl | Hat | Scissors | Knife | Average |\n|---|---|---|---|---|---|---|---|");
-    let mut table2 = |label: &str, vals: Vec<Option<f32>>| {
+    let header = "| | Mug | Bottle | Bowl | Hat | Scissors | Knife | Average |\n|---|---|---|---|---|---|---|---|";
+    let _ = writeln!(md, "{header}");
+    let table2 = |md: &mut String, label: &str, vals: Vec<Option<f32>>| {
         let avg = mean(&vals.iter().flatten().copied().collect::<Vec<_>>());
         let cells: Vec<String> = vals.iter().map(|v| cell(*v)).collect();
         let _ = writeln!(md, "| {label} | {} | {} |", cells.join(" | "), cell(avg));
         avg
     };
+    let esm_of = |r: &EsmRow| r.esm;
     let ours_ien = table2(
+        &mut md,
         "IEN (lite, ours)",
         PAPER_CATEGORIES
             .iter()
-            .map(|c| cat_mean(&ien_rows, *c))
+            .map(|c| cat_mean(&ien_rows, *c, esm_of))
             .collect(),
     );
     let ours_vae = table2(
+        &mut md,
         "VAE (lite, ours)",
         PAPER_CATEGORIES
             .iter()
-            .map(|c| vae_rows.as_ref().and_then(|r| cat_mean(r, *c)))
+            .map(|c| vae_rows.as_ref().and_then(|r| cat_mean(r, *c, esm_of)))
             .collect(),
     );
     table2(
+        &mut md,
         "IEN (paper)",
         PAPER_TABLE2.iter().map(|p| Some(p.0)).collect(),
     );
     table2(
+        &mut md,
         "VAE (paper)",
         PAPER_TABLE2.iter().map(|p| Some(p.1)).collect(),
     );
@@ -414,6 +421,30 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
             100.0 * (1.0 - 0.092 / 0.151)
         );
     }
+    let _ = writeln!(
+        md,
+        "Coverage, ESM's other direction (each ground truth's distance to its nearest proposal, \
+same samples; lower is better; the paper does not report it): a generator whose proposals crowd \
+onto a few good grasps scores a low ESM and a high coverage.\n\n{header}"
+    );
+    let coverage_of = |r: &EsmRow| r.coverage;
+    table2(
+        &mut md,
+        "IEN (lite, ours)",
+        PAPER_CATEGORIES
+            .iter()
+            .map(|c| cat_mean(&ien_rows, *c, coverage_of))
+            .collect(),
+    );
+    table2(
+        &mut md,
+        "VAE (lite, ours)",
+        PAPER_CATEGORIES
+            .iter()
+            .map(|c| vae_rows.as_ref().and_then(|r| cat_mean(r, *c, coverage_of)))
+            .collect(),
+    );
+    let _ = writeln!(md);
 
     // Tables III/IV.
     match &cvae {

@@ -140,6 +140,10 @@ enum Cmd {
         /// Learning rate.
         #[arg(long, default_value_t = 1e-3)]
         lr: f64,
+        /// Weight of an extra precision term (each latent sample pulled to its nearest ground
+        /// truth) beside the IMLE loss; 0 trains with IMLE alone, as the paper does.
+        #[arg(long, default_value_t = 0.0)]
+        precision: f32,
         /// Seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -434,6 +438,7 @@ fn main() -> Result<()> {
             truths,
             latent,
             lr,
+            precision,
             seed,
             out,
             categories,
@@ -450,6 +455,7 @@ fn main() -> Result<()> {
                 samples,
                 truths,
                 lr,
+                precision,
                 seed,
                 checkpoint_every: 50,
                 out,
@@ -502,6 +508,7 @@ fn main() -> Result<()> {
                 samples: 0,
                 truths,
                 lr,
+                precision: 0.0,
                 seed,
                 checkpoint_every: 50,
                 out,
@@ -675,8 +682,8 @@ fn main() -> Result<()> {
                 println!("{label}: {} objects", sources.len());
                 for r in evaluate_esm(&net, &cfg, &sources, views, 7, &device)? {
                     println!(
-                        "  {:>8} {:>8}: ESM {:.4} over {} views",
-                        r.category, r.task, r.esm, r.views
+                        "  {:>8} {:>8}: ESM {:.4}, coverage {:.4} over {} views",
+                        r.category, r.task, r.esm, r.coverage, r.views
                     );
                 }
             }

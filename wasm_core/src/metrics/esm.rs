@@ -52,38 +52,91 @@ pub fn control_point_distance(a: &Isometry3<f32>, b: &Isometry3<f32>) -> f32 {
     )
 }
 
+/// The sampled control points of one comparison: the predictions, the ground truths and, with
+/// `symmetric`, each ground truth turned 180° about its approach axis (same order).
+struct Sampled {
+    preds: Vec<Cp>,
+    truths: Vec<Cp>,
+    flipped: Vec<Cp>,
+}
+
+impl Sampled {
+    fn new(
+        predicted: &[Isometry3<f32>],
+        truth: &[Isometry3<f32>],
+        cfg: &EsmConfig,
+    ) -> Option<Self> {
+        if predicted.is_empty() || truth.is_empty() {
+            return None;
+        }
+        let mut rng = SplitMix64::new(cfg.seed);
+        let pi = rng.sample_indices(predicted.len(), cfg.samples);
+        let ti = rng.sample_indices(truth.len(), cfg.samples);
+        let flip = Isometry3::from_parts(
+            Default::default(),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f32::consts::PI),
+        );
+        let cps =
+            |idx: &[usize], set: &[Isometry3<f32>], turn: Option<&Isometry3<f32>>| -> Vec<Cp> {
+                idx.iter()
+                    .map(|&i| {
+                        let g = turn.map_or(set[i], |f| set[i] * f);
+                        transform_points(&g, &CONTROL_POINTS)
+                    })
+                    .collect()
+            };
+        Some(Self {
+            preds: cps(&pi, predicted, None),
+            truths: cps(&ti, truth, None),
+            flipped: if cfg.symmetric {
+                cps(&ti, truth, Some(&flip))
+            } else {
+                Vec::new()
+            },
+        })
+    }
+}
+
+/// The distance from `a` to the nearest of `set`.
+fn nearest<'a>(a: &Cp, set: impl IntoIterator<Item = &'a Cp>) -> f32 {
+    set.into_iter()
+        .map(|g| cp_l1(a, g))
+        .fold(f32::INFINITY, f32::min)
+}
+
 /// ESM of `predicted` against `truth`; `None` when either is empty.
 pub fn esm(predicted: &[Isometry3<f32>], truth: &[Isometry3<f32>], cfg: &EsmConfig) -> Option<f32> {
-    if predicted.is_empty() || truth.is_empty() {
-        return None;
-    }
-    let mut rng = SplitMix64::new(cfg.seed);
-    let pi = rng.sample_indices(predicted.len(), cfg.samples);
-    let ti = rng.sample_indices(truth.len(), cfg.samples);
-    let flip = Isometry3::from_parts(
-        Default::default(),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f32::consts::PI),
-    );
-    let mut gts: Vec<Cp> = ti
+    let s = Sampled::new(predicted, truth, cfg)?;
+    let total: f32 = s
+        .preds
         .iter()
-        .map(|&i| transform_points(&truth[i], &CONTROL_POINTS))
-        .collect();
-    if cfg.symmetric {
-        gts.extend(
-            ti.iter()
-                .map(|&i| transform_points(&(truth[i] * flip), &CONTROL_POINTS)),
-        );
-    }
-    let total: f32 = pi
+        .map(|p| nearest(p, s.truths.iter().chain(&s.flipped)))
+        .sum();
+    Some(total / s.preds.len() as f32)
+}
+
+/// Coverage, ESM's other direction: for each sampled ground truth, the distance to its closest
+/// sampled prediction, averaged (same samples and distance as [`esm`]). ESM alone rewards
+/// proposals that all sit on one good grasp; coverage grows when whole groups of the task's
+/// grasps get no proposal near them. Lower is better; `None` when either set is empty.
+pub fn coverage(
+    predicted: &[Isometry3<f32>],
+    truth: &[Isometry3<f32>],
+    cfg: &EsmConfig,
+) -> Option<f32> {
+    let s = Sampled::new(predicted, truth, cfg)?;
+    let total: f32 = s
+        .truths
         .iter()
-        .map(|&i| {
-            let p = transform_points(&predicted[i], &CONTROL_POINTS);
-            gts.iter()
-                .map(|g| cp_l1(&p, g))
-                .fold(f32::INFINITY, f32::min)
+        .enumerate()
+        .map(|(i, g)| {
+            let plain = nearest(g, &s.preds);
+            s.flipped
+                .get(i)
+                .map_or(plain, |f| plain.min(nearest(f, &s.preds)))
         })
         .sum();
-    Some(total / pi.len() as f32)
+    Some(total / s.truths.len() as f32)
 }
 
 #[cfg(test)]
@@ -139,5 +192,30 @@ mod tests {
         ];
         let pred = [Isometry3::translation(0.9, 0.0, 0.0)];
         assert!((esm(&pred, &truth, &EsmConfig::default()).unwrap() - 0.1).abs() < 1e-6);
+    }
+
+    #[test]
+    fn coverage_sees_the_truths_no_prediction_reaches() {
+        // Both predictions on the first truth: ESM 0, coverage (0 + 1) / 2.
+        let truth = [
+            Isometry3::translation(0.0, 0.0, 0.0),
+            Isometry3::translation(1.0, 0.0, 0.0),
+        ];
+        let pred = [Isometry3::identity(), Isometry3::identity()];
+        let cfg = EsmConfig::default();
+        assert_eq!(esm(&pred, &truth, &cfg), Some(0.0));
+        assert!((coverage(&pred, &truth, &cfg).unwrap() - 0.5).abs() < 1e-6);
+        assert_eq!(coverage(&[], &truth, &cfg), None);
+        // A truth turned 180° about its approach axis is covered only when symmetric.
+        let turned = [Isometry3::from_parts(
+            Default::default(),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f32::consts::PI),
+        )];
+        let sym = EsmConfig {
+            symmetric: true,
+            ..cfg
+        };
+        assert!(coverage(&pred, &turned, &cfg).unwrap() > 0.05);
+        assert!(coverage(&pred, &turned, &sym).unwrap() < 1e-5);
     }
 }

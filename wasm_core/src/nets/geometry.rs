@@ -52,17 +52,31 @@ pub fn control_points(rot: Tensor<3>, t: Tensor<2>) -> Tensor<3> {
     rot.matmul(c).swap_dims(1, 2) + t.reshape([r, 1, 3])
 }
 
+/// The control-point distance of every (ground truth, prediction) pair: `pred` `[B, M, 7, 3]`,
+/// `truth` `[B, G, 7, 3]` → `[B, G, M, 1, 1]`, the mean over control points of the L1 distance
+/// (the ESM distance).
+fn pair_distances(pred: Tensor<4>, truth: Tensor<4>) -> Tensor<5> {
+    let [b, m, k, _] = pred.dims();
+    let g = truth.dims()[1];
+    let p = pred.unsqueeze_dim::<5>(1).expand([b, g, m, k, 3]);
+    let t = truth.unsqueeze_dim::<5>(2).expand([b, g, m, k, 3]);
+    (p - t).abs().sum_dims(&[3, 4]).div_scalar(k as f32)
+}
+
 /// The IMLE objective on control points: each ground-truth grasp is pulled to its nearest
 /// prediction. `pred`: `[B, M, 7, 3]` (M latent samples per cloud), `truth`: `[B, G, 7, 3]`. The
 /// distance between two grasps is the mean over control points of the L1 distance (the ESM
 /// distance); the loss is the mean over clouds and ground truths of the minimum over predictions.
 pub fn imle_loss(pred: Tensor<4>, truth: Tensor<4>) -> Tensor<1> {
-    let [b, m, k, _] = pred.dims();
-    let g = truth.dims()[1];
-    let p = pred.unsqueeze_dim::<5>(1).expand([b, g, m, k, 3]);
-    let t = truth.unsqueeze_dim::<5>(2).expand([b, g, m, k, 3]);
-    let d = (p - t).abs().sum_dims(&[3, 4]).div_scalar(k as f32); // [B, G, M, 1, 1]
-    d.min_dim(2).mean()
+    pair_distances(pred, truth).min_dim(2).mean()
+}
+
+/// The other direction: each prediction pulled to its nearest ground truth, the mean over clouds
+/// and predictions of the minimum over ground truths (ESM itself, on the batch). Alone it
+/// collapses the samples onto a few grasps; as a small extra term beside [`imle_loss`] it pulls
+/// in the samples that no ground truth claims. Shapes as [`imle_loss`].
+pub fn precision_loss(pred: Tensor<4>, truth: Tensor<4>) -> Tensor<1> {
+    pair_distances(pred, truth).min_dim(1).mean()
 }
 
 #[cfg(test)]
@@ -135,5 +149,28 @@ mod tests {
         // A truth at 0.1 + 0.05 is 0.05·3 (L1 over xyz) from the second prediction.
         let t = Tensor::<4>::from_data(TensorData::new(vec![0.15f32; 21], [1, 1, 7, 3]), &dev());
         assert!((values(imle_loss(p, t))[0] - 0.15).abs() < 1e-6);
+    }
+
+    #[test]
+    fn precision_loss_takes_each_predictions_nearest_truth() {
+        // Two predictions at 0 and 0.1, truths at 0 and 0.15: the first prediction is 0 from its
+        // nearest truth, the second 0.05·3; the mean is 0.075. IMLE, for contrast, pulls only the
+        // nearest prediction to each truth: (0 + 0.15) / 2.
+        let mut pred = vec![0.0f32; 2 * 7 * 3];
+        for v in &mut pred[21..] {
+            *v = 0.1;
+        }
+        let p = Tensor::<4>::from_data(TensorData::new(pred, [1, 2, 7, 3]), &dev());
+        let mut truth = vec![0.0f32; 2 * 7 * 3];
+        for v in &mut truth[21..] {
+            *v = 0.15;
+        }
+        let t = Tensor::<4>::from_data(TensorData::new(truth, [1, 2, 7, 3]), &dev());
+        assert!((values(precision_loss(p.clone(), t.clone()))[0] - 0.075).abs() < 1e-6);
+        assert!((values(imle_loss(p.clone(), t))[0] - 0.075).abs() < 1e-6);
+        // One truth at 0: the far prediction counts for precision, not for IMLE.
+        let t = Tensor::<4>::zeros([1, 1, 7, 3], &dev());
+        assert!((values(precision_loss(p.clone(), t.clone()))[0] - 0.15).abs() < 1e-6);
+        assert!(values(imle_loss(p, t))[0].abs() < 1e-7);
     }
 }
