@@ -19,7 +19,7 @@ cargo build --release -p tograsp-train "${FEATURES[@]}" --bin tograsp-train
 T=${CARGO_TARGET_DIR:-target}/release/tograsp-train
 train() { echo "== $*"; "$T" --device "$DEVICE" "$@"; }
 
-train cvae --steps 6000 --out "$RUNS/cvae-lite"
+train cvae --steps 20000 --out "$RUNS/cvae-lite"   # the shipped IEN's steps
 for l in 1 2 4 8; do
   train ien --latent "$l" --steps "$LATENT_STEPS" --out "$RUNS/ien-latent-$l"
 done

@@ -16,7 +16,8 @@ use tograsp_core::grasp::Task;
 use tograsp_core::metrics::affordance::roc_auc;
 use tograsp_core::nets::block_on;
 use tograsp_core::pipeline::{
-    heat_column, propose, rank_proposals, DetectOptions, Detection, Models, Prepared,
+    coarse_scores, heat_column, propose, rank_scored, view_heat, DetectOptions, Detection, Models,
+    Prepared,
 };
 use tograsp_core::preprocess::descriptors::principal_axes;
 use tograsp_core::preprocess::KdTree;
@@ -368,8 +369,10 @@ pub fn evaluate_real_mugs(
         let coarse = DetectOptions { fine: None, ..fine };
         let prepared = Prepared::new(&models.config, &cloud);
         let poses = block_on(propose(models, &prepared, &fine));
+        let sc = block_on(coarse_scores(models, &prepared, &poses));
+        let heat = block_on(view_heat(models, &prepared));
         let score = |opts: &DetectOptions| {
-            let d = block_on(rank_proposals(models, &prepared, &poses, opts));
+            let d = rank_scored(models, &prepared, &poses, &sc, heat.clone(), opts);
             score_handle(&cloud.points, &handle, &d, Task::Grasp)
         };
         rows.push(RealMugRow {

@@ -31,7 +31,8 @@ use tograsp_core::nets::block_on;
 use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::ien::{Ien, IenConfig};
 use tograsp_core::pipeline::{
-    rank_proposals, DetectOptions, FineRanking, ModelConfig, Models, Prepared, Weights,
+    coarse_scores, rank_scored, view_heat, DetectOptions, FineRanking, ModelConfig, Models,
+    Prepared, Weights,
 };
 use tograsp_core::PointCloud;
 
@@ -132,6 +133,9 @@ pub struct MethodRow {
     pub task: Task,
     /// Baseline1, Baseline2, Ours: summed ESM and views counted.
     pub sums: [(f32, usize); 3],
+    /// Baseline1, Baseline2, Ours: grasps kept, summed over the views counted (at most 100 a
+    /// view: fewer when fewer candidates pass the checks and `S_C ≥ 0.5`).
+    pub kept: [usize; 3],
 }
 
 impl MethodRow {
@@ -139,6 +143,12 @@ impl MethodRow {
     pub fn mean(&self, m: usize) -> Option<f32> {
         let (s, n) = self.sums[m];
         (n > 0).then(|| s / n as f32)
+    }
+
+    /// Mean grasps kept per view by method `m`.
+    pub fn kept(&self, m: usize) -> Option<f32> {
+        let n = self.sums[m].1;
+        (n > 0).then(|| self.kept[m] as f32 / n as f32)
     }
 }
 
@@ -180,6 +190,7 @@ pub fn compare_methods(
             let s = src.sample(&view_cfg, seed ^ ((k * 1000 + v) as u64))?;
             let prepared = Prepared::new(&models.config, &PointCloud::from_points(s.view.points));
             let cloud = prepared.ien_cloud().to_vec();
+            let heat = block_on(view_heat(models, &prepared));
             for tg in &s.grasps {
                 let opts = DetectOptions {
                     task: tg.task,
@@ -212,10 +223,14 @@ pub fn compare_methods(
                     fine: Some(FineRanking::default()),
                     ..opts
                 };
+                let vae_sc = block_on(coarse_scores(models, &prepared, &vae_poses));
+                let ien_sc = block_on(coarse_scores(models, &prepared, &ien_poses));
+                let rank =
+                    |poses, sc, opts| rank_scored(models, &prepared, poses, sc, heat.clone(), opts);
                 let picks = [
-                    block_on(rank_proposals(models, &prepared, &vae_poses, &coarse)),
-                    block_on(rank_proposals(models, &prepared, &ien_poses, &coarse)),
-                    block_on(rank_proposals(models, &prepared, &ien_poses, &fine)),
+                    rank(&vae_poses, &vae_sc, &coarse),
+                    rank(&ien_poses, &ien_sc, &coarse),
+                    rank(&ien_poses, &ien_sc, &fine),
                 ];
                 let row = match rows
                     .iter()
@@ -227,6 +242,7 @@ pub fn compare_methods(
                             category,
                             task: tg.task,
                             sums: [(0.0, 0); 3],
+                            kept: [0; 3],
                         });
                         rows.last_mut().context("row")?
                     }
@@ -236,6 +252,7 @@ pub fn compare_methods(
                     if let Some(e) = esm(&poses, &tg.good, &EsmConfig::default()) {
                         row.sums[m].0 += e;
                         row.sums[m].1 += 1;
+                        row.kept[m] += poses.len();
                     }
                 }
             }
@@ -249,10 +266,15 @@ pub fn compare_methods(
 fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodRow]) {
     let _ = writeln!(
         md,
-        "| category | task | Baseline1 (VAE) | Baseline2 (IEN) | Ours (IEN + affordance) | views |\n|---|---|---|---|---|---|"
+        "| category | task | Baseline1 (VAE) | Baseline2 (IEN) | Ours (IEN + affordance) | views | kept per view, VAE / IEN |\n|---|---|---|---|---|---|---|"
     );
     let mut avg: [Vec<f32>; 3] = Default::default();
+    let mut kept: [Vec<f32>; 2] = Default::default();
+    let count = |v: Option<f32>| v.map_or("–".into(), |x| format!("{x:.0}"));
     for r in rows {
+        for (m, k) in kept.iter_mut().enumerate() {
+            k.extend(r.kept(m));
+        }
         let vals: Vec<Option<f32>> = (0..3).map(|m| r.mean(m)).collect();
         let best = vals.iter().flatten().copied().fold(f32::INFINITY, f32::min);
         let cells: Vec<String> = vals
@@ -269,29 +291,35 @@ fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodR
         }
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} / {} |",
             r.category,
             r.task,
             cells.join(" | "),
-            r.sums[1].1
+            r.sums[1].1,
+            count(r.kept(0)),
+            count(r.kept(1))
         );
         let _ = writeln!(
             csv,
-            "{group},{},{},{},{},{},{}",
+            "{group},{},{},{},{},{},{},{},{}",
             r.category,
             r.task,
             cell(vals[0]),
             cell(vals[1]),
             cell(vals[2]),
-            r.sums[1].1
+            r.sums[1].1,
+            count(r.kept(0)),
+            count(r.kept(1))
         );
     }
     let _ = writeln!(
         md,
-        "| **average** | | {} | {} | {} | |\n",
+        "| **average** | | {} | {} | {} | | {} / {} |\n",
         cell(mean(&avg[0])),
         cell(mean(&avg[1])),
-        cell(mean(&avg[2]))
+        cell(mean(&avg[2])),
+        count(mean(&kept[0])),
+        count(mean(&kept[1]))
     );
 }
 
@@ -310,7 +338,8 @@ pub fn write_report(
     let out_dir = cfg.out.parent().unwrap_or(Path::new(".")).to_path_buf();
     std::fs::create_dir_all(&out_dir)?;
     let mut md = String::new();
-    let mut csv = String::from("group,category,task,baseline1,baseline2,ours,views\n");
+    let mut csv =
+        String::from("group,category,task,baseline1,baseline2,ours,views,kept_vae,kept_ien\n");
     let novel: Vec<String> = split.novel.clone();
     let held: Vec<String> = split
         .test
@@ -466,7 +495,8 @@ onto a few good grasps scores a low ESM and a high coverage.\n\n{header}"
             ] {
                 let _ = writeln!(
                     md,
-                    "## {title}\n\nThe 100 best of {} candidates per view and task. All methods alike drop grasps that hold no points or collide and keep the successful ones (evaluator S_C ≥ 0.5); the baselines rank those by S_C, ours by S_F = 0.5·S_C + 0.5·S_V.\n",
+                    "## {title}\n\nThe 100 best of {} candidates per view and task. All methods alike drop grasps that hold no points or collide and keep the successful ones (evaluator S_C ≥ 0.5); the baselines rank those by S_C, ours by S_F = 0.5·S_C + 0.5·S_V. \
+The last column is how many grasps each generator's candidates leave per view: where the IEN's leave fewer than 100, Baseline2 and ours keep the same grasps and score the same.\n",
                     cfg.candidates
                 );
                 let methods = Methods {

@@ -437,6 +437,44 @@ impl Prepared {
     }
 }
 
+/// The affordance network's input: the first of the prepared cloud's farthest-point samples
+/// (centred frame).
+fn heat_cloud<'a>(models: &Models, prepared: &'a Prepared) -> &'a [[f32; 3]] {
+    let n = models.config.affordance.points.min(prepared.centred.len());
+    &prepared.centred[..n]
+}
+
+/// The view's heatmap (row-major `points × 7` over [`heat_cloud`]), `None` without an affordance
+/// network. One per view: every task and every ranking of the view's candidates shares it.
+pub async fn view_heat(models: &Models, prepared: &Prepared) -> Option<Vec<f32>> {
+    let net = models.affordance.as_ref()?;
+    net.heat(
+        &models.config.affordance,
+        &[heat_cloud(models, prepared).to_vec()],
+        &models.device,
+    )
+    .await
+    .into_iter()
+    .next()
+}
+
+/// The evaluator's `S_C` of each of `poses` (centred frame) on a prepared cloud.
+pub async fn coarse_scores(
+    models: &Models,
+    prepared: &Prepared,
+    poses: &[Isometry3<f32>],
+) -> Vec<f32> {
+    models
+        .evaluator
+        .score(
+            &models.config.evaluator,
+            prepared.ien_cloud(),
+            poses,
+            &models.device,
+        )
+        .await
+}
+
 /// Score, re-rank and keep the best of candidate `poses` (centred frame) on a prepared cloud: the
 /// evaluator's `S_C`, and with an affordance network and `opts.fine`, the heatmap's `S_V` and
 /// `S_F`. Any generator's poses can be ranked this way (the evaluation ranks the baselines' too).
@@ -447,36 +485,34 @@ pub async fn rank_proposals(
     poses: &[Isometry3<f32>],
     opts: &DetectOptions,
 ) -> Detection {
-    let mut timings = StageTimings::default();
-    let cloud = prepared.ien_cloud().to_vec();
     let t = Instant::now();
-    let coarse = models
-        .evaluator
-        .score(&models.config.evaluator, &cloud, poses, &models.device)
-        .await;
-    timings.evaluator_ms = ms_since(t);
+    let coarse = coarse_scores(models, prepared, poses).await;
+    let evaluator_ms = ms_since(t);
+    let t = Instant::now();
+    let heat = view_heat(models, prepared).await;
+    let affordance_ms = ms_since(t);
+    let mut d = rank_scored(models, prepared, poses, &coarse, heat, opts);
+    d.timings.evaluator_ms = evaluator_ms;
+    d.timings.affordance_ms = affordance_ms;
+    d
+}
 
+/// [`rank_proposals`] from scores already computed: `coarse` is [`coarse_scores`] of `poses`,
+/// `heat` the view's [`view_heat`]. Ranking the same candidates several ways (the baselines'
+/// `S_C` and ours `S_F`) runs the networks once. Only `timings.ranking_ms` is set.
+pub fn rank_scored(
+    models: &Models,
+    prepared: &Prepared,
+    poses: &[Isometry3<f32>],
+    coarse: &[f32],
+    heat: Option<Vec<f32>>,
+    opts: &DetectOptions,
+) -> Detection {
     let t = Instant::now();
-    let heat_points = models.config.affordance.points.min(prepared.centred.len());
-    let heat_cloud = prepared.centred[..heat_points].to_vec();
-    let heat = match &models.affordance {
-        Some(net) => net
-            .heat(
-                &models.config.affordance,
-                std::slice::from_ref(&heat_cloud),
-                &models.device,
-            )
-            .await
-            .into_iter()
-            .next(),
-        None => None,
-    };
-    timings.affordance_ms = ms_since(t);
-
-    let t = Instant::now();
+    let heat_cloud = heat_cloud(models, prepared);
     let visual = match (&heat, opts.fine) {
         (Some(h), Some(f)) => {
-            let hot = hot_points(&heat_cloud, &heat_column(h, opts.task), f.top_points);
+            let hot = hot_points(heat_cloud, &heat_column(h, opts.task), f.top_points);
             Some(visual_scores(&hot, poses, f.falloff))
         }
         _ => None,
@@ -487,19 +523,19 @@ pub async fn rank_proposals(
             .zip(v)
             .map(|(c, v)| f.alpha_coarse * c + f.alpha_visual * v)
             .collect(),
-        _ => coarse.clone(),
+        _ => coarse.to_vec(),
     };
     // The fine ranking re-ranks the successful coarse candidates only.
     let eligible: Vec<usize> = match opts.fine {
-        Some(f) if visual.is_some() => (0..poses.len())
+        Some(f) if visual.is_some() => (0..poses.len().min(coarse.len()))
             .filter(|&i| coarse[i] >= f.min_coarse)
             .collect(),
-        _ => (0..poses.len()).collect(),
+        _ => (0..poses.len().min(coarse.len())).collect(),
     };
     let sub_poses: Vec<Isometry3<f32>> = eligible.iter().map(|&i| poses[i]).collect();
     let sub_scores: Vec<f32> = eligible.iter().map(|&i| fine[i]).collect();
     let ranked: Vec<(usize, Grasp)> = rank(
-        &cloud,
+        prepared.ien_cloud(),
         &sub_poses,
         &sub_scores,
         &prepared.normalization,
@@ -508,7 +544,6 @@ pub async fn rank_proposals(
     .into_iter()
     .map(|(k, g)| (eligible[k], g))
     .collect();
-    timings.ranking_ms = ms_since(t);
     let parts = ranked
         .iter()
         .map(|(i, _)| ScoreParts {
@@ -516,11 +551,15 @@ pub async fn rank_proposals(
             visual: visual.as_ref().map(|v| v[*i]),
         })
         .collect();
+    let timings = StageTimings {
+        ranking_ms: ms_since(t),
+        ..StageTimings::default()
+    };
     Detection {
         grasps: ranked.into_iter().map(|(_, g)| g).collect(),
         parts,
         normalization: prepared.normalization,
-        sampled: prepared.sampled[..heat_points.max(prepared.ien_points)].to_vec(),
+        sampled: prepared.sampled[..heat_cloud.len().max(prepared.ien_points)].to_vec(),
         heat,
         timings,
     }
@@ -737,6 +776,57 @@ mod tests {
         assert!((s[1] - (-1.0f32).exp()).abs() < 0.03, "{s:?}");
         assert!(s[2] < 1e-5, "{s:?}");
         assert_eq!(visual_scores(&[], &[at(0.0)], 0.02), vec![0.0]);
+    }
+
+    #[test]
+    fn ranking_from_shared_scores_matches_ranking_from_scratch() {
+        let device = Device::flex();
+        let m = untrained(&device);
+        let mut r = crate::rng::SplitMix64::new(5);
+        let cloud = PointCloud::from_points(
+            (0..2500)
+                .map(|_| [r.normal() as f32 * 0.01, r.normal() as f32 * 0.01, 0.4])
+                .collect(),
+        );
+        let prepared = Prepared::new(&m.config, &cloud);
+        let opts = DetectOptions {
+            candidates: 48,
+            top_k: 48,
+            ..Default::default()
+        };
+        // The IEN's proposals, and grasps whose middle points sit on cloud points (they hold some).
+        let mut poses = block_on(propose(&m, &prepared, &opts));
+        let mid = panda::MIDDLE_POINT;
+        poses.extend(
+            prepared
+                .ien_cloud()
+                .iter()
+                .step_by(97)
+                .map(|p| Isometry3::translation(p[0] - mid[0], p[1] - mid[1], p[2] - mid[2])),
+        );
+        let coarse = block_on(coarse_scores(&m, &prepared, &poses));
+        let heat = block_on(view_heat(&m, &prepared));
+        let summary = |d: &Detection| {
+            d.grasps
+                .iter()
+                .map(|g| (g.pose.translation.vector, g.score))
+                .collect::<Vec<_>>()
+        };
+        let coarse_only = DetectOptions { fine: None, ..opts };
+        for o in [opts, coarse_only] {
+            let shared = rank_scored(&m, &prepared, &poses, &coarse, heat.clone(), &o);
+            let scratch = block_on(rank_proposals(&m, &prepared, &poses, &o));
+            assert_eq!(summary(&shared), summary(&scratch));
+            assert_eq!(shared.heat, scratch.heat);
+            if o.fine.is_none() {
+                assert!(!shared.grasps.is_empty(), "something to compare");
+            }
+        }
+        // Scores for fewer poses than given (a failed read) rank what they cover, no panic.
+        let short = rank_scored(&m, &prepared, &poses, &coarse[..3], heat, &opts);
+        assert!(short.grasps.len() <= 3);
+        let none = rank_scored(&m, &prepared, &poses, &[], None, &opts);
+        assert!(none.grasps.is_empty());
     }
 
     #[test]
