@@ -124,6 +124,10 @@ fn cell(v: Option<f32>) -> String {
     v.map_or("–".into(), |x| format!("{x:.3}"))
 }
 
+/// The columns of `results-methods.csv` (Tables III/IV's rows, beside the page).
+pub const METHODS_CSV_HEADER: &str =
+    "group,category,task,baseline1,baseline2,ours,views,kept_vae,kept_ien";
+
 /// One (category, task) cell of Tables III/IV: mean ESM per method over views.
 #[derive(Debug, Clone)]
 pub struct MethodRow {
@@ -338,8 +342,7 @@ pub fn write_report(
     let out_dir = cfg.out.parent().unwrap_or(Path::new(".")).to_path_buf();
     std::fs::create_dir_all(&out_dir)?;
     let mut md = String::new();
-    let mut csv =
-        String::from("group,category,task,baseline1,baseline2,ours,views,kept_vae,kept_ien\n");
+    let mut csv = format!("{METHODS_CSV_HEADER}\n");
     let novel: Vec<String> = split.novel.clone();
     let held: Vec<String> = split
         .test
@@ -783,4 +786,47 @@ fn draw_sweep(points: &[(usize, f32, String)], png: &Path) -> Result<()> {
         std::fs::create_dir_all(d)?;
     }
     c.save_png(png)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_methods_table_is_well_formed_and_marks_the_best() {
+        let rows = [
+            MethodRow {
+                category: Category::Mug,
+                task: Task::Grasp,
+                sums: [(0.3, 3), (0.24, 3), (0.21, 3)],
+                kept: [90, 300, 300],
+            },
+            MethodRow {
+                category: Category::Knife,
+                task: Task::Cut,
+                sums: [(0.1, 1), (0.0, 0), (0.0, 0)],
+                kept: [12, 0, 0],
+            },
+        ];
+        let (mut md, mut csv) = (String::new(), String::new());
+        methods_table(&mut md, &mut csv, "novel", &rows);
+        let lines: Vec<&str> = md.lines().filter(|l| l.starts_with('|')).collect();
+        let cols = |l: &str| l.matches('|').count();
+        assert!(lines.iter().all(|l| cols(l) == cols(lines[0])), "{md}");
+        assert!(
+            lines[2].contains("**0.070**") && lines[2].contains("| 30 / 100 |"),
+            "{md}"
+        );
+        assert!(
+            lines[3].contains("| **0.100** | – | – |") && lines[3].contains("12 / –"),
+            "{md}"
+        );
+        // The average row: each method's mean over its cells, and the mean of the kept counts.
+        assert!(lines[4].contains("| 0.100 | 0.080 | 0.070 |"), "{md}");
+        assert!(lines[4].contains("| 21 / 100 |"), "{md}");
+        let header = METHODS_CSV_HEADER;
+        for l in csv.lines() {
+            assert_eq!(l.split(',').count(), header.split(',').count(), "{l}");
+        }
+    }
 }
