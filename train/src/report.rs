@@ -120,6 +120,21 @@ fn cat_mean(rows: &[EsmRow], c: Category, field: fn(&EsmRow) -> f32) -> Option<f
     )
 }
 
+/// Table II's verdict on IEN ESM `ien` against VAE ESM `vae`, either way round.
+fn margin_sentence(ien: f32, vae: f32) -> String {
+    if ien <= vae {
+        format!(
+            "IEN's margin over the VAE: {:.0}% lower ESM here;",
+            100.0 * (1.0 - ien / vae)
+        )
+    } else {
+        format!(
+            "No margin here: the IEN's ESM is {:.0}% higher than the VAE's;",
+            100.0 * (ien / vae - 1.0)
+        )
+    }
+}
+
 fn cell(v: Option<f32>) -> String {
     v.map_or("–".into(), |x| format!("{x:.3}"))
 }
@@ -448,9 +463,9 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
     if let (Some(i), Some(v)) = (ours_ien, ours_vae) {
         let _ = writeln!(
             md,
-            "\nIEN's margin over the VAE: {:.0}% lower ESM here; the paper's: {:.0}%.\n",
-            100.0 * (1.0 - i / v),
-            100.0 * (1.0 - 0.092 / 0.151)
+            "\n{} the paper's IEN: 39% lower than its VAE ({}).\n",
+            margin_sentence(i, v),
+            "0.092 against 0.151"
         );
     }
     let _ = writeln!(
@@ -791,6 +806,18 @@ fn draw_sweep(points: &[(usize, f32, String)], png: &Path) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_margin_is_said_either_way_round() {
+        assert_eq!(
+            margin_sentence(0.09, 0.15),
+            "IEN's margin over the VAE: 40% lower ESM here;"
+        );
+        assert_eq!(
+            margin_sentence(0.11, 0.1),
+            "No margin here: the IEN's ESM is 10% higher than the VAE's;"
+        );
+    }
 
     #[test]
     fn the_methods_table_is_well_formed_and_marks_the_best() {

@@ -313,8 +313,10 @@ enum Cmd {
         /// Views per training object.
         #[arg(long, default_value_t = 1)]
         train_views: usize,
-        /// Coarse candidates ranked per view and task.
-        #[arg(long, default_value_t = 300)]
+        /// Coarse candidates ranked per view and task (the best 100 are measured; the paper's
+        /// robot runs rank over 3,000). Enough that more than 100 pass the evaluator, or the
+        /// re-ranking has nothing to choose.
+        #[arg(long, default_value_t = 1000)]
         candidates: usize,
         /// Where to write the page.
         #[arg(long, default_value = "docs/results.md")]
