@@ -463,9 +463,8 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
     if let (Some(i), Some(v)) = (ours_ien, ours_vae) {
         let _ = writeln!(
             md,
-            "\n{} the paper's IEN: 39% lower than its VAE ({}).\n",
-            margin_sentence(i, v),
-            "0.092 against 0.151"
+            "\n{} the paper's IEN: 39% lower than its VAE (0.092 against 0.151).\n",
+            margin_sentence(i, v)
         );
     }
     let _ = writeln!(
