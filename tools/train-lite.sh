@@ -8,11 +8,15 @@ T="cargo run --release -q -p tograsp-train --bin tograsp-train --"
 # The shipped networks (copy each run's .bpk to static/models/<name>-lite.bpk).
 $T ien --steps 20000 --out runs/ien-lite                 # static/models/ien-lite.bpk
 $T evaluator --steps 6000 --out runs/evaluator-lite      # static/models/evaluator-lite.bpk
-# The shipped affordance network: 4,250 steps, then 500 steps fine-tuned at half the rate (its first
-# 4,250 steps ran before the renderer drew the jitter per view, so a rerun now differs).
+# The shipped affordance network: 4,250 steps, then 500 steps fine-tuned at half the rate, then 750
+# more at 2e-4 (its first 4,250 steps ran before the renderer drew the jitter per view, so a rerun
+# now differs). The rate is constant, so the last run's 750th step is the copy that
+# tools/affordance-finetune.sh kept at 750 of 1,500.
 $T affordance --steps 4250 --out runs/affordance-lite
 $T affordance --init runs/affordance-lite/affordance.bpk --lr 5e-4 --steps 500 \
-  --out runs/affordance-ft                               # static/models/affordance-lite.bpk
+  --out runs/affordance-ft
+$T affordance --init runs/affordance-ft/affordance.bpk --lr 2e-4 --steps 750 \
+  --out runs/affordance-ft2                              # static/models/affordance-lite.bpk
 # Baseline1, the ablation and the latent sweep; then the page.
 bash tools/train-report-runs.sh
 $T report    # docs/results.md, docs/results-methods.csv, docs/img/latent-sweep.png
