@@ -12,7 +12,7 @@ use nalgebra::{Isometry3, Translation3, Vector3};
 use std::ops::Range;
 use std::path::PathBuf;
 use tograsp_core::grasp::{panda::CONTROL_POINTS, transform_points, Task};
-use tograsp_core::metrics::{coverage, esm, EsmConfig};
+use tograsp_core::metrics::{esm_and_coverage, EsmConfig};
 use tograsp_core::nets::geometry::{control_points, imle_loss, precision_loss};
 use tograsp_core::nets::ien::{sample_latents, Ien, IenConfig};
 use tograsp_core::preprocess::{farthest_point_sampling, Normalization};
@@ -262,10 +262,7 @@ pub fn evaluate_esm_with(
             for tg in &s.grasps {
                 let (pts, grasps, _) = centred(&s.view.points, &tg.good, points);
                 let pred = propose(&pts, tg.task, seed ^ v as u64);
-                let cfg = EsmConfig::default();
-                let (Some(e), Some(c)) =
-                    (esm(&pred, &grasps, &cfg), coverage(&pred, &grasps, &cfg))
-                else {
+                let Some((e, c)) = esm_and_coverage(&pred, &grasps, &EsmConfig::default()) else {
                     continue;
                 };
                 match rows

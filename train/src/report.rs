@@ -433,23 +433,20 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
         let _ = writeln!(md, "| {label} | {} | {} |", cells.join(" | "), cell(avg));
         avg
     };
-    let esm_of = |r: &EsmRow| r.esm;
-    let ours_ien = table2(
-        &mut md,
-        "IEN (lite, ours)",
-        PAPER_CATEGORIES
-            .iter()
-            .map(|c| cat_mean(&ien_rows, *c, esm_of))
-            .collect(),
-    );
-    let ours_vae = table2(
-        &mut md,
-        "VAE (lite, ours)",
-        PAPER_CATEGORIES
-            .iter()
-            .map(|c| vae_rows.as_ref().and_then(|r| cat_mean(r, *c, esm_of)))
-            .collect(),
-    );
+    // Our IEN's and VAE's rows of one field (ESM or coverage), with their averages.
+    let ours = |md: &mut String, field: fn(&EsmRow) -> f32| {
+        let per_category = |rows: Option<&Vec<EsmRow>>| -> Vec<Option<f32>> {
+            PAPER_CATEGORIES
+                .iter()
+                .map(|c| rows.and_then(|r| cat_mean(r, *c, field)))
+                .collect()
+        };
+        (
+            table2(md, "IEN (lite, ours)", per_category(Some(&ien_rows))),
+            table2(md, "VAE (lite, ours)", per_category(vae_rows.as_ref())),
+        )
+    };
+    let (ours_ien, ours_vae) = ours(&mut md, |r| r.esm);
     table2(
         &mut md,
         "IEN (paper)",
@@ -473,23 +470,7 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
 same samples; lower is better; the paper does not report it): a generator whose proposals crowd \
 onto a few good grasps scores a low ESM and a high coverage.\n\n{header}"
     );
-    let coverage_of = |r: &EsmRow| r.coverage;
-    table2(
-        &mut md,
-        "IEN (lite, ours)",
-        PAPER_CATEGORIES
-            .iter()
-            .map(|c| cat_mean(&ien_rows, *c, coverage_of))
-            .collect(),
-    );
-    table2(
-        &mut md,
-        "VAE (lite, ours)",
-        PAPER_CATEGORIES
-            .iter()
-            .map(|c| vae_rows.as_ref().and_then(|r| cat_mean(r, *c, coverage_of)))
-            .collect(),
-    );
+    ours(&mut md, |r| r.coverage);
     let _ = writeln!(md);
 
     // Tables III/IV.

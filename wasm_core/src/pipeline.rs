@@ -525,12 +525,12 @@ pub fn rank_scored(
             .collect(),
         _ => coarse.to_vec(),
     };
-    // The fine ranking re-ranks the successful coarse candidates only.
+    // The fine ranking re-ranks the successful coarse candidates only (of those that have a
+    // score: all of them unless a read failed).
+    let scored = 0..poses.len().min(coarse.len());
     let eligible: Vec<usize> = match opts.fine {
-        Some(f) if visual.is_some() => (0..poses.len().min(coarse.len()))
-            .filter(|&i| coarse[i] >= f.min_coarse)
-            .collect(),
-        _ => (0..poses.len().min(coarse.len())).collect(),
+        Some(f) if visual.is_some() => scored.filter(|&i| coarse[i] >= f.min_coarse).collect(),
+        _ => scored.collect(),
     };
     let sub_poses: Vec<Isometry3<f32>> = eligible.iter().map(|&i| poses[i]).collect();
     let sub_scores: Vec<f32> = eligible.iter().map(|&i| fine[i]).collect();

@@ -104,15 +104,37 @@ fn nearest<'a>(a: &Cp, set: impl IntoIterator<Item = &'a Cp>) -> f32 {
         .fold(f32::INFINITY, f32::min)
 }
 
+impl Sampled {
+    /// ESM: each sampled prediction's distance to its nearest sampled truth, averaged.
+    fn esm(&self) -> f32 {
+        let total: f32 = self
+            .preds
+            .iter()
+            .map(|p| nearest(p, self.truths.iter().chain(&self.flipped)))
+            .sum();
+        total / self.preds.len() as f32
+    }
+
+    /// Coverage: each sampled truth's distance to its nearest sampled prediction, averaged.
+    fn coverage(&self) -> f32 {
+        let total: f32 = self
+            .truths
+            .iter()
+            .enumerate()
+            .map(|(i, g)| {
+                let plain = nearest(g, &self.preds);
+                self.flipped
+                    .get(i)
+                    .map_or(plain, |f| plain.min(nearest(f, &self.preds)))
+            })
+            .sum();
+        total / self.truths.len() as f32
+    }
+}
+
 /// ESM of `predicted` against `truth`; `None` when either is empty.
 pub fn esm(predicted: &[Isometry3<f32>], truth: &[Isometry3<f32>], cfg: &EsmConfig) -> Option<f32> {
-    let s = Sampled::new(predicted, truth, cfg)?;
-    let total: f32 = s
-        .preds
-        .iter()
-        .map(|p| nearest(p, s.truths.iter().chain(&s.flipped)))
-        .sum();
-    Some(total / s.preds.len() as f32)
+    Sampled::new(predicted, truth, cfg).map(|s| s.esm())
 }
 
 /// Coverage, ESM's other direction: for each sampled ground truth, the distance to its closest
@@ -124,19 +146,16 @@ pub fn coverage(
     truth: &[Isometry3<f32>],
     cfg: &EsmConfig,
 ) -> Option<f32> {
-    let s = Sampled::new(predicted, truth, cfg)?;
-    let total: f32 = s
-        .truths
-        .iter()
-        .enumerate()
-        .map(|(i, g)| {
-            let plain = nearest(g, &s.preds);
-            s.flipped
-                .get(i)
-                .map_or(plain, |f| plain.min(nearest(f, &s.preds)))
-        })
-        .sum();
-    Some(total / s.truths.len() as f32)
+    Sampled::new(predicted, truth, cfg).map(|s| s.coverage())
+}
+
+/// [`esm`] and [`coverage`] together, from one sampling.
+pub fn esm_and_coverage(
+    predicted: &[Isometry3<f32>],
+    truth: &[Isometry3<f32>],
+    cfg: &EsmConfig,
+) -> Option<(f32, f32)> {
+    Sampled::new(predicted, truth, cfg).map(|s| (s.esm(), s.coverage()))
 }
 
 #[cfg(test)]
@@ -205,6 +224,7 @@ mod tests {
         let cfg = EsmConfig::default();
         assert_eq!(esm(&pred, &truth, &cfg), Some(0.0));
         assert!((coverage(&pred, &truth, &cfg).unwrap() - 0.5).abs() < 1e-6);
+        assert_eq!(esm_and_coverage(&pred, &truth, &cfg), Some((0.0, 0.5)));
         assert_eq!(coverage(&[], &truth, &cfg), None);
         // A truth turned 180° about its approach axis is covered only when symmetric.
         let turned = [Isometry3::from_parts(

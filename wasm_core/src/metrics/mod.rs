@@ -5,4 +5,4 @@ pub mod affordance;
 pub mod esm;
 
 pub use affordance::{average_iou, average_precision, evaluate_heatmaps, roc_auc, HeatmapScores};
-pub use esm::{control_point_distance, coverage, esm, EsmConfig};
+pub use esm::{control_point_distance, coverage, esm, esm_and_coverage, EsmConfig};
