@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig};
 use tograsp_core::nets::cvae::CvaeConfig;
 use tograsp_core::nets::evaluator::EvaluatorConfig;
-use tograsp_core::nets::ien::IenConfig;
+use tograsp_core::nets::ien::{IenConfig, LatentEntry};
 use tograsp_train::affordance::AffordanceConfig;
 use tograsp_train::cvae_train::train_cvae;
 use tograsp_train::data::DataRoot;
@@ -106,6 +106,45 @@ impl Size {
     }
 }
 
+/// Where the IEN's latent enters (`--latent-entry`).
+#[derive(Clone, Copy, ValueEnum)]
+enum Entry {
+    /// The config's own choice (lite: after the backbone; paper: per point).
+    Config,
+    /// Joined to the backbone's feature: the backbone runs once per cloud (lite).
+    AfterBackbone,
+    /// Concatenated to every point: PointNet++ runs once per latent sample (the paper).
+    PerPoint,
+}
+
+/// The IEN's latent, shared by `ien` and `eval-ien` (which must match the run).
+#[derive(clap::Args)]
+struct LatentArgs {
+    /// Latent vector length (the paper: 2).
+    #[arg(long, default_value_t = 2)]
+    latent: usize,
+    /// Where the latent enters; `per-point` on the lite sizes isolates the paper's architecture
+    /// from its sizes.
+    #[arg(long, value_enum, default_value = "config")]
+    latent_entry: Entry,
+}
+
+impl LatentArgs {
+    /// `size`'s IEN with this latent.
+    fn ien(&self, size: Size) -> IenConfig {
+        let base = size.config();
+        IenConfig {
+            latent: self.latent,
+            entry: match self.latent_entry {
+                Entry::Config => base.entry,
+                Entry::AfterBackbone => LatentEntry::AfterBackbone,
+                Entry::PerPoint => LatentEntry::PerPoint,
+            },
+            ..base
+        }
+    }
+}
+
 /// `--init`: fine-tuning, shared by the training commands.
 #[derive(clap::Args)]
 struct InitArg {
@@ -134,9 +173,8 @@ enum Cmd {
         /// Ground-truth grasps per cloud.
         #[arg(long, default_value_t = 32)]
         truths: usize,
-        /// Latent vector length (the paper: 2).
-        #[arg(long, default_value_t = 2)]
-        latent: usize,
+        #[command(flatten)]
+        latent: LatentArgs,
         /// Learning rate.
         #[arg(long, default_value_t = 1e-3)]
         lr: f64,
@@ -338,6 +376,8 @@ enum Cmd {
         /// Network sizes (must match the run).
         #[arg(long, value_enum, default_value = "lite")]
         config: Size,
+        #[command(flatten)]
+        latent: LatentArgs,
         /// Run folder.
         #[arg(long, default_value = "runs/ien-lite")]
         out: PathBuf,
@@ -448,10 +488,7 @@ fn main() -> Result<()> {
         } => {
             let sources = training_sources(&categories)?;
             let cfg = TrainConfig {
-                net: IenConfig {
-                    latent,
-                    ..config.config()
-                },
+                net: latent.ien(config),
                 steps,
                 batch,
                 samples,
@@ -669,8 +706,13 @@ fn main() -> Result<()> {
             println!("{md}");
             Ok(())
         }
-        Cmd::EvalIen { config, out, views } => {
-            let cfg = config.config();
+        Cmd::EvalIen {
+            config,
+            latent,
+            out,
+            views,
+        } => {
+            let cfg = latent.ien(config);
             let net = load_module(
                 tograsp_core::nets::ien::Ien::new(&cfg, &device),
                 &out.join("ien.bpk"),
