@@ -94,9 +94,12 @@ try {
   console.log(`ok: screenshot ${shot}`);
 
   // WebGPU: chosen by itself where the browser gives an adapter, named on the page, same answer.
+  // The flex page is closed first: its SwiftShader drawing would otherwise share the CPU with
+  // the WebGPU page's load (on a 2-core machine the load event then took over 30 s).
+  await page.close();
   const gpu = await env.browser.newPage({ viewport: { width: 1200, height: 760 } });
   gpu.on("pageerror", (e) => errors.push(String(e)));
-  await gpu.goto(env.url);
+  await gpu.goto(env.url, { timeout: 120000 });
   await gpu.waitForFunction(() => document.getElementById("status").textContent.startsWith("ready"), null, { timeout: 120000 })
     .catch(async () => fail(`the WebGPU page never got ready: ${await gpu.textContent("#status")}`));
   const named = await gpu.textContent("#backend");
