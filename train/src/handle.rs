@@ -8,7 +8,9 @@
 //! inliers, then searches tilts of up to 15° around it. The handle is what sticks out of the body: points more than [`HANDLE_MARGIN`] outside
 //! the circle, within the body's height. [`HandleScores`] then says how a detection treats it:
 //! whether the best grasp holds the handle, how many of the kept ones do, and how well the task's
-//! heat separates handle from body (ROC-AUC over the network's points).
+//! heat separates handle from body (ROC-AUC over the network's points). Each row also says how
+//! many candidates the geometric checks dropped, and why ([`Fit`]): a generator can place its
+//! grasps well on rendered views and still miss a real capture.
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 use std::path::{Path, PathBuf};
@@ -16,8 +18,8 @@ use tograsp_core::grasp::Task;
 use tograsp_core::metrics::affordance::roc_auc;
 use tograsp_core::nets::block_on;
 use tograsp_core::pipeline::{
-    coarse_scores, heat_column, propose, rank_scored, view_heat, DetectOptions, Detection, Models,
-    Prepared,
+    coarse_scores, fit, heat_column, propose, rank_scored, view_heat, DetectOptions, Detection,
+    Fit, Models, Prepared,
 };
 use tograsp_core::preprocess::descriptors::principal_axes;
 use tograsp_core::preprocess::KdTree;
@@ -326,6 +328,13 @@ pub struct RealMugRow {
     pub fine: HandleScores,
     /// With the evaluator alone (`S_C`, Baseline2).
     pub coarse: HandleScores,
+    /// Candidates proposed.
+    pub candidates: usize,
+    /// Of them, those the geometric checks drop because they close on nothing ([`Fit::Empty`]).
+    pub empty: usize,
+    /// Of them, those dropped because the hand or a finger would sit in the cloud
+    /// ([`Fit::Colliding`]).
+    pub colliding: usize,
 }
 
 /// Detect task `grasp` on each cloud file in `clouds` that holds a mug with a handle, once with
@@ -375,6 +384,8 @@ pub fn evaluate_real_mugs(
             let d = rank_scored(models, &prepared, &poses, &sc, heat.clone(), opts);
             score_handle(&cloud.points, &handle, &d, Task::Grasp)
         };
+        let fits: Vec<Fit> = poses.iter().map(|p| fit(prepared.ien_cloud(), p)).collect();
+        let tally = |f: Fit| fits.iter().filter(|&&g| g == f).count();
         rows.push(RealMugRow {
             name: name.to_string(),
             points: cloud.len(),
@@ -382,6 +393,9 @@ pub fn evaluate_real_mugs(
             body: (handle.radius, handle.inliers),
             fine: score(&fine),
             coarse: score(&coarse),
+            candidates: poses.len(),
+            empty: tally(Fit::Empty),
+            colliding: tally(Fit::Colliding),
         });
     }
     Ok(rows)
@@ -390,12 +404,12 @@ pub fn evaluate_real_mugs(
 /// `rows` as a Markdown table.
 pub fn real_mug_table(rows: &[RealMugRow]) -> String {
     let mut s = format!(
-        "| capture | points | body radius, points on it | handle points | best grasp on the handle, S_F / S_C | of the best {TOP} on the handle, S_F / S_C | of all ranked on the handle, S_F / S_C | `grasp` heat AUC, handle vs rest |\n|---|---|---|---|---|---|---|---|\n"
+        "| capture | points | body radius, points on it | handle points | best grasp on the handle, S_F / S_C | of the best {TOP} on the handle, S_F / S_C | of all ranked on the handle, S_F / S_C | candidates dropped: empty / colliding | `grasp` heat AUC, handle vs rest |\n|---|---|---|---|---|---|---|---|---|\n"
     );
     let yes = |b: bool| if b { "yes" } else { "no" };
     for r in rows {
         s.push_str(&format!(
-            "| {} | {} | {:.1} cm, {:.0}% | {} ({:.1}%) | {} / {} | {} / {} | {}/{} / {}/{} | {} |\n",
+            "| {} | {} | {:.1} cm, {:.0}% | {} ({:.1}%) | {} / {} | {} / {} | {}/{} / {}/{} | {} / {} of {} | {} |\n",
             r.name,
             r.points,
             100.0 * r.body.0,
@@ -410,6 +424,9 @@ pub fn real_mug_table(rows: &[RealMugRow]) -> String {
             r.fine.ranked,
             r.coarse.ranked_on_handle,
             r.coarse.ranked,
+            r.empty,
+            r.colliding,
+            r.candidates,
             r.fine
                 .heat_auc
                 .map_or("–".to_string(), |a| format!("{a:.3}")),

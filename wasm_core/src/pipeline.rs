@@ -355,6 +355,32 @@ pub fn held(cloud: &[[f32; 3]], pose: &nalgebra::Isometry3<f32>) -> (usize, f32)
     (xs.len(), width)
 }
 
+/// What the geometric checks make of one candidate grasp.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Fit {
+    /// Fewer than [`MIN_HELD_POINTS`] points between the pads: it closes on nothing.
+    Empty,
+    /// More than [`MAX_COLLISION_POINTS`] points inside the hand or fingers.
+    Colliding,
+    /// Kept, with the finger opening the points held call for.
+    Kept {
+        /// The opening (metres), as [`held`] sets it.
+        width: f32,
+    },
+}
+
+/// The geometric checks on one candidate `pose` against `cloud` (same frame): see [`Fit`].
+pub fn fit(cloud: &[[f32; 3]], pose: &Isometry3<f32>) -> Fit {
+    let (n, width) = held(cloud, pose);
+    if n < MIN_HELD_POINTS {
+        Fit::Empty
+    } else if collisions(cloud, pose, width) > MAX_COLLISION_POINTS {
+        Fit::Colliding
+    } else {
+        Fit::Kept { width }
+    }
+}
+
 /// Rank candidate `poses` (centred frame) by `scores`: drop those holding fewer than
 /// [`MIN_HELD_POINTS`] of `centred` between the pads (a grasp that closes on nothing cannot hold
 /// the object, whatever its score) and those whose hand or fingers would sit in the object (more
@@ -372,10 +398,9 @@ pub fn rank(
         .iter()
         .zip(poses)
         .enumerate()
-        .filter_map(|(i, (&s, p))| {
-            let (n, width) = held(centred, p);
-            let ok = n >= MIN_HELD_POINTS && collisions(centred, p, width) <= MAX_COLLISION_POINTS;
-            ok.then_some((s, i, width))
+        .filter_map(|(i, (&s, p))| match fit(centred, p) {
+            Fit::Kept { width } => Some((s, i, width)),
+            Fit::Empty | Fit::Colliding => None,
         })
         .collect();
     ranked.sort_by(|a, b| b.0.total_cmp(&a.0));
@@ -867,5 +892,30 @@ mod tests {
             held(&[], &nalgebra::Isometry3::identity()),
             (0, panda::MAX_WIDTH)
         );
+    }
+
+    #[test]
+    fn the_geometric_checks_tell_empty_colliding_and_kept_grasps_apart() {
+        let id = nalgebra::Isometry3::identity();
+        // A 4 cm bar between the pads is kept, with the opening it calls for.
+        let bar: Vec<[f32; 3]> = (0..41)
+            .map(|i| [-0.02 + 0.001 * i as f32, 0.0, 0.09])
+            .collect();
+        match fit(&bar, &id) {
+            Fit::Kept { width } => assert!((width - 0.05).abs() < 1e-3, "{width}"),
+            other => panic!("the bar: {other:?}"),
+        }
+        // Nothing between the pads: empty, whatever else is near.
+        let far: Vec<[f32; 3]> = bar.iter().map(|p| [p[0], p[1] + 0.5, p[2]]).collect();
+        assert_eq!(fit(&far, &id), Fit::Empty);
+        assert_eq!(fit(&[], &id), Fit::Empty);
+        // The bar held, and a slab through the hand: colliding.
+        let mut through = bar.clone();
+        through.extend((0..10).map(|i| [-0.01 + 0.002 * i as f32, 0.0, 0.03]));
+        assert!(
+            (0..10).all(|i| panda::in_gripper_body(&[-0.01 + 0.002 * i as f32, 0.0, 0.03], 0.05)),
+            "the slab must lie in the hand"
+        );
+        assert_eq!(fit(&through, &id), Fit::Colliding);
     }
 }
