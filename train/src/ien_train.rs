@@ -15,6 +15,7 @@ use tograsp_core::grasp::{panda::CONTROL_POINTS, transform_points, Task};
 use tograsp_core::metrics::{esm_and_coverage, EsmConfig};
 use tograsp_core::nets::geometry::{control_points, imle_loss, precision_loss};
 use tograsp_core::nets::ien::{sample_latents, Ien, IenConfig};
+use tograsp_core::pipeline::{held, MIN_HELD_POINTS};
 use tograsp_core::preprocess::{farthest_point_sampling, Normalization};
 use tograsp_core::rng::SplitMix64;
 
@@ -36,6 +37,10 @@ pub struct TrainConfig {
     /// Weight of the precision term ([`precision_loss`]: each sample pulled to its nearest
     /// ground truth) beside the IMLE loss; 0: IMLE alone, as the paper trains.
     pub precision: f32,
+    /// Train against the ground truths the view can support only: those holding at least
+    /// [`MIN_HELD_POINTS`] of the view's points between the pads (a view with none keeps them
+    /// all). `false`: every grasp of the mesh, seen or not, as the paper trains.
+    pub visible_truths: bool,
     /// Seed of the whole run.
     pub seed: u64,
     /// Steps between checkpoints.
@@ -93,6 +98,23 @@ pub fn centred_at(
     )
 }
 
+/// The grasps of `grasps` that the view `pts` (same frame) can support: those holding at least
+/// [`MIN_HELD_POINTS`] of its points between the pads. A grasp on the side the camera does not
+/// see holds none. When no grasp qualifies, all of them are returned, so a view always has
+/// ground truths.
+pub fn supported_truths(pts: &[[f32; 3]], grasps: Vec<Isometry3<f32>>) -> Vec<Isometry3<f32>> {
+    let seen: Vec<Isometry3<f32>> = grasps
+        .iter()
+        .filter(|g| held(pts, g).0 >= MIN_HELD_POINTS)
+        .copied()
+        .collect();
+    if seen.is_empty() {
+        grasps
+    } else {
+        seen
+    }
+}
+
 /// Draw a batch: a task, then `batch` objects that have it, each with a fresh view.
 pub fn make_batch(sources: &[SampleSource], cfg: &TrainConfig, step: usize) -> Result<Batch> {
     let mut rng = SplitMix64::new(cfg.seed ^ (step as u64).wrapping_mul(0x2545_f491_4f6c_dd1d));
@@ -118,7 +140,10 @@ pub fn make_batch(sources: &[SampleSource], cfg: &TrainConfig, step: usize) -> R
             .find(|g| g.task == task)
             .map(|g| g.good.clone())
             .unwrap_or_default();
-        let (pts, grasps, _) = centred(&sample.view.points, &good, cfg.net.points);
+        let (pts, mut grasps, _) = centred(&sample.view.points, &good, cfg.net.points);
+        if cfg.visible_truths {
+            grasps = supported_truths(&pts, grasps);
+        }
         for _ in 0..cfg.truths {
             let g = &grasps[rng.below(grasps.len())];
             truth.extend(transform_points(g, &CONTROL_POINTS).iter().flatten());
@@ -291,4 +316,23 @@ pub fn evaluate_esm_with(
     }
     rows.sort_by_key(|r| (r.category, r.task));
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn supported_truths_keep_the_grasps_that_hold_seen_points() {
+        // A 4 cm bar of points where an identity grasp's pads close; a second grasp 30 cm off.
+        let bar: Vec<[f32; 3]> = (0..41)
+            .map(|i| [-0.02 + 0.001 * i as f32, 0.0, 0.09])
+            .collect();
+        let on = Isometry3::identity();
+        let off = Isometry3::translation(0.0, 0.3, 0.0);
+        let kept = supported_truths(&bar, vec![on, off, on]);
+        assert_eq!(kept, vec![on, on]);
+        // Nothing seen under any grasp: all are kept, so the view still has ground truths.
+        assert_eq!(supported_truths(&[], vec![on, off]), vec![on, off]);
+    }
 }

@@ -182,6 +182,10 @@ enum Cmd {
         /// truth) beside the IMLE loss; 0 trains with IMLE alone, as the paper does.
         #[arg(long, default_value_t = 0.0)]
         precision: f32,
+        /// Train against the ground truths each view can support (at least 3 of its points
+        /// between the pads) rather than every grasp of the mesh, the unseen side's included.
+        #[arg(long)]
+        visible_truths: bool,
         /// Seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -481,6 +485,7 @@ fn main() -> Result<()> {
             latent,
             lr,
             precision,
+            visible_truths,
             seed,
             out,
             categories,
@@ -495,6 +500,7 @@ fn main() -> Result<()> {
                 truths,
                 lr,
                 precision,
+                visible_truths,
                 seed,
                 checkpoint_every: 50,
                 out,
@@ -548,6 +554,7 @@ fn main() -> Result<()> {
                 truths,
                 lr,
                 precision: 0.0,
+                visible_truths: false,
                 seed,
                 checkpoint_every: 50,
                 out,
