@@ -879,12 +879,16 @@ mod tests {
         }
     }
 
+    /// A 4 cm bar of points, x ∈ [−0.02, 0.02], at the middle of the pads of an identity grasp.
+    fn bar_between_the_pads() -> Vec<[f32; 3]> {
+        (0..41)
+            .map(|i| [-0.02 + 0.001 * i as f32, 0.0, 0.09])
+            .collect()
+    }
+
     #[test]
     fn held_points_and_opening_measure_the_object_between_the_pads() {
-        // Points spanning x ∈ [−0.02, 0.02] at the middle of the pads.
-        let pts: Vec<[f32; 3]> = (0..41)
-            .map(|i| [-0.02 + 0.001 * i as f32, 0.0, 0.09])
-            .collect();
+        let pts = bar_between_the_pads();
         let (n, w) = held(&pts, &nalgebra::Isometry3::identity());
         assert_eq!(n, 41);
         assert!((w - 0.05).abs() < 1e-3, "{w}");
@@ -898,9 +902,7 @@ mod tests {
     fn the_geometric_checks_tell_empty_colliding_and_kept_grasps_apart() {
         let id = nalgebra::Isometry3::identity();
         // A 4 cm bar between the pads is kept, with the opening it calls for.
-        let bar: Vec<[f32; 3]> = (0..41)
-            .map(|i| [-0.02 + 0.001 * i as f32, 0.0, 0.09])
-            .collect();
+        let bar = bar_between_the_pads();
         match fit(&bar, &id) {
             Fit::Kept { width } => assert!((width - 0.05).abs() < 1e-3, "{width}"),
             other => panic!("the bar: {other:?}"),
@@ -910,12 +912,15 @@ mod tests {
         assert_eq!(fit(&far, &id), Fit::Empty);
         assert_eq!(fit(&[], &id), Fit::Empty);
         // The bar held, and a slab through the hand: colliding.
-        let mut through = bar.clone();
-        through.extend((0..10).map(|i| [-0.01 + 0.002 * i as f32, 0.0, 0.03]));
+        let slab: Vec<[f32; 3]> = (0..10)
+            .map(|i| [-0.01 + 0.002 * i as f32, 0.0, 0.03])
+            .collect();
         assert!(
-            (0..10).all(|i| panda::in_gripper_body(&[-0.01 + 0.002 * i as f32, 0.0, 0.03], 0.05)),
+            slab.iter().all(|p| panda::in_gripper_body(p, 0.05)),
             "the slab must lie in the hand"
         );
+        let mut through = bar;
+        through.extend(slab);
         assert_eq!(fit(&through, &id), Fit::Colliding);
     }
 }
