@@ -105,7 +105,7 @@ pub fn centred_at(
 pub fn supported_truths(pts: &[[f32; 3]], grasps: Vec<Isometry3<f32>>) -> Vec<Isometry3<f32>> {
     let seen: Vec<Isometry3<f32>> = grasps
         .iter()
-        .filter(|g| held(pts, g).0 >= MIN_HELD_POINTS)
+        .filter(|g| holds_seen(pts, g))
         .copied()
         .collect();
     if seen.is_empty() {
@@ -113,6 +113,18 @@ pub fn supported_truths(pts: &[[f32; 3]], grasps: Vec<Isometry3<f32>>) -> Vec<Is
     } else {
         seen
     }
+}
+
+/// Whether `grasp` holds at least [`MIN_HELD_POINTS`] of `pts` between its pads.
+fn holds_seen(pts: &[[f32; 3]], grasp: &Isometry3<f32>) -> bool {
+    held(pts, grasp).0 >= MIN_HELD_POINTS
+}
+
+/// The share of `grasps` that hold fewer than [`MIN_HELD_POINTS`] of `pts` between the pads
+/// (0 for no grasps).
+pub fn empty_share(pts: &[[f32; 3]], grasps: &[Isometry3<f32>]) -> f32 {
+    let empty = grasps.iter().filter(|g| !holds_seen(pts, g)).count();
+    empty as f32 / grasps.len().max(1) as f32
 }
 
 /// Draw a batch: a task, then `batch` objects that have it, each with a fresh view.
@@ -249,6 +261,10 @@ pub struct EsmRow {
     /// Mean coverage over the views ([`tograsp_core::metrics::coverage`]: each ground truth's
     /// distance to its nearest proposal).
     pub coverage: f32,
+    /// Mean share of the proposals that close on nothing the view shows (fewer than
+    /// [`MIN_HELD_POINTS`] of its points between the pads, the grasps `pipeline::rank` drops as
+    /// empty): proposals on the object's unseen side, or off it.
+    pub empty: f32,
     /// Views measured.
     pub views: usize,
 }
@@ -290,6 +306,7 @@ pub fn evaluate_esm_with(
                 let Some((e, c)) = esm_and_coverage(&pred, &grasps, &EsmConfig::default()) else {
                     continue;
                 };
+                let empty = empty_share(&pts, &pred);
                 match rows
                     .iter_mut()
                     .find(|r| r.category == category && r.task == tg.task)
@@ -297,6 +314,7 @@ pub fn evaluate_esm_with(
                     Some(r) => {
                         r.esm += e;
                         r.coverage += c;
+                        r.empty += empty;
                         r.views += 1;
                     }
                     None => rows.push(EsmRow {
@@ -304,6 +322,7 @@ pub fn evaluate_esm_with(
                         task: tg.task,
                         esm: e,
                         coverage: c,
+                        empty,
                         views: 1,
                     }),
                 }
@@ -313,6 +332,7 @@ pub fn evaluate_esm_with(
     for r in &mut rows {
         r.esm /= r.views as f32;
         r.coverage /= r.views as f32;
+        r.empty /= r.views as f32;
     }
     rows.sort_by_key(|r| (r.category, r.task));
     Ok(rows)
@@ -322,17 +342,33 @@ pub fn evaluate_esm_with(
 mod tests {
     use super::*;
 
+    /// A 4 cm bar of points where an identity grasp's pads close.
+    fn bar() -> Vec<[f32; 3]> {
+        (0..41)
+            .map(|i| [-0.02 + 0.001 * i as f32, 0.0, 0.09])
+            .collect()
+    }
+
     #[test]
     fn supported_truths_keep_the_grasps_that_hold_seen_points() {
-        // A 4 cm bar of points where an identity grasp's pads close; a second grasp 30 cm off.
-        let bar: Vec<[f32; 3]> = (0..41)
-            .map(|i| [-0.02 + 0.001 * i as f32, 0.0, 0.09])
-            .collect();
+        // A grasp on the bar; a second grasp 30 cm off.
+        let bar = bar();
         let on = Isometry3::identity();
         let off = Isometry3::translation(0.0, 0.3, 0.0);
         let kept = supported_truths(&bar, vec![on, off, on]);
         assert_eq!(kept, vec![on, on]);
         // Nothing seen under any grasp: all are kept, so the view still has ground truths.
         assert_eq!(supported_truths(&[], vec![on, off]), vec![on, off]);
+    }
+
+    #[test]
+    fn the_empty_share_counts_the_grasps_that_hold_no_seen_point() {
+        let bar = bar();
+        let on = Isometry3::identity();
+        let off = Isometry3::translation(0.0, 0.3, 0.0);
+        assert_eq!(empty_share(&bar, &[on, off, off, on]), 0.5);
+        assert_eq!(empty_share(&bar, &[on]), 0.0);
+        assert_eq!(empty_share(&[], &[on]), 1.0);
+        assert_eq!(empty_share(&bar, &[]), 0.0);
     }
 }

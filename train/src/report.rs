@@ -32,7 +32,7 @@ use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::ien::{Ien, IenConfig};
 use tograsp_core::pipeline::{
     coarse_scores, rank_scored, view_heat, DetectOptions, FineRanking, ModelConfig, Models,
-    Prepared, Weights,
+    Prepared, Weights, MIN_HELD_POINTS,
 };
 use tograsp_core::PointCloud;
 
@@ -471,6 +471,13 @@ same samples; lower is better; the paper does not report it): a generator whose 
 onto a few good grasps scores a low ESM and a high coverage.\n\n{header}"
     );
     ours(&mut md, |r| r.coverage);
+    let _ = writeln!(
+        md,
+        "\nEmpty proposals (share of the 100 that hold fewer than {MIN_HELD_POINTS} of the view's \
+points between the pads, the ones the ranking drops as closing on nothing: grasps on the object's \
+unseen side, or off it; ESM does not see them, because the ground truth covers the whole mesh).\n\n{header}"
+    );
+    ours(&mut md, |r| r.empty);
     let _ = writeln!(md);
 
     // Tables III/IV.

@@ -733,8 +733,13 @@ fn main() -> Result<()> {
                 println!("{label}: {} objects", sources.len());
                 for r in evaluate_esm(&net, &cfg, &sources, views, 7, &device)? {
                     println!(
-                        "  {:>8} {:>8}: ESM {:.4}, coverage {:.4} over {} views",
-                        r.category, r.task, r.esm, r.coverage, r.views
+                        "  {:>8} {:>8}: ESM {:.4}, coverage {:.4}, empty {:.1}% over {} views",
+                        r.category,
+                        r.task,
+                        r.esm,
+                        r.coverage,
+                        100.0 * r.empty,
+                        r.views
                     );
                 }
             }
