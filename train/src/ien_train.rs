@@ -13,6 +13,8 @@ use std::ops::Range;
 use std::path::PathBuf;
 use tograsp_core::grasp::{panda::CONTROL_POINTS, transform_points, Task};
 use tograsp_core::metrics::{esm_and_coverage, EsmConfig};
+use tograsp_core::nets::block_on;
+use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::geometry::{control_points, imle_loss, precision_loss};
 use tograsp_core::nets::ien::{sample_latents, Ien, IenConfig};
 use tograsp_core::pipeline::{held, MIN_HELD_POINTS};
@@ -269,20 +271,58 @@ pub struct EsmRow {
     pub views: usize,
 }
 
-/// ESM of the network's proposals on `sources`, `views` views per object, per (category, task):
+/// A generator of coarse grasps, as [`evaluate_esm`] measures it.
+#[derive(Clone, Copy)]
+pub enum Generator<'a> {
+    /// The implicit estimation network.
+    Ien(&'a Ien, &'a IenConfig),
+    /// Baseline1's conditional VAE.
+    Vae(&'a Cvae, &'a CvaeConfig),
+}
+
+impl Generator<'_> {
+    /// Points per input cloud.
+    pub fn points(&self) -> usize {
+        match self {
+            Generator::Ien(_, c) => c.points,
+            Generator::Vae(_, c) => c.ien.points,
+        }
+    }
+
+    /// `samples` proposals (centred frame) for one centred `cloud`.
+    pub fn propose(
+        &self,
+        cloud: &[[f32; 3]],
+        samples: usize,
+        task: Task,
+        seed: u64,
+        device: &Device,
+    ) -> Vec<Isometry3<f32>> {
+        let clouds = [cloud.to_vec()];
+        let mut out = match self {
+            Generator::Ien(n, c) => block_on(n.propose(c, &clouds, samples, task, seed, device)),
+            Generator::Vae(n, c) => block_on(n.propose(c, &clouds, samples, task, seed, device)),
+        };
+        out.pop().unwrap_or_default()
+    }
+}
+
+/// ESM of `generator`'s proposals on `sources`, `views` views per object, per (category, task):
 /// 100 proposals against up to 100 ground-truth grasps of that task on that view.
 pub fn evaluate_esm(
-    net: &Ien,
-    cfg: &IenConfig,
+    generator: Generator,
     sources: &[SampleSource],
     views: usize,
     seed: u64,
     device: &Device,
 ) -> Result<Vec<EsmRow>> {
-    evaluate_esm_with(cfg.points, sources, views, seed, |cloud, task, s| {
-        tograsp_core::nets::block_on(net.propose(cfg, &[cloud.to_vec()], 100, task, s, device))
-            .remove(0)
-    })
+    evaluate_esm_with(
+        generator.points(),
+        sources,
+        views,
+        seed,
+        |cloud, task, s| generator.propose(cloud, 100, task, s, device),
+    )
 }
 
 /// ESM of any generator: `propose(centred cloud, task, seed)` returns its grasps (centred frame)

@@ -16,7 +16,7 @@
 use crate::draw::Canvas;
 use crate::eval_train::{evaluate_evaluator, EvalTrainConfig};
 use crate::heat_train::evaluate_heat;
-use crate::ien_train::{evaluate_esm_with, EsmRow};
+use crate::ien_train::{evaluate_esm, EsmRow, Generator};
 use crate::render::ViewConfig;
 use crate::run::load_module;
 use crate::samples::SampleSource;
@@ -412,16 +412,14 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
         md,
         "## Table II: generators, IEN vs VAE (100 raw proposals per view, test split)\n"
     );
-    let ien_rows = evaluate_esm_with(ien_cfg.points, &test, cfg.views, 7, |c, t, s| {
-        block_on(ien.propose(&ien_cfg, &[c.to_vec()], 100, t, s, device)).remove(0)
-    })?;
+    let ien_rows = evaluate_esm(Generator::Ien(ien, &ien_cfg), &test, cfg.views, 7, device)?;
     let vae_rows = match &cvae {
-        Some(net) => Some(evaluate_esm_with(
-            ien_cfg.points,
+        Some(net) => Some(evaluate_esm(
+            Generator::Vae(net, &cvae_cfg),
             &test,
             cfg.views,
             7,
-            |c, t, s| block_on(net.propose(&cvae_cfg, &[c.to_vec()], 100, t, s, device)).remove(0),
+            device,
         )?),
         None => None,
     };
@@ -542,9 +540,7 @@ The last column is how many grasps each generator's candidates leave per view: w
         let Ok(net) = load_module(Ien::new(&c, device), &dir(&name).join("ien.bpk")) else {
             continue;
         };
-        let rows = evaluate_esm_with(c.points, &test, cfg.views, 7, |cl, t, s| {
-            block_on(net.propose(&c, &[cl.to_vec()], 100, t, s, device)).remove(0)
-        })?;
+        let rows = evaluate_esm(Generator::Ien(&net, &c), &test, cfg.views, 7, device)?;
         let avg = mean(&rows.iter().map(|r| r.esm).collect::<Vec<_>>());
         if let Some(a) = avg {
             sweep.push((l, a, step(&name)));

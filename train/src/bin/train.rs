@@ -8,9 +8,9 @@ use anyhow::Result;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig};
-use tograsp_core::nets::cvae::CvaeConfig;
+use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::evaluator::EvaluatorConfig;
-use tograsp_core::nets::ien::{IenConfig, LatentEntry};
+use tograsp_core::nets::ien::{Ien, IenConfig, LatentEntry};
 use tograsp_train::affordance::AffordanceConfig;
 use tograsp_train::cvae_train::train_cvae;
 use tograsp_train::data::DataRoot;
@@ -18,7 +18,7 @@ use tograsp_train::detect::SensorNoiseArgs;
 use tograsp_train::eval_train::{evaluate_evaluator, train_evaluator, EvalTrainConfig};
 use tograsp_train::frames::align_file;
 use tograsp_train::heat_train::{evaluate_heat, train_heat, HeatTrainConfig};
-use tograsp_train::ien_train::{evaluate_esm, train, TrainConfig};
+use tograsp_train::ien_train::{evaluate_esm, train, Generator, TrainConfig};
 use tograsp_train::parallel::Devices;
 use tograsp_train::run::load_module;
 use tograsp_train::samples::SampleSource;
@@ -39,6 +39,15 @@ struct Cli {
     cmd: Cmd,
 }
 
+/// A generator of coarse grasps.
+#[derive(Clone, Copy, ValueEnum)]
+enum GeneratorKind {
+    /// The implicit estimation network.
+    Ien,
+    /// Baseline1's conditional VAE.
+    Vae,
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 enum Size {
     /// Sized for a 2-core CPU.
@@ -52,6 +61,14 @@ impl Size {
         match self {
             Size::Lite => IenConfig::lite(),
             Size::Paper => IenConfig::paper(),
+        }
+    }
+
+    /// Baseline1's VAE on these sizes.
+    fn vae(self) -> CvaeConfig {
+        match self {
+            Size::Lite => CvaeConfig::lite(),
+            Size::Paper => CvaeConfig::paper(),
         }
     }
 
@@ -375,11 +392,16 @@ enum Cmd {
         #[arg(long, default_value_t = 256)]
         paper_max: usize,
     },
-    /// ESM of a trained IEN on the test split and on training objects' new views.
+    /// ESM, coverage and empty proposals of a trained generator (the IEN, or Baseline1's VAE with
+    /// `--generator vae`) on the test split and on training objects' new views.
     EvalIen {
         /// Network sizes (must match the run).
         #[arg(long, value_enum, default_value = "lite")]
         config: Size,
+        /// Which generator the run folder holds: `ien` (its `ien.bpk`) or `vae` (its `cvae.bpk`,
+        /// from `cvae`; `--latent` is then ignored).
+        #[arg(long, value_enum, default_value = "ien")]
+        generator: GeneratorKind,
         #[command(flatten)]
         latent: LatentArgs,
         /// Run folder.
@@ -541,10 +563,7 @@ fn main() -> Result<()> {
             let sources = training_sources(&[])?;
             let cvae = CvaeConfig {
                 kl_weight,
-                ..match config {
-                    Size::Lite => CvaeConfig::lite(),
-                    Size::Paper => CvaeConfig::paper(),
-                }
+                ..config.vae()
             };
             let base = TrainConfig {
                 net: cvae.ien.clone(),
@@ -715,15 +734,24 @@ fn main() -> Result<()> {
         }
         Cmd::EvalIen {
             config,
+            generator,
             latent,
             out,
             views,
         } => {
             let cfg = latent.ien(config);
-            let net = load_module(
-                tograsp_core::nets::ien::Ien::new(&cfg, &device),
-                &out.join("ien.bpk"),
-            )?;
+            let vae_cfg = config.vae();
+            let (ien, vae);
+            let generator = match generator {
+                GeneratorKind::Ien => {
+                    ien = load_module(Ien::new(&cfg, &device), &out.join("ien.bpk"))?;
+                    Generator::Ien(&ien, &cfg)
+                }
+                GeneratorKind::Vae => {
+                    vae = load_module(Cvae::new(&vae_cfg, &device), &out.join("cvae.bpk"))?;
+                    Generator::Vae(&vae, &vae_cfg)
+                }
+            };
             let split = DataRoot::discover()?.split()?;
             for (label, names) in [
                 ("test (held-out + novel)", split.test.clone()),
@@ -731,7 +759,7 @@ fn main() -> Result<()> {
             ] {
                 let sources = load(&names, &[])?;
                 println!("{label}: {} objects", sources.len());
-                for r in evaluate_esm(&net, &cfg, &sources, views, 7, &device)? {
+                for r in evaluate_esm(generator, &sources, views, 7, &device)? {
                     println!(
                         "  {:>8} {:>8}: ESM {:.4}, coverage {:.4}, empty {:.1}% over {} views",
                         r.category,
