@@ -80,7 +80,7 @@ pub fn demo_cloud() -> anyhow::Result<Vec<u8>> {
         dropout_max: 0.0,
         ..ViewConfig::default()
     };
-    let v = r.render([0.9, 0.6], &cfg, 1)?;
+    let v = r.render([0.9, 0.6, 0.0], &cfg, 1)?;
     Ok(pcd::write(&PointCloud::from_points(v.points), true))
 }
 
@@ -97,7 +97,7 @@ mod tests {
         let r = Renderer::new(&m).unwrap();
         let v = r
             .render(
-                [0.9, 0.6],
+                [0.9, 0.6, 0.0],
                 &ViewConfig {
                     resolution: 64,
                     points: 256,

@@ -43,6 +43,9 @@ pub struct TrainConfig {
     /// [`MIN_HELD_POINTS`] of the view's points between the pads (a view with none keeps them
     /// all). `false`: every grasp of the mesh, seen or not, as the paper trains.
     pub visible_truths: bool,
+    /// Roll the camera of each training view by a random angle ([`ViewConfig::camera_roll`]);
+    /// `false`: the paper's protocol.
+    pub camera_roll: bool,
     /// Seed of the whole run.
     pub seed: u64,
     /// Steps between checkpoints.
@@ -142,7 +145,10 @@ pub fn make_batch(sources: &[SampleSource], cfg: &TrainConfig, step: usize) -> R
         .iter()
         .filter(|s| s.object.tasks().contains(&task))
         .collect();
-    let view_cfg = ViewConfig::default();
+    let view_cfg = ViewConfig {
+        camera_roll: cfg.camera_roll,
+        ..ViewConfig::default()
+    };
     let mut clouds = Vec::with_capacity(cfg.batch);
     let mut truth = Vec::with_capacity(cfg.batch * cfg.truths * 21);
     for _ in 0..cfg.batch {
@@ -307,10 +313,12 @@ impl Generator<'_> {
     }
 }
 
-/// ESM of `generator`'s proposals on `sources`, `views` views per object, per (category, task):
-/// 100 proposals against up to 100 ground-truth grasps of that task on that view.
+/// ESM of `generator`'s proposals on `sources`, `views` views per object (rendered with
+/// `view_cfg`), per (category, task): 100 proposals against up to 100 ground-truth grasps of that
+/// task on that view.
 pub fn evaluate_esm(
     generator: Generator,
+    view_cfg: &ViewConfig,
     sources: &[SampleSource],
     views: usize,
     seed: u64,
@@ -318,6 +326,7 @@ pub fn evaluate_esm(
 ) -> Result<Vec<EsmRow>> {
     evaluate_esm_with(
         generator.points(),
+        view_cfg,
         sources,
         views,
         seed,
@@ -329,17 +338,17 @@ pub fn evaluate_esm(
 /// for one view; per (category, task), the mean over views of ESM against the view's ground truth.
 pub fn evaluate_esm_with(
     points: usize,
+    view_cfg: &ViewConfig,
     sources: &[SampleSource],
     views: usize,
     seed: u64,
     mut propose: impl FnMut(&[[f32; 3]], Task, u64) -> Vec<Isometry3<f32>>,
 ) -> Result<Vec<EsmRow>> {
-    let view_cfg = ViewConfig::default();
     let mut rows: Vec<EsmRow> = Vec::new();
     for (k, src) in sources.iter().enumerate() {
         let category = src.object.file.id.category;
         for v in 0..views {
-            let s = src.sample(&view_cfg, seed ^ ((k * 1000 + v) as u64))?;
+            let s = src.sample(view_cfg, seed ^ ((k * 1000 + v) as u64))?;
             for tg in &s.grasps {
                 let (pts, grasps, _) = centred(&s.view.points, &tg.good, points);
                 let pred = propose(&pts, tg.task, seed ^ v as u64);

@@ -34,6 +34,11 @@ pub struct ViewConfig {
     pub dropout_max: f32,
     /// Points per view after farthest point sampling.
     pub points: usize,
+    /// Also roll the camera about its optical axis by a uniform angle. The paper's protocol
+    /// (Euler x ∈ [0, 2π), y ∈ [−π/2, π/2], z = 0) reaches every viewing direction, but each with one
+    /// roll only: an upright mug seen from the side shows up upright from half the azimuths and
+    /// upside down from the other half. A real camera can sit at any roll.
+    pub camera_roll: bool,
 }
 
 impl Default for ViewConfig {
@@ -45,6 +50,7 @@ impl Default for ViewConfig {
             jitter_clip: 0.005,
             dropout_max: 0.3,
             points: 2048,
+            camera_roll: false,
         }
     }
 }
@@ -58,8 +64,8 @@ pub struct View {
     pub object_to_camera: Isometry3<f32>,
     /// Rays that hit the mesh, before dropout and sampling.
     pub hits: usize,
-    /// The Euler angles used, radians.
-    pub euler: [f32; 2],
+    /// The Euler angles used (x, y, and the camera's roll z), radians.
+    pub euler: [f32; 3],
     /// Focal length in pixels and the resolution, for drawing from the same camera.
     pub focal_px: f32,
 }
@@ -110,11 +116,11 @@ impl Renderer {
         })
     }
 
-    /// The object's pose in the camera for Euler angles `(x, y, 0)`.
-    pub fn object_to_camera(&self, euler: [f32; 2], cfg: &ViewConfig) -> Isometry3<f32> {
+    /// The object's pose in the camera for Euler angles `(x, y, z)` (z: the camera's roll).
+    pub fn object_to_camera(&self, euler: [f32; 3], cfg: &ViewConfig) -> Isometry3<f32> {
         let half = (cfg.fov_deg.to_radians() * 0.5).max(1e-3);
         let distance = self.radius / half.sin() * 1.05;
-        let rot = UnitQuaternion::from_euler_angles(euler[0], euler[1], 0.0);
+        let rot = UnitQuaternion::from_euler_angles(euler[0], euler[1], euler[2]);
         let c = Vector3::from(self.centre);
         Isometry3::from_parts(Translation3::new(0.0, 0.0, distance), rot)
             * Isometry3::from_parts(Translation3::from(-c), UnitQuaternion::identity())
@@ -123,7 +129,7 @@ impl Renderer {
     /// Render the view at Euler angles `euler` with noise drawn from `seed`.
     pub fn render(
         &self,
-        euler: [f32; 2],
+        euler: [f32; 3],
         cfg: &ViewConfig,
         seed: u64,
     ) -> Result<View, RenderError> {
@@ -177,12 +183,14 @@ impl Renderer {
         })
     }
 
-    /// Render a view from the paper's random viewpoint distribution.
+    /// Render a view from the paper's random viewpoint distribution (with a random camera roll
+    /// when [`ViewConfig::camera_roll`] asks for it).
     pub fn random_view(&self, cfg: &ViewConfig, seed: u64) -> Result<View, RenderError> {
         let mut r = SplitMix64::new(seed ^ 0x9e37_79b9);
         let ex = r.uniform(0.0, std::f64::consts::TAU) as f32;
         let ey = r.uniform(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2) as f32;
-        self.render([ex, ey], cfg, seed)
+        let ez = r.uniform(0.0, std::f64::consts::TAU) as f32;
+        self.render([ex, ey, if cfg.camera_roll { ez } else { 0.0 }], cfg, seed)
     }
 }
 
@@ -215,7 +223,7 @@ mod tests {
             resolution: 64,
             ..ViewConfig::default()
         };
-        let v = r.render([0.3, 0.2], &cfg, 1).unwrap();
+        let v = r.render([0.3, 0.2, 0.0], &cfg, 1).unwrap();
         assert_eq!(v.points.len(), 256);
         assert!(v.hits > 500);
         for p in v.points_in_mesh_frame() {
@@ -227,6 +235,33 @@ mod tests {
         let centre_depth = v.object_to_camera.translation.vector.z;
         let mean_depth: f32 = v.points.iter().map(|p| p[2]).sum::<f32>() / 256.0;
         assert!(mean_depth < centre_depth);
+    }
+
+    #[test]
+    fn camera_roll_turns_the_view_about_the_optical_axis_only() {
+        let r = Renderer::new(&cube()).unwrap();
+        let paper = ViewConfig::default();
+        let rolled = ViewConfig {
+            camera_roll: true,
+            ..ViewConfig::default()
+        };
+        for seed in 0..8 {
+            let a = r.random_view(&paper, seed).unwrap().euler;
+            let b = r.random_view(&rolled, seed).unwrap().euler;
+            // The paper's protocol keeps z at 0; the roll leaves x and y as they were.
+            assert_eq!(a[2], 0.0);
+            assert_eq!([a[0], a[1]], [b[0], b[1]]);
+            assert!((0.0..std::f32::consts::TAU).contains(&b[2]));
+            // The rolled pose is the paper's pose turned about the camera's z axis.
+            let roll = Isometry3::rotation(Vector3::z() * b[2]);
+            let want = roll * r.object_to_camera(a, &paper);
+            let got = r.object_to_camera(b, &rolled);
+            assert!((want.to_homogeneous() - got.to_homogeneous()).abs().max() < 1e-5);
+        }
+        let rolls: Vec<f32> = (0..8)
+            .map(|s| r.random_view(&rolled, s).unwrap().euler[2])
+            .collect();
+        assert!(rolls.iter().any(|&z| z > 1.0), "{rolls:?}");
     }
 
     #[test]

@@ -407,15 +407,24 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
     )
     .ok();
 
-    // Table II.
+    // Table II (and the latent sweep): the paper's view protocol.
+    let view_cfg = ViewConfig::default();
     let _ = writeln!(
         md,
         "## Table II: generators, IEN vs VAE (100 raw proposals per view, test split)\n"
     );
-    let ien_rows = evaluate_esm(Generator::Ien(ien, &ien_cfg), &test, cfg.views, 7, device)?;
+    let ien_rows = evaluate_esm(
+        Generator::Ien(ien, &ien_cfg),
+        &view_cfg,
+        &test,
+        cfg.views,
+        7,
+        device,
+    )?;
     let vae_rows = match &cvae {
         Some(net) => Some(evaluate_esm(
             Generator::Vae(net, &cvae_cfg),
+            &view_cfg,
             &test,
             cfg.views,
             7,
@@ -540,7 +549,14 @@ The last column is how many grasps each generator's candidates leave per view: w
         let Ok(net) = load_module(Ien::new(&c, device), &dir(&name).join("ien.bpk")) else {
             continue;
         };
-        let rows = evaluate_esm(Generator::Ien(&net, &c), &test, cfg.views, 7, device)?;
+        let rows = evaluate_esm(
+            Generator::Ien(&net, &c),
+            &view_cfg,
+            &test,
+            cfg.views,
+            7,
+            device,
+        )?;
         let avg = mean(&rows.iter().map(|r| r.esm).collect::<Vec<_>>());
         if let Some(a) = avg {
             sweep.push((l, a, step(&name)));

@@ -20,6 +20,7 @@ use tograsp_train::frames::align_file;
 use tograsp_train::heat_train::{evaluate_heat, train_heat, HeatTrainConfig};
 use tograsp_train::ien_train::{evaluate_esm, train, Generator, TrainConfig};
 use tograsp_train::parallel::Devices;
+use tograsp_train::render::ViewConfig;
 use tograsp_train::run::load_module;
 use tograsp_train::samples::SampleSource;
 
@@ -162,6 +163,15 @@ impl LatentArgs {
     }
 }
 
+/// `--camera-roll`, shared by `ien` and `eval-ien`.
+#[derive(clap::Args)]
+struct RollArg {
+    /// Roll each view's camera about its optical axis by a random angle (the paper's protocol
+    /// gives each viewing direction a single roll; a real camera may sit at any).
+    #[arg(long)]
+    camera_roll: bool,
+}
+
 /// `--init`: fine-tuning, shared by the training commands.
 #[derive(clap::Args)]
 struct InitArg {
@@ -203,6 +213,8 @@ enum Cmd {
         /// between the pads) rather than every grasp of the mesh, the unseen side's included.
         #[arg(long)]
         visible_truths: bool,
+        #[command(flatten)]
+        roll: RollArg,
         /// Seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -410,6 +422,8 @@ enum Cmd {
         /// Views per object.
         #[arg(long, default_value_t = 2)]
         views: usize,
+        #[command(flatten)]
+        roll: RollArg,
     },
 }
 
@@ -508,6 +522,7 @@ fn main() -> Result<()> {
             lr,
             precision,
             visible_truths,
+            roll,
             seed,
             out,
             categories,
@@ -523,6 +538,7 @@ fn main() -> Result<()> {
                 lr,
                 precision,
                 visible_truths,
+                camera_roll: roll.camera_roll,
                 seed,
                 checkpoint_every: 50,
                 out,
@@ -574,6 +590,7 @@ fn main() -> Result<()> {
                 lr,
                 precision: 0.0,
                 visible_truths: false,
+                camera_roll: false,
                 seed,
                 checkpoint_every: 50,
                 out,
@@ -738,8 +755,13 @@ fn main() -> Result<()> {
             latent,
             out,
             views,
+            roll,
         } => {
             let cfg = latent.ien(config);
+            let view_cfg = ViewConfig {
+                camera_roll: roll.camera_roll,
+                ..ViewConfig::default()
+            };
             let vae_cfg = config.vae();
             let (ien, vae);
             let generator = match generator {
@@ -759,7 +781,7 @@ fn main() -> Result<()> {
             ] {
                 let sources = load(&names, &[])?;
                 println!("{label}: {} objects", sources.len());
-                for r in evaluate_esm(generator, &sources, views, 7, &device)? {
+                for r in evaluate_esm(generator, &view_cfg, &sources, views, 7, &device)? {
                     println!(
                         "  {:>8} {:>8}: ESM {:.4}, coverage {:.4}, empty {:.1}% over {} views",
                         r.category,

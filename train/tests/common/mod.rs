@@ -33,7 +33,7 @@ pub fn mug_view(points: usize) -> View {
     Renderer::new(&tograsp_train::demo::synthetic_mug())
         .expect("mesh")
         .render(
-            [0.9, 0.6],
+            [0.9, 0.6, 0.0],
             &ViewConfig {
                 resolution: 96,
                 points,
