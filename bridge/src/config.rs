@@ -33,6 +33,7 @@
 //! task = "pour"
 //! candidates = 256
 //! top_k = 10
+//! rolls = 4                     # camera roll copies (default 2; 1: none): README, camera roll
 //! models = "static/models"
 //! topic = "/tograsp/grasps"      # PoseArray; JSON on tograsp/grasps/json
 //!
@@ -207,6 +208,8 @@ mod tests {
         assert_eq!(c.zenoh.listen, vec!["tcp/127.0.0.1:7447".to_string()]);
         assert_eq!(c.grasp.ack_timeout, std::time::Duration::from_millis(1000));
         assert_eq!(c.camera.distro, Distro::Jazzy);
+        #[cfg(feature = "headless")]
+        assert_eq!((c.headless.rolls, c.viser.rolls), (4, 2));
         assert_eq!(
             BridgeConfig::from_toml("", Path::new("x")).expect("empty"),
             BridgeConfig::default()

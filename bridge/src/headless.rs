@@ -30,6 +30,10 @@ pub struct HeadlessConfig {
     pub top_k: usize,
     /// Re-rank with the affordance heatmap.
     pub fine: bool,
+    /// Test-time camera roll: copies of each cloud, turned about the camera's optical axis, that
+    /// the IEN proposes on (1: the cloud as it is; default 2, the cloud and it upside down: see
+    /// `tograsp_core::pipeline::DetectOptions::rolls`).
+    pub rolls: usize,
     /// Folder with `ien-lite.bpk`, `evaluator-lite.bpk` and (optional) `affordance-lite.bpk`.
     pub models: PathBuf,
     /// The PoseArray topic.
@@ -45,6 +49,7 @@ impl Default for HeadlessConfig {
             candidates: 256,
             top_k: 10,
             fine: true,
+            rolls: tograsp_core::pipeline::DetectOptions::default().rolls,
             models: PathBuf::from("static/models"),
             topic: "/tograsp/grasps".into(),
             json_key: "tograsp/grasps/json".into(),
@@ -77,17 +82,20 @@ pub enum HeadlessError {
     Zenoh(String),
 }
 
-/// A checked detection request (task name, coarse candidates, grasps kept, fine ranking), as
-/// headless mode and the viser viewer build them from their settings.
+/// A checked detection request (task name, coarse candidates, grasps kept, fine ranking, camera
+/// roll copies), as headless mode and the viser viewer build them from their settings.
 pub fn detect_request(
     task: &str,
     candidates: usize,
     top_k: usize,
     fine: bool,
+    rolls: usize,
 ) -> Result<DetectRequest, HeadlessError> {
     let request = DetectRequest::from_json(
-        &serde_json::json!({ "task": task, "candidates": candidates, "top_k": top_k, "fine": fine })
-            .to_string(),
+        &serde_json::json!({
+            "task": task, "candidates": candidates, "top_k": top_k, "fine": fine, "rolls": rolls
+        })
+        .to_string(),
     )?;
     request.options()?;
     Ok(request)
@@ -129,7 +137,7 @@ impl Headless {
         camera: &CameraSettings,
         cfg: &HeadlessConfig,
     ) -> Result<Self, HeadlessError> {
-        let request = detect_request(&cfg.task, cfg.candidates, cfg.top_k, cfg.fine)?;
+        let request = detect_request(&cfg.task, cfg.candidates, cfg.top_k, cfg.fine, cfg.rolls)?;
         let detector = load_detector(&cfg.models)?;
         let key = TopicKey::new(
             camera.domain,

@@ -339,11 +339,12 @@ pub struct RealMugRow {
 
 /// Detect task `grasp` on each cloud file in `clouds` that holds a mug with a handle, once with
 /// the fine ranking and once by `S_C` alone (same candidates: same seed). Clouds without a handle
-/// found are skipped.
+/// found are skipped. `detect` gives the candidates, seed and test-time roll; its task, `top_k`
+/// and ranking are set here.
 pub fn evaluate_real_mugs(
     models: &Models,
     clouds: &[PathBuf],
-    candidates: usize,
+    detect: &DetectOptions,
     pictures: Option<&Path>,
 ) -> anyhow::Result<Vec<RealMugRow>> {
     let mut rows = Vec::new();
@@ -371,9 +372,9 @@ pub fn evaluate_real_mugs(
         // One set of candidates, ranked both ways.
         let fine = DetectOptions {
             task: Task::Grasp,
-            candidates,
-            top_k: candidates,
-            ..Default::default()
+            top_k: detect.candidates,
+            fine: Some(Default::default()),
+            ..*detect
         };
         let coarse = DetectOptions { fine: None, ..fine };
         let prepared = Prepared::new(&models.config, &cloud);

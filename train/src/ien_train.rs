@@ -18,6 +18,7 @@ use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::geometry::{control_points, imle_loss, precision_loss};
 use tograsp_core::nets::ien::{sample_latents, Ien, IenConfig};
 use tograsp_core::pipeline::{held, MIN_HELD_POINTS};
+use tograsp_core::preprocess::roll::propose_rolled;
 use tograsp_core::preprocess::{farthest_point_sampling, Normalization};
 use tograsp_core::rng::SplitMix64;
 
@@ -295,29 +296,34 @@ impl Generator<'_> {
         }
     }
 
-    /// `samples` proposals (centred frame) for one centred `cloud`.
+    /// `samples` proposals (centred frame) for one centred `cloud`, pooled over `rolls` copies
+    /// of it turned about the camera's axis ([`propose_rolled`]; 1: the cloud as it is).
     pub fn propose(
         &self,
         cloud: &[[f32; 3]],
         samples: usize,
         task: Task,
         seed: u64,
+        rolls: usize,
         device: &Device,
     ) -> Vec<Isometry3<f32>> {
-        let clouds = [cloud.to_vec()];
-        let mut out = match self {
-            Generator::Ien(n, c) => block_on(n.propose(c, &clouds, samples, task, seed, device)),
-            Generator::Vae(n, c) => block_on(n.propose(c, &clouds, samples, task, seed, device)),
-        };
-        out.pop().unwrap_or_default()
+        block_on(propose_rolled(cloud, samples, rolls, |c, n| async move {
+            let clouds = [c];
+            let mut out = match self {
+                Generator::Ien(net, cfg) => net.propose(cfg, &clouds, n, task, seed, device).await,
+                Generator::Vae(net, cfg) => net.propose(cfg, &clouds, n, task, seed, device).await,
+            };
+            out.pop().unwrap_or_default()
+        }))
     }
 }
 
 /// ESM of `generator`'s proposals on `sources`, `views` views per object (rendered with
 /// `view_cfg`), per (category, task): 100 proposals against up to 100 ground-truth grasps of that
-/// task on that view.
+/// task on that view. `rolls` is the test-time roll ([`Generator::propose`]; 1: none).
 pub fn evaluate_esm(
     generator: Generator,
+    rolls: usize,
     view_cfg: &ViewConfig,
     sources: &[SampleSource],
     views: usize,
@@ -330,7 +336,7 @@ pub fn evaluate_esm(
         sources,
         views,
         seed,
-        |cloud, task, s| generator.propose(cloud, 100, task, s, device),
+        |cloud, task, s| generator.propose(cloud, 100, task, s, rolls, device),
     )
 }
 

@@ -63,6 +63,8 @@ enum Cmd {
         coarse_only: bool,
         #[command(flatten)]
         noise: tograsp_train::detect::SensorNoiseArgs,
+        #[command(flatten)]
+        rolls: tograsp_train::detect::RollsArgs,
         /// Folder with the weights.
         #[arg(long, default_value = "static/models")]
         models: PathBuf,
@@ -312,6 +314,7 @@ fn main() -> Result<()> {
             alpha_visual,
             coarse_only,
             noise,
+            rolls,
             models,
             out,
         } => {
@@ -328,6 +331,7 @@ fn main() -> Result<()> {
                     alpha_visual,
                     ..Default::default()
                 }),
+                rolls: rolls.get(),
             };
             let r = tograsp_train::detect::run_detect(&cloud, &opts, &m, &out)?;
             print_detect(&cloud, &r);

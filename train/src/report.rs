@@ -217,6 +217,7 @@ pub fn compare_methods(
                     top_k: 100,
                     seed: seed ^ v as u64,
                     fine: None,
+                    rolls: 1,
                 };
                 let ien_poses = block_on(tograsp_core::pipeline::propose(models, &prepared, &opts));
                 let vae_poses = block_on(cvae.propose(
@@ -415,6 +416,7 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
     );
     let ien_rows = evaluate_esm(
         Generator::Ien(ien, &ien_cfg),
+        1,
         &view_cfg,
         &test,
         cfg.views,
@@ -424,6 +426,7 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
     let vae_rows = match &cvae {
         Some(net) => Some(evaluate_esm(
             Generator::Vae(net, &cvae_cfg),
+            1,
             &view_cfg,
             &test,
             cfg.views,
@@ -551,6 +554,7 @@ The last column is how many grasps each generator's candidates leave per view: w
         };
         let rows = evaluate_esm(
             Generator::Ien(&net, &c),
+            1,
             &view_cfg,
             &test,
             cfg.views,
@@ -704,7 +708,10 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
         let rows = crate::handle::evaluate_real_mugs(
             &models,
             &cfg.real_captures,
-            cfg.candidates,
+            &DetectOptions {
+                candidates: cfg.candidates,
+                ..Default::default()
+            },
             Some(&out_dir.join("img")),
         )?;
         let _ = writeln!(

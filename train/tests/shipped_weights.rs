@@ -123,9 +123,10 @@ fn shipped_affordance_network_reads_real_mugs_as_mugs() {
     }
 }
 
-/// The paper's real-capture goal: on the authors' two mug captures, task `grasp` with the fine
-/// ranking puts the best grasp on the handle (found by geometry), and more of the ten best than
-/// the evaluator alone does.
+/// The paper's real-capture goal: on the authors' two mug captures and on Mech-Mind's p3, task
+/// `grasp` with the fine ranking puts the best grasp on the handle (found by geometry), and more of
+/// the ten best than the evaluator alone does. (p3 needs the default test-time roll: proposing on
+/// the cloud as it is, none of the ten best reach its handle.)
 #[test]
 fn the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles() {
     let Some(data) =
@@ -139,13 +140,17 @@ fn the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles() {
     let dir = data.join("real_captures/grasp_mug");
     let rows = tograsp_train::handle::evaluate_real_mugs(
         &models,
-        &[dir.join("mug1_real.pcd"), dir.join("mug2_real.pcd")],
-        256,
+        &[
+            dir.join("mug1_real.pcd"),
+            dir.join("mug2_real.pcd"),
+            data.join("real_captures/mechmind/p3.xyz"),
+        ],
+        &DetectOptions::default(),
         None,
     )
     .expect("evaluate");
     eprint!("{}", tograsp_train::handle::real_mug_table(&rows));
-    assert_eq!(rows.len(), 2, "a handle found on both mugs");
+    assert_eq!(rows.len(), 3, "a handle found on every mug");
     for r in &rows {
         let share = r.handle_points as f64 / r.points as f64;
         assert!(r.body.1 > 0.85, "{}: {} on the body", r.name, r.body.1);

@@ -13,6 +13,7 @@ use crate::pipeline::{
     detect, DetectError, DetectOptions, FineRanking, ModelConfig, Models, ScoreParts, StageTimings,
     Weights,
 };
+pub use crate::preprocess::roll::MAX_ROLLS;
 use burn::tensor::Device;
 use serde::{Deserialize, Serialize};
 
@@ -52,9 +53,12 @@ fn default_true() -> bool {
 fn default_half() -> f32 {
     0.5
 }
+fn default_rolls() -> usize {
+    DetectOptions::default().rolls
+}
 
 /// A detection request, as JSON: `{"task": "grasp", "candidates": 256, "top_k": 10, "seed": 0,
-/// "fine": true, "alpha_coarse": 0.5, "alpha_visual": 0.5, "min_coarse": 0.5}`; everything but
+/// "fine": true, "alpha_coarse": 0.5, "alpha_visual": 0.5, "min_coarse": 0.5, "rolls": 2}`; everything but
 /// `task` optional.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -82,6 +86,10 @@ pub struct DetectRequest {
     /// Fine ranking: drop candidates the evaluator scores below this `S_C` (0 keeps all).
     #[serde(default = "default_half")]
     pub min_coarse: f32,
+    /// Test-time camera roll: propose on this many copies of the cloud turned about the camera's
+    /// optical axis (1..=[`MAX_ROLLS`]; 1: the cloud as it is; default [`DetectOptions::rolls`]'s).
+    #[serde(default = "default_rolls")]
+    pub rolls: usize,
 }
 
 impl DetectRequest {
@@ -123,6 +131,12 @@ impl DetectRequest {
                 self.min_coarse
             )));
         }
+        if !(1..=MAX_ROLLS).contains(&self.rolls) {
+            return Err(ApiError::BadRequest(format!(
+                "rolls must be 1..={MAX_ROLLS}, not {}",
+                self.rolls
+            )));
+        }
         Ok(DetectOptions {
             task,
             candidates: self.candidates,
@@ -134,6 +148,7 @@ impl DetectRequest {
                 min_coarse: self.min_coarse,
                 ..Default::default()
             }),
+            rolls: self.rolls,
         })
     }
 }
@@ -302,7 +317,12 @@ mod tests {
         assert_eq!(r.candidates, 256);
         assert!(r.fine);
         assert_eq!(r.options().unwrap().task, Task::Pour);
+        assert_eq!(r.options().unwrap().rolls, DetectOptions::default().rolls);
+        let rolled = DetectRequest::from_json(r#"{"task": "grasp", "rolls": 8}"#).unwrap();
+        assert_eq!(rolled.options().unwrap().rolls, 8);
         for bad in [
+            r#"{"task": "grasp", "rolls": 0}"#,
+            r#"{"task": "grasp", "rolls": 1000}"#,
             r#"{"task": "juggle"}"#,
             r#"{"task": "grasp", "candidates": 0}"#,
             r#"{"task": "grasp", "candidates": 100000}"#,

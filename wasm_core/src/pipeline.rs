@@ -15,7 +15,10 @@ use crate::grasp::{panda, Grasp, Task};
 use crate::nets::affordance::{AffordanceNet, AffordanceNetConfig, TASKS};
 use crate::nets::evaluator::{Evaluator, EvaluatorConfig};
 use crate::nets::ien::{Ien, IenConfig};
-use crate::preprocess::{sample_exactly, statistical_outlier_removal, Normalization};
+use crate::preprocess::roll::propose_rolled;
+use crate::preprocess::{
+    sample_exactly, statistical_outlier_removal, voxel_downsample, Normalization,
+};
 use burn::module::Module;
 use burn::store::ModuleRecord;
 use burn::tensor::{Bytes, Device};
@@ -219,6 +222,12 @@ pub struct DetectOptions {
     pub seed: u64,
     /// The fine ranking (`None`: rank by `S_C` alone, the paper's Baseline2).
     pub fine: Option<FineRanking>,
+    /// Test-time camera roll: the IEN proposes on this many copies of the cloud turned about the
+    /// camera's optical axis (`2πk/rolls`), `candidates / rolls` each, pooled in the input frame
+    /// ([`crate::preprocess::roll`]). 1 proposes on the cloud as it is; the default, 2, on it and
+    /// on it turned upside down: the paper's views show an upright object upright from some sides
+    /// and upside down from the others, and a real camera's cloud may match either.
+    pub rolls: usize,
 }
 
 impl Default for DetectOptions {
@@ -229,6 +238,7 @@ impl Default for DetectOptions {
             top_k: 10,
             seed: 0,
             fine: Some(FineRanking::default()),
+            rolls: 2,
         }
     }
 }
@@ -384,31 +394,30 @@ pub fn fit(cloud: &[[f32; 3]], pose: &Isometry3<f32>) -> Fit {
 /// Rank candidate `poses` (centred frame) by `scores`: drop those holding fewer than
 /// [`MIN_HELD_POINTS`] of `centred` between the pads (a grasp that closes on nothing cannot hold
 /// the object, whatever its score) and those whose hand or fingers would sit in the object (more
-/// than [`MAX_COLLISION_POINTS`] points inside), keep the best `opts.top_k`, set each opening from
-/// the points held, and move them back to the input frame with `norm`. Each grasp comes with its
-/// index into `poses`.
+/// than [`MAX_COLLISION_POINTS`] points inside), keep the best `opts.top_k` that pass the same
+/// checks on `dense` too (the finer cloud, [`Prepared::dense`]: checked for the best only, in
+/// score order), set each opening from the points of `dense` held, and move them back to the
+/// input frame with `norm`. Each grasp comes with its index into `poses`.
 pub fn rank(
     centred: &[[f32; 3]],
+    dense: &[[f32; 3]],
     poses: &[Isometry3<f32>],
     scores: &[f32],
     norm: &Normalization,
     opts: &DetectOptions,
 ) -> Vec<(usize, Grasp)> {
-    let mut ranked: Vec<(f32, usize, f32)> = scores
+    let mut ranked: Vec<(f32, usize)> = scores
         .iter()
         .zip(poses)
         .enumerate()
-        .filter_map(|(i, (&s, p))| match fit(centred, p) {
-            Fit::Kept { width } => Some((s, i, width)),
-            Fit::Empty | Fit::Colliding => None,
-        })
+        .filter(|(_, (_, p))| matches!(fit(centred, p), Fit::Kept { .. }))
+        .map(|(i, (&s, _))| (s, i))
         .collect();
     ranked.sort_by(|a, b| b.0.total_cmp(&a.0));
     ranked
         .iter()
-        .take(opts.top_k)
-        .map(|&(score, i, width)| {
-            (
+        .filter_map(|&(score, i)| match fit(dense, &poses[i]) {
+            Fit::Kept { width } => Some((
                 i,
                 Grasp {
                     pose: norm.invert_pose(&poses[i]),
@@ -416,8 +425,10 @@ pub fn rank(
                     score,
                     task: opts.task,
                 },
-            )
+            )),
+            Fit::Empty | Fit::Colliding => None,
         })
+        .take(opts.top_k)
         .collect()
 }
 
@@ -437,7 +448,14 @@ pub struct Prepared {
     pub normalization: Normalization,
     /// Points the IEN and the evaluator take (a prefix of `centred`).
     pub ien_points: usize,
+    /// The whole input on a [`COLLISION_VOXEL`] grid, centred: what the final check of the best
+    /// grasps sees, finer than the networks' samples (a finger can pass between those).
+    pub dense: Vec<[f32; 3]>,
 }
+
+/// Edge (metres) of the voxel grid of [`Prepared::dense`]: one point per 3 mm cube, so that
+/// [`MAX_COLLISION_POINTS`] means the same on a dense capture and on a sparse one.
+pub const COLLISION_VOXEL: f32 = 0.003;
 
 impl Prepared {
     /// Sample and centre `cloud` for `config`.
@@ -448,11 +466,17 @@ impl Prepared {
         let ien_points = config.ien.points.min(sampled.len());
         let normalization = Normalization::centre_only(&sampled[..ien_points]);
         let centred = normalization.apply_all(&sampled);
+        let voxels: Vec<[f32; 3]> = voxel_downsample(&cloud.points, COLLISION_VOXEL)
+            .into_iter()
+            .map(|i| cloud.points[i])
+            .collect();
+        let dense = normalization.apply_all(&voxels);
         Self {
             sampled,
             centred,
             normalization,
             ien_points,
+            dense,
         }
     }
 
@@ -561,6 +585,7 @@ pub fn rank_scored(
     let sub_scores: Vec<f32> = eligible.iter().map(|&i| fine[i]).collect();
     let ranked: Vec<(usize, Grasp)> = rank(
         prepared.ien_cloud(),
+        &prepared.dense,
         &sub_poses,
         &sub_scores,
         &prepared.normalization,
@@ -590,26 +615,33 @@ pub fn rank_scored(
     }
 }
 
-/// Propose `opts.candidates` coarse grasps with the IEN on a prepared cloud (centred frame).
+/// Propose `opts.candidates` coarse grasps with the IEN on a prepared cloud (centred frame), over
+/// `opts.rolls` rolled copies of it.
 pub async fn propose(
     models: &Models,
     prepared: &Prepared,
     opts: &DetectOptions,
 ) -> Vec<Isometry3<f32>> {
-    models
-        .ien
-        .propose(
-            &models.config.ien,
-            &[prepared.ien_cloud().to_vec()],
-            opts.candidates,
-            opts.task,
-            opts.seed,
-            &models.device,
-        )
-        .await
-        .into_iter()
-        .next()
-        .unwrap_or_default()
+    propose_rolled(
+        prepared.ien_cloud(),
+        opts.candidates,
+        opts.rolls,
+        |c, n| async move {
+            let ien = &models.ien;
+            ien.propose(
+                &models.config.ien,
+                &[c],
+                n,
+                opts.task,
+                opts.seed,
+                &models.device,
+            )
+            .await
+            .pop()
+            .unwrap_or_default()
+        },
+    )
+    .await
 }
 
 /// Detect grasps for `opts.task` on `cloud` (every network read awaited: see [`crate::nets::read`]).
@@ -675,7 +707,8 @@ mod tests {
             task: Task::Pour,
             ..Default::default()
         };
-        let g: Vec<Grasp> = rank(&centred, &poses, &[0.4, 0.99, 0.7, 0.95], &norm, &opts)
+        let scores = [0.4, 0.99, 0.7, 0.95];
+        let g: Vec<Grasp> = rank(&centred, &centred, &poses, &scores, &norm, &opts)
             .into_iter()
             .map(|(_, g)| g)
             .collect();
@@ -693,12 +726,27 @@ mod tests {
         assert!(g.iter().all(|x| x.task == Task::Pour));
         let top1 = rank(
             &centred,
+            &centred,
             &poses,
-            &[0.4, 0.99, 0.7, 0.95],
+            &scores,
             &norm,
             &DetectOptions { top_k: 1, ..opts },
         );
         assert_eq!(top1.len(), 1);
+        // The finer cloud sees what the sparse one missed: a few points at the palm of the grasp
+        // at the origin, clear of the one set back. That grasp goes; the next in line stays.
+        let z = (0..600)
+            .map(|k| k as f32 * 1e-4)
+            .find(|&z| {
+                panda::in_gripper_body(&[0.0, 0.0, z], 0.04)
+                    && !panda::in_gripper_body(&[0.0, 0.0, z + 0.01], 0.04)
+            })
+            .expect("the palm's front face");
+        let mut dense = centred.clone();
+        dense.extend([[0.0, 0.0, z]; 3]);
+        let g = rank(&centred, &dense, &poses, &scores, &norm, &opts);
+        assert_eq!(g.len(), 1, "{g:?}");
+        assert_eq!((g[0].0, g[0].1.score), (2, 0.7));
     }
 
     #[test]
@@ -922,5 +970,54 @@ mod tests {
         let mut through = bar;
         through.extend(slab);
         assert_eq!(fit(&through, &id), Fit::Colliding);
+    }
+
+    #[test]
+    fn rolled_proposals_turn_with_the_camera() {
+        // The same scene seen by a camera turned a quarter about its optical axis: with 4 rolls,
+        // the IEN's candidates are the first camera's, turned with the cloud; with none they are not.
+        let device = Device::flex();
+        let m = untrained(&device);
+        let mut r = crate::rng::SplitMix64::new(8);
+        let pts: Vec<[f32; 3]> = (0..1500)
+            .map(|_| {
+                [
+                    0.02 + r.normal() as f32 * 0.03,
+                    -0.01 + r.normal() as f32 * 0.01,
+                    0.5 + r.normal() as f32 * 0.02,
+                ]
+            })
+            .collect();
+        let quarter = std::f32::consts::FRAC_PI_2;
+        let turned = crate::preprocess::roll::roll_points(&pts, quarter);
+        let turn = Isometry3::rotation(nalgebra::Vector3::z() * quarter);
+        let proposals = |cloud: &[[f32; 3]], rolls: usize| {
+            let prepared = Prepared::new(&m.config, &PointCloud::from_points(cloud.to_vec()));
+            let opts = DetectOptions {
+                candidates: 16,
+                rolls,
+                ..Default::default()
+            };
+            block_on(propose(&m, &prepared, &opts))
+        };
+        let matched = |a: &[Isometry3<f32>], b: &[Isometry3<f32>]| {
+            a.iter()
+                .filter(|g| {
+                    let g = turn * *g;
+                    b.iter().any(|h| {
+                        (g.translation.vector - h.translation.vector).norm() < 1e-4
+                            && g.rotation.angle_to(&h.rotation) < 1e-3
+                    })
+                })
+                .count()
+        };
+        let (a, b) = (proposals(&pts, 4), proposals(&turned, 4));
+        assert_eq!((a.len(), b.len()), (16, 16));
+        assert_eq!(matched(&a, &b), 16, "every proposal turns with the camera");
+        let (a, b) = (proposals(&pts, 1), proposals(&turned, 1));
+        assert!(
+            matched(&a, &b) < 16,
+            "without rolls the IEN is not roll-equivariant"
+        );
     }
 }

@@ -194,6 +194,7 @@ async function run() {
     task,
     candidates: Number(($("candidates") as HTMLInputElement).value),
     top_k: Number(($("topk") as HTMLInputElement).value),
+    rolls: Number(($("rolls") as HTMLInputElement).value),
     fine: ($("fine") as HTMLInputElement).checked,
   });
   const btn = $("run") as HTMLButtonElement;

@@ -62,6 +62,8 @@ pub struct ViserConfig {
     pub top_k: usize,
     /// Re-rank with the affordance heatmap.
     pub fine: bool,
+    /// Test-time camera roll copies (see [`crate::headless::HeadlessConfig::rolls`]).
+    pub rolls: usize,
     /// The weights folder (default: `models/` of the served tree, the weights the app loads).
     pub models: Option<PathBuf>,
     /// Camera points shown (decimated to this).
@@ -77,6 +79,7 @@ impl Default for ViserConfig {
             candidates: 256,
             top_k: 10,
             fine: true,
+            rolls: tograsp_core::pipeline::DetectOptions::default().rolls,
             models: None,
             max_points: 50_000,
         }
@@ -362,7 +365,7 @@ impl ViserHub {
 
 /// The detector's request for `task` under `cfg`.
 fn request(cfg: &ViserConfig, task: Task) -> Result<DetectRequest, HeadlessError> {
-    detect_request(task.name(), cfg.candidates, cfg.top_k, cfg.fine)
+    detect_request(task.name(), cfg.candidates, cfg.top_k, cfg.fine, cfg.rolls)
 }
 
 fn decimated(frame: &Frame, max: usize) -> (Vec<[f32; 3]>, Option<Vec<[u8; 3]>>) {

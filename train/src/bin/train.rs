@@ -14,7 +14,7 @@ use tograsp_core::nets::ien::{Ien, IenConfig, LatentEntry};
 use tograsp_train::affordance::AffordanceConfig;
 use tograsp_train::cvae_train::train_cvae;
 use tograsp_train::data::DataRoot;
-use tograsp_train::detect::SensorNoiseArgs;
+use tograsp_train::detect::{RollsArgs, SensorNoiseArgs};
 use tograsp_train::eval_train::{evaluate_evaluator, train_evaluator, EvalTrainConfig};
 use tograsp_train::frames::align_file;
 use tograsp_train::heat_train::{evaluate_heat, train_heat, HeatTrainConfig};
@@ -163,7 +163,7 @@ impl LatentArgs {
     }
 }
 
-/// `--camera-roll`, shared by `ien` and `eval-ien`.
+/// `--camera-roll`, shared by `ien`, `cvae` and `eval-ien`.
 #[derive(clap::Args)]
 struct RollArg {
     /// Roll each view's camera about its optical axis by a random angle (the paper's protocol
@@ -281,6 +281,8 @@ enum Cmd {
         out: PathBuf,
         #[command(flatten)]
         init: InitArg,
+        #[command(flatten)]
+        roll: RollArg,
     },
     /// Train the visual affordance network (resumes from the run folder's checkpoint).
     Affordance {
@@ -352,6 +354,11 @@ enum Cmd {
         candidates: usize,
         #[command(flatten)]
         noise: SensorNoiseArgs,
+        #[command(flatten)]
+        rolls: RollsArgs,
+        /// Seed of the IEN's latent samples.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
         /// Also draw each capture's handle, as found, into this folder.
         #[arg(long)]
         pictures: Option<PathBuf>,
@@ -424,6 +431,8 @@ enum Cmd {
         views: usize,
         #[command(flatten)]
         roll: RollArg,
+        #[command(flatten)]
+        rolls: RollsArgs,
     },
 }
 
@@ -575,6 +584,7 @@ fn main() -> Result<()> {
             seed,
             out,
             init,
+            roll,
         } => {
             let sources = training_sources(&[])?;
             let cvae = CvaeConfig {
@@ -590,7 +600,7 @@ fn main() -> Result<()> {
                 lr,
                 precision: 0.0,
                 visible_truths: false,
-                camera_roll: false,
+                camera_roll: roll.camera_roll,
                 seed,
                 checkpoint_every: 50,
                 out,
@@ -687,6 +697,8 @@ fn main() -> Result<()> {
             models,
             candidates,
             noise,
+            rolls,
+            seed,
             pictures,
         } => {
             if clouds.is_empty() {
@@ -697,7 +709,12 @@ fn main() -> Result<()> {
             let rows = tograsp_train::handle::evaluate_real_mugs(
                 &m,
                 &clouds,
-                candidates,
+                &tograsp_core::pipeline::DetectOptions {
+                    candidates,
+                    seed,
+                    rolls: rolls.get(),
+                    ..Default::default()
+                },
                 pictures.as_deref(),
             )?;
             print!("{}", tograsp_train::handle::real_mug_table(&rows));
@@ -756,6 +773,7 @@ fn main() -> Result<()> {
             out,
             views,
             roll,
+            rolls,
         } => {
             let cfg = latent.ien(config);
             let view_cfg = ViewConfig {
@@ -781,7 +799,15 @@ fn main() -> Result<()> {
             ] {
                 let sources = load(&names, &[])?;
                 println!("{label}: {} objects", sources.len());
-                for r in evaluate_esm(generator, &view_cfg, &sources, views, 7, &device)? {
+                for r in evaluate_esm(
+                    generator,
+                    rolls.get(),
+                    &view_cfg,
+                    &sources,
+                    views,
+                    7,
+                    &device,
+                )? {
                     println!(
                         "  {:>8} {:>8}: ESM {:.4}, coverage {:.4}, empty {:.1}% over {} views",
                         r.category,

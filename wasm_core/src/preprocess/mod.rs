@@ -7,6 +7,8 @@
 //! - [`descriptors::point_descriptors`]: rotation-invariant per-point shape descriptors, and
 //!   [`descriptors::principal_axes`]
 //! - [`normalize::Normalization`]: centre on the mean, scale to unit radius, and back again
+//! - [`voxel::voxel_downsample`]: one point per occupied voxel, whatever the capture's density
+//! - [`roll::propose_rolled`]: test-time camera roll, proposals pooled over turned copies of a view
 //!
 //! All of them work on `&[[f32; 3]]` and return indices, so colours, labels and heatmaps can follow
 //! the points with [`crate::PointCloud::select`] or a plain gather.
@@ -15,9 +17,12 @@ pub mod descriptors;
 pub mod neighbors;
 pub mod normalize;
 pub mod outlier;
+pub mod roll;
 pub mod sampling;
+pub mod voxel;
 
 pub use neighbors::{ball_query, knn, KdTree};
 pub use normalize::Normalization;
 pub use outlier::{crop_box, statistical_outlier_removal};
 pub use sampling::{farthest_point_sampling, farthest_point_sampling_naive, sample_exactly};
+pub use voxel::voxel_downsample;
