@@ -49,12 +49,12 @@ impl SensorNoiseArgs {
 }
 
 /// `--rolls`, test-time camera roll, of the commands that propose grasps (`detect`, `eval-real`,
-/// `eval-ien`): see [`tograsp_core::preprocess::roll`].
+/// `bench-pipeline`, `eval-ien`): see [`tograsp_core::preprocess::roll`].
 #[derive(Debug, Clone, Copy, clap::Args)]
 pub struct RollsArgs {
     /// Propose on this many copies of the cloud turned about the camera's optical axis
     /// (`360°/rolls` apart) and pool the proposals (1: the cloud as it is). Default: the
-    /// pipeline's (2) for `detect` and `eval-real`, 1 for `eval-ien` (the paper's protocol).
+    /// pipeline's (2) for `detect`, `eval-real` and `bench-pipeline`, 1 for `eval-ien` (the paper's protocol).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=tograsp_core::preprocess::roll::MAX_ROLLS as u64))]
     pub rolls: Option<u64>,
 }

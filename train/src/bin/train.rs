@@ -410,6 +410,8 @@ enum Cmd {
         /// Skip the paper config above this many candidates (its IEN runs PointNet++ per sample).
         #[arg(long, default_value_t = 256)]
         paper_max: usize,
+        #[command(flatten)]
+        rolls: RollsArgs,
     },
     /// ESM, coverage and empty proposals of a trained generator (the IEN, or Baseline1's VAE with
     /// `--generator vae`) on the test split and on training objects' new views.
@@ -456,6 +458,7 @@ fn load(names: &[String], categories: &[String]) -> Result<Vec<SampleSource>> {
 fn bench_pipeline(
     candidates: &[usize],
     paper_max: usize,
+    rolls: usize,
     device: &burn::tensor::Device,
 ) -> Result<()> {
     use tograsp_core::pipeline::{detect, DetectOptions, ModelConfig, Models};
@@ -463,7 +466,7 @@ fn bench_pipeline(
     let cloud = tograsp_core::io::parse_cloud(&bytes, Some("mug.pcd"), &Default::default())?.cloud;
     println!(
         "pipeline stages on static/demo/mug.pcd ({} points), flex backend, {} rayon threads, task grasp, \
-         fine ranking on; ms, the faster of 2 runs",
+         fine ranking on, {rolls} camera roll(s); ms, the faster of 2 runs",
         cloud.len(),
         std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| "all".into())
     );
@@ -481,6 +484,7 @@ fn bench_pipeline(
             }
             let opts = DetectOptions {
                 candidates: n,
+                rolls,
                 ..Default::default()
             };
             let mut best: Option<tograsp_core::pipeline::StageTimings> = None;
@@ -738,7 +742,8 @@ fn main() -> Result<()> {
         Cmd::BenchPipeline {
             candidates,
             paper_max,
-        } => bench_pipeline(&candidates, paper_max, &device),
+            rolls,
+        } => bench_pipeline(&candidates, paper_max, rolls.get(), &device),
         Cmd::Report {
             models,
             runs,
