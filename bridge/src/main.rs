@@ -93,6 +93,9 @@ enum Cmd {
         /// Folder with the weights (default static/models).
         #[arg(long)]
         models: Option<PathBuf>,
+        /// Camera roll copies per cloud (overrides the configuration's; default 2, 1: none).
+        #[arg(long)]
+        rolls: Option<usize>,
         /// Camera PointCloud2 topic.
         #[arg(long)]
         camera_topic: Option<String>,
@@ -178,12 +181,16 @@ fn main() -> Result<()> {
             config,
             task,
             models,
+            rolls,
             camera_topic,
             zenoh,
         } => {
             let mut cfg = load_config(config.as_deref(), camera_topic, &zenoh)?;
             if let Some(t) = task {
                 cfg.headless.task = t;
+            }
+            if let Some(r) = rolls {
+                cfg.headless.rolls = r;
             }
             if let Some(m) = models {
                 cfg.headless.models = m;
