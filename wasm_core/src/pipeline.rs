@@ -3,12 +3,14 @@
 //!
 //! clean (finite points only, by construction of [`PointCloud`]) → farthest point sampling to the
 //! network's size → centre on the mean → the implicit estimation network proposes `candidates`
-//! coarse grasps for the task → the grasp evaluation network scores them (`S_C`) → the visual
+//! coarse grasps for the task, on [`DetectOptions::rolls`] copies of the cloud turned about the
+//! camera's axis → the grasp evaluation network scores them (`S_C`) → the visual
 //! affordance network paints the heatmap and each grasp gets `S_V` from how close its middle
 //! control point is to the task's hottest points → ranked by `S_F = α₁·S_C + α₂·S_V` (the paper's
 //! fine ranking; by `S_C` alone, the paper's Baseline2, without an affordance network or with
-//! [`DetectOptions::fine`] off) → finger opening measured from the points between the pads →
-//! poses back in the input frame.
+//! [`DetectOptions::fine`] off) → the best that close on the cloud without the hand or fingers in it,
+//! checked on the samples and then on the whole input on a 3 mm voxel grid ([`rank`]) → finger
+//! opening measured from the points between the pads → poses back in the input frame.
 
 use crate::cloud::PointCloud;
 use crate::grasp::{panda, Grasp, Task};
