@@ -495,8 +495,9 @@ fn heat_cloud<'a>(models: &Models, prepared: &'a Prepared) -> &'a [[f32; 3]] {
     &prepared.centred[..n]
 }
 
-/// The view's heatmap (row-major `points × 7` over [`heat_cloud`]), `None` without an affordance
-/// network. One per view: every task and every ranking of the view's candidates shares it.
+/// The view's heatmap (row-major `points × 7` over the affordance network's prefix of the
+/// prepared samples), `None` without an affordance network. One per view: every task and every
+/// ranking of the view's candidates shares it.
 pub async fn view_heat(models: &Models, prepared: &Prepared) -> Option<Vec<f32>> {
     let net = models.affordance.as_ref()?;
     net.heat(
