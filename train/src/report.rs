@@ -2,7 +2,9 @@
 //! authors' splits, of the shipped networks (`static/models`) and of the baseline, ablation and
 //! sweep runs training wrote.
 //!
-//! - Table II: ESM of the raw generators, IEN vs the VAE (Baseline1's generator), per category.
+//! - Table II: ESM of the raw generators, IEN vs the VAE (Baseline1's generator), per category;
+//!   coverage and empty proposals beside it, and both generators on views with a random camera
+//!   roll, with and without test-time roll.
 //! - Tables III/IV: ESM of the 100 best-ranked grasps per view and task — Baseline1 (VAE +
 //!   evaluator), Baseline2 (IEN + evaluator), Ours (IEN + evaluator + affordance re-ranking) — on
 //!   existing objects (training objects, new views), held-out objects and novel objects.
@@ -182,6 +184,62 @@ pub struct Methods<'a> {
     pub cvae_cfg: &'a CvaeConfig,
     /// Where they run.
     pub device: &'a Device,
+}
+
+/// Test-time rolls of the camera-roll table: none, and enough for roll invariance.
+const ROLL_TABLE_ROLLS: [usize; 2] = [1, 4];
+
+/// The camera-roll table: each generator (a label, the generator, its Table II rows: 1 roll, the
+/// paper's views) with 1 and 4 test-time rolls, ESM and coverage averaged over the categories, on
+/// the paper's views and on views given a random camera roll.
+fn camera_roll_table(
+    md: &mut String,
+    generators: &[(&str, Generator, &[EsmRow])],
+    test: &[SampleSource],
+    views: usize,
+    device: &Device,
+) -> Result<()> {
+    let avg = |rows: &[EsmRow], field: fn(&EsmRow) -> f32| {
+        let cats: Vec<f32> = PAPER_CATEGORIES
+            .iter()
+            .filter_map(|c| cat_mean(rows, *c, field))
+            .collect();
+        cell(mean(&cats))
+    };
+    let rolled = ViewConfig {
+        camera_roll: true,
+        ..ViewConfig::default()
+    };
+    let _ = writeln!(
+        md,
+        "## Camera roll (test split, 100 raw proposals per view)\n\n\
+The paper's views roll the camera with the viewing direction; here each view's camera is also turned \
+about its optical axis by a random angle (`eval-ien --camera-roll`), and the generators propose on \
+{} copies of the cloud turned 360°/N apart (`--rolls N`; detection's default is 2). Averages over \
+the categories of Table II.\n\n\
+| generator | test-time rolls | ESM, paper's views | ESM, rolled views | coverage, paper's views | coverage, rolled views |\n\
+|---|---|---|---|---|---|",
+        ROLL_TABLE_ROLLS.map(|r| r.to_string()).join(" and ")
+    );
+    for &(label, g, paper_rows) in generators {
+        for rolls in ROLL_TABLE_ROLLS {
+            let paper = match rolls {
+                1 => paper_rows.to_vec(),
+                _ => evaluate_esm(g, rolls, &ViewConfig::default(), test, views, 7, device)?,
+            };
+            let turned = evaluate_esm(g, rolls, &rolled, test, views, 7, device)?;
+            let _ = writeln!(
+                md,
+                "| {label} | {rolls} | {} | {} | {} | {} |",
+                avg(&paper, |r| r.esm),
+                avg(&turned, |r| r.esm),
+                avg(&paper, |r| r.coverage),
+                avg(&turned, |r| r.coverage),
+            );
+        }
+    }
+    let _ = writeln!(md);
+    Ok(())
 }
 
 /// Tables III/IV on `sources`: per view and task, each method's 100 best grasps (of
@@ -489,6 +547,11 @@ unseen side, or off it; ESM does not see them, because the ground truth covers t
     );
     ours(&mut md, |r| r.empty);
     let _ = writeln!(md);
+    let mut roll_rows = vec![("IEN", Generator::Ien(ien, &ien_cfg), &ien_rows[..])];
+    if let (Some(net), Some(rows)) = (&cvae, &vae_rows) {
+        roll_rows.push(("VAE", Generator::Vae(net, &cvae_cfg), &rows[..]));
+    }
+    camera_roll_table(&mut md, &roll_rows, &test, cfg.views, device)?;
 
     // Tables III/IV.
     match &cvae {
