@@ -806,7 +806,7 @@ fn main() -> Result<()> {
                 println!("{label}: {} objects", sources.len());
                 for r in evaluate_esm(
                     generator,
-                    rolls.get(),
+                    rolls.or(1),
                     &view_cfg,
                     &sources,
                     views,
