@@ -4,6 +4,7 @@
 
 use crate::ien_train::{make_batch, Batch, TrainConfig};
 use crate::parallel::Devices;
+use crate::prefetch::{self, Prefetched};
 use crate::run::Run;
 use crate::samples::SampleSource;
 use anyhow::Result;
@@ -35,27 +36,31 @@ pub fn train_cvae(
         base.steps,
         base.init.as_deref(),
     )?;
-    for step in run.start..base.steps {
-        let batch = make_batch(sources, base, step)?;
-        let eps = normal_latents(
-            batch.clouds.len() * base.truths,
-            cvae.ien.latent,
-            base.seed ^ (step as u64).wrapping_mul(0x632b_e59b_d9b4_e019),
-        );
-        let (net, value) = devices.step(
-            run.net,
-            &mut run.optim,
-            base.lr,
-            batch.clouds.len(),
-            |n, r, d| cvae_loss(n, base, cvae, &batch, &eps, r, d),
-        );
-        run.net = net;
-        run.record(step + 1, batch.task.name(), value)?;
-        if (step + 1) % base.checkpoint_every == 0 || step + 1 == base.steps {
-            run.checkpoint(step + 1)?;
+    let make = |step| make_batch(sources, base, step);
+    std::thread::scope(|scope| {
+        let steps = run.start..base.steps;
+        for (step, batch) in Prefetched::start(scope, steps, prefetch::workers(), &make) {
+            let batch = batch?;
+            let eps = normal_latents(
+                batch.clouds.len() * base.truths,
+                cvae.ien.latent,
+                base.seed ^ (step as u64).wrapping_mul(0x632b_e59b_d9b4_e019),
+            );
+            let (net, value) = devices.step(
+                run.net,
+                &mut run.optim,
+                base.lr,
+                batch.clouds.len(),
+                |n, r, d| cvae_loss(n, base, cvae, &batch, &eps, r, d),
+            );
+            run.net = net;
+            run.record(step + 1, batch.task.name(), value)?;
+            if (step + 1) % base.checkpoint_every == 0 || step + 1 == base.steps {
+                run.checkpoint(step + 1)?;
+            }
         }
-    }
-    Ok(run.finish())
+        Ok(run.finish())
+    })
 }
 
 /// The CVAE's reconstruction + weighted KL on the clouds `range` of `batch` (mean over clouds and

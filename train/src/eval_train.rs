@@ -6,6 +6,7 @@
 
 use crate::ien_train::centred;
 use crate::parallel::Devices;
+use crate::prefetch::{self, Prefetched};
 use crate::render::ViewConfig;
 use crate::run::Run;
 use crate::samples::SampleSource;
@@ -158,21 +159,28 @@ pub fn train_evaluator(
         cfg.steps,
         cfg.init.as_deref(),
     )?;
-    for step in run.start..cfg.steps {
+    let make = |step: usize| {
         let mut rng = SplitMix64::new(cfg.seed ^ (step as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
-        let views = (0..cfg.views)
+        (0..cfg.views)
             .map(|_| labelled_view(&sources[rng.below(sources.len())], cfg, &mut rng))
-            .collect::<Result<Vec<_>>>()?;
-        let (net, value) = devices.step(run.net, &mut run.optim, cfg.lr, views.len(), |n, r, d| {
-            bce_loss(n, cfg, &views[r], d)
-        });
-        run.net = net;
-        run.record(step + 1, "bce", value)?;
-        if (step + 1) % cfg.checkpoint_every == 0 || step + 1 == cfg.steps {
-            run.checkpoint(step + 1)?;
+            .collect::<Result<Vec<_>>>()
+    };
+    std::thread::scope(|scope| {
+        let steps = run.start..cfg.steps;
+        for (step, views) in Prefetched::start(scope, steps, prefetch::workers(), &make) {
+            let views = views?;
+            let (net, value) =
+                devices.step(run.net, &mut run.optim, cfg.lr, views.len(), |n, r, d| {
+                    bce_loss(n, cfg, &views[r], d)
+                });
+            run.net = net;
+            run.record(step + 1, "bce", value)?;
+            if (step + 1) % cfg.checkpoint_every == 0 || step + 1 == cfg.steps {
+                run.checkpoint(step + 1)?;
+            }
         }
-    }
-    Ok(run.finish())
+        Ok(run.finish())
+    })
 }
 
 /// Accuracy at 0.5 and ROC-AUC of the evaluator on `views` fresh labelled views per object.

@@ -5,6 +5,7 @@
 
 use crate::ien_train::centred_at;
 use crate::parallel::Devices;
+use crate::prefetch::{self, Prefetched};
 use crate::render::ViewConfig;
 use crate::run::Run;
 use crate::samples::SampleSource;
@@ -80,7 +81,7 @@ pub fn train_heat(
         cfg.steps,
         cfg.init.as_deref(),
     )?;
-    for step in run.start..cfg.steps {
+    let make = |step: usize| {
         let mut rng = SplitMix64::new(cfg.seed ^ (step as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
         let views = (0..cfg.batch)
             .map(|_| {
@@ -97,16 +98,24 @@ pub fn train_heat(
                 ]
             })
             .collect();
-        let (net, value) = devices.step(run.net, &mut run.optim, cfg.lr, views.len(), |n, r, d| {
-            heat_loss(n, cfg, &views[r.clone()], &flips[r], d)
-        });
-        run.net = net;
-        run.record(step + 1, "ce+dice", value)?;
-        if (step + 1) % cfg.checkpoint_every == 0 || step + 1 == cfg.steps {
-            run.checkpoint(step + 1)?;
+        Ok((views, flips))
+    };
+    std::thread::scope(|scope| {
+        let steps = run.start..cfg.steps;
+        for (step, batch) in Prefetched::start(scope, steps, prefetch::workers(), &make) {
+            let (views, flips) = batch?;
+            let (net, value) =
+                devices.step(run.net, &mut run.optim, cfg.lr, views.len(), |n, r, d| {
+                    heat_loss(n, cfg, &views[r.clone()], &flips[r], d)
+                });
+            run.net = net;
+            run.record(step + 1, "ce+dice", value)?;
+            if (step + 1) % cfg.checkpoint_every == 0 || step + 1 == cfg.steps {
+                run.checkpoint(step + 1)?;
+            }
         }
-    }
-    Ok(run.finish())
+        Ok(run.finish())
+    })
 }
 
 /// The paper's `0.4·CE + 0.6·Dice` of `net` on `views` (mean over views); with the

@@ -2,6 +2,7 @@
 //! control-point loss; CSV log, PNG loss curve, checkpoints and resume; ESM evaluation.
 
 use crate::parallel::Devices;
+use crate::prefetch::{self, Prefetched};
 use crate::render::ViewConfig;
 use crate::run::Run;
 use crate::samples::SampleSource;
@@ -192,21 +193,25 @@ pub fn train(sources: &[SampleSource], cfg: &TrainConfig, devices: &Devices) -> 
         cfg.steps,
         cfg.init.as_deref(),
     )?;
-    for step in run.start..cfg.steps {
-        let batch = make_batch(sources, cfg, step)?;
-        let z = sample_latents(
-            batch.clouds.len() * cfg.samples,
-            cfg.net.latent,
-            cfg.seed ^ step as u64,
-        );
-        let (next, value) = train_step(run.net, &mut run.optim, cfg, &batch, &z, devices);
-        run.net = next;
-        run.record(step + 1, batch.task.name(), value)?;
-        if (step + 1) % cfg.checkpoint_every == 0 || step + 1 == cfg.steps {
-            run.checkpoint(step + 1)?;
+    let make = |step| make_batch(sources, cfg, step);
+    std::thread::scope(|scope| {
+        let steps = run.start..cfg.steps;
+        for (step, batch) in Prefetched::start(scope, steps, prefetch::workers(), &make) {
+            let batch = batch?;
+            let z = sample_latents(
+                batch.clouds.len() * cfg.samples,
+                cfg.net.latent,
+                cfg.seed ^ step as u64,
+            );
+            let (next, value) = train_step(run.net, &mut run.optim, cfg, &batch, &z, devices);
+            run.net = next;
+            run.record(step + 1, batch.task.name(), value)?;
+            if (step + 1) % cfg.checkpoint_every == 0 || step + 1 == cfg.steps {
+                run.checkpoint(step + 1)?;
+            }
         }
-    }
-    Ok(run.finish())
+        Ok(run.finish())
+    })
 }
 
 /// One optimiser step on `batch` with latents `z` (`samples · latent` per cloud), its clouds

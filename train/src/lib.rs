@@ -10,6 +10,7 @@
 //! - [`demo`]: the bundled demo cloud (a procedural mug) and the demo run.
 //! - [`run`]: a training run's folder — resume, CSV log, checkpoints, loss curve.
 //! - [`parallel`]: the devices a run trains on (flex, wgpu, several) and the data-parallel step.
+//! - [`prefetch`]: training batches made on worker threads while the current step trains.
 //! - [`eval_train`]: training and evaluating the grasp evaluation network.
 //! - [`ien_train`]: training and evaluating the implicit estimation network.
 //! - [`heat_train`]: training and evaluating the visual affordance network.
@@ -31,6 +32,7 @@ pub mod ien_train;
 pub mod inspect;
 pub mod mesh;
 pub mod parallel;
+pub mod prefetch;
 pub mod render;
 pub mod report;
 pub mod run;

@@ -382,7 +382,10 @@ enum Cmd {
         /// Folder of the shipped networks measured (IEN, evaluator, affordance).
         #[arg(long, default_value = "static/models")]
         models: PathBuf,
-        /// Folder of the run folders (the VAE, the ablation, the latent sweep).
+        /// Baseline1's VAE (a `cvae` run's `cvae.bpk`).
+        #[arg(long, default_value = "runs/cvae-lite/cvae.bpk")]
+        vae: PathBuf,
+        /// Folder of the run folders (the ablation, the latent sweep, the VAE's curve).
         #[arg(long, default_value = "runs")]
         runs: PathBuf,
         /// Views per test object.
@@ -746,6 +749,7 @@ fn main() -> Result<()> {
         } => bench_pipeline(&candidates, paper_max, rolls.get(), &device),
         Cmd::Report {
             models,
+            vae,
             runs,
             views,
             train_views,
@@ -759,6 +763,7 @@ fn main() -> Result<()> {
             });
             let cfg = tograsp_train::report::ReportConfig {
                 models,
+                vae,
                 runs,
                 views,
                 train_views,
