@@ -47,7 +47,7 @@ pub struct ReportConfig {
     /// Baseline1's VAE weights (`cvae.bpk` of a `tograsp-train cvae` run).
     pub vae: PathBuf,
     /// Folder holding the run folders of the ablation (see [`ABLATION`]) and the latent sweep
-    /// (`ien-latent-<L>`), and the VAE's run (`cvae-lite`) for its training curve.
+    /// (`ien-latent-<L>`). The VAE's steps and training curve come from `vae`'s folder.
     pub runs: PathBuf,
     /// Views per test object.
     pub views: usize,
@@ -102,11 +102,13 @@ pub const ABLATION: [(&str, bool, bool, bool, bool); 5] = [
     ("affordance-coords", true, true, true, false),
 ];
 
-fn steps_of(dir: &Path) -> Option<u64> {
+/// The step a run folder's checkpoint is at, or "–" without one.
+fn steps_of(dir: &Path) -> String {
     std::fs::read_to_string(dir.join("state.json"))
         .ok()
         .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
         .and_then(|v| v["step"].as_u64())
+        .map_or("–".into(), |s| s.to_string())
 }
 
 fn mean(v: &[f32]) -> Option<f32> {
@@ -430,7 +432,9 @@ pub fn write_report(
     let novel_src = load(&novel)?;
     let held_src = load(&held)?;
     let train_src = load(&split.train)?;
-    let step = |n: &str| steps_of(&dir(n)).map_or("–".into(), |s| s.to_string());
+    let step = |n: &str| steps_of(&dir(n));
+    // The VAE's run folder: its checkpoint's steps and its training curve.
+    let vae_run = cfg.vae.parent().unwrap_or(Path::new("."));
     let models_dir = &cfg.models;
     let _ = writeln!(
         md,
@@ -445,10 +449,7 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
         cfg.candidates,
         models_dir.display(),
         cfg.vae.display(),
-        cfg.vae
-            .parent()
-            .and_then(steps_of)
-            .map_or("–".into(), |s| s.to_string()),
+        steps_of(vae_run),
         runs.display(),
         train_src.len(),
         held_src.len(),
@@ -765,11 +766,13 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
     // Curves: the shipped networks' (drawn when they were trained, kept in docs/img) and those
     // of the runs measured here.
     std::fs::create_dir_all(out_dir.join("img"))?;
-    let runs_measured = ["cvae-lite", "affordance-ft2"]
-        .into_iter()
-        .chain(ABLATION.iter().map(|a| a.0));
-    for n in runs_measured {
-        let src = dir(n).join("loss.png");
+    let runs_measured = [("cvae-lite", vae_run.to_path_buf())].into_iter().chain(
+        std::iter::once("affordance-ft2")
+            .chain(ABLATION.iter().map(|a| a.0))
+            .map(|n| (n, dir(n))),
+    );
+    for (n, run) in runs_measured {
+        let src = run.join("loss.png");
         if src.exists() {
             std::fs::copy(&src, out_dir.join(format!("img/loss-{n}.png")))?;
         }

@@ -385,7 +385,7 @@ enum Cmd {
         /// Baseline1's VAE (a `cvae` run's `cvae.bpk`).
         #[arg(long, default_value = "runs/cvae-lite/cvae.bpk")]
         vae: PathBuf,
-        /// Folder of the run folders (the ablation, the latent sweep, the VAE's curve).
+        /// Folder of the run folders (the ablation, the latent sweep).
         #[arg(long, default_value = "runs")]
         runs: PathBuf,
         /// Views per test object.
