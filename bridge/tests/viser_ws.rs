@@ -86,6 +86,14 @@ fn status_says(m: &Value, text: &str) -> bool {
             .is_some_and(|s| s.contains(text))
 }
 
+/// Whether `m` is a notification whose body says `text`.
+fn notice_says(m: &Value, text: &str) -> bool {
+    kind(m) == "NotificationShowMessage"
+        && get(get(m, "props"), "body")
+            .as_str()
+            .is_some_and(|b| b.contains(text))
+}
+
 async fn press(ws: &mut Ws, uuid: &str, value: Value) {
     let m = message(
         "GuiUpdateMessage",
@@ -244,13 +252,7 @@ async fn scenario() {
 
     // Without the token, send is refused (a notification); hostile frames too; the link stays.
     press(&mut watcher, ids::SEND, true.into()).await;
-    until(&mut watcher, "refusal", |m| {
-        kind(m) == "NotificationShowMessage"
-            && get(get(m, "props"), "body")
-                .as_str()
-                .is_some_and(|b| b.contains("token"))
-    })
-    .await;
+    until(&mut watcher, "refusal", |m| notice_says(m, "token")).await;
     for junk in [vec![0x82, 0xa4], vec![0x91; 5000], vec![0u8; 70_000]] {
         let _ = watcher.send(Message::binary(junk)).await;
     }
@@ -267,6 +269,20 @@ async fn scenario() {
     // The operator detects: the heatmap, the grasps and the selection arrive, and send is enabled.
     let mut op = connect(&addr, "?token=s3cret", SUBPROTOCOL).await;
     until(&mut op, "replay end", |m| kind(m) == "ReplayDoneMessage").await;
+    // Camera rolls: a fraction or 0 is refused; 1 (sent as the client's msgpack sends a whole
+    // number, an integer) is taken, and the detection says it used it.
+    for bad in [Value::F64(1.5), Value::from(0)] {
+        press(&mut op, ids::ROLLS, bad).await;
+        until(&mut op, "rolls refusal", |m| {
+            notice_says(m, "camera rolls must be")
+        })
+        .await;
+    }
+    press(&mut op, ids::ROLLS, Value::from(1)).await;
+    until(&mut op, "rolls taken", |m| {
+        gui_update(m, ids::ROLLS) && get(get(m, "updates"), "value").as_f64() == Some(1.0)
+    })
+    .await;
     press(&mut op, ids::DETECT, true.into()).await;
     let seen = until(&mut op, "grasps", |m| {
         node(m, "LineSegmentsMessage", "/grasps")
@@ -279,6 +295,10 @@ async fn scenario() {
         gui_update(m, ids::GRASP) && get(get(m, "updates"), "disabled").as_bool() == Some(false)
     })
     .await;
+    assert!(
+        seen.iter().any(|m| status_says(m, "1 camera roll,")),
+        "the detection does not say it used 1 camera roll"
+    );
     let options: Vec<String> = get(get(seen.last().expect("update"), "updates"), "options")
         .as_array()
         .expect("options")

@@ -4,7 +4,6 @@
 
 use crate::ien_train::{make_batch, Batch, TrainConfig};
 use crate::parallel::Devices;
-use crate::prefetch::{self, Prefetched};
 use crate::run::Run;
 use crate::samples::SampleSource;
 use anyhow::Result;
@@ -29,7 +28,7 @@ pub fn train_cvae(
         base.net == cvae.ien,
         "the batch config must be the CVAE decoder's"
     );
-    let mut run = Run::open(
+    let run = Run::open(
         &base.out,
         "cvae",
         Cvae::new(cvae, devices.main()),
@@ -37,30 +36,22 @@ pub fn train_cvae(
         base.init.as_deref(),
     )?;
     let make = |step| make_batch(sources, base, step);
-    std::thread::scope(|scope| {
-        let steps = run.start..base.steps;
-        for (step, batch) in Prefetched::start(scope, steps, prefetch::workers(), &make) {
-            let batch = batch?;
+    run.train(
+        base.steps,
+        base.checkpoint_every,
+        &make,
+        |net, optim, step, batch| {
             let eps = normal_latents(
                 batch.clouds.len() * base.truths,
                 cvae.ien.latent,
                 base.seed ^ (step as u64).wrapping_mul(0x632b_e59b_d9b4_e019),
             );
-            let (net, value) = devices.step(
-                run.net,
-                &mut run.optim,
-                base.lr,
-                batch.clouds.len(),
-                |n, r, d| cvae_loss(n, base, cvae, &batch, &eps, r, d),
-            );
-            run.net = net;
-            run.record(step + 1, batch.task.name(), value)?;
-            if (step + 1) % base.checkpoint_every == 0 || step + 1 == base.steps {
-                run.checkpoint(step + 1)?;
-            }
-        }
-        Ok(run.finish())
-    })
+            let (net, value) = devices.step(net, optim, base.lr, batch.clouds.len(), |n, r, d| {
+                cvae_loss(n, base, cvae, &batch, &eps, r, d)
+            });
+            (net, batch.task.name(), value)
+        },
+    )
 }
 
 /// The CVAE's reconstruction + weighted KL on the clouds `range` of `batch` (mean over clouds and

@@ -6,7 +6,6 @@
 
 use crate::ien_train::centred;
 use crate::parallel::Devices;
-use crate::prefetch::{self, Prefetched};
 use crate::render::ViewConfig;
 use crate::run::Run;
 use crate::samples::SampleSource;
@@ -152,7 +151,7 @@ pub fn train_evaluator(
         cfg.views > 0 && cfg.grasps >= 2,
         "--views must be at least 1 and --grasps at least 2 (half positives, half negatives)"
     );
-    let mut run = Run::open(
+    let run = Run::open(
         &cfg.out,
         "evaluator",
         Evaluator::new(&cfg.net, devices.main()),
@@ -165,22 +164,17 @@ pub fn train_evaluator(
             .map(|_| labelled_view(&sources[rng.below(sources.len())], cfg, &mut rng))
             .collect::<Result<Vec<_>>>()
     };
-    std::thread::scope(|scope| {
-        let steps = run.start..cfg.steps;
-        for (step, views) in Prefetched::start(scope, steps, prefetch::workers(), &make) {
-            let views = views?;
-            let (net, value) =
-                devices.step(run.net, &mut run.optim, cfg.lr, views.len(), |n, r, d| {
-                    bce_loss(n, cfg, &views[r], d)
-                });
-            run.net = net;
-            run.record(step + 1, "bce", value)?;
-            if (step + 1) % cfg.checkpoint_every == 0 || step + 1 == cfg.steps {
-                run.checkpoint(step + 1)?;
-            }
-        }
-        Ok(run.finish())
-    })
+    run.train(
+        cfg.steps,
+        cfg.checkpoint_every,
+        &make,
+        |net, optim, _, views| {
+            let (net, value) = devices.step(net, optim, cfg.lr, views.len(), |n, r, d| {
+                bce_loss(n, cfg, &views[r], d)
+            });
+            (net, "bce", value)
+        },
+    )
 }
 
 /// Accuracy at 0.5 and ROC-AUC of the evaluator on `views` fresh labelled views per object.

@@ -5,7 +5,6 @@
 
 use crate::ien_train::centred_at;
 use crate::parallel::Devices;
-use crate::prefetch::{self, Prefetched};
 use crate::render::ViewConfig;
 use crate::run::Run;
 use crate::samples::SampleSource;
@@ -74,7 +73,7 @@ pub fn train_heat(
 ) -> Result<AffordanceNet> {
     anyhow::ensure!(!sources.is_empty(), "no training objects");
     anyhow::ensure!(cfg.batch > 0, "--batch must be at least 1");
-    let mut run = Run::open(
+    let run = Run::open(
         &cfg.out,
         "affordance",
         AffordanceNet::new(&cfg.net, devices.main()),
@@ -100,22 +99,17 @@ pub fn train_heat(
             .collect();
         Ok((views, flips))
     };
-    std::thread::scope(|scope| {
-        let steps = run.start..cfg.steps;
-        for (step, batch) in Prefetched::start(scope, steps, prefetch::workers(), &make) {
-            let (views, flips) = batch?;
-            let (net, value) =
-                devices.step(run.net, &mut run.optim, cfg.lr, views.len(), |n, r, d| {
-                    heat_loss(n, cfg, &views[r.clone()], &flips[r], d)
-                });
-            run.net = net;
-            run.record(step + 1, "ce+dice", value)?;
-            if (step + 1) % cfg.checkpoint_every == 0 || step + 1 == cfg.steps {
-                run.checkpoint(step + 1)?;
-            }
-        }
-        Ok(run.finish())
-    })
+    run.train(
+        cfg.steps,
+        cfg.checkpoint_every,
+        &make,
+        |net, optim, _, (views, flips)| {
+            let (net, value) = devices.step(net, optim, cfg.lr, views.len(), |n, r, d| {
+                heat_loss(n, cfg, &views[r.clone()], &flips[r], d)
+            });
+            (net, "ce+dice", value)
+        },
+    )
 }
 
 /// The paper's `0.4·CE + 0.6·Dice` of `net` on `views` (mean over views); with the

@@ -2,7 +2,6 @@
 //! control-point loss; CSV log, PNG loss curve, checkpoints and resume; ESM evaluation.
 
 use crate::parallel::Devices;
-use crate::prefetch::{self, Prefetched};
 use crate::render::ViewConfig;
 use crate::run::Run;
 use crate::samples::SampleSource;
@@ -186,7 +185,7 @@ pub fn train(sources: &[SampleSource], cfg: &TrainConfig, devices: &Devices) -> 
         cfg.batch > 0 && cfg.samples > 0 && cfg.truths > 0,
         "--batch, --samples and --truths must be at least 1"
     );
-    let mut run = Run::open(
+    let run = Run::open(
         &cfg.out,
         "ien",
         Ien::new(&cfg.net, devices.main()),
@@ -194,24 +193,20 @@ pub fn train(sources: &[SampleSource], cfg: &TrainConfig, devices: &Devices) -> 
         cfg.init.as_deref(),
     )?;
     let make = |step| make_batch(sources, cfg, step);
-    std::thread::scope(|scope| {
-        let steps = run.start..cfg.steps;
-        for (step, batch) in Prefetched::start(scope, steps, prefetch::workers(), &make) {
-            let batch = batch?;
+    run.train(
+        cfg.steps,
+        cfg.checkpoint_every,
+        &make,
+        |net, optim, step, batch| {
             let z = sample_latents(
                 batch.clouds.len() * cfg.samples,
                 cfg.net.latent,
                 cfg.seed ^ step as u64,
             );
-            let (next, value) = train_step(run.net, &mut run.optim, cfg, &batch, &z, devices);
-            run.net = next;
-            run.record(step + 1, batch.task.name(), value)?;
-            if (step + 1) % cfg.checkpoint_every == 0 || step + 1 == cfg.steps {
-                run.checkpoint(step + 1)?;
-            }
-        }
-        Ok(run.finish())
-    })
+            let (net, value) = train_step(net, optim, cfg, &batch, &z, devices);
+            (net, batch.task.name(), value)
+        },
+    )
 }
 
 /// One optimiser step on `batch` with latents `z` (`samples · latent` per cloud), its clouds

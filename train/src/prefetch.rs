@@ -18,6 +18,8 @@
 //! })
 //! ```
 //!
+//! Every trainer gets this loop from [`crate::run::Run::train`].
+//!
 //! Every trainer's batch depends only on its step number (its seed is mixed with the step), so a
 //! run sees the same batches in the same order with any number of workers, and one that resumes
 //! from a checkpoint sees the ones it would have seen.

@@ -3,6 +3,7 @@
 //! complete one) and draw the loss curve. Shared by every network's training.
 
 use crate::draw::Canvas;
+use crate::prefetch::{self, Prefetched};
 use anyhow::{Context, Result};
 use burn::module::Module;
 use burn::optim::{AdamConfig, ModuleOptimizer};
@@ -147,6 +148,38 @@ impl<M: Module + Clone> Run<M> {
         )
     }
 
+    /// Train from [`Run::start`] to `steps`, then end the run and return the network. Each
+    /// step's batch is made ahead by `make(step)` on [`prefetch::workers`] threads
+    /// ([`Prefetched`]); `step_fn(net, optimiser, step, batch)` takes the optimiser step and
+    /// returns the network, the step's label for the log and its loss. Every step is logged, and a
+    /// checkpoint is written every `every` steps and after the last. A batch that cannot be made
+    /// stops the run with its error (the last checkpoint stays, for a resume).
+    pub fn train<B, F>(
+        mut self,
+        steps: usize,
+        every: usize,
+        make: &(impl Fn(usize) -> Result<B> + Sync),
+        mut step_fn: F,
+    ) -> Result<M>
+    where
+        B: Send,
+        F: FnMut(M, &mut ModuleOptimizer, usize, B) -> (M, &'static str, f32),
+    {
+        anyhow::ensure!(every > 0, "the checkpoint interval must be at least 1 step");
+        std::thread::scope(|scope| {
+            let queue = Prefetched::start(scope, self.start..steps, prefetch::workers(), make);
+            for (step, batch) in queue {
+                let (net, label, loss) = step_fn(self.net, &mut self.optim, step, batch?);
+                self.net = net;
+                self.record(step + 1, label, loss)?;
+                if (step + 1) % every == 0 || step + 1 == steps {
+                    self.checkpoint(step + 1)?;
+                }
+            }
+            Ok(self.finish())
+        })
+    }
+
     /// End the run, returning the network.
     pub fn finish(self) -> M {
         self.bar.finish();
@@ -285,6 +318,55 @@ mod tests {
             .err()
             .expect("an error");
         assert!(err.to_string().contains("does not load"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn train_logs_each_step_checkpoints_on_schedule_and_stops_resumably_on_a_failed_batch() {
+        let dir = std::env::temp_dir().join(format!("tograsp-run-train-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let dev = Device::flex();
+        let net = || -> Linear { LinearConfig::new(2, 2).init(&dev) };
+        let state = || std::fs::read_to_string(dir.join("state.json")).unwrap();
+        let logged = || -> Vec<String> {
+            std::fs::read_to_string(dir.join("log.csv"))
+                .unwrap()
+                .lines()
+                .skip(1)
+                .map(|l| l.split(',').next().unwrap().to_string())
+                .collect()
+        };
+        // The fifth batch cannot be made: the run stops with its error, checkpointed at step 4.
+        let make = |step: usize| {
+            anyhow::ensure!(step != 4, "no batch for step {step}");
+            Ok(step)
+        };
+        let mut seen = vec![];
+        let run = Run::open(&dir, "toy", net(), 7, None).unwrap();
+        let Err(err) = run.train(7, 2, &make, |n, _, step, batch| {
+            assert_eq!(batch, step, "each step gets its own batch");
+            seen.push(step);
+            (n, "t", 1.0)
+        }) else {
+            panic!("the failed batch does not stop the run");
+        };
+        assert!(err.to_string().contains("no batch for step 4"), "{err}");
+        assert_eq!(seen, [0, 1, 2, 3]);
+        assert_eq!(state(), r#"{"step":4}"#);
+
+        // Resumed, it trains the steps left, checkpoints at 6 and at the last, and the log holds
+        // every step once.
+        seen.clear();
+        let run = Run::open(&dir, "toy", net(), 7, None).unwrap();
+        assert_eq!(run.start, 4);
+        run.train(7, 2, &|step| Ok(step), |n, _, step, _| {
+            seen.push(step);
+            (n, "t", 1.0)
+        })
+        .unwrap();
+        assert_eq!(seen, [4, 5, 6]);
+        assert_eq!(state(), r#"{"step":7}"#);
+        assert_eq!(logged(), ["1", "2", "3", "4", "5", "6", "7"]);
         let _ = std::fs::remove_dir_all(&dir);
     }
 

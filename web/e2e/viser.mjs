@@ -1,7 +1,7 @@
 // End-to-end test of the viser endpoint with the official viser 1.1.1 web client, unchanged (its
 // page from the viser wheel, served by the bridge at /viser/), in Debian's Chromium: the client
-// must connect with its subprotocol, draw the camera cloud, show tograsp's control panel, draw the
-// heatmap and the grasps after "Detect", and "Send to robot" must reach the independent Python
+// must connect with its subprotocol, draw the camera cloud, show tograsp's control panel, take its
+// camera-rolls setting, draw the heatmap and the grasps after "Detect", and "Send to robot" must reach the independent Python
 // controller (eclipse-zenoh + rosbags) once, in the camera's frame, and its answer must show.
 // Usage: node e2e/viser.mjs <tograsp-bridge> <python> <viser index.html> <cloud> <task> <screenshot.png>
 
@@ -72,10 +72,16 @@ try {
     await page.click("#tograsp-task");
     await page.getByRole("option", { name: task, exact: true }).click();
   }
+  // One camera roll (a Mantine number input, whose changes the client sends at once): the
+  // detection must say it used it.
+  await page.fill("#tograsp-rolls", "1");
+  await page.keyboard.press("Tab");
+  await sleep(500);
   await page.click("#tograsp-detect");
   await page.waitForFunction((t) => new RegExp(`detection \\d+ for ${t}: \\d+ grasps`).test(document.body.innerText), task, { timeout: 180000 })
     .catch(async () => fail(`no detection: ${await status()}`));
   const detection = (await status()).match(/detection \d+ for \w+: .*?heat [0-9.]+–[0-9.]+/)?.[0];
+  if (!detection?.includes("1 camera roll,")) fail(`the detection did not use the 1 camera roll set in the panel: ${detection}`);
   console.log(`ok: ${detection}`);
   await page.waitForFunction(() => !document.getElementById("tograsp-send")?.disabled, null, { timeout: 10000 })
     .catch(async () => fail(`send stays disabled: ${await status()}`));

@@ -211,9 +211,12 @@ fn web_steps() -> Vec<Step> {
             name: "wasm-bindgen, flex",
             cmd: bindgen("static/app/pkg"),
         },
+        // With the core's wasm test target, so the dependencies are built with the features the
+        // headless-Chromium tests (`wasm-pack test --release --features webgpu`) unify them to,
+        // and those tests then compile nothing again (a cold build of this tree takes ~25 min).
         Step {
             name: "wasm32 build, WebGPU (release, simd128)",
-            cmd: build(&["--features", "webgpu"]),
+            cmd: build(&["--features", "webgpu", "--test", "wasm"]),
         },
         Step {
             name: "wasm-bindgen, WebGPU",
@@ -358,9 +361,11 @@ fn browser_e2e_steps(steps: &mut Vec<Step>, e2e: Command) {
         name: "browser end-to-end",
         cmd: e2e,
     });
+    // The bridge binary as the test suite built it (cargo builds a package's binaries for its
+    // integration tests): the same features, so nothing is compiled again.
     steps.push(Step {
         name: "build the bridge",
-        cmd: cargo(&["build", "-p", "tograsp-bridge", "--bin", "tograsp-bridge"]),
+        cmd: native_test(&["--all-targets", "--no-run"]),
     });
     let cloud = e2e_cloud();
     let mut robot = Command::new("node");
@@ -390,8 +395,22 @@ fn browser_e2e_steps(steps: &mut Vec<Step>, e2e: Command) {
     });
 }
 
+/// The features every native check builds with. burn's wgpu backend is among them, so the test
+/// suite also trains on wgpu (lavapipe's software Vulkan where there is no GPU) and across wgpu +
+/// flex (`train/tests/data_parallel.rs`). Clippy, the tests, the doc-tests and the bridge that the
+/// browser runs use share this one set, so a cold machine compiles the dependency tree once for
+/// them rather than once per feature set.
+const NATIVE_FEATURES: &str = "tograsp-train/wgpu";
+
+/// `cargo test --workspace` with [`NATIVE_FEATURES`] and the given selection.
+fn native_test(selection: &[&str]) -> Command {
+    let mut args = vec!["test", "--workspace", "--features", NATIVE_FEATURES];
+    args.extend_from_slice(selection);
+    cargo(&args)
+}
+
 fn test_steps() -> Vec<Step> {
-    let mut tests = cargo(&["test", "--workspace", "--all-targets"]);
+    let mut tests = native_test(&["--all-targets"]);
     tests.env("TOGRASP_PYTHON", venv_python());
     if std::env::var_os("CI").is_some() {
         tests.env("TOGRASP_REQUIRE_PEERS", "1");
@@ -407,6 +426,8 @@ fn test_steps() -> Vec<Step> {
                 "clippy",
                 "--workspace",
                 "--all-targets",
+                "--features",
+                NATIVE_FEATURES,
                 "--",
                 "-D",
                 "warnings",
@@ -434,21 +455,7 @@ fn test_steps() -> Vec<Step> {
         },
         Step {
             name: "doc-tests",
-            cmd: cargo(&["test", "--workspace", "--doc"]),
-        },
-        // burn's wgpu backend, natively (lavapipe's software Vulkan where there is no GPU):
-        // training steps on wgpu, and data-parallel across wgpu and flex, as on flex.
-        Step {
-            name: "training on wgpu and across wgpu + flex",
-            cmd: cargo(&[
-                "test",
-                "-p",
-                "tograsp-train",
-                "--features",
-                "wgpu",
-                "--test",
-                "data_parallel",
-            ]),
+            cmd: native_test(&["--doc"]),
         },
     ];
     // The browser: the app build (wasm32 + bindings + front end), the core's tests in headless

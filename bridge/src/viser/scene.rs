@@ -1,7 +1,8 @@
 //! What the bridge shows in the viser client, as viser 1.1.1 messages ([`super::wire`]): the
 //! camera cloud, the sampled points coloured by the task's heatmap, the ranked grasps as gripper
-//! wireframes (the selected one thicker and green), and a control panel with the task, a detect
-//! button, the grasp list, a send button and a status line.
+//! wireframes (the selected one thicker and green), and a control panel with the task, the
+//! number of test-time camera rolls, a detect button, the grasp list, a send button and a status
+//! line.
 //!
 //! Everything here is plain data in, [`Batch`] out; the connection logic is in `super::server`.
 
@@ -17,6 +18,8 @@ pub mod ids {
     pub const STATUS: &str = "tograsp-status";
     /// The task dropdown.
     pub const TASK: &str = "tograsp-task";
+    /// The number of test-time camera rolls.
+    pub const ROLLS: &str = "tograsp-rolls";
     /// "Detect on the newest cloud".
     pub const DETECT: &str = "tograsp-detect";
     /// The grasp dropdown.
@@ -47,6 +50,8 @@ const SELECTED_GREEN: Rgb = [40, 200, 60];
 pub struct Panel {
     /// The task detected for.
     pub task: Task,
+    /// Test-time camera roll copies the next detection uses.
+    pub rolls: usize,
     /// One label per ranked grasp, best first.
     pub grasps: Vec<String>,
     /// The selected grasp's index in `grasps`.
@@ -154,6 +159,25 @@ fn button(
     )
 }
 
+fn number(uuid: &str, order: f64, label: &str, hint: &str, value: usize, max: usize) -> Value {
+    let mut props = base_props(order, label, Some(hint), false);
+    props.extend([
+        ("precision", Value::from(0)),
+        ("step", Value::F64(1.0)),
+        ("min", Value::F64(1.0)),
+        ("max", Value::F64(max as f64)),
+    ]);
+    message(
+        "GuiNumberMessage",
+        vec![
+            ("uuid", uuid.into()),
+            ("value", Value::F64(value as f64)),
+            ("container_uuid", "root".into()),
+            ("props", map(props)),
+        ],
+    )
+}
+
 /// The control panel, created (sent on every connect: the client starts empty).
 pub fn panel(p: &Panel) -> Batch {
     let mut b = Batch::new();
@@ -180,6 +204,14 @@ pub fn panel(p: &Panel) -> Batch {
         p.task.name().into(),
         task_names(),
         false,
+    ));
+    b.push(number(
+        ids::ROLLS,
+        1.5,
+        "Camera rolls",
+        "copies of the cloud turned about the camera axis, proposed on together (1: as it is)",
+        p.rolls,
+        tograsp_core::preprocess::roll::MAX_ROLLS,
     ));
     b.push(button(
         ids::DETECT,
@@ -223,6 +255,10 @@ pub fn panel_update(p: &Panel) -> Batch {
         vec![("_markdown", p.status.as_str().into())],
     ));
     b.push(update(ids::TASK, vec![("value", p.task.name().into())]));
+    b.push(update(
+        ids::ROLLS,
+        vec![("value", Value::F64(p.rolls as f64))],
+    ));
     b.push(update(
         ids::GRASP,
         vec![
@@ -420,7 +456,7 @@ pub fn selected(grasp: Option<&GraspRecord>) -> Batch {
 
 #[cfg(test)]
 mod tests {
-    use super::super::wire::testing::{decode_frame, get};
+    use super::super::wire::testing::{decode_frame, get, kind};
     use super::*;
     use tograsp_core::grasp::json::GraspSet;
     use tograsp_core::grasp::Grasp;
@@ -489,6 +525,7 @@ mod tests {
     fn the_panel_disables_sending_without_token_or_grasps() {
         let mut p = Panel {
             task: Task::Grasp,
+            rolls: 2,
             grasps: vec![],
             choice: 0,
             can_send: true,
@@ -502,7 +539,43 @@ mod tests {
         assert_eq!(p.grasps[0], "#1 · score 0.80 · 60 mm");
         p.can_send = false;
         assert!(send_disabled(&p));
-        assert_eq!(panel(&p).len(), 6);
-        assert_eq!(panel_update(&p).len(), 4);
+        assert_eq!(panel(&p).len(), 7);
+        assert_eq!(panel_update(&p).len(), 5);
+    }
+
+    #[test]
+    fn the_rolls_input_is_a_whole_number_within_the_detectors_range() {
+        let p = Panel {
+            task: Task::Pour,
+            rolls: 4,
+            grasps: vec![],
+            choice: 0,
+            can_send: false,
+            send_hint: None,
+            status: String::new(),
+        };
+        let (top, _) = decode_frame(&panel(&p).encode(0.0));
+        let msgs = get(&top, "messages").as_array().unwrap();
+        let rolls = msgs
+            .iter()
+            .find(|m| kind(m) == "GuiNumberMessage" && get(m, "uuid").as_str() == Some(ids::ROLLS))
+            .expect("a rolls input");
+        assert_eq!(get(rolls, "value").as_f64(), Some(4.0));
+        let props = get(rolls, "props");
+        assert_eq!(get(props, "precision").as_i64(), Some(0));
+        assert_eq!(get(props, "min").as_f64(), Some(1.0));
+        assert_eq!(
+            get(props, "max").as_f64(),
+            Some(tograsp_core::preprocess::roll::MAX_ROLLS as f64)
+        );
+        let (top, _) = decode_frame(&panel_update(&p).encode(0.0));
+        let update = get(&top, "messages")
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| kind(m) == "GuiUpdateMessage" && get(m, "uuid").as_str() == Some(ids::ROLLS))
+            .cloned()
+            .expect("a rolls update");
+        assert_eq!(get(get(&update, "updates"), "value").as_f64(), Some(4.0));
     }
 }

@@ -3,8 +3,8 @@
 //! - `GET /viser/` serves the client page (viser's `client/build/index.html`, from its wheel; the
 //!   bridge does not ship it); the page connects back to `ws://<host>/viser` by default, or to
 //!   `?websocket=ws://<host>/viser?token=…` to be allowed to send.
-//! - Every viewer shares one [`ViserHub`]: the task, the newest detection and the selected grasp.
-//!   Until the first detection the scene follows the camera (at most twice a second); "Detect"
+//! - Every viewer shares one [`ViserHub`]: the task, the number of test-time camera rolls, the
+//!   newest detection and the selected grasp. Until the first detection the scene follows the camera (at most twice a second); "Detect"
 //!   (or choosing another task) runs the native pipeline on the newest cloud, off the async
 //!   threads; the scene then shows that cloud, its heatmap and the ranked grasps.
 //! - "Send to robot" goes through the same [`GraspOut`] as the app (same contract, retries with
@@ -38,7 +38,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex, MutexGuard, Weak};
 use std::time::{Duration, Instant};
-use tograsp_core::api::{decimation_stride, DetectRequest, Detector};
+use tograsp_core::api::{decimation_stride, DetectRequest, Detector, MAX_ROLLS};
 use tograsp_core::grasp::json::GraspRecord;
 use tograsp_core::grasp::Task;
 use tograsp_core::pipeline::heat_column;
@@ -108,9 +108,17 @@ struct Status {
 #[derive(Debug)]
 struct HubState {
     task: Task,
+    rolls: usize,
     shown: Option<Shown>,
     choice: usize,
     status: Status,
+}
+
+/// A detection a viewer asked for.
+#[derive(Debug, Clone, Copy)]
+struct Ask {
+    task: Task,
+    rolls: usize,
 }
 
 /// What every viser viewer shares: the task, the newest detection, the selected grasp, and the
@@ -122,7 +130,7 @@ pub struct ViserHub {
     scene: watch::Sender<Option<Bytes>>,
     view: watch::Sender<Option<Bytes>>,
     panel: watch::Sender<u64>,
-    detect: Mutex<mpsc::Sender<Task>>,
+    detect: Mutex<mpsc::Sender<Ask>>,
     grasp_out: Option<Arc<GraspOut>>,
     run: String,
     refused: AtomicU64,
@@ -162,7 +170,7 @@ impl ViserHub {
             .task
             .parse()
             .map_err(|e: tograsp_core::grasp::UnknownName| ViserStartError::Task(e.to_string()))?;
-        request(cfg, task)?;
+        request(cfg, task, cfg.rolls)?;
         let models = cfg
             .models
             .clone()
@@ -187,6 +195,7 @@ impl ViserHub {
             client_page,
             state: Mutex::new(HubState {
                 task,
+                rolls: cfg.rolls,
                 shown: None,
                 choice: 0,
                 status: Status {
@@ -257,6 +266,7 @@ impl ViserHub {
         let lines = [&s.status.camera, &s.status.detection, &s.status.delivery];
         Panel {
             task: s.task,
+            rolls: s.rolls,
             grasps,
             choice: s.choice,
             can_send: authorised && self.grasp_out.is_some(),
@@ -278,11 +288,18 @@ impl ViserHub {
     }
 
     fn ask_detection(&self) {
-        let task = self.lock().task;
+        let ask = {
+            let s = self.lock();
+            Ask {
+                task: s.task,
+                rolls: s.rolls,
+            }
+        };
+        let task = ask.task;
         let sent = self
             .detect
             .lock()
-            .map(|tx| tx.send(task).is_ok())
+            .map(|tx| tx.send(ask).is_ok())
             .unwrap_or(false);
         self.lock().status.detection = if sent {
             format!("detecting for **{}** …", task.name())
@@ -308,6 +325,23 @@ impl ViserHub {
             self.changed();
         }
         Ok(())
+    }
+
+    /// Set the camera rolls of the next detections: a whole number in 1..=[`MAX_ROLLS`], as the
+    /// detector checks it. A refused value leaves the old one (and puts it back in every panel).
+    fn set_rolls(&self, value: f64) -> Result<(), String> {
+        let ok = value.fract() == 0.0 && (1.0..=MAX_ROLLS as f64).contains(&value);
+        if ok {
+            self.lock().rolls = value as usize;
+        }
+        self.changed();
+        if ok {
+            Ok(())
+        } else {
+            Err(format!(
+                "camera rolls must be a whole number 1..={MAX_ROLLS}, not {value}"
+            ))
+        }
     }
 
     fn choose(&self, label: &str) -> Result<(), String> {
@@ -363,9 +397,9 @@ impl ViserHub {
     }
 }
 
-/// The detector's request for `task` under `cfg`.
-fn request(cfg: &ViserConfig, task: Task) -> Result<DetectRequest, HeadlessError> {
-    detect_request(task.name(), cfg.candidates, cfg.top_k, cfg.fine, cfg.rolls)
+/// The detector's request for `task` with `rolls` camera rolls under `cfg`.
+fn request(cfg: &ViserConfig, task: Task, rolls: usize) -> Result<DetectRequest, HeadlessError> {
+    detect_request(task.name(), cfg.candidates, cfg.top_k, cfg.fine, rolls)
 }
 
 fn decimated(frame: &Frame, max: usize) -> (Vec<[f32; 3]>, Option<Vec<[u8; 3]>>) {
@@ -389,7 +423,7 @@ fn detection_thread(
     hub: Weak<ViserHub>,
     cam: CameraIn,
     detector: Detector,
-    asks: mpsc::Receiver<Task>,
+    asks: mpsc::Receiver<Ask>,
     topic: String,
 ) {
     let mut newest: Option<Frame> = None;
@@ -424,7 +458,7 @@ fn detection_thread(
                     hub.changed();
                 }
             }
-            Ok(task) => {
+            Ok(ask) => {
                 let Some(f) = newest.clone() else {
                     hub.lock().status.detection =
                         format!("no cloud from `{topic}` yet: nothing to detect on");
@@ -432,15 +466,16 @@ fn detection_thread(
                     continue;
                 };
                 seq += 1;
-                detect_and_show(&hub, &detector, &f, task, seq);
+                detect_and_show(&hub, &detector, &f, ask, seq);
             }
         }
     }
 }
 
-fn detect_and_show(hub: &ViserHub, detector: &Detector, f: &Frame, task: Task, seq: u64) {
+fn detect_and_show(hub: &ViserHub, detector: &Detector, f: &Frame, ask: Ask, seq: u64) {
+    let Ask { task, rolls } = ask;
     let xyz: Vec<f32> = f.cloud.cloud.points.iter().flatten().copied().collect();
-    let result = request(&hub.cfg, task)
+    let result = request(&hub.cfg, task, rolls)
         .map_err(|e| e.to_string())
         .and_then(|r| detector.detect(&xyz, &r).map_err(|e| e.to_string()));
     let r = match result {
@@ -480,11 +515,12 @@ fn detect_and_show(hub: &ViserHub, detector: &Detector, f: &Frame, task: Task, s
             },
         );
         s.status.detection = format!(
-            "detection {seq} for **{}**: {} grasps ({} ranking) on {} points in {total:.0} ms; {heat}",
+            "detection {seq} for **{}**: {} grasps ({} ranking) on {} points, {rolls} camera {}, in {total:.0} ms; {heat}",
             task.name(),
             grasps.len(),
             r.response.ranking,
             r.response.input_points,
+            if rolls == 1 { "roll" } else { "rolls" },
         );
         s.shown = Some(Shown {
             seq,
@@ -695,6 +731,7 @@ fn act(
     };
     match (uuid.as_str(), value) {
         (ids::TASK, GuiValue::Text(t)) => hub.set_task(&t).err(),
+        (ids::ROLLS, GuiValue::Number(n)) => hub.set_rolls(n).err(),
         (ids::GRASP, GuiValue::Text(label)) => hub.choose(&label).err(),
         (ids::DETECT, GuiValue::Bool(true)) => {
             hub.ask_detection();
@@ -724,7 +761,7 @@ fn act(
             });
             None
         }
-        (ids::TASK | ids::GRASP | ids::DETECT | ids::SEND, v) => {
+        (ids::TASK | ids::ROLLS | ids::GRASP | ids::DETECT | ids::SEND, v) => {
             Some(format!("unexpected value {v:?} for {uuid}"))
         }
         _ => None,
