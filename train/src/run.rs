@@ -283,6 +283,16 @@ mod tests {
     use burn::nn::{Linear, LinearConfig};
     use burn::tensor::Device;
 
+    /// The step column of a run folder's `log.csv`.
+    fn logged_steps(dir: &Path) -> Vec<String> {
+        std::fs::read_to_string(dir.join("log.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().to_string())
+            .collect()
+    }
+
     #[test]
     fn a_cut_run_resumes_at_its_checkpoint_and_logs_each_step_once() {
         let dir = std::env::temp_dir().join(format!("tograsp-run-{}", std::process::id()));
@@ -302,13 +312,7 @@ mod tests {
         assert_eq!(run.start, 3);
         run.record(4, "t", 0.25).unwrap();
         drop(run.finish());
-        let steps: Vec<String> = std::fs::read_to_string(dir.join("log.csv"))
-            .unwrap()
-            .lines()
-            .skip(1)
-            .map(|l| l.split(',').next().unwrap().to_string())
-            .collect();
-        assert_eq!(steps, ["1", "2", "3", "4"]);
+        assert_eq!(logged_steps(&dir), ["1", "2", "3", "4"]);
         assert!(has_checkpoint(&dir, "toy"));
 
         // A state file whose weights are gone is an error, not a fresh start.
@@ -328,14 +332,6 @@ mod tests {
         let dev = Device::flex();
         let net = || -> Linear { LinearConfig::new(2, 2).init(&dev) };
         let state = || std::fs::read_to_string(dir.join("state.json")).unwrap();
-        let logged = || -> Vec<String> {
-            std::fs::read_to_string(dir.join("log.csv"))
-                .unwrap()
-                .lines()
-                .skip(1)
-                .map(|l| l.split(',').next().unwrap().to_string())
-                .collect()
-        };
         // The fifth batch cannot be made: the run stops with its error, checkpointed at step 4.
         let make = |step: usize| {
             anyhow::ensure!(step != 4, "no batch for step {step}");
@@ -366,7 +362,7 @@ mod tests {
         .unwrap();
         assert_eq!(seen, [4, 5, 6]);
         assert_eq!(state(), r#"{"step":7}"#);
-        assert_eq!(logged(), ["1", "2", "3", "4", "5", "6", "7"]);
+        assert_eq!(logged_steps(&dir), ["1", "2", "3", "4", "5", "6", "7"]);
         let _ = std::fs::remove_dir_all(&dir);
     }
 

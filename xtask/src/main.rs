@@ -213,7 +213,8 @@ fn web_steps() -> Vec<Step> {
         },
         // With the core's wasm test target, so the dependencies are built with the features the
         // headless-Chromium tests (`wasm-pack test --release --features webgpu`) unify them to,
-        // and those tests then compile nothing again (a cold build of this tree takes ~25 min).
+        // and those tests then compile nothing again (cold, this tree took about 20 min on a
+        // 2-core machine).
         Step {
             name: "wasm32 build, WebGPU (release, simd128)",
             cmd: build(&["--features", "webgpu", "--test", "wasm"]),

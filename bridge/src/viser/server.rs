@@ -4,9 +4,10 @@
 //!   bridge does not ship it); the page connects back to `ws://<host>/viser` by default, or to
 //!   `?websocket=ws://<host>/viser?token=…` to be allowed to send.
 //! - Every viewer shares one [`ViserHub`]: the task, the number of test-time camera rolls, the
-//!   newest detection and the selected grasp. Until the first detection the scene follows the camera (at most twice a second); "Detect"
-//!   (or choosing another task) runs the native pipeline on the newest cloud, off the async
-//!   threads; the scene then shows that cloud, its heatmap and the ranked grasps.
+//!   newest detection and the selected grasp. Until the first detection the scene follows the
+//!   camera (at most twice a second); "Detect" (or choosing another task) runs the native
+//!   pipeline on the newest cloud, off the async threads; the scene then shows that cloud, its
+//!   heatmap and the ranked grasps.
 //! - "Send to robot" goes through the same [`GraspOut`] as the app (same contract, retries with
 //!   the same id, never duplicated), only from a viewer that presented the run's token, and
 //!   within the per-connection rate limit; the controller's answer lands in the status line.
