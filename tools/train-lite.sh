@@ -17,6 +17,8 @@ $T affordance --init runs/affordance-lite/affordance.bpk --lr 5e-4 --steps 500 \
   --out runs/affordance-ft
 $T affordance --init runs/affordance-ft/affordance.bpk --lr 2e-4 --steps 750 \
   --out runs/affordance-ft2                              # static/models/affordance-lite.bpk
-# Baseline1, the ablation and the latent sweep; then the page.
+# Baseline1, the conditional VAE, for the shipped IEN's steps.
+$T cvae --steps 20000 --out runs/cvae-lite               # static/models/cvae-lite.bpk
+# The ablation and the latent sweep; then the page.
 bash tools/train-report-runs.sh
 $T report    # docs/results.md, docs/results-methods.csv, docs/img/latent-sweep.png

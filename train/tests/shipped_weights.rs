@@ -169,3 +169,60 @@ fn the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles() {
         );
     }
 }
+
+/// Baseline1's shipped VAE (`static/models/cvae-lite.bpk`, the Baseline1 of `docs/results.md`)
+/// loads with the lite config and, on the demo mug, proposes for each of the mug's tasks many more
+/// grasps that the geometric checks keep (points between the pads, none to speak of in the hand)
+/// than the same network untrained does.
+#[test]
+fn shipped_baseline1_vae_proposes_grasps_that_hold_the_demo_mug() {
+    use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
+    use tograsp_core::pipeline::{fit, Fit, ModelConfig, Prepared};
+    let device = Device::flex();
+    let cfg = CvaeConfig::lite();
+    let untrained = Cvae::new(&cfg, &device);
+    let shipped = tograsp_train::run::load_module(
+        Cvae::new(&cfg, &device),
+        &root().join("static/models/cvae-lite.bpk"),
+    )
+    .expect("the shipped VAE loads");
+    let bytes = std::fs::read(root().join("static/demo/mug.pcd")).expect("demo cloud");
+    let cloud = parse_cloud(&bytes, Some("mug.pcd"), &ParseLimits::default())
+        .expect("parse")
+        .cloud;
+    let prepared = Prepared::new(&ModelConfig::lite(), &cloud);
+    let kept = |vae: &Cvae, task: Task| {
+        let poses = tograsp_core::nets::block_on(vae.propose(
+            &cfg,
+            &[prepared.ien_cloud().to_vec()],
+            PROPOSALS,
+            task,
+            7,
+            &device,
+        ))
+        .pop()
+        .expect("one cloud's proposals");
+        assert_eq!(poses.len(), PROPOSALS);
+        poses
+            .iter()
+            .filter(|p| matches!(fit(&prepared.dense, p), Fit::Kept { .. }))
+            .count()
+    };
+    const PROPOSALS: usize = 1000;
+    // Measured when the weights were shipped (seed 7): 64, 19, 58 and 6 kept, untrained 0 each.
+    // The bounds are half of that, with the untrained network's count as a floor.
+    let mut total = 0;
+    for task in [Task::Grasp, Task::Wrap, Task::Pour, Task::Contain] {
+        let (trained, random) = (kept(&shipped, task), kept(&untrained, task));
+        eprintln!("{task}: {trained} of {PROPOSALS} kept, untrained {random}");
+        assert!(
+            trained >= 3 && trained >= 1 + 2 * random,
+            "{task}: {trained} of {PROPOSALS} kept, untrained {random}"
+        );
+        total += trained;
+    }
+    assert!(
+        total >= 70,
+        "{total} of 4 × {PROPOSALS} kept over the tasks"
+    );
+}

@@ -382,8 +382,8 @@ enum Cmd {
         /// Folder of the shipped networks measured (IEN, evaluator, affordance).
         #[arg(long, default_value = "static/models")]
         models: PathBuf,
-        /// Baseline1's VAE (a `cvae` run's `cvae.bpk`).
-        #[arg(long, default_value = "runs/cvae-lite/cvae.bpk")]
+        /// Baseline1's VAE: the shipped one, or a `cvae` run's `cvae.bpk`.
+        #[arg(long, default_value = "static/models/cvae-lite.bpk")]
         vae: PathBuf,
         /// Folder of the run folders (the ablation, the latent sweep).
         #[arg(long, default_value = "runs")]
