@@ -216,7 +216,7 @@ fn shipped_baseline1_vae_proposes_grasps_that_hold_the_demo_mug() {
         let (trained, random) = (kept(&shipped, task), kept(&untrained, task));
         eprintln!("{task}: {trained} of {PROPOSALS} kept, untrained {random}");
         assert!(
-            trained >= 3 && trained >= 1 + 2 * random,
+            trained >= 3 && trained > 2 * random,
             "{task}: {trained} of {PROPOSALS} kept, untrained {random}"
         );
         total += trained;
