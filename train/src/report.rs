@@ -779,10 +779,12 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
             .chain(ABLATION.iter().map(|a| a.0))
             .map(|n| (n, dir(n))),
     );
+    let mut copied = Vec::new();
     for (n, run) in runs_measured {
         let src = run.join("loss.png");
         if src.exists() {
             std::fs::copy(&src, out_dir.join(format!("img/loss-{n}.png")))?;
+            copied.push(n);
         }
     }
     // The real captures: the paper's goal there, measured against handles found by geometry.
@@ -843,7 +845,7 @@ A grasp holds the handle when the cloud point nearest its middle point is a hand
     .chain(
         ABLATION
             .iter()
-            .filter(|a| dir(a.0).join("loss.png").exists())
+            .filter(|a| copied.contains(&a.0))
             .map(|a| (a.0, format!("loss-{}.png", a.0))),
     );
     for (label, file) in curves {
