@@ -1,32 +1,94 @@
 #!/usr/bin/env bash
 # The runs docs/results.md measures beside the shipped networks (static/models, Baseline1's VAE
-# among them): the affordance ablation (the paper's leave-one-stream-out variants, the full network
-# and the full network on coordinates only, all for the same steps and seed) and the latent-length
-# sweep. Each run resumes from its folder's checkpoint, so a cut script picks up where it stopped.
+# among them): the latent-length sweep and the affordance ablation (the paper's leave-one-stream-out
+# variants, the full network and the full network on coordinates only, all for the same steps and
+# seed). Each run resumes from its folder's checkpoint, so a cut script picks up where it stopped.
 # Then:
 #   cargo run --release -p tograsp-train --bin tograsp-train -- report
 # (Baseline1 is retrained with `tograsp-train cvae --steps 20000 --out runs/cvae-lite`, the shipped
 # IEN's steps, and then copied to static/models/cvae-lite.bpk or passed to report with --vae.)
-# One thread per run (RAYON_NUM_THREADS=1) leaves the machine's other core free; set it higher on
-# a bigger machine, or pass a GPU with TOGRASP_DEVICE=wgpu (a build with `--features wgpu`).
+#
+# The ablation's five runs advance together in stages of STAGE steps: every run reaches a stage
+# before any run starts the next, so wherever the script is cut the five stand within one stage of
+# each other and the report compares them at equal steps. Each run keeps a copy of its weights at
+# every stage (affordance-step<N>.bpk), which the report measures once (curve.csv) and draws as the
+# ablation's learning curves. JOBS runs train at once.
+#
+# Settings (environment):
+#   AFFORDANCE_STEPS  the ablation's steps per run (default 4000)
+#   STAGE             steps per stage (default 250)
+#   LATENT_STEPS      the latent sweep's steps per run (default 1000)
+#   JOBS              runs training at once (default 1)
+#   RAYON_NUM_THREADS threads per run (default 1: JOBS=2 then fills a 2-core machine)
+#   TOGRASP_DEVICE    flex (default) or wgpu (builds with `--features wgpu`)
+#   TOGRASP_TRAINER   a tograsp-train binary to use instead of building the release one
+#   RUNS              where the run folders go (default runs)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 RUNS=${RUNS:-runs}
-AFFORDANCE_STEPS=${AFFORDANCE_STEPS:-300}
+AFFORDANCE_STEPS=${AFFORDANCE_STEPS:-4000}
+STAGE=${STAGE:-250}
 LATENT_STEPS=${LATENT_STEPS:-1000}
+JOBS=${JOBS:-1}
 DEVICE=${TOGRASP_DEVICE:-flex}
 export RAYON_NUM_THREADS=${RAYON_NUM_THREADS:-1}
-FEATURES=()
-[[ $DEVICE == flex* ]] || FEATURES=(--features wgpu)
-cargo build --release -p tograsp-train "${FEATURES[@]}" --bin tograsp-train
-T=${CARGO_TARGET_DIR:-target}/release/tograsp-train
-train() { echo "== $*"; "$T" --device "$DEVICE" "$@"; }
+if [[ -n ${TOGRASP_TRAINER:-} ]]; then
+  T=$TOGRASP_TRAINER
+else
+  FEATURES=()
+  [[ $DEVICE == flex* ]] || FEATURES=(--features wgpu)
+  cargo build --release -p tograsp-train "${FEATURES[@]}" --bin tograsp-train
+  T=${CARGO_TARGET_DIR:-target}/release/tograsp-train
+fi
+export T DEVICE RUNS
+
+# Whether run `name`'s checkpoint is at step `steps`.
+at_step() { grep -qs "\"step\":$2\b" "$RUNS/$1/state.json"; }
+export -f at_step
+
+# One run to `steps`: name, steps, then its training arguments; its output goes to its log.
+train() {
+  local name=$1 steps=$2
+  shift 2
+  mkdir -p "$RUNS/$name"
+  if at_step "$name" "$steps"; then
+    echo "== $name is at step $steps"
+    return 0
+  fi
+  echo "== $name to step $steps"
+  "$T" --device "$DEVICE" "$@" --steps "$steps" --out "$RUNS/$name" >> "$RUNS/$name/train.log" 2>&1 ||
+    { echo "!! $name failed at step $steps: see $RUNS/$name/train.log"; return 1; }
+}
+export -f train
+
+# An ablation run to `steps`, then a copy of its weights at that stage.
+stage() {
+  local name=$1 steps=$2
+  train "$@" || return 1
+  local w="$RUNS/$name/affordance.bpk" copy="$RUNS/$name/affordance-step$steps.bpk"
+  if [[ ! -e $copy ]] && at_step "$name" "$steps"; then
+    cp "$w" "$copy.part" && mv "$copy.part" "$copy"
+  fi
+}
+export -f stage
 
 for l in 1 2 4 8; do
-  train ien --latent "$l" --steps "$LATENT_STEPS" --out "$RUNS/ien-latent-$l"
+  train "ien-latent-$l" "$LATENT_STEPS" ien --latent "$l"
 done
-train affordance --streams edge,mhsa --steps "$AFFORDANCE_STEPS" --out "$RUNS/affordance-edge-mhsa"
-train affordance --streams point,mhsa --steps "$AFFORDANCE_STEPS" --out "$RUNS/affordance-point-mhsa"
-train affordance --streams point,edge --steps "$AFFORDANCE_STEPS" --out "$RUNS/affordance-point-edge"
-train affordance --streams point,edge,mhsa --steps "$AFFORDANCE_STEPS" --out "$RUNS/affordance-all"
-train affordance --streams point,edge,mhsa --coords-only --steps "$AFFORDANCE_STEPS" --out "$RUNS/affordance-coords"
+
+ABLATION=(
+  "affordance-edge-mhsa|affordance --streams edge,mhsa"
+  "affordance-point-mhsa|affordance --streams point,mhsa"
+  "affordance-point-edge|affordance --streams point,edge"
+  "affordance-all|affordance --streams point,edge,mhsa"
+  "affordance-coords|affordance --streams point,edge,mhsa --coords-only"
+)
+target=0
+while ((target < AFFORDANCE_STEPS)); do
+  target=$((target + STAGE > AFFORDANCE_STEPS ? AFFORDANCE_STEPS : target + STAGE))
+  echo "== stage: every ablation run to step $target ($JOBS at once)"
+  printf '%s\n' "${ABLATION[@]}" |
+    TARGET=$target xargs -d '\n' -P "$JOBS" -I{} bash -c \
+      'IFS="|" read -r name args <<< "$1"; read -ra a <<< "$args"; stage "$name" "$TARGET" "${a[@]}"' _ {}
+done
+echo "== done: $(date)"

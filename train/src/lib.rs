@@ -14,10 +14,12 @@
 //! - [`eval_train`]: training and evaluating the grasp evaluation network.
 //! - [`ien_train`]: training and evaluating the implicit estimation network.
 //! - [`heat_train`]: training and evaluating the visual affordance network.
+//! - [`ablation`]: the affordance ablation's runs, their learning curves and equal-step comparison.
 //! - [`cvae_train`]: training Baseline1, the conditional VAE.
 //! - [`report`]: the results page — the paper's tables and plots from the training runs.
 //! - [`draw`] and [`inspect`]: PNG pictures of objects, views, grasps and heatmaps.
 
+pub mod ablation;
 pub mod affordance;
 pub mod cvae_train;
 pub mod data;

@@ -15,11 +15,15 @@
 //!
 //! A section whose runs are missing says so instead of a number.
 
+use crate::ablation::{
+    ablation_table, draw_runs, measure_runs, streams_cells, tick, Measure, ABLATION, PAPER_ABLATION,
+};
 use crate::draw::Canvas;
 use crate::eval_train::{evaluate_evaluator, EvalTrainConfig};
 use crate::heat_train::evaluate_heat;
 use crate::ien_train::{evaluate_esm, EsmRow, Generator};
 use crate::render::ViewConfig;
+use crate::run::checkpoint_step;
 use crate::run::load_module;
 use crate::samples::SampleSource;
 use anyhow::{Context, Result};
@@ -82,34 +86,6 @@ pub const PAPER_CATEGORIES: [Category; 6] = [
     Category::Scissors,
     Category::Knife,
 ];
-
-/// The paper's affordance ablation (Table V's neighbour; on 3D AffordanceNet): (point, edge,
-/// MHSA, AP, AUC, aIOU).
-pub const PAPER_ABLATION: [(bool, bool, bool, f64, f64, f64); 4] = [
-    (false, true, true, 0.4201, 0.8325, 0.1098),
-    (true, false, true, 0.3737, 0.7982, 0.1473),
-    (true, true, false, 0.4241, 0.8249, 0.1618),
-    (true, true, true, 0.4281, 0.8360, 0.1628),
-];
-
-/// The ablation's run folders, trained for equal steps: (folder, point, edge, MHSA,
-/// descriptors). The paper's leave-one-stream-out variants, the full network, and the full network
-/// on coordinates only.
-pub const ABLATION: [(&str, bool, bool, bool, bool); 5] = [
-    ("affordance-edge-mhsa", false, true, true, true),
-    ("affordance-point-mhsa", true, false, true, true),
-    ("affordance-point-edge", true, true, false, true),
-    ("affordance-all", true, true, true, true),
-    ("affordance-coords", true, true, true, false),
-];
-
-/// The step a run folder's checkpoint is at, if it holds one.
-fn checkpoint_step(dir: &Path) -> Option<u64> {
-    std::fs::read_to_string(dir.join("state.json"))
-        .ok()
-        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
-        .and_then(|v| v["step"].as_u64())
-}
 
 /// [`checkpoint_step`] for a table cell: "–" without a checkpoint.
 fn steps_of(dir: &Path) -> String {
@@ -693,60 +669,25 @@ accuracy at 0.5 **{acc:.3}**, ROC-AUC **{auc:.3}**.\n");
     let _ = writeln!(abl, "Ground truth: the surface held between the pads of each task's good grasps (5 mm falloff), binarised at 0.5 for AP/AUC/aIOU. \
 Tasks an object lacks have no positive point and drop out of the means.\n");
     let _ = writeln!(abl, "Descriptors: the lite network's rotation-invariant per-point shape descriptors beside the coordinates (`preprocess::descriptors`; the paper's network sees coordinates only).\n");
-    let _ = writeln!(abl, "| network | point | edge | MHSA | descriptors | steps | AP | AUC | aIOU | MSE |\n|---|---|---|---|---|---|---|---|---|---|");
-    let yes = |b: bool| if b { "✓" } else { "–" };
-    let shipped = models_dir.join("affordance-lite.bpk");
-    let rows = ABLATION
-        .iter()
-        .map(|&(name, p, e, a, d)| {
-            (
-                format!("`{name}`"),
-                dir(name).join("affordance.bpk"),
-                step(name),
-                p,
-                e,
-                a,
-                d,
-            )
-        })
-        .chain(std::iter::once((
-            "shipped".to_string(),
-            shipped,
-            "see `static/models`".to_string(),
-            true,
-            true,
-            true,
-            true,
-        )));
-    for (label, path, steps, p, e, a, described) in rows {
-        let net_cfg = AffordanceNetConfig {
-            descriptors: if described {
-                AffordanceNetConfig::lite().descriptors
-            } else {
-                None
-            },
-            ..AffordanceNetConfig::lite().with_streams(p, e, a)
-        };
-        let streams = format!(
-            "| {label} | {} | {} | {} | {} |",
-            yes(p),
-            yes(e),
-            yes(a),
-            yes(described)
-        );
-        let Ok(net) = load_module(AffordanceNet::new(&net_cfg, device), &path) else {
-            let _ = writeln!(
-                abl,
-                "{streams} no checkpoint of this architecture at `{}` | | | | |",
-                path.display()
-            );
-            continue;
-        };
-        match evaluate_heat(&net, &net_cfg, &test, cfg.views, 13, device)? {
+    let measure = Measure {
+        views: cfg.views,
+        seed: 13,
+    };
+    let curves = measure_runs(runs, &test, measure, device);
+    let (table, ablation_csv) = ablation_table(&curves, runs);
+    abl += &table;
+    let shipped_cfg = AffordanceNetConfig::lite();
+    let row = streams_cells("shipped", true, true, true, true);
+    match load_module(
+        AffordanceNet::new(&shipped_cfg, device),
+        &models_dir.join("affordance-lite.bpk"),
+    ) {
+        Ok(net) => match evaluate_heat(&net, &shipped_cfg, &test, cfg.views, measure.seed, device)?
+        {
             Some(s) => {
                 let _ = writeln!(
                     abl,
-                    "{streams} {steps} | {:.4} | {:.4} | {:.4} | {:.4} |",
+                    "{row} see `static/models` | {:.4} | {:.4} | {:.4} | {:.4} |",
                     s.mean_ap(),
                     s.mean_auc(),
                     s.mean_aiou(),
@@ -754,18 +695,34 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
                 );
             }
             None => {
-                let _ = writeln!(abl, "{streams} {steps} | no views | | | |");
+                let _ = writeln!(abl, "{row} see `static/models` | no views | | | |");
             }
+        },
+        Err(e) => {
+            let _ = writeln!(
+                abl,
+                "{row} does not load: {} | | | | |",
+                format!("{e:#}").replace('|', "/")
+            );
         }
+    }
+    std::fs::write(out_dir.join("results-ablation.csv"), &ablation_csv)?;
+    if draw_runs(&curves, &out_dir.join("img/ablation-curves.png"))? {
+        let _ = writeln!(
+            abl,
+            "\n![The ablation's learning curves: test AP, AUC and aIOU of each run's weights at every stage](img/ablation-curves.png)\n\n\
+Every point: {} views of each test object (seed 13), as in the table; all points are in `results-ablation.csv`.",
+            cfg.views
+        );
     }
     let _ = writeln!(abl, "\nThe paper's (on 3D AffordanceNet, not this data):\n\n| point | edge | MHSA | AP | AUC | aIOU |\n|---|---|---|---|---|---|");
     for (p, e, a, ap, auc, iou) in PAPER_ABLATION {
         let _ = writeln!(
             abl,
             "| {} | {} | {} | {ap:.4} | {auc:.4} | {iou:.4} |",
-            yes(p),
-            yes(e),
-            yes(a)
+            tick(p),
+            tick(e),
+            tick(a)
         );
     }
 
@@ -776,7 +733,7 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
     std::fs::create_dir_all(out_dir.join("img"))?;
     let runs_measured = [("cvae-lite", vae_run.to_path_buf())].into_iter().chain(
         std::iter::once("affordance-ft2")
-            .chain(ABLATION.iter().map(|a| a.0))
+            .chain(ABLATION.iter().map(|a| a.name))
             .map(|n| (n, dir(n))),
     );
     let mut copied = Vec::new();
@@ -845,8 +802,8 @@ A grasp holds the handle when the cloud point nearest its middle point is a hand
     .chain(
         ABLATION
             .iter()
-            .filter(|a| copied.contains(&a.0))
-            .map(|a| (a.0, format!("loss-{}.png", a.0))),
+            .filter(|a| copied.contains(&a.name))
+            .map(|a| (a.name, format!("loss-{}.png", a.name))),
     );
     for (label, file) in curves {
         if out_dir.join("img").join(&file).exists() {

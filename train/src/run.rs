@@ -277,6 +277,14 @@ pub fn draw_curve(log: &Path, png: &Path, name: &str) -> Result<()> {
     c.save_png(png)
 }
 
+/// The step the checkpoint in run folder `dir` is at (its `state.json`), if it holds one.
+pub fn checkpoint_step(dir: &Path) -> Option<u64> {
+    std::fs::read_to_string(dir.join("state.json"))
+        .ok()
+        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+        .and_then(|v| v["step"].as_u64())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -314,6 +314,21 @@ enum Cmd {
         #[command(flatten)]
         init: InitArg,
     },
+    /// The affordance ablation's runs (`tools/train-report-runs.sh`) on the test split: every
+    /// stage's weights measured once (cached in each run's `curve.csv`, shared with `report`), the
+    /// table at the last step all runs reached, and the learning curves drawn. For watching the
+    /// runs while they train; `report` puts the same table in the results page.
+    EvalAblation {
+        /// Folder of the run folders.
+        #[arg(long, default_value = "runs")]
+        runs: PathBuf,
+        /// Views per test object (`report`'s default, so that the two share measurements).
+        #[arg(long, default_value_t = 3)]
+        views: usize,
+        /// Where to draw the learning curves.
+        #[arg(long, default_value = "runs/ablation-curves.png")]
+        png: PathBuf,
+    },
     /// 3D AffordanceNet metrics (AP, ROC-AUC, aIOU, MSE) of a trained affordance network on the
     /// test split.
     EvalAffordance {
@@ -642,6 +657,18 @@ fn main() -> Result<()> {
             };
             println!("affordance streams: {}", cfg.net.streams_name());
             train_heat(&sources, &cfg, &devices)?;
+            Ok(())
+        }
+        Cmd::EvalAblation { runs, views, png } => {
+            use tograsp_train::ablation::{ablation_table, draw_runs, measure_runs, Measure};
+            let split = DataRoot::discover()?.split()?;
+            let test = load(&split.test, &[])?;
+            let curves = measure_runs(&runs, &test, Measure { views, seed: 13 }, &device);
+            let (table, _) = ablation_table(&curves, &runs);
+            println!("{table}");
+            if draw_runs(&curves, &png)? {
+                println!("learning curves: {}", png.display());
+            }
             Ok(())
         }
         Cmd::EvalAffordance {

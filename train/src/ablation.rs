@@ -1,0 +1,549 @@
+//! The affordance network's ablation: the paper's leave-one-stream-out variants, the full network
+//! and the full network on coordinates only, trained side by side (`tools/train-report-runs.sh`)
+//! for equal steps and seed. Each run folder keeps a copy of its weights at every stage
+//! (`affordance-step<N>.bpk`); each copy and the run's latest checkpoint are measured on the test
+//! split once (cached in the run's `curve.csv`), compared at the largest step every run reached,
+//! and drawn as learning curves (AP, AUC, aIOU against steps).
+
+use crate::draw::Canvas;
+use crate::heat_train::evaluate_heat;
+use crate::run::load_module;
+use crate::samples::SampleSource;
+use anyhow::{Context, Result};
+use burn::tensor::Device;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig};
+
+/// One variant of the ablation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Variant {
+    /// Run folder name (under the runs folder).
+    pub name: &'static str,
+    /// Point (PointNet) stream.
+    pub point: bool,
+    /// Edge (EdgeConv) stream.
+    pub edge: bool,
+    /// Multi-head self-attention stream.
+    pub mhsa: bool,
+    /// The lite config's shape descriptors beside the coordinates.
+    pub descriptors: bool,
+}
+
+impl Variant {
+    const fn new(name: &'static str, point: bool, edge: bool, mhsa: bool, d: bool) -> Self {
+        Self {
+            name,
+            point,
+            edge,
+            mhsa,
+            descriptors: d,
+        }
+    }
+
+    /// The lite network with this variant's streams and inputs.
+    pub fn config(&self) -> AffordanceNetConfig {
+        let lite = AffordanceNetConfig::lite();
+        AffordanceNetConfig {
+            descriptors: if self.descriptors {
+                lite.descriptors
+            } else {
+                None
+            },
+            ..lite.with_streams(self.point, self.edge, self.mhsa)
+        }
+    }
+}
+
+/// The ablation's runs, in the order of the tables and the legend.
+pub const ABLATION: [Variant; 5] = [
+    Variant::new("affordance-edge-mhsa", false, true, true, true),
+    Variant::new("affordance-point-mhsa", true, false, true, true),
+    Variant::new("affordance-point-edge", true, true, false, true),
+    Variant::new("affordance-all", true, true, true, true),
+    Variant::new("affordance-coords", true, true, true, false),
+];
+
+/// The paper's affordance ablation (on 3D AffordanceNet): (point, edge, MHSA, AP, AUC, aIOU).
+pub const PAPER_ABLATION: [(bool, bool, bool, f64, f64, f64); 4] = [
+    (false, true, true, 0.4201, 0.8325, 0.1098),
+    (true, false, true, 0.3737, 0.7982, 0.1473),
+    (true, true, false, 0.4241, 0.8249, 0.1618),
+    (true, true, true, 0.4281, 0.8360, 0.1628),
+];
+
+/// A run's weights at one step, measured on the test split.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CurvePoint {
+    /// Optimiser steps the weights had.
+    pub step: u64,
+    /// Mean average precision over tasks.
+    pub ap: f64,
+    /// Mean ROC-AUC over tasks.
+    pub auc: f64,
+    /// Mean aIOU over tasks.
+    pub aiou: f64,
+    /// Sum of the per-task MSEs.
+    pub mse: f64,
+}
+
+/// How the ablation's weights are measured: test-split views per object and their seed. A cached
+/// measurement counts only when both match.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Measure {
+    /// Views per test object.
+    pub views: usize,
+    /// Seed of the views.
+    pub seed: u64,
+}
+
+/// A run's measured weights by step.
+pub type Curve = BTreeMap<u64, CurvePoint>;
+
+/// A run's [`Curve`], or why it could not be measured.
+pub type Measured = Result<Curve, String>;
+
+const CURVE_HEADER: &str = "step,views,seed,ap,auc,aiou,mse";
+
+/// A weights file of a run folder.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Weights {
+    /// The file.
+    pub path: PathBuf,
+    /// A stage copy (`affordance-step<N>.bpk`, never written again; its measurement is cached),
+    /// or the run's latest checkpoint (`affordance.bpk`, which a training run rewrites: measured
+    /// every time).
+    pub stage_copy: bool,
+}
+
+/// The weights of `dir` by step: its stage copies (`affordance-step<N>.bpk`) and its latest
+/// checkpoint (`affordance.bpk`, at the step `state.json` says) where no copy has that step.
+pub fn weights_by_step(dir: &Path) -> BTreeMap<u64, Weights> {
+    let mut out = BTreeMap::new();
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            let name = e.file_name();
+            let Some(step) = name
+                .to_str()
+                .and_then(|n| n.strip_prefix("affordance-step"))
+                .and_then(|n| n.strip_suffix(".bpk"))
+                .and_then(|n| n.parse::<u64>().ok())
+            else {
+                continue;
+            };
+            out.insert(
+                step,
+                Weights {
+                    path: e.path(),
+                    stage_copy: true,
+                },
+            );
+        }
+    }
+    if let Some(step) = crate::run::checkpoint_step(dir) {
+        let path = dir.join("affordance.bpk");
+        if path.exists() {
+            out.entry(step).or_insert(Weights {
+                path,
+                stage_copy: false,
+            });
+        }
+    }
+    out
+}
+
+/// Parse a run's `curve.csv`: the points measured with `m`. Lines that do not parse (or were
+/// measured otherwise) are left out, so a damaged cache costs a re-measurement, not an error.
+pub fn parse_curve(text: &str, m: Measure) -> Curve {
+    let mut out = BTreeMap::new();
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 7 {
+            continue;
+        }
+        let (Ok(step), Ok(views), Ok(seed)) = (f[0].parse(), f[1].parse(), f[2].parse()) else {
+            continue;
+        };
+        let nums: Vec<f64> = f[3..].iter().filter_map(|v| v.parse().ok()).collect();
+        if nums.len() != 4 || (Measure { views, seed }) != m {
+            continue;
+        }
+        out.insert(
+            step,
+            CurvePoint {
+                step,
+                ap: nums[0],
+                auc: nums[1],
+                aiou: nums[2],
+                mse: nums[3],
+            },
+        );
+    }
+    out
+}
+
+/// `points` as `curve.csv` text, measured with `m` (shortest round-trip decimals: a cached
+/// point reads back equal).
+pub fn curve_csv(points: &Curve, m: Measure) -> String {
+    let mut s = format!("{CURVE_HEADER}\n");
+    for p in points.values() {
+        s += &format!(
+            "{},{},{},{},{},{},{}\n",
+            p.step, m.views, m.seed, p.ap, p.auc, p.aiou, p.mse
+        );
+    }
+    s
+}
+
+/// Every weights file of `variant`'s run folder `dir` measured on `test`, by step: stage copies
+/// already in `curve.csv` are read from it, the others measured and added to it; the latest
+/// checkpoint is measured afresh (a training run may be rewriting it). Weights that do not load as
+/// this variant's architecture are an error naming the file.
+pub fn measure_run(
+    variant: &Variant,
+    dir: &Path,
+    test: &[SampleSource],
+    m: Measure,
+    device: &Device,
+) -> Result<Curve> {
+    let cache = dir.join("curve.csv");
+    let mut cached = std::fs::read_to_string(&cache)
+        .map(|t| parse_curve(&t, m))
+        .unwrap_or_default();
+    let mut points = cached.clone();
+    let cfg = variant.config();
+    for (step, w) in weights_by_step(dir) {
+        if w.stage_copy && cached.contains_key(&step) {
+            continue;
+        }
+        let net = load_module(AffordanceNet::new(&cfg, device), &w.path)
+            .with_context(|| format!("{} as {}", w.path.display(), cfg.streams_name()))?;
+        let Some(s) = evaluate_heat(&net, &cfg, test, m.views, m.seed, device)? else {
+            anyhow::bail!("no test views to measure {} on", w.path.display());
+        };
+        let p = CurvePoint {
+            step,
+            ap: s.mean_ap(),
+            auc: s.mean_auc(),
+            aiou: s.mean_aiou(),
+            mse: s.total_mse(),
+        };
+        points.insert(step, p);
+        if w.stage_copy {
+            cached.insert(step, p);
+            std::fs::write(&cache, curve_csv(&cached, m))?;
+        }
+    }
+    Ok(points)
+}
+
+/// The largest step at which every curve has a point (`None` when a curve is empty or they share
+/// no step).
+pub fn common_step(curves: &[&Curve]) -> Option<u64> {
+    let (first, rest) = curves.split_first()?;
+    first
+        .keys()
+        .rev()
+        .find(|s| rest.iter().all(|c| c.contains_key(s)))
+        .copied()
+}
+
+/// Each variant's run (its folder under `runs`) measured by [`measure_run`], in [`ABLATION`]
+/// order; a run that cannot be measured gives the reason instead.
+pub fn measure_runs(
+    runs: &Path,
+    test: &[SampleSource],
+    m: Measure,
+    device: &Device,
+) -> Vec<Measured> {
+    ABLATION
+        .iter()
+        .map(|v| measure_run(v, &runs.join(v.name), test, m, device).map_err(|e| format!("{e:#}")))
+        .collect()
+}
+
+/// "✓" or "–".
+pub fn tick(b: bool) -> &'static str {
+    if b {
+        "✓"
+    } else {
+        "–"
+    }
+}
+
+/// A table row's first five cells: the network's label and its streams.
+pub fn streams_cells(
+    label: &str,
+    point: bool,
+    edge: bool,
+    mhsa: bool,
+    descriptors: bool,
+) -> String {
+    format!(
+        "| {label} | {} | {} | {} | {} |",
+        tick(point),
+        tick(edge),
+        tick(mhsa),
+        tick(descriptors)
+    )
+}
+
+/// The ablation's Markdown table of `curves` ([`measure_runs`] of `runs`): a sentence on the step
+/// they are compared at, the header, and one row per variant at the last step all measured runs
+/// reached (each at its latest when they share none); and every measured point as CSV
+/// (`network,step,ap,auc,aiou,mse`). Rows can be added after it (the header has 10 columns).
+pub fn ablation_table(curves: &[Measured], runs: &Path) -> (String, String) {
+    let measured: Vec<_> = curves
+        .iter()
+        .filter_map(|c| c.as_ref().ok().filter(|c| !c.is_empty()))
+        .collect();
+    let at = common_step(&measured);
+    let mut md = match at {
+        Some(s) if measured.len() == ABLATION.len() => format!(
+            "The {} runs are compared at step {s}, the last stage all of them reached \
+(`tools/train-report-runs.sh` trains them side by side in stages and keeps each stage's weights); \
+their learning curves, every stage measured the same way, are drawn below.\n\n",
+            ABLATION.len()
+        ),
+        Some(s) => format!(
+            "The runs measured are compared at step {s}, the last stage all of them reached; a run \
+with no weights says so in its row.\n\n"
+        ),
+        None => "The runs share no step, so each is measured at its latest checkpoint (the steps \
+column).\n\n"
+            .to_string(),
+    };
+    md += "| network | point | edge | MHSA | descriptors | steps | AP | AUC | aIOU | MSE |\n\
+|---|---|---|---|---|---|---|---|---|---|\n";
+    let mut csv = String::from("network,step,ap,auc,aiou,mse\n");
+    for (v, curve) in ABLATION.iter().zip(curves) {
+        let row = streams_cells(
+            &format!("`{}`", v.name),
+            v.point,
+            v.edge,
+            v.mhsa,
+            v.descriptors,
+        );
+        let curve = match curve {
+            Err(e) => {
+                md += &format!("{row} not measured: {} | | | | |\n", e.replace('|', "/"));
+                continue;
+            }
+            Ok(c) => c,
+        };
+        match at
+            .and_then(|s| curve.get(&s))
+            .or_else(|| curve.values().last())
+        {
+            Some(p) => {
+                md += &format!(
+                    "{row} {} | {:.4} | {:.4} | {:.4} | {:.4} |\n",
+                    p.step, p.ap, p.auc, p.aiou, p.mse
+                )
+            }
+            None => {
+                md += &format!(
+                    "{row} no weights in `{}` | | | | |\n",
+                    runs.join(v.name).display()
+                )
+            }
+        }
+        for p in curve.values() {
+            csv += &format!(
+                "{},{},{:.6},{:.6},{:.6},{:.6}\n",
+                v.name, p.step, p.ap, p.auc, p.aiou, p.mse
+            );
+        }
+    }
+    (md, csv)
+}
+
+/// Draw the measured runs of `curves` ([`measure_runs`]) with [`draw_curves`]; `false` (and no
+/// file) when none has a point.
+pub fn draw_runs(curves: &[Measured], png: &Path) -> Result<bool> {
+    let drawn: Vec<(&str, &Curve)> = ABLATION
+        .iter()
+        .zip(curves)
+        .filter_map(|(v, c)| {
+            c.as_ref()
+                .ok()
+                .filter(|c| !c.is_empty())
+                .map(|c| (v.name, c))
+        })
+        .collect();
+    if drawn.is_empty() {
+        return Ok(false);
+    }
+    draw_curves(&drawn, png)?;
+    Ok(true)
+}
+
+/// Line colours of the variants, in [`ABLATION`] order.
+const COLOURS: [[u8; 3]; 5] = [
+    [200, 60, 40],
+    [40, 120, 200],
+    [220, 150, 20],
+    [30, 150, 70],
+    [140, 70, 170],
+];
+
+/// A panel of the learning curves: its title and the metric it draws.
+type Panel = (&'static str, fn(&CurvePoint) -> f64);
+
+/// Draw the learning curves: one panel per metric (AP, AUC, aIOU), one line per run, a legend.
+pub fn draw_curves(curves: &[(&str, &Curve)], png: &Path) -> Result<()> {
+    let panels: [Panel; 3] = [("AP", |p| p.ap), ("AUC", |p| p.auc), ("AIOU", |p| p.aiou)];
+    let (pw, ph) = (300u32, 260u32);
+    let legend_h = 22 * curves.len().max(1) as u32 + 16;
+    let (w, h) = (pw * panels.len() as u32, ph + legend_h);
+    let mut c = Canvas::new(w, h, [250, 250, 252]).ok_or_else(|| anyhow::anyhow!("canvas"))?;
+    let max_step = curves
+        .iter()
+        .flat_map(|(_, p)| p.keys())
+        .max()
+        .copied()
+        .unwrap_or(1)
+        .max(1) as f32;
+    let ink = [30, 30, 40];
+    for (k, (label, metric)) in panels.iter().enumerate() {
+        let vals: Vec<f64> = curves
+            .iter()
+            .flat_map(|(_, p)| p.values().map(metric))
+            .collect();
+        let lo = vals.iter().copied().fold(f64::MAX, f64::min).min(1.0) as f32;
+        let hi = vals.iter().copied().fold(f64::MIN, f64::max).max(0.0) as f32;
+        let (lo, hi) = if hi - lo < 0.02 {
+            (lo - 0.01, hi + 0.01)
+        } else {
+            (lo, hi)
+        };
+        let x0 = k as f32 * pw as f32 + 48.0;
+        let (x1, y0, y1) = (x0 + pw as f32 - 64.0, 36.0, ph as f32 - 34.0);
+        let at = |s: u64, v: f64| {
+            (
+                x0 + (x1 - x0) * s as f32 / max_step,
+                y1 - (y1 - y0) * (v as f32 - lo) / (hi - lo),
+            )
+        };
+        c.polyline(&[(x0, y0), (x0, y1), (x1, y1)], [60, 60, 70], 1.0);
+        c.text(x0, 10.0, &format!("TEST {label}"), 2.0, ink);
+        c.text(x0 - 44.0, y0 - 6.0, &format!("{hi:.3}"), 1.2, ink);
+        c.text(x0 - 44.0, y1 - 6.0, &format!("{lo:.3}"), 1.2, ink);
+        c.text(
+            x1 - 30.0,
+            y1 + 8.0,
+            &format!("{}", max_step as u64),
+            1.2,
+            ink,
+        );
+        c.text(x0, y1 + 8.0, "STEP 0", 1.2, ink);
+        for (i, (_, pts)) in curves.iter().enumerate() {
+            let colour = COLOURS[i % COLOURS.len()];
+            let line: Vec<(f32, f32)> = pts.values().map(|p| at(p.step, metric(p))).collect();
+            c.polyline(&line, colour, 2.0);
+            for &(x, y) in &line {
+                c.rect(x - 2.5, y - 2.5, 5.0, 5.0, colour);
+            }
+        }
+    }
+    for (i, (name, _)) in curves.iter().enumerate() {
+        let y = ph as f32 + 8.0 + 22.0 * i as f32;
+        c.rect(48.0, y + 4.0, 24.0, 6.0, COLOURS[i % COLOURS.len()]);
+        c.text(80.0, y, name, 1.5, ink);
+    }
+    if let Some(d) = png.parent() {
+        std::fs::create_dir_all(d)?;
+    }
+    c.save_png(png)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(step: u64, auc: f64) -> CurvePoint {
+        CurvePoint {
+            step,
+            ap: auc - 0.1,
+            auc,
+            aiou: auc / 2.0,
+            mse: 0.5,
+        }
+    }
+
+    #[test]
+    fn the_curve_cache_reads_back_only_what_was_measured_the_same_way() {
+        let m = Measure { views: 3, seed: 13 };
+        let pts: Curve = [(250, point(250, 0.61)), (500, point(500, 0.7))].into();
+        let text = curve_csv(&pts, m);
+        assert_eq!(parse_curve(&text, m), pts);
+        // Another view count or seed: nothing is reused.
+        assert!(parse_curve(&text, Measure { views: 2, seed: 13 }).is_empty());
+        assert!(parse_curve(&text, Measure { views: 3, seed: 1 }).is_empty());
+        // A cut or garbled line is dropped, the others kept.
+        let damaged = format!("{text}750,3,13,0.5,0.\nnot,a,line\n");
+        assert_eq!(parse_curve(&damaged, m), pts);
+    }
+
+    #[test]
+    fn runs_are_compared_at_the_last_step_they_all_reached() {
+        let a: Curve = [250, 500, 750].map(|s| (s, point(s, 0.6))).into();
+        let b: Curve = [250, 500].map(|s| (s, point(s, 0.6))).into();
+        let none = BTreeMap::new();
+        assert_eq!(common_step(&[&a, &b]), Some(500));
+        assert_eq!(common_step(&[&a]), Some(750));
+        assert_eq!(common_step(&[&a, &none]), None);
+        assert_eq!(common_step(&[]), None);
+    }
+
+    #[test]
+    fn a_run_folder_lists_its_stage_copies_and_its_latest_checkpoint() {
+        let dir = std::env::temp_dir().join(format!("tograsp-ablation-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for f in [
+            "affordance-step250.bpk",
+            "affordance-step500.bpk",
+            "affordance-step500.bpk.part",
+            "affordance.bpk",
+            "adam.bpk",
+        ] {
+            std::fs::write(dir.join(f), b"").unwrap();
+        }
+        std::fs::write(dir.join("state.json"), r#"{"step":620}"#).unwrap();
+        let w = weights_by_step(&dir);
+        assert_eq!(w.keys().copied().collect::<Vec<_>>(), vec![250, 500, 620]);
+        assert_eq!(w[&620].path, dir.join("affordance.bpk"));
+        assert!(!w[&620].stage_copy);
+        assert_eq!(w[&250].path, dir.join("affordance-step250.bpk"));
+        assert!(w[&250].stage_copy);
+        // The latest checkpoint at a stage's step is that stage's copy.
+        std::fs::write(dir.join("state.json"), r#"{"step":500}"#).unwrap();
+        let w = weights_by_step(&dir);
+        assert_eq!(w.keys().copied().collect::<Vec<_>>(), vec![250, 500]);
+        assert!(w[&500].stage_copy);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_variants_have_the_streams_their_names_say() {
+        for v in ABLATION {
+            let cfg = v.config();
+            let name = cfg.streams_name();
+            assert_eq!(name.contains("point"), v.point, "{}", v.name);
+            assert_eq!(name.contains("edge"), v.edge, "{}", v.name);
+            assert_eq!(name.contains("mhsa"), v.mhsa, "{}", v.name);
+            assert_eq!(cfg.descriptors.is_some(), v.descriptors, "{}", v.name);
+        }
+    }
+
+    #[test]
+    fn the_curves_are_drawn() {
+        let a: Curve = [250, 500].map(|s| (s, point(s, 0.6))).into();
+        let b: Curve = [(250, point(250, 0.55))].into();
+        let png = std::env::temp_dir().join(format!("tograsp-curves-{}.png", std::process::id()));
+        draw_curves(&[("a", &a), ("b", &b)], &png).unwrap();
+        let bytes = std::fs::read(&png).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG");
+        std::fs::remove_file(&png).unwrap();
+    }
+}
