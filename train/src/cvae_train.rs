@@ -31,7 +31,7 @@ pub fn train_cvae(
     let run = Run::open(
         &base.out,
         "cvae",
-        Cvae::new(cvae, devices.main()),
+        Cvae::new(cvae, devices.main_seeded(base.seed)),
         base.steps,
         base.init.as_deref(),
     )?;

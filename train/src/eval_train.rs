@@ -154,7 +154,7 @@ pub fn train_evaluator(
     let run = Run::open(
         &cfg.out,
         "evaluator",
-        Evaluator::new(&cfg.net, devices.main()),
+        Evaluator::new(&cfg.net, devices.main_seeded(cfg.seed)),
         cfg.steps,
         cfg.init.as_deref(),
     )?;

@@ -76,7 +76,7 @@ pub fn train_heat(
     let run = Run::open(
         &cfg.out,
         "affordance",
-        AffordanceNet::new(&cfg.net, devices.main()),
+        AffordanceNet::new(&cfg.net, devices.main_seeded(cfg.seed)),
         cfg.steps,
         cfg.init.as_deref(),
     )?;

@@ -188,7 +188,7 @@ pub fn train(sources: &[SampleSource], cfg: &TrainConfig, devices: &Devices) -> 
     let run = Run::open(
         &cfg.out,
         "ien",
-        Ien::new(&cfg.net, devices.main()),
+        Ien::new(&cfg.net, devices.main_seeded(cfg.seed)),
         cfg.steps,
         cfg.init.as_deref(),
     )?;

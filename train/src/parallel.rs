@@ -157,6 +157,15 @@ impl Devices {
         &self.devices[0]
     }
 
+    /// [`Devices::main`] with its random generator seeded with `seed` first, for building a
+    /// fresh network: the same seed gives the same initial weights on every run (burn's
+    /// initialisers draw from the backend's generator, which is otherwise seeded at random).
+    pub fn main_seeded(&self, seed: u64) -> &Device {
+        let d = self.main();
+        d.seed(seed);
+        d
+    }
+
     /// Number of devices.
     pub fn len(&self) -> usize {
         self.devices.len()

@@ -95,3 +95,57 @@ fn the_cvae_reconstruction_falls_on_a_fixed_batch() {
     let (first, last) = (recon[0], *recon.last().expect("losses"));
     assert!(last < 0.5 * first, "reconstruction {first} → {last}");
 }
+
+#[test]
+fn the_split_decoder_trains_as_the_decoder_of_the_concatenation() {
+    use burn::optim::SgdConfig;
+    use tograsp_core::nets::affordance::{NormMlp, Part};
+    let device = Device::flex().autodiff();
+    let (b, n) = (2, 6);
+    let seeded = |dims: [usize; 3], seed: u64| {
+        let mut r = tograsp_core::rng::SplitMix64::new(seed);
+        let v: Vec<f32> = (0..dims.iter().product::<usize>())
+            .map(|_| r.normal() as f32)
+            .collect();
+        let len = v.len();
+        Tensor::<1>::from_data(TensorData::new(v, [len]), &device).reshape(dims)
+    };
+    let parts = vec![
+        Part::Cloud(seeded([b, 1, 5], 1)),
+        Part::Point(seeded([b, n, 3], 2)),
+        Part::Cloud(seeded([b, 1, 2], 3)),
+    ];
+    let full_input = || Tensor::cat(parts.iter().cloned().map(|p| p.at_points(n)).collect(), 2);
+    let mlp = NormMlp::new(10, &[8, 4], &device);
+    // One SGD step from the same weights, through either path.
+    let step = |split: bool| {
+        let y = if split {
+            mlp.forward_parts(parts.clone(), b, n)
+        } else {
+            mlp.forward(full_input())
+        };
+        let loss = y.mul_scalar(1.7).sin().sum();
+        let g = GradientsParams::from_grads(loss.backward(), &mlp);
+        SgdConfig::new().init().step(0.5, mlp.clone(), g)
+    };
+    let (a, c) = (step(true), step(false));
+    let after = |m: &NormMlp| {
+        m.forward(full_input())
+            .into_data()
+            .try_to_vec::<f32>()
+            .expect("floats")
+    };
+    let (ya, yc, y0) = (after(&a), after(&c), after(&mlp));
+    let d = ya
+        .iter()
+        .zip(&yc)
+        .map(|(p, q)| (p - q).abs())
+        .fold(0.0, f32::max);
+    let moved = ya
+        .iter()
+        .zip(&y0)
+        .map(|(p, q)| (p - q).abs())
+        .fold(0.0, f32::max);
+    assert!(moved > 1e-2, "the step changed the weights ({moved})");
+    assert!(d < 1e-4 * moved.max(1.0), "the two steps differ by {d}");
+}

@@ -264,11 +264,80 @@ impl NormMlp {
     }
 
     /// Apply every layer.
-    pub fn forward<const D: usize>(&self, mut x: Tensor<D>) -> Tensor<D> {
-        for (l, n) in &self.layers {
+    pub fn forward<const D: usize>(&self, x: Tensor<D>) -> Tensor<D> {
+        self.forward_from(0, x)
+    }
+
+    /// Apply the layers from `first` on.
+    fn forward_from<const D: usize>(&self, first: usize, mut x: Tensor<D>) -> Tensor<D> {
+        for (l, n) in self.layers.iter().skip(first) {
             x = relu(n.forward(l.forward(x)));
         }
         x
+    }
+
+    /// [`NormMlp::forward`] of the channel concatenation of `parts` over `n` points, a
+    /// [`Part::Cloud`] standing for its row repeated to every point, without building that
+    /// concatenation: the first layer's weight is split by rows, and a per-cloud part's product
+    /// is taken once per cloud and broadcast to the points. The same function, up to float
+    /// summation order; with `B·N` points and wide per-cloud parts (the streams' max-pooled
+    /// globals) it saves most of the first layer's work, forward and backward.
+    pub fn forward_parts(&self, parts: Vec<Part>, b: usize, n: usize) -> Tensor<3> {
+        let Some((first, norm)) = self.layers.first() else {
+            let full = parts.into_iter().map(|p| p.at_points(n)).collect();
+            return Tensor::cat(full, 2);
+        };
+        let w = first.weight.val();
+        let out = w.dims()[1];
+        let (mut row, mut per_point, mut per_cloud) = (0, None::<Tensor<3>>, None::<Tensor<3>>);
+        for part in parts {
+            let (t, acc) = match part {
+                Part::Point(t) => (t, &mut per_point),
+                Part::Cloud(t) => (t, &mut per_cloud),
+            };
+            let [tb, _, c] = t.dims();
+            let wp = w.clone().slice(row..row + c).reshape([1, c, out]);
+            row += c;
+            let y = t.matmul(wp.expand([tb, c, out]));
+            *acc = Some(match acc.take() {
+                Some(a) => a + y,
+                None => y,
+            });
+        }
+        let mut x = match (per_point, per_cloud) {
+            (Some(p), Some(c)) => {
+                let dims = p.dims();
+                p + c.expand(dims)
+            }
+            (Some(p), None) => p,
+            (None, Some(c)) => c.expand([b, n, out]),
+            // No input channels: the layer is its bias.
+            (None, None) => Tensor::zeros([b, n, out], &w.device()),
+        };
+        if let Some(bias) = &first.bias {
+            let dims = x.dims();
+            x = x + bias.val().reshape([1, 1, out]).expand(dims);
+        }
+        self.forward_from(1, relu(norm.forward(x)))
+    }
+}
+
+/// One part of a decoder's input ([`NormMlp::forward_parts`]).
+#[derive(Debug, Clone)]
+pub enum Part {
+    /// Per point, `[B, N, C]`.
+    Point(Tensor<3>),
+    /// Per cloud, `[B, 1, C]`: the same row at every point.
+    Cloud(Tensor<3>),
+}
+
+impl Part {
+    /// The part at every one of `n` points, `[B, N, C]`.
+    pub fn at_points(self, n: usize) -> Tensor<3> {
+        match self {
+            Part::Point(t) => t,
+            Part::Cloud(t) => t.repeat_dim(1, n),
+        }
     }
 }
 
@@ -393,10 +462,9 @@ fn ints(v: &[i64], device: &Device) -> Tensor<1, Int> {
     Tensor::<1, Int>::from_data(TensorData::new(v.to_vec(), [v.len()]), device)
 }
 
-/// Max over the points of `[B, N, C]`, repeated back to every point.
-fn global_of(x: Tensor<3>) -> Tensor<3> {
-    let n = x.dims()[1];
-    x.max_dim(1).repeat_dim(1, n)
+/// Max over the points of `[B, N, C]`: the cloud's global feature, `[B, 1, C]`.
+fn global_of(x: Tensor<3>) -> Part {
+    Part::Cloud(x.max_dim(1))
 }
 
 impl AffordanceNet {
@@ -451,7 +519,7 @@ impl AffordanceNet {
         if let Some(p) = &self.point {
             let f = p.forward(input.clone());
             feats.push(global_of(f.clone()));
-            feats.push(f);
+            feats.push(Part::Point(f));
         }
         if let (Some(e), Some(spec)) = (&self.edge, cfg.edge) {
             let flat = xyz.clone().reshape([b * n, 3]);
@@ -467,7 +535,7 @@ impl AffordanceNet {
                 .max_dim(1);
             let local = edge.reshape([b, n, spec.width]);
             feats.push(global_of(e.global.forward(local.clone())));
-            feats.push(local);
+            feats.push(Part::Point(local));
         }
         if let (Some(a), Some(spec)) = (&self.attention, cfg.attention) {
             let emb = relu(a.embed.forward(input));
@@ -490,10 +558,9 @@ impl AffordanceNet {
                 3,
             );
             let o = att.matmul(v).swap_dims(1, 2).reshape([b, n, h * dh]);
-            feats.push(relu(a.out.forward(o)));
+            feats.push(Part::Point(relu(a.out.forward(o))));
         }
-        self.head
-            .forward(self.decoder.forward(Tensor::cat(feats, 2)))
+        self.head.forward(self.decoder.forward_parts(feats, b, n))
     }
 
     /// Heatmaps for centred clouds (metres): per cloud, row-major `points × TASKS` in [0, 1];
@@ -566,6 +633,44 @@ mod tests {
                 ]
             })
             .collect()
+    }
+
+    /// A seeded `[B, M, C]` tensor.
+    fn seeded(dims: [usize; 3], seed: u64, dev: &Device) -> Tensor<3> {
+        let mut r = crate::rng::SplitMix64::new(seed);
+        let v: Vec<f32> = (0..dims.iter().product::<usize>())
+            .map(|_| r.normal() as f32)
+            .collect();
+        let len = v.len();
+        Tensor::<1>::from_data(TensorData::new(v, [len]), dev).reshape(dims)
+    }
+
+    #[test]
+    fn the_split_decoder_is_the_decoder_of_the_concatenation() {
+        // (The gradients are compared in tograsp-train's tests, which have autodiff.)
+        let dev = Device::flex();
+        let (b, n) = (2, 5);
+        let mlp = NormMlp::new(4 + 3 + 2, &[6, 3], &dev);
+        let parts = vec![
+            Part::Cloud(seeded([b, 1, 4], 1, &dev)),
+            Part::Point(seeded([b, n, 3], 2, &dev)),
+            Part::Cloud(seeded([b, 1, 2], 3, &dev)),
+        ];
+        let split = mlp.forward_parts(parts.clone(), b, n);
+        let full = mlp.forward(Tensor::cat(
+            parts.into_iter().map(|p| p.at_points(n)).collect(),
+            2,
+        ));
+        assert_eq!(split.dims(), [b, n, 3]);
+        let diff = (split - full).abs().max().into_scalar::<f32>();
+        assert!(diff < 1e-5, "outputs differ by {diff}");
+        // Only per-cloud parts: broadcast to every point.
+        let clouds = mlp
+            .forward_parts(vec![Part::Cloud(seeded([b, 1, 9], 4, &dev))], b, n)
+            .into_data()
+            .try_to_vec::<f32>()
+            .expect("floats");
+        assert_eq!(clouds[..3], clouds[3..6], "every point of a cloud alike");
     }
 
     #[test]

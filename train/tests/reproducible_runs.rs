@@ -1,0 +1,69 @@
+//! A training run is reproducible: two fresh runs with the same seed (the affordance network on
+//! the paper's mug, one step) end with the same weights, and another seed with others. Alone in
+//! its test binary, because burn's flex backend has one random generator for the whole process.
+
+use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig};
+use tograsp_core::nets::block_on;
+use tograsp_tests::shared_data;
+use tograsp_train::affordance::AffordanceConfig;
+use tograsp_train::data::DataRoot;
+use tograsp_train::frames::align_file;
+use tograsp_train::heat_train::{heat_view, train_heat, HeatTrainConfig};
+use tograsp_train::parallel::Devices;
+use tograsp_train::run::load_module;
+use tograsp_train::samples::SampleSource;
+
+const MUG: &str = "Mug_10f6e09036350e92b3f21f1137c3c347";
+
+#[test]
+fn fresh_runs_with_one_seed_write_the_same_weights() {
+    let Some(data) = shared_data("fresh_runs_with_one_seed_write_the_same_weights") else {
+        return;
+    };
+    let root = DataRoot { root: data };
+    let file = root
+        .grasp_files()
+        .expect("list")
+        .into_iter()
+        .find(|p| p.to_string_lossy().contains(MUG))
+        .expect("the mug's grasp file");
+    let sources = [SampleSource::new(
+        align_file(&root, &file).expect("align"),
+        &AffordanceConfig::default(),
+    )
+    .expect("source")];
+    let devices = Devices::parse("flex").expect("flex");
+    let cloud = heat_view(&sources[0], 512, 99).expect("view").cloud;
+    let base = std::env::temp_dir().join(format!("tograsp-repro-{}", std::process::id()));
+    let run = |name: &str, seed: u64| {
+        let cfg = HeatTrainConfig {
+            net: AffordanceNetConfig {
+                points: 512,
+                ..AffordanceNetConfig::lite()
+            },
+            steps: 1,
+            batch: 2,
+            lr: 1e-3,
+            w_ce: 0.4,
+            w_dice: 0.6,
+            seed,
+            checkpoint_every: 1,
+            out: base.join(name),
+            init: None,
+        };
+        train_heat(&sources, &cfg, &devices).expect("train");
+        // The weights, seen through the heat they paint on a fixed cloud (the burnpack file also
+        // holds parameter ids, which are drawn afresh each run).
+        let dev = burn::tensor::Device::flex();
+        let net = load_module(
+            AffordanceNet::new(&cfg.net, &dev),
+            &base.join(name).join("affordance.bpk"),
+        )
+        .expect("weights");
+        block_on(net.heat(&cfg.net, std::slice::from_ref(&cloud), &dev)).remove(0)
+    };
+    let (a, b, c) = (run("a", 3), run("b", 3), run("c", 4));
+    assert_eq!(a, b, "two runs with seed 3 ended with different weights");
+    assert_ne!(a, c, "seeds 3 and 4 ended with the same weights");
+    std::fs::remove_dir_all(&base).expect("clean up");
+}
