@@ -4,35 +4,18 @@
 
 use burn::tensor::Device;
 use tograsp_core::nets::affordance::AffordanceNet;
-use tograsp_tests::shared_data;
 use tograsp_train::ablation::{measure_run, Measure, ABLATION};
-use tograsp_train::affordance::AffordanceConfig;
-use tograsp_train::data::DataRoot;
-use tograsp_train::frames::align_file;
 use tograsp_train::run::save_module;
-use tograsp_train::samples::SampleSource;
 
-const MUG: &str = "Mug_10f6e09036350e92b3f21f1137c3c347";
+mod common;
 
 #[test]
 fn stage_copies_are_measured_once_and_the_latest_checkpoint_every_time() {
-    let Some(data) =
-        shared_data("stage_copies_are_measured_once_and_the_latest_checkpoint_every_time")
+    let Some(src) =
+        common::dataset_mug("stage_copies_are_measured_once_and_the_latest_checkpoint_every_time")
     else {
         return;
     };
-    let root = DataRoot { root: data };
-    let file = root
-        .grasp_files()
-        .expect("list")
-        .into_iter()
-        .find(|p| p.to_string_lossy().contains(MUG))
-        .expect("the mug's grasp file");
-    let src = SampleSource::new(
-        align_file(&root, &file).expect("align"),
-        &AffordanceConfig::default(),
-    )
-    .expect("source");
     let test = [src];
     let device = Device::flex();
     let all = ABLATION

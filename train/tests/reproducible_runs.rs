@@ -4,34 +4,18 @@
 
 use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig};
 use tograsp_core::nets::block_on;
-use tograsp_tests::shared_data;
-use tograsp_train::affordance::AffordanceConfig;
-use tograsp_train::data::DataRoot;
-use tograsp_train::frames::align_file;
 use tograsp_train::heat_train::{heat_view, train_heat, HeatTrainConfig};
 use tograsp_train::parallel::Devices;
 use tograsp_train::run::load_module;
-use tograsp_train::samples::SampleSource;
 
-const MUG: &str = "Mug_10f6e09036350e92b3f21f1137c3c347";
+mod common;
 
 #[test]
 fn fresh_runs_with_one_seed_write_the_same_weights() {
-    let Some(data) = shared_data("fresh_runs_with_one_seed_write_the_same_weights") else {
+    let Some(mug) = common::dataset_mug("fresh_runs_with_one_seed_write_the_same_weights") else {
         return;
     };
-    let root = DataRoot { root: data };
-    let file = root
-        .grasp_files()
-        .expect("list")
-        .into_iter()
-        .find(|p| p.to_string_lossy().contains(MUG))
-        .expect("the mug's grasp file");
-    let sources = [SampleSource::new(
-        align_file(&root, &file).expect("align"),
-        &AffordanceConfig::default(),
-    )
-    .expect("source")];
+    let sources = [mug];
     let devices = Devices::parse("flex").expect("flex");
     let cloud = heat_view(&sources[0], 512, 99).expect("view").cloud;
     let base = std::env::temp_dir().join(format!("tograsp-repro-{}", std::process::id()));

@@ -1,5 +1,5 @@
 //! Fixtures the network-training tests share: a small IEN, a rendered view of the procedural mug,
-//! and ground-truth grasps around its handle.
+//! ground-truth grasps around its handle, and the paper's dataset's mug as a sample source.
 
 #![allow(dead_code)]
 
@@ -56,4 +56,29 @@ pub fn handle_grasps(view: &View, n: usize) -> Vec<Isometry3<f32>> {
             )
         })
         .collect()
+}
+
+/// The paper's mug (`Mug_10f6e…`) as a training sample source, or `None` (with the skip message
+/// naming `test`) when the dataset is absent.
+pub fn dataset_mug(test: &str) -> Option<tograsp_train::samples::SampleSource> {
+    let root = tograsp_train::data::DataRoot {
+        root: tograsp_tests::shared_data(test)?,
+    };
+    let file = root
+        .grasp_files()
+        .expect("list")
+        .into_iter()
+        .find(|p| {
+            p.to_string_lossy()
+                .contains("Mug_10f6e09036350e92b3f21f1137c3c347")
+        })
+        .expect("the mug's grasp file");
+    let obj = tograsp_train::frames::align_file(&root, &file).expect("align");
+    Some(
+        tograsp_train::samples::SampleSource::new(
+            obj,
+            &tograsp_train::affordance::AffordanceConfig::default(),
+        )
+        .expect("source"),
+    )
 }
