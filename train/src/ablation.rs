@@ -309,6 +309,9 @@ their learning curves, every stage measured the same way, are drawn below.\n\n",
             "The runs measured are compared at step {s}, the last stage all of them reached; a run \
 with no weights says so in its row.\n\n"
         ),
+        None if measured.is_empty() => "No run of the ablation has weights yet \
+(`tools/train-report-runs.sh` trains them).\n\n"
+            .to_string(),
         None => "The runs share no step, so each is measured at its latest checkpoint (the steps \
 column).\n\n"
             .to_string(),
@@ -483,6 +486,39 @@ mod tests {
         // A cut or garbled line is dropped, the others kept.
         let damaged = format!("{text}750,3,13,0.5,0.\nnot,a,line\n");
         assert_eq!(parse_curve(&damaged, m), pts);
+    }
+
+    #[test]
+    fn the_table_compares_the_runs_at_their_common_step_and_says_why_a_row_is_empty() {
+        let two: Curve = [250, 500]
+            .map(|s| (s, point(s, 0.6 + s as f64 / 1e4)))
+            .into();
+        let one: Curve = [(250, point(250, 0.55))].into();
+        let curves = vec![
+            Ok(two.clone()),
+            Ok(one.clone()),
+            Err("bad | file".to_string()),
+            Ok(Curve::new()),
+            Ok(two),
+        ];
+        let (md, csv) = ablation_table(&curves, Path::new("runs"));
+        assert!(md.contains("compared at step 250"), "{md}");
+        let rows: Vec<&str> = md.lines().filter(|l| l.starts_with('|')).collect();
+        assert_eq!(rows.len(), 2 + ABLATION.len(), "{md}");
+        let cols = |l: &str| l.matches('|').count();
+        assert!(rows.iter().all(|l| cols(l) == cols(rows[0])), "{md}");
+        assert!(rows[2].contains("| 250 | 0.5250 | 0.6250 |"), "{}", rows[2]);
+        assert!(rows[4].contains("not measured: bad / file"), "{}", rows[4]);
+        assert!(rows[5].contains("no weights in `runs/"), "{}", rows[5]);
+        // Every measured point is in the CSV, the 500-step ones too.
+        assert_eq!(csv.lines().count(), 1 + 2 + 1 + 2, "{csv}");
+        // Nothing trained: said once, every row empty.
+        let none = vec![Ok(Curve::new()); ABLATION.len()];
+        let (md, _) = ablation_table(&none, Path::new("runs"));
+        assert!(
+            md.starts_with("No run of the ablation has weights yet"),
+            "{md}"
+        );
     }
 
     #[test]
