@@ -661,71 +661,7 @@ accuracy at 0.5 **{acc:.3}**, ROC-AUC **{auc:.3}**.\n");
 
     // Affordance ablation, measured last (its runs may still be training while the tables above
     // are measured) and put in its place in the page.
-    let mut abl = String::new();
-    let _ = writeln!(
-        abl,
-        "## Affordance network ablation (test split, 3D AffordanceNet metrics)\n"
-    );
-    let _ = writeln!(abl, "Ground truth: the surface held between the pads of each task's good grasps (5 mm falloff), binarised at 0.5 for AP/AUC/aIOU. \
-Tasks an object lacks have no positive point and drop out of the means.\n");
-    let _ = writeln!(abl, "Descriptors: the lite network's rotation-invariant per-point shape descriptors beside the coordinates (`preprocess::descriptors`; the paper's network sees coordinates only).\n");
-    let measure = Measure {
-        views: cfg.views,
-        seed: 13,
-    };
-    let curves = measure_runs(runs, &test, measure, device);
-    let (table, ablation_csv) = ablation_table(&curves, runs);
-    abl += &table;
-    let shipped_cfg = AffordanceNetConfig::lite();
-    let row = streams_cells("shipped", true, true, true, true);
-    match load_module(
-        AffordanceNet::new(&shipped_cfg, device),
-        &models_dir.join("affordance-lite.bpk"),
-    ) {
-        Ok(net) => match evaluate_heat(&net, &shipped_cfg, &test, cfg.views, measure.seed, device)?
-        {
-            Some(s) => {
-                let _ = writeln!(
-                    abl,
-                    "{row} see `static/models` | {:.4} | {:.4} | {:.4} | {:.4} |",
-                    s.mean_ap(),
-                    s.mean_auc(),
-                    s.mean_aiou(),
-                    s.total_mse()
-                );
-            }
-            None => {
-                let _ = writeln!(abl, "{row} see `static/models` | no views | | | |");
-            }
-        },
-        Err(e) => {
-            let _ = writeln!(
-                abl,
-                "{row} does not load: {} | | | | |",
-                format!("{e:#}").replace('|', "/")
-            );
-        }
-    }
-    std::fs::write(out_dir.join("results-ablation.csv"), &ablation_csv)?;
-    if draw_runs(&curves, &out_dir.join("img/ablation-curves.png"))? {
-        let _ = writeln!(
-            abl,
-            "\n![The ablation's learning curves: test AP, AUC and aIOU of each run's weights at every stage](img/ablation-curves.png)\n\n\
-Every point: {} views of each test object (seed 13), as in the table; all points are in `results-ablation.csv`.",
-            cfg.views
-        );
-    }
-    let _ = writeln!(abl, "\nThe paper's (on 3D AffordanceNet, not this data):\n\n| point | edge | MHSA | AP | AUC | aIOU |\n|---|---|---|---|---|---|");
-    for (p, e, a, ap, auc, iou) in PAPER_ABLATION {
-        let _ = writeln!(
-            abl,
-            "| {} | {} | {} | {ap:.4} | {auc:.4} | {iou:.4} |",
-            tick(p),
-            tick(e),
-            tick(a)
-        );
-    }
-
+    let abl = ablation_section(cfg, &test, &out_dir, device)?;
     md.insert_str(ablation_at, &abl);
 
     // Curves: the shipped networks' (drawn when they were trained, kept in docs/img; the VAE's
@@ -814,6 +750,136 @@ A grasp holds the handle when the cloud point nearest its middle point is a hand
     Ok(md)
 }
 
+/// Title of the ablation's section in the page.
+pub const ABLATION_HEADING: &str =
+    "## Affordance network ablation (test split, 3D AffordanceNet metrics)";
+
+/// The ablation's section of the page (its runs under `cfg.runs` and the shipped network, on
+/// `test`), writing `results-ablation.csv` and `img/ablation-curves.png` into `out_dir`.
+fn ablation_section(
+    cfg: &ReportConfig,
+    test: &[SampleSource],
+    out_dir: &Path,
+    device: &Device,
+) -> Result<String> {
+    let runs = &cfg.runs;
+    let models_dir = &cfg.models;
+    let mut abl = String::new();
+    let _ = writeln!(abl, "{ABLATION_HEADING}\n");
+    let _ = writeln!(abl, "Ground truth: the surface held between the pads of each task's good grasps (5 mm falloff), binarised at 0.5 for AP/AUC/aIOU. \
+Tasks an object lacks have no positive point and drop out of the means.\n");
+    let _ = writeln!(abl, "Descriptors: the lite network's rotation-invariant per-point shape descriptors beside the coordinates (`preprocess::descriptors`; the paper's network sees coordinates only).\n");
+    let measure = Measure {
+        views: cfg.views,
+        seed: 13,
+    };
+    let curves = measure_runs(runs, test, measure, device);
+    let (table, ablation_csv) = ablation_table(&curves, runs);
+    abl += &table;
+    let shipped_cfg = AffordanceNetConfig::lite();
+    let row = streams_cells("shipped", true, true, true, true);
+    match load_module(
+        AffordanceNet::new(&shipped_cfg, device),
+        &models_dir.join("affordance-lite.bpk"),
+    ) {
+        Ok(net) => {
+            match evaluate_heat(&net, &shipped_cfg, test, cfg.views, measure.seed, device)? {
+                Some(s) => {
+                    let _ = writeln!(
+                        abl,
+                        "{row} see `static/models` | {:.4} | {:.4} | {:.4} | {:.4} |",
+                        s.mean_ap(),
+                        s.mean_auc(),
+                        s.mean_aiou(),
+                        s.total_mse()
+                    );
+                }
+                None => {
+                    let _ = writeln!(abl, "{row} see `static/models` | no views | | | |");
+                }
+            }
+        }
+        Err(e) => {
+            let _ = writeln!(
+                abl,
+                "{row} does not load: {} | | | | |",
+                format!("{e:#}").replace('|', "/")
+            );
+        }
+    }
+    std::fs::write(out_dir.join("results-ablation.csv"), &ablation_csv)?;
+    if draw_runs(&curves, &out_dir.join("img/ablation-curves.png"))? {
+        let _ = writeln!(
+            abl,
+            "\n![The ablation's learning curves: test AP, AUC and aIOU of each run's weights at every stage](img/ablation-curves.png)\n\n\
+Every point: {} views of each test object (seed 13), as in the table; all points are in `results-ablation.csv`.",
+            cfg.views
+        );
+    }
+    let _ = writeln!(abl, "\nThe paper's (on 3D AffordanceNet, not this data):\n\n| point | edge | MHSA | AP | AUC | aIOU |\n|---|---|---|---|---|---|");
+    for (p, e, a, ap, auc, iou) in PAPER_ABLATION {
+        let _ = writeln!(
+            abl,
+            "| {} | {} | {} | {ap:.4} | {auc:.4} | {iou:.4} |",
+            tick(p),
+            tick(e),
+            tick(a)
+        );
+    }
+
+    Ok(abl)
+}
+
+/// Measure the ablation again and replace its section of the existing page `cfg.out` (the rest
+/// of the page, measured when it was written, is kept): for the runs' new stages without
+/// re-measuring the rest, which takes most of an hour here. The section says it was measured
+/// on its own. An error when the page has no such section.
+pub fn refresh_ablation(
+    cfg: &ReportConfig,
+    split: &crate::data::Split,
+    load: &Loader,
+    device: &Device,
+) -> Result<String> {
+    let page = std::fs::read_to_string(&cfg.out)
+        .with_context(|| format!("reading the page to refresh, {}", cfg.out.display()))?;
+    let out_dir = cfg.out.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let test = load(&split.test)?;
+    let mut section = ablation_section(cfg, &test, &out_dir, device)?;
+    let _ = writeln!(
+        section,
+        "\n*This section was measured again on its own, after the rest of the page \
+(`report --section ablation --views {}`).*\n",
+        cfg.views
+    );
+    let page = splice_section(&page, ABLATION_HEADING, &section).ok_or_else(|| {
+        anyhow::anyhow!(
+            "{} has no section \"{ABLATION_HEADING}\"",
+            cfg.out.display()
+        )
+    })?;
+    std::fs::write(&cfg.out, &page)?;
+    Ok(page)
+}
+
+/// `page` with the section that starts at the line `heading` (up to the next `## ` heading or
+/// the end) replaced by `section`; `None` when no line is `heading`.
+pub fn splice_section(page: &str, heading: &str, section: &str) -> Option<String> {
+    let start = if page.starts_with(&format!("{heading}\n")) || page == heading {
+        0
+    } else {
+        page.find(&format!("\n{heading}\n")).map(|i| i + 1)?
+    };
+    let rest = &page[start + heading.len()..];
+    let end = rest
+        .find("\n## ")
+        .map_or(page.len(), |i| start + heading.len() + i + 1);
+    let mut section = section.to_string();
+    if !section.ends_with('\n') {
+        section.push('\n');
+    }
+    Some(format!("{}{}{}", &page[..start], section, &page[end..]))
+}
+
 /// ESM against latent length, as a line chart.
 fn draw_sweep(points: &[(usize, f32, String)], png: &Path) -> Result<()> {
     let (w, h) = (600u32, 320u32);
@@ -860,6 +926,23 @@ fn draw_sweep(points: &[(usize, f32, String)], png: &Path) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_section_is_replaced_up_to_the_next_heading_and_the_rest_kept() {
+        let page = "# Results\n\nintro\n\n## A\n\nold a\n\n## B\n\nold b\n";
+        assert_eq!(
+            splice_section(page, "## A", "## A\n\nnew a\n\n").as_deref(),
+            Some("# Results\n\nintro\n\n## A\n\nnew a\n\n## B\n\nold b\n")
+        );
+        // The last section runs to the end of the page.
+        assert_eq!(
+            splice_section(page, "## B", "## B\n\nnew b").as_deref(),
+            Some("# Results\n\nintro\n\n## A\n\nold a\n\n## B\n\nnew b\n")
+        );
+        // A heading must be a whole line.
+        assert_eq!(splice_section(page, "## C", "x"), None);
+        assert_eq!(splice_section("## AB\n", "## A", "x"), None);
+    }
 
     #[test]
     fn the_margin_is_said_either_way_round() {

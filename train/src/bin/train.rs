@@ -49,6 +49,13 @@ enum GeneratorKind {
     Vae,
 }
 
+/// A section of the results page that `report --section` measures on its own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Section {
+    /// The affordance ablation (its runs go on training for hours after the rest is measured).
+    Ablation,
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 enum Size {
     /// Sized for a 2-core CPU.
@@ -417,6 +424,10 @@ enum Cmd {
         /// Where to write the page.
         #[arg(long, default_value = "docs/results.md")]
         out: PathBuf,
+        /// Measure only this section again and put it in place of its old self in the existing
+        /// page (the rest of the page is kept as it was measured).
+        #[arg(long, value_enum)]
+        section: Option<Section>,
     },
     /// Per-stage pipeline timings (FPS, IEN, evaluator, affordance, ranking) for both configs on
     /// the demo cloud, printed as a table. Weights do not change the cost, so fresh networks are
@@ -784,6 +795,7 @@ fn main() -> Result<()> {
             train_views,
             candidates,
             out,
+            section,
         } => {
             let root = DataRoot::discover()?;
             let real_captures = root.real_captures().unwrap_or_else(|e| {
@@ -801,7 +813,17 @@ fn main() -> Result<()> {
                 real_captures,
             };
             let split = root.split()?;
-            let md = tograsp_train::report::write_report(&cfg, &split, &|n| load(n, &[]), &device)?;
+            let md = match section {
+                Some(Section::Ablation) => tograsp_train::report::refresh_ablation(
+                    &cfg,
+                    &split,
+                    &|n| load(n, &[]),
+                    &device,
+                )?,
+                None => {
+                    tograsp_train::report::write_report(&cfg, &split, &|n| load(n, &[]), &device)?
+                }
+            };
             println!("{md}");
             Ok(())
         }
