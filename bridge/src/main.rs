@@ -141,6 +141,8 @@ enum Cmd {
 }
 
 fn main() -> Result<()> {
+    // Before anything allocates or starts a thread: huge pages for the networks' large tensors.
+    tograsp_core::hugepages::reexec_with_huge_pages();
     tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
         .with_env_filter(

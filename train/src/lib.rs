@@ -14,7 +14,6 @@
 //! - [`eval_train`]: training and evaluating the grasp evaluation network.
 //! - [`ien_train`]: training and evaluating the implicit estimation network.
 //! - [`heat_train`]: training and evaluating the visual affordance network.
-//! - [`hugepages`]: transparent huge pages for glibc's malloc, which the binaries turn on.
 //! - [`ablation`]: the affordance ablation's runs, their learning curves and equal-step comparison.
 //! - [`cvae_train`]: training Baseline1, the conditional VAE.
 //! - [`report`]: the results page — the paper's tables and plots from the training runs.
@@ -31,7 +30,6 @@ pub mod eval_train;
 pub mod frames;
 pub mod handle;
 pub mod heat_train;
-pub mod hugepages;
 pub mod ien_train;
 pub mod inspect;
 pub mod mesh;

@@ -282,7 +282,7 @@ fn print_detect(cloud: &std::path::Path, r: &tograsp_train::detect::DetectReport
 
 fn main() -> Result<()> {
     // Before anything allocates: huge pages for burn's large tensors (`hugepages`).
-    tograsp_train::hugepages::reexec_with_huge_pages();
+    tograsp_core::hugepages::reexec_with_huge_pages();
     match Cli::parse().cmd {
         Cmd::FrameCheck { out } => frame_check(out),
         Cmd::Inspect { objects, out, seed } => inspect(objects, out, seed),

@@ -14,6 +14,8 @@
 //! - `api` (feature `nets`): the app-facing calls in plain data (JSON requests, flat arrays), and
 //!   `js` (wasm32): their wasm-bindgen bindings for the browser's Web Worker.
 //! - [`colormap`]: the heat colour map the drawings and viewers share.
+//! - `hugepages` (native): the native binaries turn on transparent huge pages for burn's large
+//!   tensors by restarting themselves with glibc's tunable.
 //! - [`metrics`]: the paper's ESM and the 3D AffordanceNet metrics (AP, ROC-AUC, aIOU, MSE).
 
 #[cfg(feature = "nets")]
@@ -21,6 +23,8 @@ pub mod api;
 pub mod cloud;
 pub mod colormap;
 pub mod grasp;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod hugepages;
 pub mod io;
 #[cfg(all(feature = "nets", target_arch = "wasm32"))]
 pub mod js;

@@ -548,7 +548,7 @@ fn training_sources(categories: &[String]) -> Result<Vec<SampleSource>> {
 
 fn main() -> Result<()> {
     // Before anything allocates: huge pages for burn's large tensors (`hugepages`).
-    tograsp_train::hugepages::reexec_with_huge_pages();
+    tograsp_core::hugepages::reexec_with_huge_pages();
     let cli = Cli::parse();
     let devices = Devices::parse(&cli.device)?;
     let device = devices.main().clone().without_autodiff();

@@ -9,7 +9,9 @@
 //! beside it) took 2.0 s instead of 3.5 s.
 //!
 //! glibc reads its tunables only when a process starts, so [`reexec_with_huge_pages`] starts the
-//! binary again, in place, with the tunable added. The project forbids `unsafe` code, which rules
+//! binary again, in place, with the tunable added. `tograsp-train`, `tograsp-data` and the
+//! bridge call it first thing: it helps inference as much (the lite pipeline on 1,024 candidates,
+//! `bench-pipeline`: 1.08–1.37 s → 0.65–0.77 s here). The project forbids `unsafe` code, which rules
 //! out the other way (an allocator that calls `madvise` itself). Where huge pages are off
 //! (`/sys/kernel/mm/transparent_hugepage/enabled` = `never`) the tunable does nothing, and on
 //! systems other than glibc's Linux nothing is done.
