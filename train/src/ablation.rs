@@ -390,12 +390,23 @@ const COLOURS: [[u8; 3]; 5] = [
     [140, 70, 170],
 ];
 
-/// A panel of the learning curves: its title and the metric it draws.
-type Panel = (&'static str, fn(&CurvePoint) -> f64);
+/// A panel of the learning curves: its title, the metric it draws and its chance level.
+type Panel = (&'static str, fn(&CurvePoint) -> f64, Option<f64>);
 
 /// Draw the learning curves: one panel per metric (AP, AUC, aIOU), one line per run, a legend.
 pub fn draw_curves(curves: &[(&str, &Curve)], png: &Path) -> Result<()> {
-    let panels: [Panel; 3] = [("AP", |p| p.ap), ("AUC", |p| p.auc), ("AIOU", |p| p.aiou)];
+    // Each panel: its metric and the value of a heatmap that ranks at random, drawn as a grey
+    // line (AUC's 0.5; AP and aIOU depend on each shape's share of positives).
+    let panels: [Panel; 3] = [
+        ("AP", |p| p.ap, None),
+        ("AUC", |p| p.auc, Some(0.5)),
+        ("AIOU", |p| p.aiou, None),
+    ];
+    // A run keeps its colour whichever runs are drawn.
+    let colour = |name: &str, i: usize| {
+        let k = ABLATION.iter().position(|v| v.name == name).unwrap_or(i);
+        COLOURS[k % COLOURS.len()]
+    };
     let (pw, ph) = (300u32, 260u32);
     let legend_h = 22 * curves.len().max(1) as u32 + 16;
     let (w, h) = (pw * panels.len() as u32, ph + legend_h);
@@ -408,10 +419,11 @@ pub fn draw_curves(curves: &[(&str, &Curve)], png: &Path) -> Result<()> {
         .unwrap_or(1)
         .max(1) as f32;
     let ink = [30, 30, 40];
-    for (k, (label, metric)) in panels.iter().enumerate() {
+    for (k, (label, metric, chance)) in panels.iter().enumerate() {
         let vals: Vec<f64> = curves
             .iter()
             .flat_map(|(_, p)| p.values().map(metric))
+            .chain(*chance)
             .collect();
         let lo = vals.iter().copied().fold(f64::MAX, f64::min).min(1.0) as f32;
         let hi = vals.iter().copied().fold(f64::MIN, f64::max).max(0.0) as f32;
@@ -440,8 +452,13 @@ pub fn draw_curves(curves: &[(&str, &Curve)], png: &Path) -> Result<()> {
             ink,
         );
         c.text(x0, y1 + 8.0, "STEP 0", 1.2, ink);
-        for (i, (_, pts)) in curves.iter().enumerate() {
-            let colour = COLOURS[i % COLOURS.len()];
+        if let Some(v) = chance {
+            let (_, y) = at(0, *v);
+            c.polyline(&[(x0, y), (x1, y)], [170, 170, 180], 1.0);
+            c.text(x1 - 44.0, y - 14.0, "CHANCE", 1.2, [120, 120, 130]);
+        }
+        for (i, (name, pts)) in curves.iter().enumerate() {
+            let colour = colour(name, i);
             let line: Vec<(f32, f32)> = pts.values().map(|p| at(p.step, metric(p))).collect();
             c.polyline(&line, colour, 2.0);
             for &(x, y) in &line {
@@ -451,7 +468,7 @@ pub fn draw_curves(curves: &[(&str, &Curve)], png: &Path) -> Result<()> {
     }
     for (i, (name, _)) in curves.iter().enumerate() {
         let y = ph as f32 + 8.0 + 22.0 * i as f32;
-        c.rect(48.0, y + 4.0, 24.0, 6.0, COLOURS[i % COLOURS.len()]);
+        c.rect(48.0, y + 4.0, 24.0, 6.0, colour(name, i));
         c.text(80.0, y, name, 1.5, ink);
     }
     if let Some(d) = png.parent() {
