@@ -112,7 +112,9 @@ pub struct Weights {
     pub path: PathBuf,
     /// A stage copy (`affordance-step<N>.bpk`, never written again; its measurement is cached),
     /// or the run's latest checkpoint (`affordance.bpk`, which a training run rewrites: measured
-    /// every time).
+    /// every time). A running run writes its weights just before the `state.json` that gives
+    /// their step, so a measurement taken in that moment labels the new weights with the old
+    /// step; stage copies are written only after their run has stopped.
     pub stage_copy: bool,
 }
 
