@@ -6,13 +6,14 @@
 //! and drawn as learning curves (AP, AUC, aIOU against steps).
 
 use crate::draw::Canvas;
-use crate::heat_train::evaluate_heat;
+use crate::heat_train::{evaluate_heat, TEST_VIEWS_SEED};
 use crate::run::load_module;
 use crate::samples::SampleSource;
 use anyhow::{Context, Result};
 use burn::tensor::Device;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use tograsp_core::metrics::HeatmapScores;
 use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig};
 
 /// One variant of the ablation.
@@ -87,6 +88,27 @@ pub struct CurvePoint {
     pub mse: f64,
 }
 
+impl CurvePoint {
+    /// The point of weights at `step` that scored `s`.
+    pub fn from_scores(step: u64, s: &HeatmapScores) -> Self {
+        Self {
+            step,
+            ap: s.mean_ap(),
+            auc: s.mean_auc(),
+            aiou: s.mean_aiou(),
+            mse: s.total_mse(),
+        }
+    }
+
+    /// The table's last four cells: AP, AUC, aIOU and MSE.
+    pub fn metric_cells(&self) -> String {
+        format!(
+            "{:.4} | {:.4} | {:.4} | {:.4} |",
+            self.ap, self.auc, self.aiou, self.mse
+        )
+    }
+}
+
 /// How the ablation's weights are measured: test-split views per object and their seed. A cached
 /// measurement counts only when both match.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -95,6 +117,16 @@ pub struct Measure {
     pub views: usize,
     /// Seed of the views.
     pub seed: u64,
+}
+
+impl Measure {
+    /// `views` views of each test object, drawn with [`TEST_VIEWS_SEED`].
+    pub fn test_split(views: usize) -> Self {
+        Self {
+            views,
+            seed: TEST_VIEWS_SEED,
+        }
+    }
 }
 
 /// A run's measured weights by step.
@@ -209,13 +241,13 @@ pub fn measure_run(
     device: &Device,
 ) -> Result<Curve> {
     let cache = dir.join("curve.csv");
-    let mut cached = std::fs::read_to_string(&cache)
+    let mut points = std::fs::read_to_string(&cache)
         .map(|t| parse_curve(&t, m))
         .unwrap_or_default();
-    let mut points = cached.clone();
     let cfg = variant.config();
+    let mut latest = None;
     for (step, w) in weights_by_step(dir) {
-        if w.stage_copy && cached.contains_key(&step) {
+        if w.stage_copy && points.contains_key(&step) {
             continue;
         }
         let net = load_module(AffordanceNet::new(&cfg, device), &w.path)
@@ -223,18 +255,17 @@ pub fn measure_run(
         let Some(s) = evaluate_heat(&net, &cfg, test, m.views, m.seed, device)? else {
             anyhow::bail!("no test views to measure {} on", w.path.display());
         };
-        let p = CurvePoint {
-            step,
-            ap: s.mean_ap(),
-            auc: s.mean_auc(),
-            aiou: s.mean_aiou(),
-            mse: s.total_mse(),
-        };
-        points.insert(step, p);
+        let p = CurvePoint::from_scores(step, &s);
         if w.stage_copy {
-            cached.insert(step, p);
-            std::fs::write(&cache, curve_csv(&cached, m))?;
+            // Written as each copy is measured, so a cut measurement keeps what it did.
+            points.insert(step, p);
+            std::fs::write(&cache, curve_csv(&points, m))?;
+        } else {
+            latest = Some(p);
         }
+    }
+    if let Some(p) = latest {
+        points.insert(p.step, p);
     }
     Ok(points)
 }
@@ -340,12 +371,7 @@ column).\n\n"
             .and_then(|s| curve.get(&s))
             .or_else(|| curve.values().last())
         {
-            Some(p) => {
-                md += &format!(
-                    "{row} {} | {:.4} | {:.4} | {:.4} | {:.4} |\n",
-                    p.step, p.ap, p.auc, p.aiou, p.mse
-                )
-            }
+            Some(p) => md += &format!("{row} {} | {}\n", p.step, p.metric_cells()),
             None => {
                 md += &format!(
                     "{row} no weights in `{}` | | | | |\n",

@@ -142,6 +142,10 @@ pub fn heat_loss(
     )
 }
 
+/// Seed of the test-split views the affordance network is measured on (`eval-affordance`,
+/// `eval-ablation`, the results page), so that their figures and cached measurements agree.
+pub const TEST_VIEWS_SEED: u64 = 13;
+
 /// 3D AffordanceNet's metrics of `net` on `views` fresh views of each of `sources`: every view is
 /// one shape; tasks an object lacks have no positive point and drop out of the nan-means.
 pub fn evaluate_heat(

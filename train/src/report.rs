@@ -16,7 +16,8 @@
 //! A section whose runs are missing says so instead of a number.
 
 use crate::ablation::{
-    ablation_table, draw_runs, measure_runs, streams_cells, tick, Measure, ABLATION, PAPER_ABLATION,
+    ablation_table, draw_runs, measure_runs, streams_cells, tick, CurvePoint, Measure, ABLATION,
+    PAPER_ABLATION,
 };
 use crate::draw::Canvas;
 use crate::eval_train::{evaluate_evaluator, EvalTrainConfig};
@@ -769,10 +770,7 @@ fn ablation_section(
     let _ = writeln!(abl, "Ground truth: the surface held between the pads of each task's good grasps (5 mm falloff), binarised at 0.5 for AP/AUC/aIOU. \
 Tasks an object lacks have no positive point and drop out of the means.\n");
     let _ = writeln!(abl, "Descriptors: the lite network's rotation-invariant per-point shape descriptors beside the coordinates (`preprocess::descriptors`; the paper's network sees coordinates only).\n");
-    let measure = Measure {
-        views: cfg.views,
-        seed: 13,
-    };
+    let measure = Measure::test_split(cfg.views);
     let curves = measure_runs(runs, test, measure, device);
     let (table, ablation_csv) = ablation_table(&curves, runs);
     abl += &table;
@@ -785,14 +783,8 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
         Ok(net) => {
             match evaluate_heat(&net, &shipped_cfg, test, cfg.views, measure.seed, device)? {
                 Some(s) => {
-                    let _ = writeln!(
-                        abl,
-                        "{row} see `static/models` | {:.4} | {:.4} | {:.4} | {:.4} |",
-                        s.mean_ap(),
-                        s.mean_auc(),
-                        s.mean_aiou(),
-                        s.total_mse()
-                    );
+                    let cells = CurvePoint::from_scores(0, &s).metric_cells();
+                    let _ = writeln!(abl, "{row} see `static/models` | {cells}");
                 }
                 None => {
                     let _ = writeln!(abl, "{row} see `static/models` | no views | | | |");
@@ -812,8 +804,8 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
         let _ = writeln!(
             abl,
             "\n![The ablation's learning curves: test AP, AUC and aIOU of each run's weights at every stage](img/ablation-curves.png)\n\n\
-Every point: {} views of each test object (seed 13), as in the table; all points are in `results-ablation.csv`.",
-            cfg.views
+Every point: {} views of each test object (seed {}), as in the table; all points are in `results-ablation.csv`.",
+            measure.views, measure.seed
         );
     }
     let _ = writeln!(abl, "\nThe paper's (on 3D AffordanceNet, not this data):\n\n| point | edge | MHSA | AP | AUC | aIOU |\n|---|---|---|---|---|---|");

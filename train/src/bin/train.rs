@@ -17,7 +17,7 @@ use tograsp_train::data::DataRoot;
 use tograsp_train::detect::{RollsArgs, SensorNoiseArgs};
 use tograsp_train::eval_train::{evaluate_evaluator, train_evaluator, EvalTrainConfig};
 use tograsp_train::frames::align_file;
-use tograsp_train::heat_train::{evaluate_heat, train_heat, HeatTrainConfig};
+use tograsp_train::heat_train::{evaluate_heat, train_heat, HeatTrainConfig, TEST_VIEWS_SEED};
 use tograsp_train::ien_train::{evaluate_esm, train, Generator, TrainConfig};
 use tograsp_train::parallel::Devices;
 use tograsp_train::render::ViewConfig;
@@ -676,7 +676,7 @@ fn main() -> Result<()> {
             use tograsp_train::ablation::{ablation_table, draw_runs, measure_runs, Measure};
             let split = DataRoot::discover()?.split()?;
             let test = load(&split.test, &[])?;
-            let curves = measure_runs(&runs, &test, Measure { views, seed: 13 }, &device);
+            let curves = measure_runs(&runs, &test, Measure::test_split(views), &device);
             let (table, _) = ablation_table(&curves, &runs);
             println!("{table}");
             if draw_runs(&curves, &png)? {
@@ -707,7 +707,7 @@ fn main() -> Result<()> {
                 },
                 &[],
             )?;
-            let s = evaluate_heat(&net, &cfg, &sources, views, 13, &device)?
+            let s = evaluate_heat(&net, &cfg, &sources, views, TEST_VIEWS_SEED, &device)?
                 .ok_or_else(|| anyhow::anyhow!("no views to evaluate"))?;
             println!(
                 "{}, {} objects × {views} views ({}, {}): AP {:.4}, AUC {:.4}, aIOU {:.4}, MSE {:.4}",
