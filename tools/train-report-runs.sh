@@ -47,17 +47,21 @@ else
 fi
 export T DEVICE RUNS
 
-# Whether run `name`'s checkpoint is at step `steps`.
-at_step() { grep -qs "\"step\":$2\b" "$RUNS/$1/state.json"; }
-export -f at_step
+# The step run `name`'s checkpoint is at (nothing when it has none).
+step_of() { grep -so '"step":[0-9]*' "$RUNS/$1/state.json" | cut -d: -f2; }
+# Whether run `name`'s checkpoint is exactly at step `steps`.
+at_step() { [[ $(step_of "$1") == "$2" ]]; }
+# Whether run `name`'s checkpoint is at step `steps` or beyond (a cut stage can leave one past it).
+reached() { local s; s=$(step_of "$1"); [[ -n $s ]] && ((s >= $2)); }
+export -f step_of at_step reached
 
 # One run to `steps`: name, steps, then its training arguments; its output goes to its log.
 train() {
   local name=$1 steps=$2
   shift 2
   mkdir -p "$RUNS/$name"
-  if at_step "$name" "$steps"; then
-    echo "== $name is at step $steps"
+  if reached "$name" "$steps"; then
+    echo "== $name is at step $steps or beyond"
     return 0
   fi
   echo "== $name to step $steps"
