@@ -93,46 +93,72 @@ impl Evaluator {
         }
     }
 
-    /// The point sets (xyz and channel) the network sees for `grasps` on `cloud` (centred).
+    /// The object points nearest grasp `g`'s middle point, in its gripper frame (scaled by
+    /// [`LOCAL_SCALE`]), padded to `neighbours` by repeating the last one.
+    fn local_points(
+        tree: &KdTree,
+        cloud: &[[f32; 3]],
+        g: &Isometry3<f32>,
+        neighbours: usize,
+    ) -> Vec<[f32; 3]> {
+        let m = g * Point3::from(panda::MIDDLE_POINT);
+        let inv = g.inverse();
+        let mut v: Vec<[f32; 3]> = tree
+            .nearest(&[m.x, m.y, m.z], neighbours)
+            .iter()
+            .map(|(i, _)| {
+                let q = inv * Point3::from(cloud[*i]);
+                [q.x * LOCAL_SCALE, q.y * LOCAL_SCALE, q.z * LOCAL_SCALE]
+            })
+            .collect();
+        // Pad small clouds by repeating, so every set has the same size.
+        while v.len() < neighbours {
+            v.push(v.last().copied().unwrap_or([0.0; 3]));
+        }
+        v
+    }
+
+    /// The gripper's points in the frame the network sees them in for the identity grasp: the
+    /// gripper frame, scaled by [`LOCAL_SCALE`] for [`EvaluatorInput::Local`] (the same for
+    /// every grasp); for [`EvaluatorInput::Full`] each grasp then places them in the cloud.
+    fn gripper_points(cfg: &EvaluatorConfig) -> Vec<[f32; 3]> {
+        let gripper = panda::gripper_cloud(panda::MAX_WIDTH, cfg.gripper_points, 7);
+        match cfg.input {
+            EvaluatorInput::Local { .. } => {
+                gripper.iter().map(|p| p.map(|v| v * LOCAL_SCALE)).collect()
+            }
+            EvaluatorInput::Full => gripper,
+        }
+    }
+
+    /// The point sets (xyz and channel) the network sees for `grasps` on `cloud` (centred):
+    /// each grasp's object points (channel 0), then the gripper's (channel 1).
     pub fn inputs(
         cfg: &EvaluatorConfig,
         cloud: &[[f32; 3]],
         grasps: &[Isometry3<f32>],
     ) -> (Vec<Vec<[f32; 3]>>, Vec<f32>) {
-        let gripper = panda::gripper_cloud(panda::MAX_WIDTH, cfg.gripper_points, 7);
+        let gripper = Self::gripper_points(cfg);
         let tree = KdTree::new(cloud);
         let mut sets = Vec::with_capacity(grasps.len());
         let mut channel = Vec::new();
         for g in grasps {
-            let mut pts: Vec<[f32; 3]> = match cfg.input {
+            let pts = match cfg.input {
                 EvaluatorInput::Local { neighbours } => {
-                    let m = g * Point3::from(panda::MIDDLE_POINT);
-                    let inv = g.inverse();
-                    let nn = tree.nearest(&[m.x, m.y, m.z], neighbours);
-                    let mut v: Vec<[f32; 3]> = nn
-                        .iter()
-                        .map(|(i, _)| {
-                            let q = inv * Point3::from(cloud[*i]);
-                            [q.x * LOCAL_SCALE, q.y * LOCAL_SCALE, q.z * LOCAL_SCALE]
-                        })
-                        .collect();
-                    // Pad small clouds by repeating, so every set has the same size.
-                    while v.len() < neighbours {
-                        v.push(v.last().copied().unwrap_or([0.0; 3]));
-                    }
-                    v
+                    let mut pts = Self::local_points(&tree, cloud, g, neighbours);
+                    pts.extend_from_slice(&gripper);
+                    pts
                 }
-                EvaluatorInput::Full => cloud.to_vec(),
-            };
-            let n_obj = pts.len();
-            pts.extend(gripper.iter().map(|p| match cfg.input {
-                EvaluatorInput::Local { .. } => p.map(|v| v * LOCAL_SCALE),
                 EvaluatorInput::Full => {
-                    let q = g * Point3::from(*p);
-                    [q.x, q.y, q.z]
+                    let mut pts = cloud.to_vec();
+                    pts.extend(gripper.iter().map(|p| {
+                        let q = g * Point3::from(*p);
+                        [q.x, q.y, q.z]
+                    }));
+                    pts
                 }
-            }));
-            channel.extend(std::iter::repeat_n(0.0, n_obj));
+            };
+            channel.extend(std::iter::repeat_n(0.0, pts.len() - gripper.len()));
             channel.extend(std::iter::repeat_n(1.0, gripper.len()));
             sets.push(pts);
         }
@@ -140,7 +166,55 @@ impl Evaluator {
     }
 
     /// Logits `[G]` for `grasps` on `cloud` (centred).
+    ///
+    /// For the lite input (local points, a backbone without grouped levels) the gripper's
+    /// points are the same for every grasp, so their part of the max-pool is computed once and
+    /// only the object points run per grasp: the same function as [`Self::logits_joint`], a
+    /// third of the work.
     pub fn logits(
+        &self,
+        cfg: &EvaluatorConfig,
+        cloud: &[[f32; 3]],
+        grasps: &[Isometry3<f32>],
+        device: &Device,
+    ) -> Tensor<1> {
+        match cfg.input {
+            EvaluatorInput::Local { neighbours }
+                if cfg.backbone.levels.is_empty() && !grasps.is_empty() =>
+            {
+                let g = grasps.len();
+                let tree = KdTree::new(cloud);
+                let objects: Vec<f32> = grasps
+                    .iter()
+                    .flat_map(|grasp| Self::local_points(&tree, cloud, grasp, neighbours))
+                    .flat_map(|[x, y, z]| [x, y, z, 0.0])
+                    .collect();
+                let objects =
+                    Tensor::<3>::from_data(TensorData::new(objects, [g, neighbours, 4]), device);
+                let gripper: Vec<f32> = Self::gripper_points(cfg)
+                    .into_iter()
+                    .flat_map(|[x, y, z]| [x, y, z, 1.0])
+                    .collect();
+                let m = gripper.len() / 4;
+                let gripper = Tensor::<3>::from_data(TensorData::new(gripper, [1, m, 4]), device);
+                let feat = Tensor::cat(
+                    vec![
+                        self.backbone.pool_points(objects),
+                        self.backbone.pool_points(gripper).expand([g as i64, 1, -1]),
+                    ],
+                    1,
+                )
+                .max_dim(1)
+                .reshape([g as i64, -1]);
+                self.out.forward(self.fc.forward(feat)).reshape([g])
+            }
+            _ => self.logits_joint(cfg, cloud, grasps, device),
+        }
+    }
+
+    /// Logits `[G]` with every grasp's object and gripper points through the backbone together
+    /// ([`Self::inputs`]): the paper's input, and the reference for [`Self::logits`].
+    fn logits_joint(
         &self,
         cfg: &EvaluatorConfig,
         cloud: &[[f32; 3]],
@@ -182,7 +256,7 @@ pub fn bce_with_logits(logits: Tensor<1>, labels: Tensor<1>) -> Tensor<1> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nets::block_on;
+    use crate::nets::{block_on, read};
 
     #[test]
     fn scores_are_probabilities_for_each_grasp() {
@@ -197,6 +271,44 @@ mod tests {
             let s = block_on(net.score(&cfg, &cloud, &grasps, &dev));
             assert_eq!(s.len(), 2);
             assert!(s.iter().all(|v| (0.0..=1.0).contains(v)));
+        }
+    }
+
+    #[test]
+    fn the_lite_gripper_pooled_once_gives_the_joint_logits() {
+        let dev = Device::flex();
+        let mut rng = crate::rng::SplitMix64::new(3);
+        let cloud: Vec<[f32; 3]> = (0..300)
+            .map(|_| [0.05, 0.03, 0.04].map(|s| s * rng.normal() as f32))
+            .collect();
+        // Grasps about the cloud, among them one whose neighbourhood needs no padding and one
+        // far off it.
+        let grasps: Vec<Isometry3<f32>> = (0..6)
+            .map(|i| {
+                let axis = nalgebra::Vector3::new(0.3, 1.0 - 0.2 * i as f32, 0.5);
+                Isometry3::new(
+                    nalgebra::Vector3::new(0.01 * i as f32, -0.02, -0.1 + 0.03 * i as f32),
+                    axis.normalize() * (0.4 * i as f32),
+                )
+            })
+            .collect();
+        let cfg = EvaluatorConfig::lite();
+        let net = Evaluator::new(&cfg, &dev);
+        let split = block_on(read(net.logits(&cfg, &cloud, &grasps, &dev)));
+        let joint = block_on(read(net.logits_joint(&cfg, &cloud, &grasps, &dev)));
+        assert_eq!(split.len(), grasps.len());
+        for (a, b) in split.iter().zip(&joint) {
+            assert!(
+                (a - b).abs() <= 1e-5 * (1.0 + b.abs()),
+                "{split:?} vs {joint:?}"
+            );
+        }
+        // A small cloud: every set padded by repeating its last point.
+        let few = &cloud[..40];
+        let a = block_on(read(net.logits(&cfg, few, &grasps, &dev)));
+        let b = block_on(read(net.logits_joint(&cfg, few, &grasps, &dev)));
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() <= 1e-5 * (1.0 + y.abs()), "{a:?} vs {b:?}");
         }
     }
 

@@ -161,11 +161,16 @@ impl Backbone {
         let rows = input.dims()[0];
         let per = rows / plan.batch.max(1);
         let c = input.dims()[1];
-        let out = self
-            .global
-            .forward(input.reshape([plan.batch, per, c]))
-            .max_dim(1);
+        let out = self.pool_points(input.reshape([plan.batch, per, c]));
         let f = out.dims()[2];
         out.reshape([plan.batch, f])
+    }
+
+    /// The global abstraction alone: its MLP over each set's points `[B, N, C]` (coordinates ⊕
+    /// features, as the last level leaves them), max-pooled over the points to `[B, 1, F]`. For
+    /// a backbone without grouped levels this is the whole backbone on the raw points, and since
+    /// it is a max over points, sets can be pooled in parts and the parts' maxima combined.
+    pub fn pool_points(&self, points: Tensor<3>) -> Tensor<3> {
+        self.global.forward(points).max_dim(1)
     }
 }
