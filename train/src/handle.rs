@@ -9,8 +9,8 @@
 //! the circle, within the body's height. [`HandleScores`] then says how a detection treats it:
 //! whether the best grasp holds the handle, how many of the kept ones do, and how well the task's
 //! heat separates handle from body (ROC-AUC over the network's points). Each row also says how
-//! many candidates the geometric checks dropped, and why ([`Fit`]): a generator can place its
-//! grasps well on rendered views and still miss a real capture.
+//! many candidates the geometric checks dropped, and why (`pipeline::Fit`): a generator can place
+//! its grasps well on rendered views and still miss a real capture.
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 use std::path::{Path, PathBuf};
@@ -18,8 +18,8 @@ use tograsp_core::grasp::Task;
 use tograsp_core::metrics::affordance::roc_auc;
 use tograsp_core::nets::block_on;
 use tograsp_core::pipeline::{
-    coarse_scores, fit, heat_column, propose, rank_scored, view_heat, DetectOptions, Detection,
-    Fit, Models, Prepared,
+    coarse_scores, heat_column, propose, rank_scored, view_heat, CandidateCounts, DetectOptions,
+    Detection, Models, Prepared,
 };
 use tograsp_core::preprocess::descriptors::principal_axes;
 use tograsp_core::preprocess::KdTree;
@@ -328,13 +328,8 @@ pub struct RealMugRow {
     pub fine: HandleScores,
     /// With the evaluator alone (`S_C`, Baseline2).
     pub coarse: HandleScores,
-    /// Candidates proposed.
-    pub candidates: usize,
-    /// Of them, those the geometric checks drop because they close on nothing ([`Fit::Empty`]).
-    pub empty: usize,
-    /// Of them, those dropped because the hand or a finger would sit in the cloud
-    /// ([`Fit::Colliding`]).
-    pub colliding: usize,
+    /// The candidates, and those the geometric checks dropped as closing on nothing or colliding.
+    pub candidates: CandidateCounts,
 }
 
 /// Detect task `grasp` on each cloud file in `clouds` that holds a mug with a handle, once with
@@ -385,8 +380,6 @@ pub fn evaluate_real_mugs(
             let d = rank_scored(models, &prepared, &poses, &sc, heat.clone(), opts);
             score_handle(&cloud.points, &handle, &d, Task::Grasp)
         };
-        let fits: Vec<Fit> = poses.iter().map(|p| fit(prepared.ien_cloud(), p)).collect();
-        let tally = |f: Fit| fits.iter().filter(|&&g| g == f).count();
         rows.push(RealMugRow {
             name: name.to_string(),
             points: cloud.len(),
@@ -394,9 +387,7 @@ pub fn evaluate_real_mugs(
             body: (handle.radius, handle.inliers),
             fine: score(&fine),
             coarse: score(&coarse),
-            candidates: poses.len(),
-            empty: tally(Fit::Empty),
-            colliding: tally(Fit::Colliding),
+            candidates: sc.counts,
         });
     }
     Ok(rows)
@@ -425,9 +416,9 @@ pub fn real_mug_table(rows: &[RealMugRow]) -> String {
             r.fine.ranked,
             r.coarse.ranked_on_handle,
             r.coarse.ranked,
-            r.empty,
-            r.colliding,
-            r.candidates,
+            r.candidates.empty,
+            r.candidates.colliding,
+            r.candidates.proposed,
             r.fine
                 .heat_auc
                 .map_or("–".to_string(), |a| format!("{a:.3}")),

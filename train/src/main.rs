@@ -259,6 +259,14 @@ fn print_detect(cloud: &std::path::Path, r: &tograsp_train::detect::DetectReport
         t.affordance_ms,
         t.ranking_ms
     );
+    let c = d.candidates;
+    println!(
+        "candidates: {} proposed, {} closed on nothing, {} collided, {} scored",
+        c.proposed,
+        c.empty,
+        c.colliding,
+        c.kept()
+    );
     println!(
         "ranking: {}",
         match d.parts.first().and_then(|p| p.visual) {

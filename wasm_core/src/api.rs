@@ -10,8 +10,8 @@ use crate::cloud::PointCloud;
 use crate::grasp::json::GraspSet;
 use crate::grasp::Task;
 use crate::pipeline::{
-    detect, DetectError, DetectOptions, FineRanking, ModelConfig, Models, ScoreParts, StageTimings,
-    Weights,
+    detect, CandidateCounts, DetectError, DetectOptions, FineRanking, ModelConfig, Models,
+    ScoreParts, StageTimings, Weights,
 };
 pub use crate::preprocess::roll::MAX_ROLLS;
 use burn::tensor::Device;
@@ -164,6 +164,9 @@ pub struct DetectResponse {
     pub ranking: &'static str,
     /// Milliseconds per stage.
     pub timings: StageTimings,
+    /// The coarse candidates, and how many the geometric checks dropped as empty or colliding
+    /// (`{"proposed": 1024, "empty": 385, "colliding": 348}`).
+    pub candidates: CandidateCounts,
     /// Finite points received.
     pub input_points: usize,
     /// Non-finite points dropped.
@@ -296,6 +299,7 @@ impl Detector {
                 parts: d.parts,
                 ranking: if fine { "fine" } else { "coarse" },
                 timings: d.timings,
+                candidates: d.candidates,
                 input_points,
                 dropped_points: dropped,
                 decimated,

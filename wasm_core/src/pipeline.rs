@@ -292,6 +292,8 @@ pub struct Detection {
     pub heat: Option<Vec<f32>>,
     /// Time per stage.
     pub timings: StageTimings,
+    /// What the geometric checks made of the coarse candidates.
+    pub candidates: CandidateCounts,
 }
 
 /// Column `task` of a row-major `points × 7` heatmap.
@@ -341,30 +343,45 @@ pub const MAX_COLLISION_POINTS: usize = 2;
 
 /// Points of `cloud` inside the gripper's hand or fingers at `pose` and opening `width`.
 pub fn collisions(cloud: &[[f32; 3]], pose: &nalgebra::Isometry3<f32>, width: f32) -> usize {
-    let inv = pose.inverse();
-    cloud
-        .iter()
-        .map(|p| inv * Point3::from(*p))
-        .filter(|q| panda::in_gripper_body(&[q.x, q.y, q.z], width))
-        .count()
+    collisions_of(in_frame(cloud, pose), width)
 }
 
 /// The points of `cloud` (same frame as `pose`) between the pads of the fully open gripper, and
 /// the finger opening they call for: their x-extent plus 1 cm, within the gripper's range (the
 /// full opening when none is there).
 pub fn held(cloud: &[[f32; 3]], pose: &nalgebra::Isometry3<f32>) -> (usize, f32) {
+    held_of(in_frame(cloud, pose))
+}
+
+/// `cloud`'s points in `pose`'s gripper frame.
+fn in_frame<'a>(
+    cloud: &'a [[f32; 3]],
+    pose: &Isometry3<f32>,
+) -> impl Iterator<Item = [f32; 3]> + 'a {
     let inv = pose.inverse();
-    let xs: Vec<f32> = cloud
-        .iter()
-        .map(|p| inv * Point3::from(*p))
-        .filter(|q| panda::in_closing_region(&[q.x, q.y, q.z], panda::MAX_WIDTH))
-        .map(|q| q.x.abs())
-        .collect();
-    let width = match xs.iter().copied().reduce(f32::max) {
+    cloud.iter().map(move |p| {
+        let q = inv * Point3::from(*p);
+        [q.x, q.y, q.z]
+    })
+}
+
+/// [`collisions`] of points already in the gripper frame.
+fn collisions_of(local: impl Iterator<Item = [f32; 3]>, width: f32) -> usize {
+    local.filter(|q| panda::in_gripper_body(q, width)).count()
+}
+
+/// [`held`] of points already in the gripper frame.
+fn held_of(local: impl Iterator<Item = [f32; 3]>) -> (usize, f32) {
+    let (n, extent) = local
+        .filter(|q| panda::in_closing_region(q, panda::MAX_WIDTH))
+        .fold((0, None::<f32>), |(n, m), q| {
+            (n + 1, Some(m.map_or(q[0].abs(), |m| m.max(q[0].abs()))))
+        });
+    let width = match extent {
         Some(m) => (2.0 * m + 0.01).min(panda::MAX_WIDTH),
         None => panda::MAX_WIDTH,
     };
-    (xs.len(), width)
+    (n, width)
 }
 
 /// What the geometric checks make of one candidate grasp.
@@ -381,12 +398,15 @@ pub enum Fit {
     },
 }
 
-/// The geometric checks on one candidate `pose` against `cloud` (same frame): see [`Fit`].
+/// The geometric checks on one candidate `pose` against `cloud` (same frame): see [`Fit`]. One
+/// pass over the cloud: only the points within the gripper's reach
+/// ([`panda::within_reach`]) are kept for the two checks.
 pub fn fit(cloud: &[[f32; 3]], pose: &Isometry3<f32>) -> Fit {
-    let (n, width) = held(cloud, pose);
+    let near: Vec<[f32; 3]> = in_frame(cloud, pose).filter(panda::within_reach).collect();
+    let (n, width) = held_of(near.iter().copied());
     if n < MIN_HELD_POINTS {
         Fit::Empty
-    } else if collisions(cloud, pose, width) > MAX_COLLISION_POINTS {
+    } else if collisions_of(near.iter().copied(), width) > MAX_COLLISION_POINTS {
         Fit::Colliding
     } else {
         Fit::Kept { width }
@@ -510,21 +530,79 @@ pub async fn view_heat(models: &Models, prepared: &Prepared) -> Option<Vec<f32>>
     .next()
 }
 
-/// The evaluator's `S_C` of each of `poses` (centred frame) on a prepared cloud.
+/// What the geometric checks ([`fit`] on the IEN's cloud) made of a detection's coarse
+/// candidates.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct CandidateCounts {
+    /// Coarse candidates proposed.
+    pub proposed: usize,
+    /// Dropped for closing on nothing ([`Fit::Empty`]).
+    pub empty: usize,
+    /// Dropped for colliding with the cloud ([`Fit::Colliding`]).
+    pub colliding: usize,
+}
+
+impl CandidateCounts {
+    /// The candidates that pass the checks: the ones the evaluator scores.
+    pub fn kept(&self) -> usize {
+        self.proposed - self.empty - self.colliding
+    }
+}
+
+/// The evaluator's `S_C` of a detection's coarse candidates.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CoarseScores {
+    /// Per candidate, its `S_C`; 0 for the ones the geometric checks drop, which the evaluator
+    /// does not score and the ranking never keeps. Empty when the network's output could not
+    /// be read.
+    pub scores: Vec<f32>,
+    /// What the checks made of the candidates.
+    pub counts: CandidateCounts,
+}
+
+/// The evaluator's `S_C` of each of `poses` (centred frame) on a prepared cloud. Only the poses
+/// that pass the geometric checks ([`fit`] on the IEN's cloud, the same checks [`rank`] makes)
+/// are scored: a grasp that closes on nothing or collides is dropped whatever its score, and on
+/// real captures that is often more than half the candidates.
 pub async fn coarse_scores(
     models: &Models,
     prepared: &Prepared,
     poses: &[Isometry3<f32>],
-) -> Vec<f32> {
-    models
+) -> CoarseScores {
+    let fits: Vec<Fit> = poses.iter().map(|p| fit(prepared.ien_cloud(), p)).collect();
+    let kept = |f: &Fit| matches!(f, Fit::Kept { .. });
+    let counts = CandidateCounts {
+        proposed: poses.len(),
+        empty: fits.iter().filter(|f| **f == Fit::Empty).count(),
+        colliding: fits.iter().filter(|f| **f == Fit::Colliding).count(),
+    };
+    let checked: Vec<Isometry3<f32>> = poses
+        .iter()
+        .zip(&fits)
+        .filter(|(_, f)| kept(f))
+        .map(|(p, _)| *p)
+        .collect();
+    let scored = models
         .evaluator
         .score(
             &models.config.evaluator,
             prepared.ien_cloud(),
-            poses,
+            &checked,
             &models.device,
         )
-        .await
+        .await;
+    if scored.len() != checked.len() {
+        return CoarseScores {
+            scores: Vec::new(),
+            counts,
+        };
+    }
+    let mut next = scored.into_iter();
+    let scores = fits
+        .iter()
+        .map(|f| if kept(f) { next.next() } else { None }.unwrap_or(0.0))
+        .collect();
+    CoarseScores { scores, counts }
 }
 
 /// Score, re-rank and keep the best of candidate `poses` (centred frame) on a prepared cloud: the
@@ -556,11 +634,13 @@ pub fn rank_scored(
     models: &Models,
     prepared: &Prepared,
     poses: &[Isometry3<f32>],
-    coarse: &[f32],
+    coarse: &CoarseScores,
     heat: Option<Vec<f32>>,
     opts: &DetectOptions,
 ) -> Detection {
     let t = Instant::now();
+    let counts = coarse.counts;
+    let coarse = &coarse.scores[..];
     let heat_cloud = heat_cloud(models, prepared);
     let visual = match (&heat, opts.fine) {
         (Some(h), Some(f)) => {
@@ -615,6 +695,7 @@ pub fn rank_scored(
         sampled: prepared.sampled[..heat_cloud.len().max(prepared.ien_points)].to_vec(),
         heat,
         timings,
+        candidates: counts,
     }
 }
 
@@ -898,10 +979,34 @@ mod tests {
                 assert!(!shared.grasps.is_empty(), "something to compare");
             }
         }
+        // The checks' counts add up, and only the kept candidates carry a score.
+        let c = coarse.counts;
+        assert_eq!(c.proposed, poses.len());
+        let fits: Vec<Fit> = poses.iter().map(|p| fit(prepared.ien_cloud(), p)).collect();
+        assert_eq!(
+            c.kept(),
+            fits.iter()
+                .filter(|f| matches!(f, Fit::Kept { .. }))
+                .count()
+        );
+        assert!(
+            c.kept() > 0 && c.kept() < c.proposed,
+            "{c:?}: both kinds to compare"
+        );
+        for (f, s) in fits.iter().zip(&coarse.scores) {
+            assert!(
+                matches!(f, Fit::Kept { .. }) || *s == 0.0,
+                "{f:?} scored {s}"
+            );
+        }
         // Scores for fewer poses than given (a failed read) rank what they cover, no panic.
-        let short = rank_scored(&m, &prepared, &poses, &coarse[..3], heat, &opts);
+        let short = CoarseScores {
+            scores: coarse.scores[..3].to_vec(),
+            ..coarse
+        };
+        let short = rank_scored(&m, &prepared, &poses, &short, heat, &opts);
         assert!(short.grasps.len() <= 3);
-        let none = rank_scored(&m, &prepared, &poses, &[], None, &opts);
+        let none = rank_scored(&m, &prepared, &poses, &CoarseScores::default(), None, &opts);
         assert!(none.grasps.is_empty());
     }
 
@@ -973,6 +1078,37 @@ mod tests {
         let mut through = bar;
         through.extend(slab);
         assert_eq!(fit(&through, &id), Fit::Colliding);
+    }
+
+    #[test]
+    fn the_checks_on_the_points_within_reach_match_the_checks_on_the_whole_cloud() {
+        let mut r = crate::rng::SplitMix64::new(9);
+        // A 20 cm blob and grasps all over it: held, colliding and empty ones.
+        let cloud: Vec<[f32; 3]> = (0..3000)
+            .map(|_| [0.06, 0.04, 0.05].map(|s| s * r.normal() as f32))
+            .collect();
+        let mut seen = [0; 3];
+        for _ in 0..300 {
+            let t = [0.15, 0.15, 0.15].map(|s| s * r.uniform(-1.0, 1.0) as f32);
+            let axis = [1.0; 3].map(|_| r.normal() as f32);
+            let pose = Isometry3::new(t.into(), nalgebra::Vector3::from(axis) * 2.0);
+            let (n, width) = held(&cloud, &pose);
+            let want = if n < MIN_HELD_POINTS {
+                Fit::Empty
+            } else if collisions(&cloud, &pose, width) > MAX_COLLISION_POINTS {
+                Fit::Colliding
+            } else {
+                Fit::Kept { width }
+            };
+            let got = fit(&cloud, &pose);
+            assert_eq!(got, want, "{pose}");
+            seen[match got {
+                Fit::Empty => 0,
+                Fit::Colliding => 1,
+                Fit::Kept { .. } => 2,
+            }] += 1;
+        }
+        assert!(seen.iter().all(|&k| k > 0), "every outcome met: {seen:?}");
     }
 
     #[test]

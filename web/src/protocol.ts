@@ -6,6 +6,8 @@ export interface DetectResponse {
   parts: { coarse: number; visual: number | null }[];
   ranking: "fine" | "coarse";
   timings: { fps_ms: number; ien_ms: number; evaluator_ms: number; affordance_ms: number; ranking_ms: number };
+  /** The coarse candidates, and how many the geometric checks dropped (closing on nothing, colliding). */
+  candidates: { proposed: number; empty: number; colliding: number };
   input_points: number;
   dropped_points: number;
   decimated: boolean;

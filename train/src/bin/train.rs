@@ -430,8 +430,9 @@ enum Cmd {
         section: Option<Section>,
     },
     /// Per-stage pipeline timings (FPS, IEN, evaluator, affordance, ranking) for both configs on
-    /// the demo cloud, printed as a table. Weights do not change the cost, so fresh networks are
-    /// used.
+    /// the demo cloud, printed as a table. The evaluator scores only the candidates that pass the
+    /// geometric checks ("kept"), so the lite config runs the shipped weights (`static/models`);
+    /// the paper config has none and runs fresh networks.
     BenchPipeline {
         /// Candidate counts.
         #[arg(long, value_delimiter = ',', default_value = "64,256,1024,3000")]
@@ -490,7 +491,7 @@ fn bench_pipeline(
     rolls: usize,
     device: &burn::tensor::Device,
 ) -> Result<()> {
-    use tograsp_core::pipeline::{detect, DetectOptions, ModelConfig, Models};
+    use tograsp_core::pipeline::{detect, DetectOptions, ModelConfig, Models, Weights};
     let bytes = std::fs::read("static/demo/mug.pcd")?;
     let cloud = tograsp_core::io::parse_cloud(&bytes, Some("mug.pcd"), &Default::default())?.cloud;
     println!(
@@ -499,16 +500,21 @@ fn bench_pipeline(
         cloud.len(),
         std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| "all".into())
     );
-    println!("| config | points | candidates | FPS | IEN | evaluator | affordance | ranking | total |\n|---|---|---|---|---|---|---|---|---|");
+    println!("| config | points | candidates | kept | FPS | IEN | evaluator | affordance | ranking | total |\n|---|---|---|---|---|---|---|---|---|---|");
     for (label, config) in [
         ("lite", ModelConfig::lite()),
         ("paper", ModelConfig::paper()),
     ] {
         let points = config.ien.points;
-        let models = Models::untrained(config, device.clone());
+        let models = if label == "lite" {
+            let weights = Weights::read_dir(std::path::Path::new("static/models"))?;
+            Models::from_bytes(config, weights, device.clone())?
+        } else {
+            Models::untrained(config, device.clone())
+        };
         for &n in candidates {
             if label == "paper" && n > paper_max {
-                println!("| {label} | {points} | {n} | skipped (over --paper-max) | | | | | |");
+                println!("| {label} | {points} | {n} | skipped (over --paper-max) | | | | | | |");
                 continue;
             }
             let opts = DetectOptions {
@@ -517,15 +523,18 @@ fn bench_pipeline(
                 ..Default::default()
             };
             let mut best: Option<tograsp_core::pipeline::StageTimings> = None;
+            let mut kept = 0;
             for _ in 0..2 {
-                let t = tograsp_core::nets::block_on(detect(&models, &cloud, &opts))?.timings;
+                let d = tograsp_core::nets::block_on(detect(&models, &cloud, &opts))?;
+                let t = d.timings;
+                kept = d.candidates.kept();
                 if best.is_none_or(|b| t.total_ms() < b.total_ms()) {
                     best = Some(t);
                 }
             }
             let t = best.unwrap_or_default();
             println!(
-                "| {label} | {points} | {n} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
+                "| {label} | {points} | {n} | {kept} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
                 t.fps_ms,
                 t.ien_ms,
                 t.evaluator_ms,

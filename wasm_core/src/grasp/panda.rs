@@ -68,6 +68,21 @@ pub fn in_gripper_body(p: &[f32; 3], width: f32) -> bool {
     in_hand || in_finger
 }
 
+/// Whether `p` (gripper frame) lies in the box around the hand, the fingers at full opening and
+/// the closing region between them: outside it no point is held or collides at any opening up to
+/// [`MAX_WIDTH`].
+pub fn within_reach(p: &[f32; 3]) -> bool {
+    let (lo, hi) = HAND_BOX;
+    let x = (MAX_WIDTH * 0.5 + FINGER_THICKNESS_X)
+        .max(-lo[0])
+        .max(hi[0]);
+    let y = FINGER_HALF_Y.max(-lo[1]).max(hi[1]);
+    p[0].abs() <= x
+        && p[1].abs() <= y
+        && p[2] >= lo[2].min(HAND_TOP_Z)
+        && p[2] <= FINGER_TIP_Z.max(hi[2])
+}
+
 /// The boxes (min, max) that make up the gripper at opening `width`: hand, +x finger, −x finger.
 pub fn boxes(width: f32) -> [([f32; 3], [f32; 3]); 3] {
     let h = width * 0.5;
