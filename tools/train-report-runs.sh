@@ -22,7 +22,8 @@
 #   RAYON_NUM_THREADS threads per run (default 1: JOBS=2 then fills a 2-core machine)
 #   TOGRASP_DEVICE    flex (default) or wgpu (builds with `--features wgpu`)
 #   TOGRASP_TRAINER   a tograsp-train binary to use instead of building the release one
-#   GLIBC_TUNABLES    default glibc.malloc.hugetlb=1 (huge pages for large tensors)
+#   GLIBC_TUNABLES    tograsp-train adds huge pages and its heap settings to it itself
+#                     (wasm_core/src/hugepages.rs); a tunable named here is kept as set
 #   RUNS              where the run folders go (default runs)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -33,10 +34,6 @@ LATENT_STEPS=${LATENT_STEPS:-1000}
 JOBS=${JOBS:-1}
 DEVICE=${TOGRASP_DEVICE:-flex}
 export RAYON_NUM_THREADS=${RAYON_NUM_THREADS:-1}
-# Transparent huge pages for glibc's malloc: flex allocates a fresh tensor for every op, and the
-# large ones (an EdgeConv batch is 67 MB) come from mmap, so without huge pages each step spends
-# much of its time faulting in and zeroing 4 KiB pages (about 40% of an affordance step here).
-export GLIBC_TUNABLES=${GLIBC_TUNABLES:-glibc.malloc.hugetlb=1}
 if [[ -n ${TOGRASP_TRAINER:-} ]]; then
   T=$TOGRASP_TRAINER
 else
