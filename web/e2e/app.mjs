@@ -46,6 +46,13 @@ try {
   if (state.drawn !== state.listed) await fail(`${state.listed} grasps listed but ${state.drawn} drawn`);
   if ((await page.locator("#grasps li").count()) !== state.listed) await fail("the list does not show every grasp");
   console.log(`ok: ${state.listed} grasps listed and drawn, heatmap on ${state.heat} points, ${Date.now() - t0} ms; ${await page.textContent("#timings")}`);
+  // The status says what the geometric checks made of the candidates, and the counts add up.
+  const counts = /of (\d+) candidates, (\d+) closed on nothing and (\d+) collided/.exec(state.status);
+  if (!counts) await fail(`the status does not say what the checks dropped: ${state.status}`);
+  const [proposed, empty, colliding] = counts.slice(1).map(Number);
+  const asked = Number(await page.inputValue("#candidates"));
+  if (proposed !== asked || empty + colliding + state.listed > proposed) await fail(`candidate counts do not add up (${asked} asked, ${state.listed} listed): ${state.status}`);
+  console.log(`ok: ${state.status}`);
   const flexBest = await page.evaluate(() => window.tograsp.grasps()[0]);
   await page.click("#grasps li:nth-child(2)");
   const sel = await page.evaluate(() => window.tograsp.selected());
