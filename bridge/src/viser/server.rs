@@ -515,13 +515,17 @@ fn detect_and_show(hub: &ViserHub, detector: &Detector, f: &Frame, ask: Ask, seq
                 format!("heat {lo:.2}–{hi:.2}")
             },
         );
+        let c = r.response.candidates;
         s.status.detection = format!(
-            "detection {seq} for **{}**: {} grasps ({} ranking) on {} points, {rolls} camera {}, in {total:.0} ms; {heat}",
+            "detection {seq} for **{}**: {} grasps ({} ranking) on {} points, {rolls} camera {}, in {total:.0} ms; of {} candidates {} closed on nothing and {} collided; {heat}",
             task.name(),
             grasps.len(),
             r.response.ranking,
             r.response.input_points,
             if rolls == 1 { "roll" } else { "rolls" },
+            c.proposed,
+            c.empty,
+            c.colliding,
         );
         s.shown = Some(Shown {
             seq,
