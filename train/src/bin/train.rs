@@ -432,7 +432,9 @@ enum Cmd {
     /// Per-stage pipeline timings (FPS, IEN, evaluator, affordance, ranking) for both configs on
     /// the demo cloud, printed as a table. The evaluator scores only the candidates that pass the
     /// geometric checks ("kept"), so the lite config runs the shipped weights (`static/models`);
-    /// the paper config has none and runs fresh networks.
+    /// the paper config has none and runs fresh networks. The last column times the evaluator on
+    /// every candidate, kept or not (what it costs without the checks, and the paper evaluator's
+    /// cost, whose fresh IEN's proposals the checks all drop).
     BenchPipeline {
         /// Candidate counts.
         #[arg(long, value_delimiter = ',', default_value = "64,256,1024,3000")]
@@ -491,7 +493,11 @@ fn bench_pipeline(
     rolls: usize,
     device: &burn::tensor::Device,
 ) -> Result<()> {
-    use tograsp_core::pipeline::{detect, DetectOptions, ModelConfig, Models, Weights};
+    use std::time::Instant;
+    use tograsp_core::nets::block_on;
+    use tograsp_core::pipeline::{
+        detect, propose, DetectOptions, ModelConfig, Models, Prepared, Weights,
+    };
     let bytes = std::fs::read("static/demo/mug.pcd")?;
     let cloud = tograsp_core::io::parse_cloud(&bytes, Some("mug.pcd"), &Default::default())?.cloud;
     println!(
@@ -500,7 +506,7 @@ fn bench_pipeline(
         cloud.len(),
         std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| "all".into())
     );
-    println!("| config | points | candidates | kept | FPS | IEN | evaluator | affordance | ranking | total |\n|---|---|---|---|---|---|---|---|---|---|");
+    println!("| config | points | candidates | kept | FPS | IEN | evaluator | affordance | ranking | total | evaluator, every candidate |\n|---|---|---|---|---|---|---|---|---|---|---|");
     for (label, config) in [
         ("lite", ModelConfig::lite()),
         ("paper", ModelConfig::paper()),
@@ -514,7 +520,7 @@ fn bench_pipeline(
         };
         for &n in candidates {
             if label == "paper" && n > paper_max {
-                println!("| {label} | {points} | {n} | skipped (over --paper-max) | | | | | | |");
+                println!("| {label} | {points} | {n} | skipped (over --paper-max) | | | | | | | |");
                 continue;
             }
             let opts = DetectOptions {
@@ -525,7 +531,7 @@ fn bench_pipeline(
             let mut best: Option<tograsp_core::pipeline::StageTimings> = None;
             let mut kept = 0;
             for _ in 0..2 {
-                let d = tograsp_core::nets::block_on(detect(&models, &cloud, &opts))?;
+                let d = block_on(detect(&models, &cloud, &opts))?;
                 let t = d.timings;
                 kept = d.candidates.kept();
                 if best.is_none_or(|b| t.total_ms() < b.total_ms()) {
@@ -533,8 +539,23 @@ fn bench_pipeline(
                 }
             }
             let t = best.unwrap_or_default();
+            let prepared = Prepared::new(&models.config, &cloud);
+            let poses = block_on(propose(&models, &prepared, &opts));
+            let every = (0..2)
+                .map(|_| {
+                    let t = Instant::now();
+                    let scores = block_on(models.evaluator().score(
+                        &models.config.evaluator,
+                        prepared.ien_cloud(),
+                        &poses,
+                        device,
+                    ));
+                    std::hint::black_box(scores);
+                    t.elapsed().as_secs_f64() * 1e3
+                })
+                .fold(f64::INFINITY, f64::min);
             println!(
-                "| {label} | {points} | {n} | {kept} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
+                "| {label} | {points} | {n} | {kept} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {every:.1} |",
                 t.fps_ms,
                 t.ien_ms,
                 t.evaluator_ms,
