@@ -545,7 +545,9 @@ pub struct CandidateCounts {
 impl CandidateCounts {
     /// The candidates that pass the checks: the ones the evaluator scores.
     pub fn kept(&self) -> usize {
-        self.proposed - self.empty - self.colliding
+        self.proposed
+            .saturating_sub(self.empty)
+            .saturating_sub(self.colliding)
     }
 }
 
