@@ -281,8 +281,7 @@ mod tests {
         let cloud: Vec<[f32; 3]> = (0..300)
             .map(|_| [0.05, 0.03, 0.04].map(|s| s * rng.normal() as f32))
             .collect();
-        // Grasps about the cloud, among them one whose neighbourhood needs no padding and one
-        // far off it.
+        // Grasps about the cloud, turned every which way.
         let grasps: Vec<Isometry3<f32>> = (0..6)
             .map(|i| {
                 let axis = nalgebra::Vector3::new(0.3, 1.0 - 0.2 * i as f32, 0.5);
@@ -294,21 +293,20 @@ mod tests {
             .collect();
         let cfg = EvaluatorConfig::lite();
         let net = Evaluator::new(&cfg, &dev);
-        let split = block_on(read(net.logits(&cfg, &cloud, &grasps, &dev)));
-        let joint = block_on(read(net.logits_joint(&cfg, &cloud, &grasps, &dev)));
-        assert_eq!(split.len(), grasps.len());
-        for (a, b) in split.iter().zip(&joint) {
-            assert!(
-                (a - b).abs() <= 1e-5 * (1.0 + b.abs()),
-                "{split:?} vs {joint:?}"
-            );
-        }
-        // A small cloud: every set padded by repeating its last point.
-        let few = &cloud[..40];
-        let a = block_on(read(net.logits(&cfg, few, &grasps, &dev)));
-        let b = block_on(read(net.logits_joint(&cfg, few, &grasps, &dev)));
-        for (x, y) in a.iter().zip(&b) {
-            assert!((x - y).abs() <= 1e-5 * (1.0 + y.abs()), "{a:?} vs {b:?}");
+        // The whole cloud (every grasp's 128 nearest points are real ones), then a small one
+        // (every set padded by repeating its last point).
+        for points in [&cloud[..], &cloud[..40]] {
+            let split = block_on(read(net.logits(&cfg, points, &grasps, &dev)));
+            let joint = block_on(read(net.logits_joint(&cfg, points, &grasps, &dev)));
+            assert_eq!(split.len(), grasps.len());
+            assert_eq!(joint.len(), grasps.len());
+            for (a, b) in split.iter().zip(&joint) {
+                assert!(
+                    (a - b).abs() <= 1e-5 * (1.0 + b.abs()),
+                    "{} points: {split:?} vs {joint:?}",
+                    points.len()
+                );
+            }
         }
     }
 
