@@ -261,10 +261,7 @@ fn print_detect(cloud: &std::path::Path, r: &tograsp_train::detect::DetectReport
     );
     let c = d.candidates;
     println!(
-        "candidates: {} proposed, {} closed on nothing, {} collided, {} scored",
-        c.proposed,
-        c.empty,
-        c.colliding,
+        "geometric checks: of {c}; {} left for the evaluator",
         c.kept()
     );
     println!(

@@ -416,10 +416,8 @@ pub fn fit(cloud: &[[f32; 3]], pose: &Isometry3<f32>) -> Fit {
 /// Rank candidate `poses` (centred frame) by `scores`: drop those holding fewer than
 /// [`MIN_HELD_POINTS`] of `centred` between the pads (a grasp that closes on nothing cannot hold
 /// the object, whatever its score) and those whose hand or fingers would sit in the object (more
-/// than [`MAX_COLLISION_POINTS`] points inside), keep the best `opts.top_k` that pass the same
-/// checks on `dense` too (the finer cloud, [`Prepared::dense`]: checked for the best only, in
-/// score order), set each opening from the points of `dense` held, and move them back to the
-/// input frame with `norm`. Each grasp comes with its index into `poses`.
+/// than [`MAX_COLLISION_POINTS`] points inside), then [`rank_checked`] the rest. Each grasp comes
+/// with its index into `poses`.
 pub fn rank(
     centred: &[[f32; 3]],
     dense: &[[f32; 3]],
@@ -428,12 +426,29 @@ pub fn rank(
     norm: &Normalization,
     opts: &DetectOptions,
 ) -> Vec<(usize, Grasp)> {
-    let mut ranked: Vec<(f32, usize)> = scores
+    let passed: Vec<usize> = (0..poses.len().min(scores.len()))
+        .filter(|&i| matches!(fit(centred, &poses[i]), Fit::Kept { .. }))
+        .collect();
+    rank_checked(dense, poses, scores, &passed, norm, opts)
+}
+
+/// Rank the candidates `passed` (indices into `poses` and `scores`, poses in the centred frame)
+/// that have already passed [`fit`] on the networks' cloud: keep the best `opts.top_k` that pass
+/// the same checks on `dense` too (the finer cloud, [`Prepared::dense`]: checked for the best
+/// only, in score order), set each opening from the points of `dense` held, and move them back
+/// to the input frame with `norm`. Each grasp comes with its index into `poses`.
+pub fn rank_checked(
+    dense: &[[f32; 3]],
+    poses: &[Isometry3<f32>],
+    scores: &[f32],
+    passed: &[usize],
+    norm: &Normalization,
+    opts: &DetectOptions,
+) -> Vec<(usize, Grasp)> {
+    let mut ranked: Vec<(f32, usize)> = passed
         .iter()
-        .zip(poses)
-        .enumerate()
-        .filter(|(_, (_, p))| matches!(fit(centred, p), Fit::Kept { .. }))
-        .map(|(i, (&s, _))| (s, i))
+        .filter(|&&i| i < poses.len())
+        .filter_map(|&i| scores.get(i).map(|&s| (s, i)))
         .collect();
     ranked.sort_by(|a, b| b.0.total_cmp(&a.0));
     ranked
@@ -542,6 +557,17 @@ pub struct CandidateCounts {
     pub colliding: usize,
 }
 
+/// "256 candidates, 104 closed on nothing and 90 collided": the words the status lines use.
+impl std::fmt::Display for CandidateCounts {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} candidates, {} closed on nothing and {} collided",
+            self.proposed, self.empty, self.colliding
+        )
+    }
+}
+
 impl CandidateCounts {
     /// The candidates that pass the checks: the ones the evaluator scores.
     pub fn kept(&self) -> usize {
@@ -558,6 +584,9 @@ pub struct CoarseScores {
     /// does not score and the ranking never keeps. Empty when the network's output could not
     /// be read.
     pub scores: Vec<f32>,
+    /// Per candidate, what [`fit`] on the IEN's cloud made of it: the ranking keeps only
+    /// [`Fit::Kept`] ones and does not check them again on that cloud.
+    pub fits: Vec<Fit>,
     /// What the checks made of the candidates.
     pub counts: CandidateCounts,
 }
@@ -596,6 +625,7 @@ pub async fn coarse_scores(
     if scored.len() != checked.len() {
         return CoarseScores {
             scores: Vec::new(),
+            fits,
             counts,
         };
     }
@@ -604,7 +634,11 @@ pub async fn coarse_scores(
         .iter()
         .map(|f| if kept(f) { next.next() } else { None }.unwrap_or(0.0))
         .collect();
-    CoarseScores { scores, counts }
+    CoarseScores {
+        scores,
+        fits,
+        counts,
+    }
 }
 
 /// Score, re-rank and keep the best of candidate `poses` (centred frame) on a prepared cloud: the
@@ -642,6 +676,7 @@ pub fn rank_scored(
 ) -> Detection {
     let t = Instant::now();
     let counts = coarse.counts;
+    let fits = &coarse.fits[..];
     let coarse = &coarse.scores[..];
     let heat_cloud = heat_cloud(models, prepared);
     let visual = match (&heat, opts.fine) {
@@ -659,26 +694,22 @@ pub fn rank_scored(
             .collect(),
         _ => coarse.to_vec(),
     };
-    // The fine ranking re-ranks the successful coarse candidates only (of those that have a
-    // score: all of them unless a read failed).
-    let scored = 0..poses.len().min(coarse.len());
+    // The ranking takes the candidates that passed the geometric checks and have a score (all
+    // of those unless a read failed); the fine ranking, the successful ones among them only.
+    let passed = (0..poses.len().min(coarse.len()).min(fits.len()))
+        .filter(|&i| matches!(fits[i], Fit::Kept { .. }));
     let eligible: Vec<usize> = match opts.fine {
-        Some(f) if visual.is_some() => scored.filter(|&i| coarse[i] >= f.min_coarse).collect(),
-        _ => scored.collect(),
+        Some(f) if visual.is_some() => passed.filter(|&i| coarse[i] >= f.min_coarse).collect(),
+        _ => passed.collect(),
     };
-    let sub_poses: Vec<Isometry3<f32>> = eligible.iter().map(|&i| poses[i]).collect();
-    let sub_scores: Vec<f32> = eligible.iter().map(|&i| fine[i]).collect();
-    let ranked: Vec<(usize, Grasp)> = rank(
-        prepared.ien_cloud(),
+    let ranked = rank_checked(
         &prepared.dense,
-        &sub_poses,
-        &sub_scores,
+        poses,
+        &fine,
+        &eligible,
         &prepared.normalization,
         opts,
-    )
-    .into_iter()
-    .map(|(k, g)| (eligible[k], g))
-    .collect();
+    );
     let parts = ranked
         .iter()
         .map(|(i, _)| ScoreParts {
@@ -979,12 +1010,24 @@ mod tests {
             assert_eq!(shared.heat, scratch.heat);
             if o.fine.is_none() {
                 assert!(!shared.grasps.is_empty(), "something to compare");
+                // The checks made once in `coarse_scores` rank as `rank` checking them itself.
+                let checked_here = rank(
+                    prepared.ien_cloud(),
+                    &prepared.dense,
+                    &poses,
+                    &coarse.scores,
+                    &prepared.normalization,
+                    &o,
+                );
+                let g: Vec<_> = checked_here.into_iter().map(|(_, g)| g).collect();
+                assert_eq!(shared.grasps, g);
             }
         }
         // The checks' counts add up, and only the kept candidates carry a score.
         let c = coarse.counts;
         assert_eq!(c.proposed, poses.len());
         let fits: Vec<Fit> = poses.iter().map(|p| fit(prepared.ien_cloud(), p)).collect();
+        assert_eq!(coarse.fits, fits);
         assert_eq!(
             c.kept(),
             fits.iter()
@@ -1001,6 +1044,21 @@ mod tests {
                 "{f:?} scored {s}"
             );
         }
+        // The ranking goes by the checks' verdicts in `coarse.fits`: none kept, none ranked.
+        let none_kept = CoarseScores {
+            fits: vec![Fit::Empty; poses.len()],
+            ..coarse.clone()
+        };
+        let coarse_only = DetectOptions { fine: None, ..opts };
+        let d = rank_scored(
+            &m,
+            &prepared,
+            &poses,
+            &none_kept,
+            heat.clone(),
+            &coarse_only,
+        );
+        assert!(d.grasps.is_empty(), "{} ranked", d.grasps.len());
         // Scores for fewer poses than given (a failed read) rank what they cover, no panic.
         let short = CoarseScores {
             scores: coarse.scores[..3].to_vec(),

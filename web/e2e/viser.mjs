@@ -82,7 +82,7 @@ try {
     .catch(async () => fail(`no detection: ${await status()}`));
   const detection = (await status()).match(/detection \d+ for \w+: .*?heat [0-9.]+–[0-9.]+/)?.[0];
   if (!detection?.includes("1 camera roll,")) fail(`the detection did not use the 1 camera roll set in the panel: ${detection}`);
-  if (!/of \d+ candidates \d+ closed on nothing and \d+ collided/.test(detection)) fail(`the detection does not say what the geometric checks dropped: ${detection}`);
+  if (!/of \d+ candidates, \d+ closed on nothing and \d+ collided/.test(detection)) fail(`the detection does not say what the geometric checks dropped: ${detection}`);
   console.log(`ok: ${detection}`);
   await page.waitForFunction(() => !document.getElementById("tograsp-send")?.disabled, null, { timeout: 10000 })
     .catch(async () => fail(`send stays disabled: ${await status()}`));

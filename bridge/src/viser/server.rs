@@ -517,15 +517,12 @@ fn detect_and_show(hub: &ViserHub, detector: &Detector, f: &Frame, ask: Ask, seq
         );
         let c = r.response.candidates;
         s.status.detection = format!(
-            "detection {seq} for **{}**: {} grasps ({} ranking) on {} points, {rolls} camera {}, in {total:.0} ms; of {} candidates {} closed on nothing and {} collided; {heat}",
+            "detection {seq} for **{}**: {} grasps ({} ranking) on {} points, {rolls} camera {}, in {total:.0} ms; of {c}; {heat}",
             task.name(),
             grasps.len(),
             r.response.ranking,
             r.response.input_points,
             if rolls == 1 { "roll" } else { "rolls" },
-            c.proposed,
-            c.empty,
-            c.colliding,
         );
         s.shown = Some(Shown {
             seq,
