@@ -32,6 +32,17 @@ pub struct Variant {
 }
 
 impl Variant {
+    /// Its table row's first five cells ([`streams_cells`] under its run folder's name).
+    pub fn row_cells(&self) -> String {
+        streams_cells(
+            &format!("`{}`", self.name),
+            self.point,
+            self.edge,
+            self.mhsa,
+            self.descriptors,
+        )
+    }
+
     const fn new(name: &'static str, point: bool, edge: bool, mhsa: bool, d: bool) -> Self {
         Self {
             name,
@@ -273,12 +284,7 @@ pub fn measure_run(
 /// The largest step at which every curve has a point (`None` when a curve is empty or they share
 /// no step).
 pub fn common_step(curves: &[&Curve]) -> Option<u64> {
-    let (first, rest) = curves.split_first()?;
-    first
-        .keys()
-        .rev()
-        .find(|s| rest.iter().all(|c| c.contains_key(s)))
-        .copied()
+    shared_steps(curves).last().copied()
 }
 
 /// Each variant's run (its folder under `runs`) measured by [`measure_run`], in [`ABLATION`]
@@ -349,17 +355,10 @@ with no weights says so in its row.\n\n"
 column).\n\n"
             .to_string(),
     };
-    md += "| network | point | edge | MHSA | descriptors | steps | AP | AUC | aIOU | MSE |\n\
-|---|---|---|---|---|---|---|---|---|---|\n";
+    md += TABLE_HEAD;
     let mut csv = String::from("network,step,ap,auc,aiou,mse\n");
     for (v, curve) in ABLATION.iter().zip(curves) {
-        let row = streams_cells(
-            &format!("`{}`", v.name),
-            v.point,
-            v.edge,
-            v.mhsa,
-            v.descriptors,
-        );
+        let row = v.row_cells();
         let curve = match curve {
             Err(e) => {
                 md += &format!("{row} not measured: {} | | | | |\n", e.replace('|', "/"));
@@ -387,6 +386,67 @@ column).\n\n"
         }
     }
     (md, csv)
+}
+
+/// The header of the ablation's tables (10 columns).
+const TABLE_HEAD: &str =
+    "| network | point | edge | MHSA | descriptors | steps | AP | AUC | aIOU | MSE |\n\
+|---|---|---|---|---|---|---|---|---|---|\n";
+
+/// Stages [`stage_means`] averages over in the report.
+pub const MEAN_STAGES: usize = 4;
+
+/// The steps every measured run of `curves` has, ascending (empty when none is measured).
+fn shared_steps(curves: &[&Curve]) -> Vec<u64> {
+    let Some((first, rest)) = curves.split_first() else {
+        return Vec::new();
+    };
+    first
+        .keys()
+        .filter(|s| rest.iter().all(|c| c.contains_key(s)))
+        .copied()
+        .collect()
+}
+
+/// The runs of `curves` ([`measure_runs`]) compared by their mean over the last `stages` steps
+/// they all reached, as a sentence and a Markdown table shaped like [`ablation_table`]'s: one
+/// stage's figures move a lot from the stage before, and a mean over several is less at the
+/// mercy of where training happened to stop. Empty when every run has not been measured at two
+/// shared steps or more (then there is nothing to average that the main table does not show).
+pub fn stage_means(curves: &[Measured], stages: usize) -> String {
+    let measured: Vec<(&Variant, &Curve)> = ABLATION
+        .iter()
+        .zip(curves)
+        .filter_map(|(v, c)| c.as_ref().ok().filter(|c| !c.is_empty()).map(|c| (v, c)))
+        .collect();
+    let steps = shared_steps(&measured.iter().map(|(_, c)| *c).collect::<Vec<_>>());
+    let take = &steps[steps.len().saturating_sub(stages)..];
+    let (Some(first), Some(last)) = (take.first(), take.last()) else {
+        return String::new();
+    };
+    if measured.len() != ABLATION.len() || take.len() < 2 {
+        return String::new();
+    }
+    let mut md = format!(
+        "One stage's figures depend on where training happened to stop; averaged over more \
+stages they depend on it less. Each run's mean over the last {} stages they all reached (steps \
+{first}–{last}):\n\n{TABLE_HEAD}",
+        take.len()
+    );
+    for (v, curve) in measured {
+        let n = take.len() as f64;
+        let mean = |f: fn(&CurvePoint) -> f64| take.iter().map(|s| f(&curve[s])).sum::<f64>() / n;
+        let p = CurvePoint {
+            step: *last,
+            ap: mean(|p| p.ap),
+            auc: mean(|p| p.auc),
+            aiou: mean(|p| p.aiou),
+            mse: mean(|p| p.mse),
+        };
+        let row = v.row_cells();
+        md += &format!("{row} {first}–{last} | {}\n", p.metric_cells());
+    }
+    md
 }
 
 /// Draw the measured runs of `curves` ([`measure_runs`]) with [`draw_curves`]; `false` (and no
@@ -564,6 +624,48 @@ mod tests {
             md.starts_with("No run of the ablation has weights yet"),
             "{md}"
         );
+    }
+
+    #[test]
+    fn the_stage_means_average_the_last_steps_every_run_reached() {
+        // Every run at 250, 500 and 750; the first also at 1,000 (a latest checkpoint).
+        let curve = |bump: f64, extra: bool| -> Curve {
+            let mut steps = vec![250, 500, 750];
+            if extra {
+                steps.push(1000);
+            }
+            steps
+                .into_iter()
+                .map(|s| (s, point(s, 0.5 + bump + s as f64 / 1e4)))
+                .collect()
+        };
+        let curves: Vec<Measured> = (0..ABLATION.len())
+            .map(|i| Ok(curve(0.01 * i as f64, i == 0)))
+            .collect();
+        let md = stage_means(&curves, 2);
+        assert!(
+            md.contains("last 2 stages they all reached (steps 500–750)"),
+            "{md}"
+        );
+        let rows: Vec<&str> = md.lines().filter(|l| l.starts_with('|')).collect();
+        assert_eq!(rows.len(), 2 + ABLATION.len(), "{md}");
+        // Run 0: AUC (0.55 + 0.575) / 2; the 1,000-step point is not shared and not averaged.
+        assert!(
+            rows[2].contains("| 500–750 | 0.4625 | 0.5625 |"),
+            "{}",
+            rows[2]
+        );
+        assert!(rows[3].contains("| 0.5725 |"), "{}", rows[3]);
+        // More stages asked than shared: all the shared ones.
+        assert!(stage_means(&curves, 10).contains("last 3 stages they all reached (steps 250–750)"));
+        // One shared step, or a run missing: nothing to add.
+        let one: Vec<Measured> = (0..ABLATION.len())
+            .map(|_| Ok([(250, point(250, 0.6))].into()))
+            .collect();
+        assert_eq!(stage_means(&one, 4), "");
+        let mut missing = curves.clone();
+        missing[1] = Err("no weights".into());
+        assert_eq!(stage_means(&missing, 4), "");
     }
 
     #[test]

@@ -16,8 +16,8 @@
 //! A section whose runs are missing says so instead of a number.
 
 use crate::ablation::{
-    ablation_table, draw_runs, measure_runs, streams_cells, tick, CurvePoint, Measure, ABLATION,
-    PAPER_ABLATION,
+    ablation_table, draw_runs, measure_runs, stage_means, streams_cells, tick, CurvePoint, Measure,
+    ABLATION, MEAN_STAGES, PAPER_ABLATION,
 };
 use crate::draw::Canvas;
 use crate::eval_train::{evaluate_evaluator, EvalTrainConfig};
@@ -798,6 +798,10 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
                 format!("{e:#}").replace('|', "/")
             );
         }
+    }
+    let means = stage_means(&curves, MEAN_STAGES);
+    if !means.is_empty() {
+        let _ = write!(abl, "\n{means}");
     }
     std::fs::write(out_dir.join("results-ablation.csv"), &ablation_csv)?;
     if draw_runs(&curves, &out_dir.join("img/ablation-curves.png"))? {

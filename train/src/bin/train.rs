@@ -703,12 +703,18 @@ fn main() -> Result<()> {
             Ok(())
         }
         Cmd::EvalAblation { runs, views, png } => {
-            use tograsp_train::ablation::{ablation_table, draw_runs, measure_runs, Measure};
+            use tograsp_train::ablation::{
+                ablation_table, draw_runs, measure_runs, stage_means, Measure, MEAN_STAGES,
+            };
             let split = DataRoot::discover()?.split()?;
             let test = load(&split.test, &[])?;
             let curves = measure_runs(&runs, &test, Measure::test_split(views), &device);
             let (table, _) = ablation_table(&curves, &runs);
             println!("{table}");
+            let means = stage_means(&curves, MEAN_STAGES);
+            if !means.is_empty() {
+                println!("{means}");
+            }
             if draw_runs(&curves, &png)? {
                 println!("learning curves: {}", png.display());
             }
