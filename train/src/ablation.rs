@@ -411,8 +411,8 @@ fn shared_steps(curves: &[&Curve]) -> Vec<u64> {
 /// The runs of `curves` ([`measure_runs`]) compared by their mean over the last `stages` steps
 /// they all reached, as a sentence and a Markdown table shaped like [`ablation_table`]'s: one
 /// stage's figures move a lot from the stage before, and a mean over several is less at the
-/// mercy of where training happened to stop. Empty when every run has not been measured at two
-/// shared steps or more (then there is nothing to average that the main table does not show).
+/// mercy of where training happened to stop. Empty unless every run has been measured and they
+/// share at least two steps (with one there is nothing to average that the main table lacks).
 pub fn stage_means(curves: &[Measured], stages: usize) -> String {
     let measured: Vec<(&Variant, &Curve)> = ABLATION
         .iter()
