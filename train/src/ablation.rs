@@ -332,10 +332,7 @@ pub fn streams_cells(
 /// reached (each at its latest when they share none); and every measured point as CSV
 /// (`network,step,ap,auc,aiou,mse`). Rows can be added after it (the header has 10 columns).
 pub fn ablation_table(curves: &[Measured], runs: &Path) -> (String, String) {
-    let measured: Vec<_> = curves
-        .iter()
-        .filter_map(|c| c.as_ref().ok().filter(|c| !c.is_empty()))
-        .collect();
+    let measured: Vec<&Curve> = with_points(curves).into_iter().map(|(_, c)| c).collect();
     let at = common_step(&measured);
     let mut md = match at {
         Some(s) if measured.len() == ABLATION.len() => format!(
@@ -388,6 +385,16 @@ column).\n\n"
     (md, csv)
 }
 
+/// The variants of `curves` ([`measure_runs`], in [`ABLATION`] order) measured at one step or
+/// more, with their curves.
+fn with_points(curves: &[Measured]) -> Vec<(&'static Variant, &Curve)> {
+    ABLATION
+        .iter()
+        .zip(curves)
+        .filter_map(|(v, c)| c.as_ref().ok().filter(|c| !c.is_empty()).map(|c| (v, c)))
+        .collect()
+}
+
 /// The header of the ablation's tables (10 columns).
 const TABLE_HEAD: &str =
     "| network | point | edge | MHSA | descriptors | steps | AP | AUC | aIOU | MSE |\n\
@@ -414,11 +421,7 @@ fn shared_steps(curves: &[&Curve]) -> Vec<u64> {
 /// mercy of where training happened to stop. Empty unless every run has been measured and they
 /// share at least two steps (with one there is nothing to average that the main table lacks).
 pub fn stage_means(curves: &[Measured], stages: usize) -> String {
-    let measured: Vec<(&Variant, &Curve)> = ABLATION
-        .iter()
-        .zip(curves)
-        .filter_map(|(v, c)| c.as_ref().ok().filter(|c| !c.is_empty()).map(|c| (v, c)))
-        .collect();
+    let measured = with_points(curves);
     let steps = shared_steps(&measured.iter().map(|(_, c)| *c).collect::<Vec<_>>());
     let take = &steps[steps.len().saturating_sub(stages)..];
     let (Some(first), Some(last)) = (take.first(), take.last()) else {
@@ -452,15 +455,9 @@ stages they depend on it less. Each run's mean over the last {} stages they all 
 /// Draw the measured runs of `curves` ([`measure_runs`]) with [`draw_curves`]; `false` (and no
 /// file) when none has a point.
 pub fn draw_runs(curves: &[Measured], png: &Path) -> Result<bool> {
-    let drawn: Vec<(&str, &Curve)> = ABLATION
-        .iter()
-        .zip(curves)
-        .filter_map(|(v, c)| {
-            c.as_ref()
-                .ok()
-                .filter(|c| !c.is_empty())
-                .map(|c| (v.name, c))
-        })
+    let drawn: Vec<(&str, &Curve)> = with_points(curves)
+        .into_iter()
+        .map(|(v, c)| (v.name, c))
         .collect();
     if drawn.is_empty() {
         return Ok(false);

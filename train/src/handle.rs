@@ -387,7 +387,7 @@ pub fn evaluate_real_mugs(
             body: (handle.radius, handle.inliers),
             fine: score(&fine),
             coarse: score(&coarse),
-            candidates: sc.counts,
+            candidates: sc.counts(),
         });
     }
     Ok(rows)

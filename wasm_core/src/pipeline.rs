@@ -398,6 +398,13 @@ pub enum Fit {
     },
 }
 
+impl Fit {
+    /// Whether the grasp passed the checks ([`Fit::Kept`]).
+    pub fn is_kept(&self) -> bool {
+        matches!(self, Fit::Kept { .. })
+    }
+}
+
 /// The geometric checks on one candidate `pose` against `cloud` (same frame): see [`Fit`]. One
 /// pass over the cloud: only the points within the gripper's reach
 /// ([`panda::within_reach`]) are kept for the two checks.
@@ -427,7 +434,7 @@ pub fn rank(
     opts: &DetectOptions,
 ) -> Vec<(usize, Grasp)> {
     let passed: Vec<usize> = (0..poses.len().min(scores.len()))
-        .filter(|&i| matches!(fit(centred, &poses[i]), Fit::Kept { .. }))
+        .filter(|&i| fit(centred, &poses[i]).is_kept())
         .collect();
     rank_checked(dense, poses, scores, &passed, norm, opts)
 }
@@ -587,8 +594,17 @@ pub struct CoarseScores {
     /// Per candidate, what [`fit`] on the IEN's cloud made of it: the ranking keeps only
     /// [`Fit::Kept`] ones and does not check them again on that cloud.
     pub fits: Vec<Fit>,
-    /// What the checks made of the candidates.
-    pub counts: CandidateCounts,
+}
+
+impl CoarseScores {
+    /// What the checks made of the candidates, counted from [`CoarseScores::fits`].
+    pub fn counts(&self) -> CandidateCounts {
+        CandidateCounts {
+            proposed: self.fits.len(),
+            empty: self.fits.iter().filter(|f| **f == Fit::Empty).count(),
+            colliding: self.fits.iter().filter(|f| **f == Fit::Colliding).count(),
+        }
+    }
 }
 
 /// The evaluator's `S_C` of each of `poses` (centred frame) on a prepared cloud. Only the poses
@@ -601,16 +617,10 @@ pub async fn coarse_scores(
     poses: &[Isometry3<f32>],
 ) -> CoarseScores {
     let fits: Vec<Fit> = poses.iter().map(|p| fit(prepared.ien_cloud(), p)).collect();
-    let kept = |f: &Fit| matches!(f, Fit::Kept { .. });
-    let counts = CandidateCounts {
-        proposed: poses.len(),
-        empty: fits.iter().filter(|f| **f == Fit::Empty).count(),
-        colliding: fits.iter().filter(|f| **f == Fit::Colliding).count(),
-    };
     let checked: Vec<Isometry3<f32>> = poses
         .iter()
         .zip(&fits)
-        .filter(|(_, f)| kept(f))
+        .filter(|(_, f)| f.is_kept())
         .map(|(p, _)| *p)
         .collect();
     let scored = models
@@ -626,19 +636,14 @@ pub async fn coarse_scores(
         return CoarseScores {
             scores: Vec::new(),
             fits,
-            counts,
         };
     }
     let mut next = scored.into_iter();
     let scores = fits
         .iter()
-        .map(|f| if kept(f) { next.next() } else { None }.unwrap_or(0.0))
+        .map(|f| if f.is_kept() { next.next() } else { None }.unwrap_or(0.0))
         .collect();
-    CoarseScores {
-        scores,
-        fits,
-        counts,
-    }
+    CoarseScores { scores, fits }
 }
 
 /// Score, re-rank and keep the best of candidate `poses` (centred frame) on a prepared cloud: the
@@ -675,7 +680,7 @@ pub fn rank_scored(
     opts: &DetectOptions,
 ) -> Detection {
     let t = Instant::now();
-    let counts = coarse.counts;
+    let counts = coarse.counts();
     let fits = &coarse.fits[..];
     let coarse = &coarse.scores[..];
     let heat_cloud = heat_cloud(models, prepared);
@@ -696,8 +701,7 @@ pub fn rank_scored(
     };
     // The ranking takes the candidates that passed the geometric checks and have a score (all
     // of those unless a read failed); the fine ranking, the successful ones among them only.
-    let passed = (0..poses.len().min(coarse.len()).min(fits.len()))
-        .filter(|&i| matches!(fits[i], Fit::Kept { .. }));
+    let passed = (0..poses.len().min(coarse.len()).min(fits.len())).filter(|&i| fits[i].is_kept());
     let eligible: Vec<usize> = match opts.fine {
         Some(f) if visual.is_some() => passed.filter(|&i| coarse[i] >= f.min_coarse).collect(),
         _ => passed.collect(),
@@ -1024,7 +1028,7 @@ mod tests {
             }
         }
         // The checks' counts add up, and only the kept candidates carry a score.
-        let c = coarse.counts;
+        let c = coarse.counts();
         assert_eq!(c.proposed, poses.len());
         let fits: Vec<Fit> = poses.iter().map(|p| fit(prepared.ien_cloud(), p)).collect();
         assert_eq!(coarse.fits, fits);
@@ -1049,7 +1053,6 @@ mod tests {
             fits: vec![Fit::Empty; poses.len()],
             ..coarse.clone()
         };
-        let coarse_only = DetectOptions { fine: None, ..opts };
         let d = rank_scored(
             &m,
             &prepared,
