@@ -4,6 +4,7 @@
 use burn::tensor::Device;
 use nalgebra::Point3;
 use std::path::PathBuf;
+use std::sync::Mutex;
 use tograsp_core::grasp::{panda, Task};
 use tograsp_core::io::{parse_cloud, ParseLimits};
 use tograsp_core::pipeline::{detect, DetectOptions};
@@ -12,11 +13,32 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// Runs `build`, which makes networks, with burn-flex's random generator seeded to `SEED` and no
+/// other test of this binary drawing from it meanwhile: that generator is one for the process,
+/// and the tests run on parallel threads. So an untrained network built here has the same
+/// weights in every run.
+fn seeded<T>(device: &Device, build: impl FnOnce() -> T) -> T {
+    const SEED: u64 = 7;
+    static GENERATOR: Mutex<()> = Mutex::new(());
+    let _only_us = GENERATOR
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    device.seed(SEED);
+    build()
+}
+
+/// The shipped networks, built under [`seeded`].
+fn shipped_models(device: &Device) -> tograsp_core::pipeline::Models {
+    seeded(device, || {
+        tograsp_train::detect::load_models(&root().join("static/models"), device)
+            .expect("shipped weights load")
+    })
+}
+
 #[test]
 fn shipped_weights_grasp_the_demo_mug() {
     let device = Device::flex();
-    let models = tograsp_train::detect::load_models(&root().join("static/models"), &device)
-        .expect("shipped weights load");
+    let models = shipped_models(&device);
     let bytes = std::fs::read(root().join("static/demo/mug.pcd")).expect("demo cloud");
     let cloud = parse_cloud(&bytes, Some("mug.pcd"), &ParseLimits::default())
         .expect("parse")
@@ -81,8 +103,7 @@ fn shipped_affordance_network_reads_real_mugs_as_mugs() {
         return;
     };
     let device = Device::flex();
-    let models = tograsp_train::detect::load_models(&root().join("static/models"), &device)
-        .expect("shipped weights load");
+    let models = shipped_models(&device);
     for name in ["mug1_real.pcd", "mug2_real.pcd"] {
         let path = data.join("real_captures/grasp_mug").join(name);
         let bytes = std::fs::read(&path).expect("real capture");
@@ -135,8 +156,7 @@ fn the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles() {
         return;
     };
     let device = Device::flex();
-    let models = tograsp_train::detect::load_models(&root().join("static/models"), &device)
-        .expect("shipped weights load");
+    let models = shipped_models(&device);
     let dir = data.join("real_captures/grasp_mug");
     let rows = tograsp_train::handle::evaluate_real_mugs(
         &models,
@@ -180,12 +200,15 @@ fn shipped_baseline1_vae_proposes_grasps_that_hold_the_demo_mug() {
     use tograsp_core::pipeline::{fit, Fit, ModelConfig, Prepared};
     let device = Device::flex();
     let cfg = CvaeConfig::lite();
-    let untrained = Cvae::new(&cfg, &device);
-    let shipped = tograsp_train::run::load_module(
-        Cvae::new(&cfg, &device),
-        &root().join("static/models/cvae-lite.bpk"),
-    )
-    .expect("the shipped VAE loads");
+    let (untrained, shipped) = seeded(&device, || {
+        let untrained = Cvae::new(&cfg, &device);
+        let shipped = tograsp_train::run::load_module(
+            Cvae::new(&cfg, &device),
+            &root().join("static/models/cvae-lite.bpk"),
+        );
+        (untrained, shipped)
+    });
+    let shipped = shipped.expect("the shipped VAE loads");
     let bytes = std::fs::read(root().join("static/demo/mug.pcd")).expect("demo cloud");
     let cloud = parse_cloud(&bytes, Some("mug.pcd"), &ParseLimits::default())
         .expect("parse")
@@ -209,7 +232,7 @@ fn shipped_baseline1_vae_proposes_grasps_that_hold_the_demo_mug() {
             .count()
     };
     const PROPOSALS: usize = 1000;
-    // Measured when the weights were shipped (seed 7): 64, 19, 58 and 6 kept, untrained 0 each.
+    // Measured (proposal seed 7, generator seed 7): 64, 19, 58 and 6 kept, untrained 0 each.
     // The bounds are half of that, with the untrained network's count as a floor.
     let mut total = 0;
     for task in [Task::Grasp, Task::Wrap, Task::Pour, Task::Contain] {
