@@ -1,6 +1,7 @@
 //! The visual affordance network and Baseline1 (the CVAE) learn: on a fixed rendered view of the
 //! procedural mug, a few dozen Adam steps cut their losses well down, and the affordance network's
-//! heat then ranks the labelled part above the rest.
+//! heat then ranks the labelled part above the rest. Every network starts from seeded weights
+//! (`common::seeded`), so a run's figures are the same every time.
 
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::{Device, Tensor, TensorData};
@@ -39,7 +40,7 @@ fn the_affordance_network_learns_a_part_of_a_fixed_view() {
         target[i * TASKS + Task::Grasp.index()] = if l { 1.0 } else { 0.0 };
     }
     let plan = AffordancePlan::new(&cfg, std::slice::from_ref(&cloud));
-    let mut net = AffordanceNet::new(&cfg, &device);
+    let mut net = common::seeded(&device, 1, || AffordanceNet::new(&cfg, &device));
     let mut opt = AdamConfig::new().init();
     let mut losses = Vec::new();
     for _ in 0..80 {
@@ -74,7 +75,7 @@ fn the_cvae_reconstruction_falls_on_a_fixed_batch() {
         .iter()
         .flat_map(|g| transform_points(g, &CONTROL_POINTS).into_iter().flatten())
         .collect();
-    let mut net = Cvae::new(&cfg, &device);
+    let mut net = common::seeded(&device, 2, || Cvae::new(&cfg, &device));
     let mut opt = AdamConfig::new().init();
     let mut recon = Vec::new();
     for step in 0..60 {
@@ -102,7 +103,7 @@ fn the_split_decoder_trains_as_the_decoder_of_the_concatenation() {
     use tograsp_core::nets::affordance::{NormMlp, Part};
     let device = Device::flex().autodiff();
     let (b, n) = (2, 6);
-    let seeded = |dims: [usize; 3], seed: u64| {
+    let normal = |dims: [usize; 3], seed: u64| {
         let mut r = tograsp_core::rng::SplitMix64::new(seed);
         let v: Vec<f32> = (0..dims.iter().product::<usize>())
             .map(|_| r.normal() as f32)
@@ -111,12 +112,12 @@ fn the_split_decoder_trains_as_the_decoder_of_the_concatenation() {
         Tensor::<1>::from_data(TensorData::new(v, [len]), &device).reshape(dims)
     };
     let parts = vec![
-        Part::Cloud(seeded([b, 1, 5], 1)),
-        Part::Point(seeded([b, n, 3], 2)),
-        Part::Cloud(seeded([b, 1, 2], 3)),
+        Part::Cloud(normal([b, 1, 5], 1)),
+        Part::Point(normal([b, n, 3], 2)),
+        Part::Cloud(normal([b, 1, 2], 3)),
     ];
     let full_input = || Tensor::cat(parts.iter().cloned().map(|p| p.at_points(n)).collect(), 2);
-    let mlp = NormMlp::new(10, &[8, 4], &device);
+    let mlp = common::seeded(&device, 3, || NormMlp::new(10, &[8, 4], &device));
     // One SGD step from the same weights, through either path.
     let step = |split: bool| {
         let y = if split {

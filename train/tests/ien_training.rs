@@ -48,7 +48,7 @@ fn imle_loss_falls_on_a_fixed_batch_and_checkpoints_reload() {
         clouds: vec![pts.clone(), pts.clone()],
         truth,
     };
-    let mut net = Ien::new(&net_cfg, &device);
+    let mut net = common::seeded(&device, 1, || Ien::new(&net_cfg, &device));
     let mut optim = AdamConfig::new().init();
     let z = sample_latents(2 * cfg.samples, 2, 5);
     let mut losses = Vec::new();

@@ -4,32 +4,22 @@
 use burn::tensor::Device;
 use nalgebra::Point3;
 use std::path::PathBuf;
-use std::sync::Mutex;
 use tograsp_core::grasp::{panda, Task};
 use tograsp_core::io::{parse_cloud, ParseLimits};
 use tograsp_core::pipeline::{detect, DetectOptions};
+
+mod common;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-/// Runs `build`, which makes networks, with burn-flex's random generator seeded to `SEED` and no
-/// other test of this binary drawing from it meanwhile: that generator is one for the process,
-/// and the tests run on parallel threads. So an untrained network built here has the same
-/// weights in every run.
-fn seeded<T>(device: &Device, build: impl FnOnce() -> T) -> T {
-    const SEED: u64 = 7;
-    static GENERATOR: Mutex<()> = Mutex::new(());
-    let _only_us = GENERATOR
-        .lock()
-        .unwrap_or_else(|poisoned| poisoned.into_inner());
-    device.seed(SEED);
-    build()
-}
+/// The generator seed the tests build their networks with ([`common::seeded`]).
+const SEED: u64 = 7;
 
-/// The shipped networks, built under [`seeded`].
+/// The shipped networks, built under [`common::seeded`].
 fn shipped_models(device: &Device) -> tograsp_core::pipeline::Models {
-    seeded(device, || {
+    common::seeded(device, SEED, || {
         tograsp_train::detect::load_models(&root().join("static/models"), device)
             .expect("shipped weights load")
     })
@@ -200,7 +190,7 @@ fn shipped_baseline1_vae_proposes_grasps_that_hold_the_demo_mug() {
     use tograsp_core::pipeline::{fit, Fit, ModelConfig, Prepared};
     let device = Device::flex();
     let cfg = CvaeConfig::lite();
-    let (untrained, shipped) = seeded(&device, || {
+    let (untrained, shipped) = common::seeded(&device, SEED, || {
         let untrained = Cvae::new(&cfg, &device);
         let shipped = tograsp_train::run::load_module(
             Cvae::new(&cfg, &device),

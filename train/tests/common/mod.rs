@@ -1,13 +1,29 @@
 //! Fixtures the network-training tests share: a small IEN, a rendered view of the procedural mug,
-//! ground-truth grasps around its handle, and the paper's dataset's mug as a sample source.
+//! ground-truth grasps around its handle, the paper's dataset's mug as a sample source, and fresh
+//! networks built from a seeded generator.
 
 #![allow(dead_code)]
 
+use burn::tensor::Device;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use std::sync::Mutex;
 use tograsp_core::nets::grouping::LevelSpec;
 use tograsp_core::nets::ien::{IenConfig, LatentEntry};
 use tograsp_core::nets::pointnet2::BackboneSpec;
 use tograsp_train::render::{Renderer, View, ViewConfig};
+
+/// Runs `build`, which makes networks, with burn-flex's random generator seeded to `seed` and no
+/// other test of the binary drawing from it meanwhile: the generator is one for the whole process
+/// and the tests run on parallel threads, so without the lock a fresh network's weights depend on
+/// what the other tests drew first. Built here, a fresh network has the same weights in every run.
+pub fn seeded<T>(device: &Device, seed: u64, build: impl FnOnce() -> T) -> T {
+    static GENERATOR: Mutex<()> = Mutex::new(());
+    let _only_us = GENERATOR
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    device.seed(seed);
+    build()
+}
 
 /// An IEN small enough to train for a few dozen steps in a test.
 pub fn small_ien() -> IenConfig {
