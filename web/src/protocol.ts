@@ -8,6 +8,8 @@ export interface DetectResponse {
   timings: { fps_ms: number; ien_ms: number; evaluator_ms: number; affordance_ms: number; ranking_ms: number };
   /** The coarse candidates, and how many the geometric checks dropped (closing on nothing, colliding). */
   candidates: { proposed: number; empty: number; colliding: number };
+  /** The same counts in words ("256 candidates, 104 closed on nothing and 90 collided"). */
+  candidates_text: string;
   input_points: number;
   dropped_points: number;
   decimated: boolean;
