@@ -17,6 +17,7 @@ use tograsp_core::nets::block_on;
 use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::geometry::{control_points, imle_loss, precision_loss};
 use tograsp_core::nets::ien::{sample_latents, Ien, IenConfig};
+use tograsp_core::nets::latent_ranker::LatentRanker;
 use tograsp_core::pipeline::{held, MIN_HELD_POINTS};
 use tograsp_core::preprocess::roll::propose_rolled;
 use tograsp_core::preprocess::{farthest_point_sampling, Normalization};
@@ -56,6 +57,29 @@ pub struct TrainConfig {
     /// Weights to start from when the run folder has no checkpoint yet (fine-tuning);
     /// `None`: fresh weights.
     pub init: Option<PathBuf>,
+}
+
+impl TrainConfig {
+    /// A run of `net` into `out` with the `ien` command's defaults: 3,000 steps of 8 clouds ×
+    /// 32 latent samples against 32 ground truths, Adam at 1e-3, IMLE alone on every grasp of the
+    /// mesh, the paper's views, seed 1, a checkpoint every 50 steps, fresh weights.
+    pub fn new(net: IenConfig, out: PathBuf) -> Self {
+        Self {
+            net,
+            steps: 3000,
+            batch: 8,
+            samples: 32,
+            truths: 32,
+            lr: 1e-3,
+            precision: 0.0,
+            visible_truths: false,
+            camera_roll: false,
+            seed: 1,
+            checkpoint_every: 50,
+            out,
+            init: None,
+        }
+    }
 }
 
 /// One training cloud: centred points and centred ground-truth control points.
@@ -285,13 +309,25 @@ pub enum Generator<'a> {
     Ien(&'a Ien, &'a IenConfig),
     /// Baseline1's conditional VAE.
     Vae(&'a Cvae, &'a CvaeConfig),
+    /// The IEN with its latent ranker: `oversample` times the latents drawn, the ones ranked
+    /// nearest kept ([`LatentRanker::propose`]).
+    RankedIen {
+        /// The IEN.
+        ien: &'a Ien,
+        /// Its config.
+        cfg: &'a IenConfig,
+        /// The ranker trained on it.
+        ranker: &'a LatentRanker,
+        /// Latents drawn per proposal kept.
+        oversample: usize,
+    },
 }
 
 impl Generator<'_> {
     /// Points per input cloud.
     pub fn points(&self) -> usize {
         match self {
-            Generator::Ien(_, c) => c.points,
+            Generator::Ien(_, c) | Generator::RankedIen { cfg: c, .. } => c.points,
             Generator::Vae(_, c) => c.ien.points,
         }
     }
@@ -312,6 +348,15 @@ impl Generator<'_> {
             let mut out = match self {
                 Generator::Ien(net, cfg) => net.propose(cfg, &clouds, n, task, seed, device).await,
                 Generator::Vae(net, cfg) => net.propose(cfg, &clouds, n, task, seed, device).await,
+                Generator::RankedIen {
+                    ien,
+                    cfg,
+                    ranker,
+                    oversample,
+                } => ranker
+                    .propose(ien, cfg, &clouds, n, *oversample, task, seed, device)
+                    .await
+                    .unwrap_or_default(),
             };
             out.pop().unwrap_or_default()
         }))

@@ -13,6 +13,7 @@
 //! - [`prefetch`]: training batches made on worker threads while the current step trains.
 //! - [`eval_train`]: training and evaluating the grasp evaluation network.
 //! - [`ien_train`]: training and evaluating the implicit estimation network.
+//! - [`ranker_train`]: training the latent ranker on a trained IEN.
 //! - [`heat_train`]: training and evaluating the visual affordance network.
 //! - [`ablation`]: the affordance ablation's runs, their learning curves and equal-step comparison.
 //! - [`cvae_train`]: training Baseline1, the conditional VAE.
@@ -35,6 +36,7 @@ pub mod inspect;
 pub mod mesh;
 pub mod parallel;
 pub mod prefetch;
+pub mod ranker_train;
 pub mod render;
 pub mod report;
 pub mod run;

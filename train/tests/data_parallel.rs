@@ -111,19 +111,13 @@ fn the_ien_takes_the_same_step_on_two_devices() {
     let net_cfg = common::small_ien();
     let (batch, _) = handle_batch(net_cfg.points, 6);
     let cfg = TrainConfig {
-        net: net_cfg.clone(),
         steps: 0,
         batch: 4,
         samples: 8,
         truths: 6,
         lr: 0.1,
-        precision: 0.0,
-        visible_truths: false,
-        camera_roll: false,
-        seed: 1,
         checkpoint_every: 1,
-        out: std::env::temp_dir(),
-        init: None,
+        ..TrainConfig::new(net_cfg.clone(), std::env::temp_dir())
     };
     let z = sample_latents(4 * cfg.samples, net_cfg.latent, 5);
     let net = Ien::new(&net_cfg, Devices::flex().main());
@@ -236,19 +230,13 @@ fn the_cvae_takes_the_same_step_on_two_devices() {
     };
     let (batch, _) = handle_batch(cvae.ien.points, 6);
     let base = TrainConfig {
-        net: cvae.ien.clone(),
         steps: 0,
         batch: 4,
         samples: 0,
         truths: 6,
         lr: 0.1,
-        precision: 0.0,
-        visible_truths: false,
-        camera_roll: false,
-        seed: 1,
         checkpoint_every: 1,
-        out: std::env::temp_dir(),
-        init: None,
+        ..TrainConfig::new(cvae.ien.clone(), std::env::temp_dir())
     };
     let eps = normal_latents(4 * base.truths, cvae.ien.latent, 9);
     let net = Cvae::new(&cvae, Devices::flex().main());

@@ -21,19 +21,13 @@ fn imle_loss_falls_on_a_fixed_batch_and_checkpoints_reload() {
     let net_cfg = common::small_ien();
     let (pts, grasps, _) = centred(&view.points, &truth_poses, net_cfg.points);
     let cfg = TrainConfig {
-        net: net_cfg.clone(),
         steps: 0,
         batch: 2,
         samples: 8,
         truths: 6,
         lr: 3e-3,
-        precision: 0.0,
-        visible_truths: false,
-        camera_roll: false,
-        seed: 1,
         checkpoint_every: 1,
-        out: std::env::temp_dir(),
-        init: None,
+        ..TrainConfig::new(net_cfg.clone(), std::env::temp_dir())
     };
     let truth: Vec<f32> = (0..2)
         .flat_map(|_| {
@@ -89,21 +83,108 @@ fn imle_loss_falls_on_a_fixed_batch_and_checkpoints_reload() {
 fn an_empty_batch_is_refused_before_training_starts() {
     let dir = std::env::temp_dir().join(format!("tograsp-ien-empty-{}", std::process::id()));
     let cfg = TrainConfig {
-        net: common::small_ien(),
         steps: 1,
         batch: 0,
-        samples: 8,
-        truths: 6,
-        lr: 1e-3,
-        precision: 0.0,
-        visible_truths: false,
-        camera_roll: false,
-        seed: 1,
-        checkpoint_every: 1,
-        out: dir.clone(),
-        init: None,
+        ..TrainConfig::new(common::small_ien(), dir.clone())
     };
     let err = tograsp_train::ien_train::train(&[], &cfg, &Devices::flex()).expect_err("refused");
     assert!(err.to_string().contains("--batch"), "{err}");
     assert!(!dir.exists(), "no run folder is made for a refused run");
+}
+
+/// The latent ranker learns, on a fixed batch, how far each of the IEN's samples lies from the
+/// nearest ground truth: its L1 error falls, and the quarter of the samples it ranks nearest lie
+/// nearer the truths than the samples do on average.
+#[test]
+fn the_latent_ranker_learns_which_samples_lie_near_the_truths() {
+    use burn::optim::GradientsParams;
+    use burn::tensor::{Tensor, TensorData};
+    use tograsp_core::nets::geometry::nearest_truth_distances;
+    use tograsp_core::nets::latent_ranker::{decode, LatentRanker, LatentRankerConfig};
+    use tograsp_train::ranker_train::ranker_loss;
+    let device = Device::flex().autodiff();
+    let view = common::mug_view(1024);
+    let net_cfg = common::small_ien();
+    let (pts, grasps, _) = centred(
+        &view.points,
+        &common::handle_grasps(&view, 6),
+        net_cfg.points,
+    );
+    let cfg = TrainConfig {
+        steps: 0,
+        batch: 1,
+        samples: 32,
+        truths: 6,
+        lr: 3e-3,
+        checkpoint_every: 1,
+        ..TrainConfig::new(net_cfg.clone(), std::env::temp_dir())
+    };
+    let batch = Batch {
+        task: Task::Grasp,
+        clouds: vec![pts],
+        truth: grasps
+            .iter()
+            .flat_map(|g| transform_points(g, &CONTROL_POINTS).into_iter().flatten())
+            .collect(),
+    };
+    let (ien, mut ranker) = common::seeded(&device, 4, || {
+        (
+            Ien::new(&net_cfg, &device).no_grad(),
+            LatentRanker::new(
+                &net_cfg,
+                &LatentRankerConfig { head: vec![64, 32] },
+                &device,
+            ),
+        )
+    });
+    let z = sample_latents(cfg.samples, 2, 5);
+    let mut optim = AdamConfig::new().init();
+    let mut losses = Vec::new();
+    for _ in 0..150 {
+        let l = ranker_loss(&ranker, &ien, &cfg, &batch, 0..1, &z, &device);
+        losses.push(l.clone().into_scalar::<f32>());
+        let g = GradientsParams::from_grads(l.backward(), &ranker);
+        ranker = optim.step(3e-3, ranker, g);
+    }
+    let (first, last) = (losses[0], *losses.last().expect("losses"));
+    assert!(last < 0.5 * first, "ranker L1 {first} → {last}");
+
+    let d = decode(
+        &ien,
+        &net_cfg,
+        &batch.clouds,
+        &z,
+        cfg.samples,
+        Task::Grasp,
+        &device,
+    )
+    .expect("latent after the backbone");
+    let truth = Tensor::<4>::from_data(
+        TensorData::new(batch.truth.clone(), [1, cfg.truths, 7, 3]),
+        &device,
+    );
+    let values = |t: Tensor<1>| t.into_data().try_to_vec::<f32>().expect("f32");
+    let actual = values(
+        nearest_truth_distances(d.control_points.reshape([1, cfg.samples, 7, 3]), truth)
+            .reshape([cfg.samples]),
+    );
+    let predicted = values(ranker.forward(d.input, Task::Grasp));
+    let mut order: Vec<usize> = (0..cfg.samples).collect();
+    order.sort_by(|&i, &j| predicted[i].total_cmp(&predicted[j]));
+    let mean = |idx: &[usize]| idx.iter().map(|&i| actual[i]).sum::<f32>() / idx.len() as f32;
+    let mut truly: Vec<usize> = (0..cfg.samples).collect();
+    truly.sort_by(|&i, &j| actual[i].total_cmp(&actual[j]));
+    let quarter = cfg.samples / 4;
+    let (best, all, oracle) = (
+        mean(&order[..quarter]),
+        mean(&order),
+        mean(&truly[..quarter]),
+    );
+    eprintln!("nearest quarter: ranked {best} m, truly {oracle} m; all samples {all} m");
+    // At least half of what picking by the true distances would gain.
+    assert!(
+        all - best > 0.5 * (all - oracle),
+        "the ranked-nearest quarter lies {best} m from the truths, the truly nearest {oracle} m, \
+         all samples {all} m"
+    );
 }

@@ -11,6 +11,7 @@ use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig};
 use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::evaluator::EvaluatorConfig;
 use tograsp_core::nets::ien::{Ien, IenConfig, LatentEntry};
+use tograsp_core::nets::latent_ranker::{LatentRanker, LatentRankerConfig};
 use tograsp_train::affordance::AffordanceConfig;
 use tograsp_train::cvae_train::train_cvae;
 use tograsp_train::data::DataRoot;
@@ -20,6 +21,7 @@ use tograsp_train::frames::align_file;
 use tograsp_train::heat_train::{evaluate_heat, train_heat, HeatTrainConfig, TEST_VIEWS_SEED};
 use tograsp_train::ien_train::{evaluate_esm, train, Generator, TrainConfig};
 use tograsp_train::parallel::Devices;
+use tograsp_train::ranker_train::{train_ranker, RankerTrainConfig};
 use tograsp_train::render::ViewConfig;
 use tograsp_train::run::load_module;
 use tograsp_train::samples::SampleSource;
@@ -231,6 +233,37 @@ enum Cmd {
         /// Only these categories (default: all).
         #[arg(long, value_delimiter = ',')]
         categories: Vec<String>,
+        #[command(flatten)]
+        init: InitArg,
+    },
+    /// Train the latent ranker on a trained IEN (frozen): for each latent sample, the distance
+    /// from its grasp to the task's nearest ground truth (resumes from the run folder's
+    /// checkpoint). `eval-ien --ranker` measures it.
+    Ranker {
+        /// The trained IEN (lite sizes, the latent after the backbone).
+        #[arg(long, default_value = "static/models/ien-lite.bpk")]
+        ien: PathBuf,
+        /// Total optimiser steps.
+        #[arg(long, default_value_t = 2000)]
+        steps: usize,
+        /// Clouds per step.
+        #[arg(long, default_value_t = 8)]
+        batch: usize,
+        /// Latent samples per cloud.
+        #[arg(long, default_value_t = 64)]
+        samples: usize,
+        /// Ground-truth grasps per cloud.
+        #[arg(long, default_value_t = 64)]
+        truths: usize,
+        /// Learning rate.
+        #[arg(long, default_value_t = 1e-3)]
+        lr: f64,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Run folder.
+        #[arg(long, default_value = "runs/ranker-lite")]
+        out: PathBuf,
         #[command(flatten)]
         init: InitArg,
     },
@@ -460,6 +493,13 @@ enum Cmd {
         /// Run folder.
         #[arg(long, default_value = "runs/ien-lite")]
         out: PathBuf,
+        /// Keep the IEN's proposals this latent ranker (`ranker.bpk` of a `ranker` run) ranks
+        /// nearest to the task's grasps, of `--oversample` times as many drawn.
+        #[arg(long)]
+        ranker: Option<PathBuf>,
+        /// Latents drawn per proposal kept, with `--ranker`.
+        #[arg(long, default_value_t = 4)]
+        oversample: usize,
         /// Views per object.
         #[arg(long, default_value_t = 2)]
         views: usize,
@@ -619,6 +659,35 @@ fn main() -> Result<()> {
                 init: init.init,
             };
             train(&sources, &cfg, &devices)?;
+            Ok(())
+        }
+        Cmd::Ranker {
+            ien,
+            steps,
+            batch,
+            samples,
+            truths,
+            lr,
+            seed,
+            out,
+            init,
+        } => {
+            let sources = training_sources(&[])?;
+            let cfg = RankerTrainConfig {
+                batches: TrainConfig {
+                    steps,
+                    batch,
+                    samples,
+                    truths,
+                    lr,
+                    seed,
+                    init: init.init,
+                    ..TrainConfig::new(IenConfig::lite(), out)
+                },
+                ranker: LatentRankerConfig::lite(),
+                ien,
+            };
+            train_ranker(&sources, &cfg, &devices)?;
             Ok(())
         }
         Cmd::Evaluator {
@@ -868,6 +937,8 @@ fn main() -> Result<()> {
             generator,
             latent,
             out,
+            ranker,
+            oversample,
             views,
             roll,
             rolls,
@@ -878,13 +949,35 @@ fn main() -> Result<()> {
                 ..ViewConfig::default()
             };
             let vae_cfg = config.vae();
-            let (ien, vae);
+            let (ien, vae, latent_ranker);
             let generator = match generator {
                 GeneratorKind::Ien => {
                     ien = load_module(Ien::new(&cfg, &device), &out.join("ien.bpk"))?;
-                    Generator::Ien(&ien, &cfg)
+                    match ranker {
+                        Some(path) => {
+                            anyhow::ensure!(
+                                cfg.entry == LatentEntry::AfterBackbone,
+                                "--ranker needs the latent after the backbone"
+                            );
+                            latent_ranker = load_module(
+                                LatentRanker::new(&cfg, &LatentRankerConfig::lite(), &device),
+                                &path,
+                            )?;
+                            Generator::RankedIen {
+                                ien: &ien,
+                                cfg: &cfg,
+                                ranker: &latent_ranker,
+                                oversample,
+                            }
+                        }
+                        None => Generator::Ien(&ien, &cfg),
+                    }
                 }
                 GeneratorKind::Vae => {
+                    anyhow::ensure!(
+                        ranker.is_none(),
+                        "--ranker ranks the IEN's latents, not the VAE's"
+                    );
                     vae = load_module(Cvae::new(&vae_cfg, &device), &out.join("cvae.bpk"))?;
                     Generator::Vae(&vae, &vae_cfg)
                 }

@@ -190,26 +190,10 @@ mod tests {
     use super::*;
     use crate::grasp::{panda::CONTROL_POINTS, transform_points};
     use crate::nets::block_on;
-    use crate::nets::grouping::LevelSpec;
-    use crate::nets::pointnet2::BackboneSpec;
 
     fn tiny() -> CvaeConfig {
         CvaeConfig {
-            ien: IenConfig {
-                points: 64,
-                backbone: BackboneSpec {
-                    levels: vec![LevelSpec {
-                        centres: 16,
-                        radius: 0.03,
-                        samples: 8,
-                    }],
-                    widths: vec![vec![16]],
-                    global: vec![32],
-                },
-                latent: 2,
-                entry: LatentEntry::AfterBackbone,
-                head: vec![32],
-            },
+            ien: crate::nets::ien::tiny_config(64, 16, LatentEntry::AfterBackbone),
             encoder: vec![32],
             kl_weight: 0.01,
         }

@@ -76,7 +76,14 @@ pub fn imle_loss(pred: Tensor<4>, truth: Tensor<4>) -> Tensor<1> {
 /// collapses the samples onto a few grasps; as a small extra term beside [`imle_loss`] it pulls
 /// in the samples that no ground truth claims. Shapes as [`imle_loss`].
 pub fn precision_loss(pred: Tensor<4>, truth: Tensor<4>) -> Tensor<1> {
-    pair_distances(pred, truth).min_dim(1).mean()
+    nearest_truth_distances(pred, truth).mean()
+}
+
+/// Each prediction's distance to its nearest ground truth (ESM's per-prediction term): `pred`
+/// `[B, M, 7, 3]`, `truth` `[B, G, 7, 3]` → `[B, M]`.
+pub fn nearest_truth_distances(pred: Tensor<4>, truth: Tensor<4>) -> Tensor<2> {
+    let [b, m, _, _] = pred.dims();
+    pair_distances(pred, truth).min_dim(1).reshape([b, m])
 }
 
 #[cfg(test)]

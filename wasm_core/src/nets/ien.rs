@@ -84,11 +84,37 @@ impl IenConfig {
     }
 }
 
-/// One task's stream head: MLP → 7 outputs (quaternion w x y z, translation x y z).
+/// One task's stream head: MLP → a linear layer (the IEN's: 7 outputs, quaternion w x y z and
+/// translation x y z).
 #[derive(Module, Debug)]
 pub struct Stream {
     mlp: SharedMlp,
     out: Linear,
+}
+
+impl Stream {
+    /// One stream per task in [`Task::ALL`] order: an MLP of widths `head` on `input` features,
+    /// then a linear layer to `outputs`.
+    pub(crate) fn per_task(
+        input: usize,
+        head: &[usize],
+        outputs: usize,
+        device: &Device,
+    ) -> Vec<Self> {
+        let last = head.last().copied().unwrap_or(input);
+        Task::ALL
+            .iter()
+            .map(|_| Stream {
+                mlp: SharedMlp::new(input, head, device),
+                out: LinearConfig::new(last, outputs).init(device),
+            })
+            .collect()
+    }
+
+    /// `[R, input]` → `[R, outputs]`.
+    pub(crate) fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        self.out.forward(self.mlp.forward(x))
+    }
 }
 
 /// The implicit estimation network, with one stream per task in [`Task::ALL`] order.
@@ -117,17 +143,9 @@ impl Ien {
             LatentEntry::PerPoint => (cfg.latent, cfg.backbone.out_features()),
             LatentEntry::AfterBackbone => (0, cfg.backbone.out_features() + cfg.latent),
         };
-        let last = cfg.head.last().copied().unwrap_or(head_in);
-        let streams = Task::ALL
-            .iter()
-            .map(|_| Stream {
-                mlp: SharedMlp::new(head_in, &cfg.head, device),
-                out: LinearConfig::new(last, 7).init(device),
-            })
-            .collect();
         Self {
             backbone: Backbone::new(&cfg.backbone, in_features, device),
-            streams,
+            streams: Stream::per_task(head_in, &cfg.head, 7, device),
         }
     }
 
@@ -143,15 +161,26 @@ impl Ien {
         self.backbone.forward(flat_xyz(clouds, device), None, &p)
     }
 
+    /// Each cloud's backbone feature repeated for its `samples` latent samples: `[B · samples, F]`
+    /// (latent after the backbone only).
+    pub fn sample_features(
+        &self,
+        cfg: &IenConfig,
+        clouds: &[Vec<[f32; 3]>],
+        samples: usize,
+        device: &Device,
+    ) -> Tensor<2> {
+        let feat = self.features(cfg, clouds, device);
+        let [b, f] = feat.dims();
+        feat.unsqueeze_dim::<3>(1)
+            .expand([b, samples, f])
+            .reshape([b * samples, f])
+    }
+
     /// `task`'s stream on features `[R, F]` joined with latents `[R, L]` (latent after the
     /// backbone): `R` poses.
     pub fn decode(&self, feat: Tensor<2>, z: Tensor<2>, task: Task) -> PosePrediction {
-        let stream = &self.streams[task.index()];
-        poses_of(
-            stream
-                .out
-                .forward(stream.mlp.forward(Tensor::cat(vec![feat, z], 1))),
-        )
+        poses_of(self.streams[task.index()].forward(Tensor::cat(vec![feat, z], 1)))
     }
 
     /// Forward for `clouds` (centred, each `cfg.points` long) with latents `z` (`B · M · L`
@@ -169,15 +198,8 @@ impl Ien {
         let l = cfg.latent;
         match cfg.entry {
             LatentEntry::AfterBackbone => {
-                let feat = self.features(cfg, clouds, device);
-                let f = feat.dims()[1];
-                let feat = feat
-                    .unsqueeze_dim::<3>(1)
-                    .expand([b, samples, f])
-                    .reshape([b * samples, f]);
-                let zt =
-                    Tensor::<2>::from_data(TensorData::new(z.to_vec(), [b * samples, l]), device);
-                self.decode(feat, zt, task)
+                let feat = self.sample_features(cfg, clouds, samples, device);
+                self.decode(feat, latent_tensor(z, b * samples, l, device), task)
             }
             LatentEntry::PerPoint => {
                 // Each (cloud, sample) pair becomes its own cloud with z on every point.
@@ -196,7 +218,7 @@ impl Ien {
                 }
                 let zt = Tensor::<2>::from_data(TensorData::new(zp, [b * samples * n, l]), device);
                 let feat = self.backbone.forward(flat_xyz(&rep, device), Some(zt), &p);
-                poses_of(stream.out.forward(stream.mlp.forward(feat)))
+                poses_of(stream.forward(feat))
             }
         }
     }
@@ -245,24 +267,46 @@ pub async fn isometries(
     clouds: usize,
     samples: usize,
 ) -> Vec<Vec<Isometry3<f32>>> {
-    let q = super::read(p.quaternion).await;
-    let t = super::read(p.translation).await;
+    let rows = PoseRows::read(p).await;
     (0..clouds)
         .map(|b| {
             (0..samples)
-                .filter_map(|m| {
-                    let r = b * samples + m;
-                    let (qq, tt) = (q.get(r * 4..r * 4 + 4)?, t.get(r * 3..r * 3 + 3)?);
-                    let quat =
-                        UnitQuaternion::try_new(Quaternion::new(qq[0], qq[1], qq[2], qq[3]), 1e-9)?;
-                    Some(Isometry3::from_parts(
-                        Translation3::new(tt[0], tt[1], tt[2]),
-                        quat,
-                    ))
-                })
+                .filter_map(|m| rows.pose(b * samples + m))
                 .collect()
         })
         .collect()
+}
+
+/// A prediction's rows read back from the device: raw quaternions and translations.
+pub struct PoseRows {
+    quaternion: Vec<f32>,
+    translation: Vec<f32>,
+}
+
+impl PoseRows {
+    /// Read `p`'s quaternions and translations.
+    pub async fn read(p: PosePrediction) -> Self {
+        Self {
+            quaternion: super::read(p.quaternion).await,
+            translation: super::read(p.translation).await,
+        }
+    }
+
+    /// Row `r` as a pose; `None` past the end or for a degenerate quaternion.
+    pub fn pose(&self, r: usize) -> Option<Isometry3<f32>> {
+        let q = self.quaternion.get(r * 4..r * 4 + 4)?;
+        let t = self.translation.get(r * 3..r * 3 + 3)?;
+        let quat = UnitQuaternion::try_new(Quaternion::new(q[0], q[1], q[2], q[3]), 1e-9)?;
+        Some(Isometry3::from_parts(
+            Translation3::new(t[0], t[1], t[2]),
+            quat,
+        ))
+    }
+}
+
+/// Latents (`rows · l` values, row-major) as a `[rows, l]` tensor.
+pub fn latent_tensor(z: &[f32], rows: usize, l: usize, device: &Device) -> Tensor<2> {
+    Tensor::<2>::from_data(TensorData::new(z.to_vec(), [rows, l]), device)
 }
 
 /// `n · l` latents uniform in [0, 1), deterministic for `seed`.
@@ -288,6 +332,27 @@ pub fn flat_xyz(clouds: &[Vec<[f32; 3]>], device: &Device) -> Tensor<2> {
     Tensor::<2>::from_data(TensorData::new(v, [n, 3]), device)
 }
 
+/// A tiny IEN for unit tests: `points` points, one set-abstraction level of `centres` centres,
+/// 16- and 32-wide features, latent 2.
+#[cfg(test)]
+pub(crate) fn tiny_config(points: usize, centres: usize, entry: LatentEntry) -> IenConfig {
+    IenConfig {
+        points,
+        backbone: BackboneSpec {
+            levels: vec![LevelSpec {
+                centres,
+                radius: 0.03,
+                samples: 8,
+            }],
+            widths: vec![vec![16]],
+            global: vec![32],
+        },
+        latent: 2,
+        entry,
+        head: vec![32],
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -308,21 +373,7 @@ mod tests {
     }
 
     fn tiny(entry: LatentEntry) -> IenConfig {
-        IenConfig {
-            points: 128,
-            backbone: BackboneSpec {
-                levels: vec![LevelSpec {
-                    centres: 32,
-                    radius: 0.03,
-                    samples: 8,
-                }],
-                widths: vec![vec![16]],
-                global: vec![32],
-            },
-            latent: 2,
-            entry,
-            head: vec![32],
-        }
+        tiny_config(128, 32, entry)
     }
 
     #[test]

@@ -20,6 +20,7 @@ pub mod evaluator;
 pub mod geometry;
 pub mod grouping;
 pub mod ien;
+pub mod latent_ranker;
 pub mod pointnet2;
 
 pub use burn::tensor::{Device, Int, Tensor, TensorData};

@@ -1,0 +1,114 @@
+//! Training the latent ranker ([`tograsp_core::nets::latent_ranker`]) on a trained, frozen IEN:
+//! the IEN's batches (views rendered on the fly, [`make_batch`]), its latent samples decoded, and
+//! each sample's distance to the nearest ground truth (ESM's distance) as the ranker's target, an
+//! L1 regression; CSV log, PNG loss curve, checkpoints and resume as every run.
+
+use crate::ien_train::{make_batch, Batch, TrainConfig};
+use crate::parallel::Devices;
+use crate::run::{load_module, Run};
+use crate::samples::SampleSource;
+use anyhow::Result;
+use burn::module::Module;
+use burn::tensor::{Device, Tensor, TensorData};
+use std::path::PathBuf;
+use tograsp_core::nets::geometry::nearest_truth_distances;
+use tograsp_core::nets::ien::{sample_latents, Ien, LatentEntry};
+use tograsp_core::nets::latent_ranker::{decode, LatentRanker, LatentRankerConfig, DISTANCE_SCALE};
+
+/// How a ranker run trains.
+#[derive(Debug, Clone)]
+pub struct RankerTrainConfig {
+    /// The batches, as the IEN's run draws them (its `net` is the frozen IEN's config; its
+    /// steps, learning rate, seed, run folder and `init` are the ranker's).
+    pub batches: TrainConfig,
+    /// The ranker's sizes.
+    pub ranker: LatentRankerConfig,
+    /// The trained IEN's weights.
+    pub ien: PathBuf,
+}
+
+/// Train (or resume) a ranker run in `cfg.batches.out`; returns the trained ranker.
+pub fn train_ranker(
+    sources: &[SampleSource],
+    cfg: &RankerTrainConfig,
+    devices: &Devices,
+) -> Result<LatentRanker> {
+    let b = &cfg.batches;
+    anyhow::ensure!(
+        b.batch > 0 && b.samples > 0 && b.truths > 0,
+        "--batch, --samples and --truths must be at least 1"
+    );
+    anyhow::ensure!(
+        b.net.entry == LatentEntry::AfterBackbone,
+        "the latent ranker needs an IEN with the latent after the backbone"
+    );
+    let ien = load_module(Ien::new(&b.net, devices.main()), &cfg.ien)?.no_grad();
+    let run = Run::open(
+        &b.out,
+        "ranker",
+        LatentRanker::new(&b.net, &cfg.ranker, devices.main_seeded(b.seed)),
+        b.steps,
+        b.init.as_deref(),
+    )?;
+    let make = |step| make_batch(sources, b, step);
+    run.train(
+        b.steps,
+        b.checkpoint_every,
+        &make,
+        |net, optim, step, batch| {
+            let z = sample_latents(
+                batch.clouds.len() * b.samples,
+                b.net.latent,
+                b.seed ^ step as u64,
+            );
+            let per_z = b.samples * b.net.latent;
+            let (net, value) =
+                devices.step(net, optim, b.lr, batch.clouds.len(), |net, r, device| {
+                    let ien = ien.clone().fork(device);
+                    ranker_loss(
+                        net,
+                        &ien,
+                        b,
+                        &batch,
+                        r.clone(),
+                        &z[r.start * per_z..r.end * per_z],
+                        device,
+                    )
+                });
+            (net, batch.task.name(), value)
+        },
+    )
+}
+
+/// The mean L1 error of the ranker's predicted distances for the clouds `r` of `batch` with
+/// latents `z`, against each decoded sample's distance to its nearest ground truth.
+pub fn ranker_loss(
+    net: &LatentRanker,
+    ien: &Ien,
+    cfg: &TrainConfig,
+    batch: &Batch,
+    r: std::ops::Range<usize>,
+    z: &[f32],
+    device: &Device,
+) -> Tensor<1> {
+    let clouds = &batch.clouds[r.clone()];
+    let (n, m) = (clouds.len(), cfg.samples);
+    let Some(d) = decode(ien, &cfg.net, clouds, z, m, batch.task, device) else {
+        unreachable!("train_ranker checks the latent entry")
+    };
+    let cp = d.control_points.reshape([n, m, 7, 3]);
+    let truth = Tensor::<4>::from_data(
+        TensorData::new(
+            batch.truth_of(r, cfg.truths).to_vec(),
+            [n, cfg.truths, 7, 3],
+        ),
+        device,
+    );
+    let target = nearest_truth_distances(cp, truth)
+        .reshape([n * m])
+        .mul_scalar(DISTANCE_SCALE)
+        .detach();
+    (net.forward(d.input.detach(), batch.task) - target)
+        .abs()
+        .mean()
+}
