@@ -414,7 +414,6 @@ pub fn write_report(
     let novel_src = load(&novel)?;
     let held_src = load(&held)?;
     let train_src = load(&split.train)?;
-    let step = |n: &str| steps_of(&dir(n));
     // The VAE's run folder: its checkpoint's steps and its training curve.
     let vae_run = cfg.vae.parent().unwrap_or(Path::new("."));
     let models_dir = &cfg.models;
@@ -594,53 +593,8 @@ The last column is how many grasps each generator's candidates leave per view: w
 
     let ablation_at = md.len();
 
-    // Latent sweep.
-    let _ = writeln!(
-        md,
-        "\n## Latent length (IEN lite, equal steps, test split ESM)\n"
-    );
-    let mut sweep = Vec::new();
-    for l in [1usize, 2, 4, 8] {
-        let name = format!("ien-latent-{l}");
-        let c = IenConfig {
-            latent: l,
-            ..IenConfig::lite()
-        };
-        let Ok(net) = load_module(Ien::new(&c, device), &dir(&name).join("ien.bpk")) else {
-            continue;
-        };
-        let rows = evaluate_esm(
-            Generator::Ien(&net, &c),
-            1,
-            &view_cfg,
-            &test,
-            cfg.views,
-            7,
-            device,
-        )?;
-        let avg = mean(&rows.iter().map(|r| r.esm).collect::<Vec<_>>());
-        if let Some(a) = avg {
-            sweep.push((l, a, step(&name)));
-        }
-    }
-    if sweep.is_empty() {
-        let _ = writeln!(
-            md,
-            "Not measured: no `ien-latent-<L>` runs in `{}`.",
-            runs.display()
-        );
-    } else {
-        let _ = writeln!(
-            md,
-            "| latent length | steps | ESM (mean over cells) |\n|---|---|---|"
-        );
-        for (l, a, s) in &sweep {
-            let _ = writeln!(md, "| {l} | {s} | {a:.4} |");
-        }
-        let png = out_dir.join("img/latent-sweep.png");
-        draw_sweep(&sweep, &png)?;
-        let _ = writeln!(md, "\n![ESM against latent length](img/latent-sweep.png)\n\nThe paper finds length 2 best (its Fig. 5).\n");
-    }
+    md.push('\n');
+    md.push_str(&latent_section(cfg, &test, &out_dir, device)?);
 
     // Evaluator.
     let ecfg = EvalTrainConfig {
@@ -751,6 +705,65 @@ A grasp holds the handle when the cloud point nearest its middle point is a hand
     Ok(md)
 }
 
+/// The heading of the latent sweep's section of the page.
+pub const LATENT_HEADING: &str = "## Latent length (IEN lite, equal steps, test split ESM)";
+
+/// The latent sweep's section of the page (the `ien-latent-<L>` runs under `cfg.runs`, on
+/// `test`), drawing `img/latent-sweep.png` into `out_dir`.
+fn latent_section(
+    cfg: &ReportConfig,
+    test: &[SampleSource],
+    out_dir: &Path,
+    device: &Device,
+) -> Result<String> {
+    let runs = &cfg.runs;
+    let mut md = String::new();
+    let _ = writeln!(md, "{LATENT_HEADING}\n");
+    let mut sweep = Vec::new();
+    for l in [1usize, 2, 4, 8] {
+        let name = format!("ien-latent-{l}");
+        let c = IenConfig {
+            latent: l,
+            ..IenConfig::lite()
+        };
+        let Ok(net) = load_module(Ien::new(&c, device), &runs.join(&name).join("ien.bpk")) else {
+            continue;
+        };
+        let rows = evaluate_esm(
+            Generator::Ien(&net, &c),
+            1,
+            &ViewConfig::default(),
+            test,
+            cfg.views,
+            7,
+            device,
+        )?;
+        let avg = mean(&rows.iter().map(|r| r.esm).collect::<Vec<_>>());
+        if let Some(a) = avg {
+            sweep.push((l, a, steps_of(&runs.join(&name))));
+        }
+    }
+    if sweep.is_empty() {
+        let _ = writeln!(
+            md,
+            "Not measured: no `ien-latent-<L>` runs in `{}`.\n",
+            runs.display()
+        );
+    } else {
+        let _ = writeln!(
+            md,
+            "| latent length | steps | ESM (mean over cells) |\n|---|---|---|"
+        );
+        for (l, a, s) in &sweep {
+            let _ = writeln!(md, "| {l} | {s} | {a:.4} |");
+        }
+        let png = out_dir.join("img/latent-sweep.png");
+        draw_sweep(&sweep, &png)?;
+        let _ = writeln!(md, "\n![ESM against latent length](img/latent-sweep.png)\n\nThe paper finds length 2 best (its Fig. 5).\n");
+    }
+    Ok(md)
+}
+
 /// Title of the ablation's section in the page.
 pub const ABLATION_HEADING: &str =
     "## Affordance network ablation (test split, 3D AffordanceNet metrics)";
@@ -826,12 +839,40 @@ Every point: {} views of each test object (seed {}), as in the table; all points
     Ok(abl)
 }
 
-/// Measure the ablation again and replace its section of the existing page `cfg.out` (the rest
-/// of the page, measured when it was written, is kept): for the runs' new stages without
-/// re-measuring the rest, which takes most of an hour here. The section says it was measured
-/// on its own. An error when the page has no such section.
-pub fn refresh_ablation(
+/// A section of the results page that can be measured again on its own, in place of its old
+/// self (`report --section`): its runs go on training after the rest of the page is measured.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PageSection {
+    /// The affordance ablation.
+    Ablation,
+    /// The latent-length sweep.
+    Latent,
+}
+
+impl PageSection {
+    /// The section's heading line in the page.
+    pub fn heading(self) -> &'static str {
+        match self {
+            PageSection::Ablation => ABLATION_HEADING,
+            PageSection::Latent => LATENT_HEADING,
+        }
+    }
+
+    /// Its name on the command line (`--section <name>`).
+    pub fn name(self) -> String {
+        use clap::ValueEnum;
+        self.to_possible_value()
+            .map_or_else(String::new, |v| v.get_name().to_owned())
+    }
+}
+
+/// Measure `section` again and replace it in the existing page `cfg.out` (the rest of the page,
+/// measured when it was written, is kept): for its runs' new steps without re-measuring the
+/// rest, which takes most of an hour here. The section says it was measured on its own. An
+/// error when the page has no such section.
+pub fn refresh_section(
     cfg: &ReportConfig,
+    section: PageSection,
     split: &crate::data::Split,
     load: &Loader,
     device: &Device,
@@ -840,19 +881,20 @@ pub fn refresh_ablation(
         .with_context(|| format!("reading the page to refresh, {}", cfg.out.display()))?;
     let out_dir = cfg.out.parent().unwrap_or(Path::new(".")).to_path_buf();
     let test = load(&split.test)?;
-    let mut section = ablation_section(cfg, &test, &out_dir, device)?;
+    let mut md = match section {
+        PageSection::Ablation => ablation_section(cfg, &test, &out_dir, device)?,
+        PageSection::Latent => latent_section(cfg, &test, &out_dir, device)?,
+    };
     let _ = writeln!(
-        section,
+        md,
         "\n*This section was measured again on its own, after the rest of the page \
-(`report --section ablation --views {}`).*\n",
+(`report --section {} --views {}`).*\n",
+        section.name(),
         cfg.views
     );
-    let page = splice_section(&page, ABLATION_HEADING, &section).ok_or_else(|| {
-        anyhow::anyhow!(
-            "{} has no section \"{ABLATION_HEADING}\"",
-            cfg.out.display()
-        )
-    })?;
+    let heading = section.heading();
+    let page = splice_section(&page, heading, &md)
+        .ok_or_else(|| anyhow::anyhow!("{} has no section \"{heading}\"", cfg.out.display()))?;
     std::fs::write(&cfg.out, &page)?;
     Ok(page)
 }
@@ -938,6 +980,62 @@ mod tests {
         // A heading must be a whole line.
         assert_eq!(splice_section(page, "## C", "x"), None);
         assert_eq!(splice_section("## AB\n", "## A", "x"), None);
+    }
+
+    #[test]
+    fn a_section_measured_again_replaces_its_old_self_and_says_so() {
+        let dir = std::env::temp_dir().join(format!("tograsp-refresh-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let out = dir.join("results.md");
+        let page = format!(
+            "# Results\n\nintro\n\n{LATENT_HEADING}\n\n| 1 | 1000 | 0.1317 |\n\n## Grasp evaluator (lite)\n\nkept\n"
+        );
+        std::fs::write(&out, &page).expect("page");
+        let cfg = ReportConfig {
+            models: dir.join("models"),
+            vae: dir.join("cvae.bpk"),
+            runs: dir.join("no-runs"),
+            views: 2,
+            train_views: 1,
+            candidates: 100,
+            out: out.clone(),
+            real_captures: Vec::new(),
+        };
+        let split = crate::data::Split {
+            train: Vec::new(),
+            test: Vec::new(),
+            novel: Vec::new(),
+            removed_from_train: Vec::new(),
+        };
+        let refreshed = refresh_section(
+            &cfg,
+            PageSection::Latent,
+            &split,
+            &|_| Ok(Vec::new()),
+            &Device::flex(),
+        )
+        .expect("refreshed");
+        assert_eq!(std::fs::read_to_string(&out).expect("written"), refreshed);
+        assert!(
+            !refreshed.contains("0.1317"),
+            "the old table is gone: {refreshed}"
+        );
+        assert!(refreshed.contains("Not measured: no `ien-latent-<L>` runs"));
+        assert!(refreshed.contains("`report --section latent --views 2`"));
+        assert!(refreshed.starts_with("# Results\n\nintro\n\n"));
+        assert!(refreshed.ends_with("## Grasp evaluator (lite)\n\nkept\n"));
+        // A page without the section is an error, and is left as it was.
+        std::fs::write(&out, "# Results\n").expect("page");
+        assert!(refresh_section(
+            &cfg,
+            PageSection::Ablation,
+            &split,
+            &|_| Ok(Vec::new()),
+            &Device::flex()
+        )
+        .is_err());
+        assert_eq!(std::fs::read_to_string(&out).expect("kept"), "# Results\n");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

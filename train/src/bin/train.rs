@@ -51,13 +51,6 @@ enum GeneratorKind {
     Vae,
 }
 
-/// A section of the results page that `report --section` measures on its own.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum Section {
-    /// The affordance ablation (its runs go on training for hours after the rest is measured).
-    Ablation,
-}
-
 #[derive(Clone, Copy, ValueEnum)]
 enum Size {
     /// Sized for a 2-core CPU.
@@ -460,7 +453,7 @@ enum Cmd {
         /// Measure only this section again and put it in place of its old self in the existing
         /// page (the rest of the page is kept as it was measured).
         #[arg(long, value_enum)]
-        section: Option<Section>,
+        section: Option<tograsp_train::report::PageSection>,
     },
     /// Per-stage pipeline timings (FPS, IEN, evaluator, affordance, ranking) for both configs on
     /// the demo cloud, printed as a table. The evaluator scores only the candidates that pass the
@@ -919,8 +912,9 @@ fn main() -> Result<()> {
             };
             let split = root.split()?;
             let md = match section {
-                Some(Section::Ablation) => tograsp_train::report::refresh_ablation(
+                Some(section) => tograsp_train::report::refresh_section(
                     &cfg,
+                    section,
                     &split,
                     &|n| load(n, &[]),
                     &device,
