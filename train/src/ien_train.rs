@@ -17,7 +17,7 @@ use tograsp_core::nets::block_on;
 use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::geometry::{control_points, imle_loss, precision_loss};
 use tograsp_core::nets::ien::{sample_latents, Ien, IenConfig};
-use tograsp_core::nets::latent_ranker::LatentRanker;
+use tograsp_core::nets::latent_ranker::{LatentRanker, Rankable};
 use tograsp_core::pipeline::{held, MIN_HELD_POINTS};
 use tograsp_core::preprocess::roll::propose_rolled;
 use tograsp_core::preprocess::{farthest_point_sampling, Normalization};
@@ -315,7 +315,7 @@ pub enum Generator<'a> {
         /// The IEN.
         ien: &'a Ien,
         /// Its config.
-        cfg: &'a IenConfig,
+        cfg: Rankable<'a>,
         /// The ranker trained on it.
         ranker: &'a LatentRanker,
         /// Latents drawn per proposal kept.
@@ -327,7 +327,8 @@ impl Generator<'_> {
     /// Points per input cloud.
     pub fn points(&self) -> usize {
         match self {
-            Generator::Ien(_, c) | Generator::RankedIen { cfg: c, .. } => c.points,
+            Generator::Ien(_, c) => c.points,
+            Generator::RankedIen { cfg, .. } => cfg.config().points,
             Generator::Vae(_, c) => c.ien.points,
         }
     }
@@ -353,10 +354,11 @@ impl Generator<'_> {
                     cfg,
                     ranker,
                     oversample,
-                } => ranker
-                    .propose(ien, cfg, &clouds, n, *oversample, task, seed, device)
-                    .await
-                    .unwrap_or_default(),
+                } => {
+                    ranker
+                        .propose(ien, *cfg, &clouds, n, *oversample, task, seed, device)
+                        .await
+                }
             };
             out.pop().unwrap_or_default()
         }))

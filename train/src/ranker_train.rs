@@ -12,8 +12,10 @@ use burn::module::Module;
 use burn::tensor::{Device, Tensor, TensorData};
 use std::path::PathBuf;
 use tograsp_core::nets::geometry::nearest_truth_distances;
-use tograsp_core::nets::ien::{sample_latents, Ien, LatentEntry};
-use tograsp_core::nets::latent_ranker::{decode, LatentRanker, LatentRankerConfig, DISTANCE_SCALE};
+use tograsp_core::nets::ien::{sample_latents, Ien};
+use tograsp_core::nets::latent_ranker::{
+    decode, LatentRanker, LatentRankerConfig, Rankable, DISTANCE_SCALE,
+};
 
 /// How a ranker run trains.
 #[derive(Debug, Clone)]
@@ -38,10 +40,9 @@ pub fn train_ranker(
         b.batch > 0 && b.samples > 0 && b.truths > 0,
         "--batch, --samples and --truths must be at least 1"
     );
-    anyhow::ensure!(
-        b.net.entry == LatentEntry::AfterBackbone,
-        "the latent ranker needs an IEN with the latent after the backbone"
-    );
+    let rankable = Rankable::new(&b.net).ok_or_else(|| {
+        anyhow::anyhow!("the latent ranker needs an IEN with the latent after the backbone")
+    })?;
     let ien = load_module(Ien::new(&b.net, devices.main()), &cfg.ien)?.no_grad();
     let run = Run::open(
         &b.out,
@@ -68,6 +69,7 @@ pub fn train_ranker(
                     ranker_loss(
                         net,
                         &ien,
+                        rankable,
                         b,
                         &batch,
                         r.clone(),
@@ -81,10 +83,13 @@ pub fn train_ranker(
 }
 
 /// The mean L1 error of the ranker's predicted distances for the clouds `r` of `batch` with
-/// latents `z`, against each decoded sample's distance to its nearest ground truth.
+/// latents `z`, against each decoded sample's distance to its nearest ground truth; `ien` is of
+/// config `rankable`, which `cfg.net` is too.
+#[allow(clippy::too_many_arguments)]
 pub fn ranker_loss(
     net: &LatentRanker,
     ien: &Ien,
+    rankable: Rankable,
     cfg: &TrainConfig,
     batch: &Batch,
     r: std::ops::Range<usize>,
@@ -93,9 +98,7 @@ pub fn ranker_loss(
 ) -> Tensor<1> {
     let clouds = &batch.clouds[r.clone()];
     let (n, m) = (clouds.len(), cfg.samples);
-    let Some(d) = decode(ien, &cfg.net, clouds, z, m, batch.task, device) else {
-        unreachable!("train_ranker checks the latent entry")
-    };
+    let d = decode(ien, rankable, clouds, z, m, batch.task, device);
     let cp = d.control_points.reshape([n, m, 7, 3]);
     let truth = Tensor::<4>::from_data(
         TensorData::new(

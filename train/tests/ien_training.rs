@@ -100,7 +100,7 @@ fn the_latent_ranker_learns_which_samples_lie_near_the_truths() {
     use burn::optim::GradientsParams;
     use burn::tensor::{Tensor, TensorData};
     use tograsp_core::nets::geometry::nearest_truth_distances;
-    use tograsp_core::nets::latent_ranker::{decode, LatentRanker, LatentRankerConfig};
+    use tograsp_core::nets::latent_ranker::{decode, LatentRanker, LatentRankerConfig, Rankable};
     use tograsp_train::ranker_train::ranker_loss;
     let device = Device::flex().autodiff();
     let view = common::mug_view(1024);
@@ -138,10 +138,11 @@ fn the_latent_ranker_learns_which_samples_lie_near_the_truths() {
         )
     });
     let z = sample_latents(cfg.samples, 2, 5);
+    let rankable = Rankable::new(&net_cfg).expect("latent after the backbone");
     let mut optim = AdamConfig::new().init();
     let mut losses = Vec::new();
     for _ in 0..150 {
-        let l = ranker_loss(&ranker, &ien, &cfg, &batch, 0..1, &z, &device);
+        let l = ranker_loss(&ranker, &ien, rankable, &cfg, &batch, 0..1, &z, &device);
         losses.push(l.clone().into_scalar::<f32>());
         let g = GradientsParams::from_grads(l.backward(), &ranker);
         ranker = optim.step(3e-3, ranker, g);
@@ -151,14 +152,13 @@ fn the_latent_ranker_learns_which_samples_lie_near_the_truths() {
 
     let d = decode(
         &ien,
-        &net_cfg,
+        rankable,
         &batch.clouds,
         &z,
         cfg.samples,
         Task::Grasp,
         &device,
-    )
-    .expect("latent after the backbone");
+    );
     let truth = Tensor::<4>::from_data(
         TensorData::new(batch.truth.clone(), [1, cfg.truths, 7, 3]),
         &device,

@@ -11,7 +11,7 @@ use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig};
 use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::evaluator::EvaluatorConfig;
 use tograsp_core::nets::ien::{Ien, IenConfig, LatentEntry};
-use tograsp_core::nets::latent_ranker::{LatentRanker, LatentRankerConfig};
+use tograsp_core::nets::latent_ranker::{LatentRanker, LatentRankerConfig, Rankable};
 use tograsp_train::affordance::AffordanceConfig;
 use tograsp_train::cvae_train::train_cvae;
 use tograsp_train::data::DataRoot;
@@ -949,17 +949,16 @@ fn main() -> Result<()> {
                     ien = load_module(Ien::new(&cfg, &device), &out.join("ien.bpk"))?;
                     match ranker {
                         Some(path) => {
-                            anyhow::ensure!(
-                                cfg.entry == LatentEntry::AfterBackbone,
-                                "--ranker needs the latent after the backbone"
-                            );
+                            let rankable = Rankable::new(&cfg).ok_or_else(|| {
+                                anyhow::anyhow!("--ranker needs the latent after the backbone")
+                            })?;
                             latent_ranker = load_module(
                                 LatentRanker::new(&cfg, &LatentRankerConfig::lite(), &device),
                                 &path,
                             )?;
                             Generator::RankedIen {
                                 ien: &ien,
-                                cfg: &cfg,
+                                cfg: rankable,
                                 ranker: &latent_ranker,
                                 oversample,
                             }

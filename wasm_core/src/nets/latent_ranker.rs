@@ -60,32 +60,46 @@ pub struct Decoded {
     pub input: Tensor<2>,
 }
 
-/// Decode latents `z` (`B · M · L` values) for `clouds` with `ien` (latent after the backbone)
-/// and build the ranker's input. `None` for an IEN with the latent per point, which has no
-/// latent-free cloud feature.
+/// An IEN config checked to take its latent after the backbone, the only kind the ranker reads:
+/// with the latent per point there is no latent-free cloud feature.
+#[derive(Debug, Clone, Copy)]
+pub struct Rankable<'a>(&'a IenConfig);
+
+impl<'a> Rankable<'a> {
+    /// `cfg`, when its latent enters after the backbone.
+    pub fn new(cfg: &'a IenConfig) -> Option<Self> {
+        (cfg.entry == LatentEntry::AfterBackbone).then_some(Self(cfg))
+    }
+
+    /// The IEN config.
+    pub fn config(&self) -> &'a IenConfig {
+        self.0
+    }
+}
+
+/// Decode latents `z` (`B · M · L` values) for `clouds` with `ien` (of config `cfg`) and build
+/// the ranker's input.
 pub fn decode(
     ien: &Ien,
-    cfg: &IenConfig,
+    cfg: Rankable,
     clouds: &[Vec<[f32; 3]>],
     z: &[f32],
     samples: usize,
     task: Task,
     device: &Device,
-) -> Option<Decoded> {
-    if cfg.entry != LatentEntry::AfterBackbone {
-        return None;
-    }
+) -> Decoded {
+    let cfg = cfg.config();
     let rows = clouds.len() * samples;
     let feat = ien.sample_features(cfg, clouds, samples, device);
     let zt = latent_tensor(z, rows, cfg.latent, device);
     let pred = ien.decode(feat.clone(), zt.clone(), task);
     let cp = control_points(pred.rotation.clone(), pred.translation.clone());
     let flat = cp.clone().reshape([rows, CONTROL_POINTS.len() * 3]);
-    Some(Decoded {
+    Decoded {
         input: Tensor::cat(vec![feat, zt, flat], 1),
         control_points: cp,
         pred,
-    })
+    }
 }
 
 impl LatentRanker {
@@ -106,37 +120,34 @@ impl LatentRanker {
     /// Propose `samples` grasps for each cloud: `samples · oversample` latents drawn from
     /// `seed` (uniform in [0, 1), as [`Ien::propose`] draws them), decoded by `ien`, and per cloud
     /// the `samples` with the smallest predicted distance, nearest first (centred cloud frame).
-    /// `None` for an IEN with the latent per point.
     #[allow(clippy::too_many_arguments)]
     pub async fn propose(
         &self,
         ien: &Ien,
-        cfg: &IenConfig,
+        cfg: Rankable<'_>,
         clouds: &[Vec<[f32; 3]>],
         samples: usize,
         oversample: usize,
         task: Task,
         seed: u64,
         device: &Device,
-    ) -> Option<Vec<Vec<Isometry3<f32>>>> {
+    ) -> Vec<Vec<Isometry3<f32>>> {
         let drawn = samples * oversample.max(1);
-        let z = sample_latents(clouds.len() * drawn, cfg.latent, seed);
-        let d = decode(ien, cfg, clouds, &z, drawn, task, device)?;
+        let z = sample_latents(clouds.len() * drawn, cfg.config().latent, seed);
+        let d = decode(ien, cfg, clouds, &z, drawn, task, device);
         let scores = super::read(self.forward(d.input, task)).await;
         let rows = PoseRows::read(d.pred).await;
-        Some(
-            (0..clouds.len())
-                .map(|b| {
-                    let mut order: Vec<usize> = (b * drawn..(b + 1) * drawn).collect();
-                    order.sort_by(|&i, &j| scores[i].total_cmp(&scores[j]));
-                    order
-                        .into_iter()
-                        .filter_map(|r| rows.pose(r))
-                        .take(samples)
-                        .collect()
-                })
-                .collect(),
-        )
+        (0..clouds.len())
+            .map(|b| {
+                let mut order: Vec<usize> = (b * drawn..(b + 1) * drawn).collect();
+                order.sort_by(|&i, &j| scores[i].total_cmp(&scores[j]));
+                order
+                    .into_iter()
+                    .filter_map(|r| rows.pose(r))
+                    .take(samples)
+                    .collect()
+            })
+            .collect()
     }
 }
 
@@ -165,23 +176,23 @@ mod tests {
         let ranker = LatentRanker::new(&cfg, &LatentRankerConfig { head: vec![16] }, &dev);
         let clouds = vec![cloud(1), cloud(2)];
         let (samples, oversample, seed) = (5, 4, 9);
+        let rankable = Rankable::new(&cfg).expect("latent after the backbone");
         let kept = block_on(ranker.propose(
             &ien,
-            &cfg,
+            rankable,
             &clouds,
             samples,
             oversample,
             Task::Pour,
             seed,
             &dev,
-        ))
-        .expect("latent after the backbone");
+        ));
         assert_eq!(kept.len(), 2);
         // The same latents, every one decoded and scored.
         let drawn = samples * oversample;
         let z = sample_latents(2 * drawn, cfg.latent, seed);
         let all = block_on(ien.propose(&cfg, &clouds, drawn, Task::Pour, seed, &dev));
-        let d = decode(&ien, &cfg, &clouds, &z, drawn, Task::Pour, &dev).expect("decoded");
+        let d = decode(&ien, rankable, &clouds, &z, drawn, Task::Pour, &dev);
         let scores = block_on(crate::nets::read(ranker.forward(d.input, Task::Pour)));
         for b in 0..2 {
             let row_scores = &scores[b * drawn..(b + 1) * drawn];
@@ -201,17 +212,6 @@ mod tests {
             entry: LatentEntry::PerPoint,
             ..cfg
         };
-        let ien_pp = Ien::new(&pp, &dev);
-        assert!(block_on(ranker.propose(
-            &ien_pp,
-            &pp,
-            &clouds,
-            samples,
-            oversample,
-            Task::Pour,
-            seed,
-            &dev
-        ))
-        .is_none());
+        assert!(Rankable::new(&pp).is_none());
     }
 }
