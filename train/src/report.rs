@@ -885,9 +885,11 @@ pub fn refresh_section(
         PageSection::Ablation => ablation_section(cfg, &test, &out_dir, device)?,
         PageSection::Latent => latent_section(cfg, &test, &out_dir, device)?,
     };
+    // One blank line before the note, however the section ends.
+    md.truncate(md.trim_end().len());
     let _ = writeln!(
         md,
-        "\n*This section was measured again on its own, after the rest of the page \
+        "\n\n*This section was measured again on its own, after the rest of the page \
 (`report --section {} --views {}`).*\n",
         section.name(),
         cfg.views
