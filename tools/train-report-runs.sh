@@ -17,7 +17,7 @@
 # Settings (environment):
 #   AFFORDANCE_STEPS  the ablation's steps per run (default 4000)
 #   STAGE             steps per stage (default 250)
-#   LATENT_STEPS      the latent sweep's steps per run (default 3000)
+#   LATENT_STEPS      the latent sweep's steps per run (default 6000)
 #   JOBS              runs training at once (default 1)
 #   RAYON_NUM_THREADS threads per run (default 1: JOBS=2 then fills a 2-core machine)
 #   TOGRASP_DEVICE    flex (default) or wgpu (builds with `--features wgpu`)
@@ -30,7 +30,7 @@ cd "$(dirname "$0")/.."
 RUNS=${RUNS:-runs}
 AFFORDANCE_STEPS=${AFFORDANCE_STEPS:-4000}
 STAGE=${STAGE:-250}
-LATENT_STEPS=${LATENT_STEPS:-3000}
+LATENT_STEPS=${LATENT_STEPS:-6000}
 JOBS=${JOBS:-1}
 DEVICE=${TOGRASP_DEVICE:-flex}
 export RAYON_NUM_THREADS=${RAYON_NUM_THREADS:-1}
