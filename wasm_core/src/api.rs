@@ -164,12 +164,10 @@ pub struct DetectResponse {
     pub ranking: &'static str,
     /// Milliseconds per stage.
     pub timings: StageTimings,
-    /// The coarse candidates, and how many the geometric checks dropped as empty or colliding
-    /// (`{"proposed": 1024, "empty": 385, "colliding": 348}`).
+    /// The coarse candidates, and how many the geometric checks dropped as empty or colliding,
+    /// with the words every status line uses (`{"proposed": 1024, "empty": 385, "colliding":
+    /// 348, "text": "1024 candidates, 385 closed on nothing and 348 collided"}`).
     pub candidates: CandidateCounts,
-    /// The same counts in the words every status line uses ("256 candidates, 104 closed on
-    /// nothing and 90 collided": [`CandidateCounts`]' `Display`).
-    pub candidates_text: String,
     /// Finite points received.
     pub input_points: usize,
     /// Non-finite points dropped.
@@ -302,7 +300,6 @@ impl Detector {
                 parts: d.parts,
                 ranking: if fine { "fine" } else { "coarse" },
                 timings: d.timings,
-                candidates_text: d.candidates.to_string(),
                 candidates: d.candidates,
                 input_points,
                 dropped_points: dropped,

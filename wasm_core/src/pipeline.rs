@@ -553,8 +553,10 @@ pub async fn view_heat(models: &Models, prepared: &Prepared) -> Option<Vec<f32>>
 }
 
 /// What the geometric checks ([`fit`] on the IEN's cloud) made of a detection's coarse
-/// candidates.
+/// candidates. In JSON the counts come with their `Display` words as `text`
+/// (`{"proposed": 256, "empty": 104, "colliding": 90, "text": "256 candidates, …"}`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(into = "CountsJson")]
 pub struct CandidateCounts {
     /// Coarse candidates proposed.
     pub proposed: usize,
@@ -572,6 +574,26 @@ impl std::fmt::Display for CandidateCounts {
             "{} candidates, {} closed on nothing and {} collided",
             self.proposed, self.empty, self.colliding
         )
+    }
+}
+
+/// [`CandidateCounts`] as JSON: the counts and their words, made from the counts when written.
+#[derive(serde::Serialize)]
+struct CountsJson {
+    proposed: usize,
+    empty: usize,
+    colliding: usize,
+    text: String,
+}
+
+impl From<CandidateCounts> for CountsJson {
+    fn from(c: CandidateCounts) -> Self {
+        Self {
+            proposed: c.proposed,
+            empty: c.empty,
+            colliding: c.colliding,
+            text: c.to_string(),
+        }
     }
 }
 
@@ -804,6 +826,24 @@ mod tests {
             affordance: Some(bytes(AffordanceNet::new(&config.affordance, device))),
         };
         Models::from_bytes(config, weights, device.clone()).unwrap()
+    }
+
+    #[test]
+    fn candidate_counts_are_written_with_their_words() {
+        let c = CandidateCounts {
+            proposed: 256,
+            empty: 104,
+            colliding: 90,
+        };
+        assert_eq!(
+            serde_json::to_value(c).expect("json"),
+            serde_json::json!({
+                "proposed": 256,
+                "empty": 104,
+                "colliding": 90,
+                "text": "256 candidates, 104 closed on nothing and 90 collided",
+            })
+        );
     }
 
     #[test]

@@ -211,7 +211,7 @@ async function run() {
     select(selected);
     const t = d.response.timings;
     $("timings").textContent = `FPS ${t.fps_ms.toFixed(0)} · IEN ${t.ien_ms.toFixed(0)} · evaluator ${t.evaluator_ms.toFixed(0)} · affordance ${t.affordance_ms.toFixed(0)} · ranking ${t.ranking_ms.toFixed(0)} ms — ${d.ms.toFixed(0)} ms in all, ${d.response.backend}, ranking ${d.response.ranking}`;
-    const checked = `of ${d.response.candidates_text}`;
+    const checked = `of ${d.response.candidates.text}`;
     status(d.response.grasps.grasps.length ? `${d.response.grasps.grasps.length} grasps for ${task} (${checked})` : `no grasp held the object for ${task} (${checked}): try more candidates`);
   } catch (e) {
     status(`detection failed: ${(e as Error).message}`, "error");

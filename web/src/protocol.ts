@@ -6,10 +6,9 @@ export interface DetectResponse {
   parts: { coarse: number; visual: number | null }[];
   ranking: "fine" | "coarse";
   timings: { fps_ms: number; ien_ms: number; evaluator_ms: number; affordance_ms: number; ranking_ms: number };
-  /** The coarse candidates, and how many the geometric checks dropped (closing on nothing, colliding). */
-  candidates: { proposed: number; empty: number; colliding: number };
-  /** The same counts in words ("256 candidates, 104 closed on nothing and 90 collided"). */
-  candidates_text: string;
+  /** The coarse candidates, how many the geometric checks dropped (closing on nothing, colliding),
+   * and the counts in words ("256 candidates, 104 closed on nothing and 90 collided"). */
+  candidates: { proposed: number; empty: number; colliding: number; text: string };
   input_points: number;
   dropped_points: number;
   decimated: boolean;
