@@ -271,15 +271,21 @@ fn imle_batch_loss(
     let b = clouds.len();
     let pred = net.forward(&cfg.net, clouds, z, cfg.samples, task, device);
     let cp = control_points(pred.rotation, pred.translation).reshape([b, cfg.samples, 7, 3]);
-    let truth = Tensor::<4>::from_data(
-        TensorData::new(truth.to_vec(), [b, cfg.truths, 7, 3]),
-        device,
-    );
+    let truth = truth_tensor(truth, b, cfg.truths, device);
     if cfg.precision > 0.0 {
         imle_loss(cp.clone(), truth.clone()) + precision_loss(cp, truth).mul_scalar(cfg.precision)
     } else {
         imle_loss(cp, truth)
     }
+}
+
+/// Ground-truth control points (`clouds · truths · 7 · 3` values, [`Batch::truth_of`]) as a
+/// `[clouds, truths, 7, 3]` tensor.
+pub fn truth_tensor(truth: &[f32], clouds: usize, truths: usize, device: &Device) -> Tensor<4> {
+    Tensor::<4>::from_data(
+        TensorData::new(truth.to_vec(), [clouds, truths, CONTROL_POINTS.len(), 3]),
+        device,
+    )
 }
 
 /// ESM of one (category, task) cell.

@@ -3,13 +3,13 @@
 //! each sample's distance to the nearest ground truth (ESM's distance) as the ranker's target, an
 //! L1 regression; CSV log, PNG loss curve, checkpoints and resume as every run.
 
-use crate::ien_train::{make_batch, Batch, TrainConfig};
+use crate::ien_train::{make_batch, truth_tensor, Batch, TrainConfig};
 use crate::parallel::Devices;
 use crate::run::{load_module, Run};
 use crate::samples::SampleSource;
 use anyhow::Result;
 use burn::module::Module;
-use burn::tensor::{Device, Tensor, TensorData};
+use burn::tensor::{Device, Tensor};
 use std::path::PathBuf;
 use tograsp_core::nets::geometry::nearest_truth_distances;
 use tograsp_core::nets::ien::{sample_latents, Ien};
@@ -100,13 +100,7 @@ pub fn ranker_loss(
     let (n, m) = (clouds.len(), cfg.samples);
     let d = decode(ien, rankable, clouds, z, m, batch.task, device);
     let cp = d.control_points.reshape([n, m, 7, 3]);
-    let truth = Tensor::<4>::from_data(
-        TensorData::new(
-            batch.truth_of(r, cfg.truths).to_vec(),
-            [n, cfg.truths, 7, 3],
-        ),
-        device,
-    );
+    let truth = truth_tensor(batch.truth_of(r, cfg.truths), n, cfg.truths, device);
     let target = nearest_truth_distances(cp, truth)
         .reshape([n * m])
         .mul_scalar(DISTANCE_SCALE)

@@ -98,9 +98,10 @@ fn an_empty_batch_is_refused_before_training_starts() {
 #[test]
 fn the_latent_ranker_learns_which_samples_lie_near_the_truths() {
     use burn::optim::GradientsParams;
-    use burn::tensor::{Tensor, TensorData};
+    use burn::tensor::Tensor;
     use tograsp_core::nets::geometry::nearest_truth_distances;
     use tograsp_core::nets::latent_ranker::{decode, LatentRanker, LatentRankerConfig, Rankable};
+    use tograsp_train::ien_train::truth_tensor;
     use tograsp_train::ranker_train::ranker_loss;
     let device = Device::flex().autodiff();
     let view = common::mug_view(1024);
@@ -159,10 +160,7 @@ fn the_latent_ranker_learns_which_samples_lie_near_the_truths() {
         Task::Grasp,
         &device,
     );
-    let truth = Tensor::<4>::from_data(
-        TensorData::new(batch.truth.clone(), [1, cfg.truths, 7, 3]),
-        &device,
-    );
+    let truth = truth_tensor(&batch.truth, 1, cfg.truths, &device);
     let values = |t: Tensor<1>| t.into_data().try_to_vec::<f32>().expect("f32");
     let actual = values(
         nearest_truth_distances(d.control_points.reshape([1, cfg.samples, 7, 3]), truth)
