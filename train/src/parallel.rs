@@ -197,9 +197,43 @@ impl Devices {
         M: Module + Clone + Send,
         F: Fn(&M, Range<usize>, &Device) -> Tensor<1> + Sync,
     {
+        let none = Replicas(vec![(); self.len()]);
+        self.step_with(net, optim, lr, items, &none, |net, r, device, ()| {
+            loss(net, r, device)
+        })
+    }
+
+    /// `module` (a network that does not train, such as the frozen IEN a ranker reads) on every
+    /// device: made once before training, for [`Devices::step_with`].
+    pub fn replicate<C: Module>(&self, module: &C) -> Replicas<C> {
+        Replicas(
+            self.devices
+                .iter()
+                .map(|d| module.clone().fork(d))
+                .collect(),
+        )
+    }
+
+    /// [`Devices::step`] with a replica per device: the shard on each device gets that device's
+    /// copy from `replicas` ([`Devices::replicate`] of these devices).
+    pub fn step_with<M, C, F>(
+        &self,
+        net: M,
+        optim: &mut ModuleOptimizer,
+        lr: f64,
+        items: usize,
+        replicas: &Replicas<C>,
+        loss: F,
+    ) -> (M, f32)
+    where
+        M: Module + Clone + Send,
+        C: Sync,
+        F: Fn(&M, Range<usize>, &Device, &C) -> Tensor<1> + Sync,
+    {
+        let per_device = &replicas.0;
         let shards = self.shards(items);
         if shards.len() == 1 {
-            let l = loss(&net, 0..items, self.main());
+            let l = loss(&net, 0..items, self.main(), &per_device[0]);
             let value: f32 = l.clone().into_scalar();
             let grads = GradientsParams::from_grads(l.backward(), &net);
             return (optim.step(lr, net, grads), value);
@@ -209,14 +243,14 @@ impl Devices {
         let results: Vec<(GradientsParams, f32)> = std::thread::scope(|scope| {
             let workers: Vec<_> = shards
                 .iter()
-                .zip(&self.devices)
-                .map(|(range, device)| {
+                .zip(self.devices.iter().zip(per_device))
+                .map(|(range, (device, extra))| {
                     let local = net.clone();
                     let range = range.clone();
                     scope.spawn(move || {
                         let local = local.fork(device);
                         let share = range.len() as f32 / n;
-                        let l = loss(&local, range, device).mul_scalar(share);
+                        let l = loss(&local, range, device, extra).mul_scalar(share);
                         let value: f32 = l.clone().into_scalar();
                         let grads = GradientsParams::from_grads(l.backward(), &local);
                         (grads, value)
@@ -241,6 +275,10 @@ impl Devices {
         (optim.step_multi(lr, net, grads), value)
     }
 }
+
+/// One copy of something per device of a [`Devices`], in its order ([`Devices::replicate`]).
+#[derive(Debug, Clone)]
+pub struct Replicas<C>(Vec<C>);
 
 impl fmt::Display for Devices {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {

@@ -4,11 +4,12 @@
 //! L1 regression; CSV log, PNG loss curve, checkpoints and resume as every run.
 
 use crate::ien_train::{make_batch, truth_tensor, Batch, TrainConfig};
-use crate::parallel::Devices;
+use crate::parallel::{Devices, Replicas};
 use crate::run::{load_module, Run};
 use crate::samples::SampleSource;
 use anyhow::Result;
 use burn::module::Module;
+use burn::optim::ModuleOptimizer;
 use burn::tensor::{Device, Tensor};
 use std::path::PathBuf;
 use tograsp_core::nets::geometry::nearest_truth_distances;
@@ -51,6 +52,8 @@ pub fn train_ranker(
         b.steps,
         b.init.as_deref(),
     )?;
+    // The frozen IEN on every device, once: each shard decodes its latents on its own copy.
+    let iens = devices.replicate(&ien);
     let make = |step| make_batch(sources, b, step);
     run.train(
         b.steps,
@@ -62,22 +65,44 @@ pub fn train_ranker(
                 b.net.latent,
                 b.seed ^ step as u64,
             );
-            let per_z = b.samples * b.net.latent;
-            let (net, value) =
-                devices.step(net, optim, b.lr, batch.clouds.len(), |net, r, device| {
-                    let ien = ien.clone().fork(device);
-                    ranker_loss(
-                        net,
-                        &ien,
-                        rankable,
-                        b,
-                        &batch,
-                        r.clone(),
-                        &z[r.start * per_z..r.end * per_z],
-                        device,
-                    )
-                });
+            let (net, value) = ranker_step(net, optim, &iens, rankable, b, &batch, &z, devices);
             (net, batch.task.name(), value)
+        },
+    )
+}
+
+/// One optimiser step of the ranker on `batch` with latents `z` (`samples · latent` per cloud),
+/// its clouds shared out among `devices`; `iens` is the frozen IEN on each of them
+/// ([`Devices::replicate`]). Returns the updated ranker and the loss.
+#[allow(clippy::too_many_arguments)]
+pub fn ranker_step(
+    net: LatentRanker,
+    optim: &mut ModuleOptimizer,
+    iens: &Replicas<Ien>,
+    rankable: Rankable,
+    cfg: &TrainConfig,
+    batch: &Batch,
+    z: &[f32],
+    devices: &Devices,
+) -> (LatentRanker, f32) {
+    let per_z = cfg.samples * cfg.net.latent;
+    devices.step_with(
+        net,
+        optim,
+        cfg.lr,
+        batch.clouds.len(),
+        iens,
+        |net, r, device, ien| {
+            ranker_loss(
+                net,
+                ien,
+                rankable,
+                cfg,
+                batch,
+                r.clone(),
+                &z[r.start * per_z..r.end * per_z],
+                device,
+            )
         },
     )
 }

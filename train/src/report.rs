@@ -38,8 +38,8 @@ use tograsp_core::nets::block_on;
 use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::ien::{Ien, IenConfig};
 use tograsp_core::pipeline::{
-    coarse_scores, rank_scored, view_heat, DetectOptions, FineRanking, ModelConfig, Models,
-    Prepared, Weights, MIN_HELD_POINTS,
+    coarse_scores, rank_scored, view_heat, DetectOptions, Detection, FineRanking, ModelConfig,
+    Models, Prepared, Weights, MIN_HELD_POINTS,
 };
 use tograsp_core::PointCloud;
 
@@ -129,7 +129,20 @@ fn cell(v: Option<f32>) -> String {
 
 /// The columns of `results-methods.csv` (Tables III/IV's rows, beside the page).
 pub const METHODS_CSV_HEADER: &str =
-    "group,category,task,baseline1,baseline2,ours,views,kept_vae,kept_ien";
+    "group,category,task,baseline1,baseline2,ours,vae_affordance,views,kept_vae,kept_ien";
+
+/// The methods of Tables III/IV, in column order: the paper's three, then Baseline1's VAE
+/// re-ranked by the heatmap as ours is (whether the fine ranking helps whichever generator
+/// proposes).
+pub const METHODS: [&str; 4] = [
+    "Baseline1 (VAE)",
+    "Baseline2 (IEN)",
+    "Ours (IEN + affordance)",
+    "VAE + affordance",
+];
+
+/// How many methods Tables III/IV compare.
+pub const N_METHODS: usize = METHODS.len();
 
 /// One (category, task) cell of Tables III/IV: mean ESM per method over views.
 #[derive(Debug, Clone)]
@@ -138,11 +151,11 @@ pub struct MethodRow {
     pub category: Category,
     /// Task.
     pub task: Task,
-    /// Baseline1, Baseline2, Ours: summed ESM and views counted.
-    pub sums: [(f32, usize); 3],
-    /// Baseline1, Baseline2, Ours: grasps kept, summed over the views counted (at most 100 a
-    /// view: fewer when fewer candidates pass the checks and `S_C ≥ 0.5`).
-    pub kept: [usize; 3],
+    /// Per method of [`METHODS`]: summed ESM and views counted.
+    pub sums: [(f32, usize); N_METHODS],
+    /// Per method: grasps kept, summed over the views counted (at most 100 a view: fewer when
+    /// fewer candidates pass the checks and `S_C ≥ 0.5`).
+    pub kept: [usize; N_METHODS],
 }
 
 impl MethodRow {
@@ -291,10 +304,11 @@ pub fn compare_methods(
                 let ien_sc = block_on(coarse_scores(models, &prepared, &ien_poses));
                 let rank =
                     |poses, sc, opts| rank_scored(models, &prepared, poses, sc, heat.clone(), opts);
-                let picks = [
+                let picks: [Detection; N_METHODS] = [
                     rank(&vae_poses, &vae_sc, &coarse),
                     rank(&ien_poses, &ien_sc, &coarse),
                     rank(&ien_poses, &ien_sc, &fine),
+                    rank(&vae_poses, &vae_sc, &fine),
                 ];
                 let row = match rows
                     .iter()
@@ -305,8 +319,8 @@ pub fn compare_methods(
                         rows.push(MethodRow {
                             category,
                             task: tg.task,
-                            sums: [(0.0, 0); 3],
-                            kept: [0; 3],
+                            sums: [(0.0, 0); N_METHODS],
+                            kept: [0; N_METHODS],
                         });
                         rows.last_mut().context("row")?
                     }
@@ -330,16 +344,18 @@ pub fn compare_methods(
 fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodRow]) {
     let _ = writeln!(
         md,
-        "| category | task | Baseline1 (VAE) | Baseline2 (IEN) | Ours (IEN + affordance) | views | kept per view, VAE / IEN |\n|---|---|---|---|---|---|---|"
+        "| category | task | {} | views | kept per view, VAE / IEN |\n|---|---|{}---|---|",
+        METHODS.join(" | "),
+        "---|".repeat(N_METHODS)
     );
-    let mut avg: [Vec<f32>; 3] = Default::default();
+    let mut avg: [Vec<f32>; N_METHODS] = Default::default();
     let mut kept: [Vec<f32>; 2] = Default::default();
     let count = |v: Option<f32>| v.map_or("–".into(), |x| format!("{x:.0}"));
     for r in rows {
         for (m, k) in kept.iter_mut().enumerate() {
             k.extend(r.kept(m));
         }
-        let vals: Vec<Option<f32>> = (0..3).map(|m| r.mean(m)).collect();
+        let vals: Vec<Option<f32>> = (0..N_METHODS).map(|m| r.mean(m)).collect();
         let best = vals.iter().flatten().copied().fold(f32::INFINITY, f32::min);
         let cells: Vec<String> = vals
             .iter()
@@ -363,28 +379,120 @@ fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodR
             count(r.kept(0)),
             count(r.kept(1))
         );
+        let plain: Vec<String> = vals.iter().map(|v| cell(*v)).collect();
         let _ = writeln!(
             csv,
-            "{group},{},{},{},{},{},{},{},{}",
+            "{group},{},{},{},{},{},{}",
             r.category,
             r.task,
-            cell(vals[0]),
-            cell(vals[1]),
-            cell(vals[2]),
+            plain.join(","),
             r.sums[1].1,
             count(r.kept(0)),
             count(r.kept(1))
         );
     }
+    let means: Vec<String> = avg.iter().map(|a| cell(mean(a))).collect();
     let _ = writeln!(
         md,
-        "| **average** | | {} | {} | {} | | {} / {} |\n",
-        cell(mean(&avg[0])),
-        cell(mean(&avg[1])),
-        cell(mean(&avg[2])),
+        "| **average** | | {} | | {} / {} |\n",
+        means.join(" | "),
         count(mean(&kept[0])),
         count(mean(&kept[1]))
     );
+}
+
+/// The heading of Tables III/IV's section of the page.
+pub const METHODS_HEADING: &str = "## Tables III/IV: Baseline1, Baseline2 and ours";
+
+/// The objects of Tables III/IV.
+pub struct MethodSources<'a> {
+    /// Training objects, new views (Table III).
+    pub existing: &'a [SampleSource],
+    /// The per-category test lists' objects that are not novel.
+    pub held_out: &'a [SampleSource],
+    /// The novel objects (Table IV).
+    pub novel: &'a [SampleSource],
+}
+
+/// The test split's objects that are not novel: the per-category test lists' own.
+fn held_out_names(split: &crate::data::Split) -> Vec<String> {
+    split
+        .test
+        .iter()
+        .filter(|n| !split.novel.contains(n))
+        .cloned()
+        .collect()
+}
+
+/// The shipped networks in `cfg.models` (an affordance network among them: ours re-ranks with
+/// it) and Baseline1's VAE at `cfg.vae` (none, said on stderr, when it does not load).
+fn load_networks(cfg: &ReportConfig, device: &Device) -> Result<(Models, Option<Cvae>)> {
+    let weights = Weights::read_dir(&cfg.models)?;
+    anyhow::ensure!(
+        weights.affordance.is_some(),
+        "{}: no affordance-lite.bpk, which Ours re-ranks with",
+        cfg.models.display()
+    );
+    let models = Models::from_bytes(ModelConfig::lite(), weights, device.clone())?;
+    let cvae = match load_module(Cvae::new(&CvaeConfig::lite(), device), &cfg.vae) {
+        Ok(net) => Some(net),
+        Err(e) => {
+            eprintln!("the page leaves out the VAE: {e:#}");
+            None
+        }
+    };
+    Ok((models, cvae))
+}
+
+/// Tables III/IV's section (existing, held-out and novel objects) and its rows of
+/// `results-methods.csv` (without the header).
+fn methods_section(
+    cfg: &ReportConfig,
+    models: &Models,
+    cvae: Option<&Cvae>,
+    sources: &MethodSources,
+    device: &Device,
+) -> Result<(String, String)> {
+    let (mut md, mut csv) = (String::new(), String::new());
+    let _ = writeln!(
+        md,
+        "{METHODS_HEADING}\n\nThe 100 best of {} candidates per view and task. All methods alike drop grasps that hold no points or collide and keep the successful ones (evaluator S_C ≥ 0.5); the baselines rank those by S_C, ours by S_F = 0.5·S_C + 0.5·S_V. \
+The last column, \"VAE + affordance\", is not in the paper: Baseline1's candidates ranked by S_F as ours are, which says whether the heatmap's re-ranking helps whichever generator proposes. \
+The column \"kept\" is how many grasps each generator's candidates leave per view: where the IEN's leave fewer than 100, Baseline2 and ours keep the same grasps and score the same.\n",
+        cfg.candidates
+    );
+    let Some(net) = cvae else {
+        let _ = writeln!(md, "Not measured: no VAE at `{}`.\n", cfg.vae.display());
+        return Ok((md, csv));
+    };
+    let cvae_cfg = CvaeConfig::lite();
+    let methods = Methods {
+        models,
+        cvae: net,
+        cvae_cfg: &cvae_cfg,
+        device,
+    };
+    for (title, group, src, views) in [
+        (
+            "Table III: existing objects (training objects, new views)",
+            "existing",
+            sources.existing,
+            cfg.train_views,
+        ),
+        (
+            "Held-out objects (per-category test lists)",
+            "held-out",
+            sources.held_out,
+            cfg.views,
+        ),
+        ("Table IV: novel objects", "novel", sources.novel, cfg.views),
+    ] {
+        let _ = writeln!(md, "### {title}\n");
+        let rows = compare_methods(&methods, src, views, cfg.candidates, 21)?;
+        methods_table(&mut md, &mut csv, group, &rows);
+    }
+    let _ = writeln!(md, "Paper (their objects, their Table III, task grasp): Baseline1 0.107–0.321, Baseline2 0.048–0.248, Ours 0.032–0.179.\n");
+    Ok((md, csv))
 }
 
 /// The sources of `names` (loaded by the caller's loader).
@@ -404,12 +512,7 @@ pub fn write_report(
     let mut md = String::new();
     let mut csv = format!("{METHODS_CSV_HEADER}\n");
     let novel: Vec<String> = split.novel.clone();
-    let held: Vec<String> = split
-        .test
-        .iter()
-        .filter(|n| !novel.contains(n))
-        .cloned()
-        .collect();
+    let held = held_out_names(split);
     let test = load(&split.test)?;
     let novel_src = load(&novel)?;
     let held_src = load(&held)?;
@@ -441,23 +544,10 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
     );
 
     // Networks.
-    let weights = Weights::read_dir(models_dir)?;
-    anyhow::ensure!(
-        weights.affordance.is_some(),
-        "{}: no affordance-lite.bpk, which Ours re-ranks with",
-        models_dir.display()
-    );
-    let models = Models::from_bytes(ModelConfig::lite(), weights, device.clone())?;
+    let (models, cvae) = load_networks(cfg, device)?;
     let ien_cfg = models.config.ien.clone();
     let ien = models.ien();
     let cvae_cfg = CvaeConfig::lite();
-    let cvae = match load_module(Cvae::new(&cvae_cfg, device), &cfg.vae) {
-        Ok(net) => Some(net),
-        Err(e) => {
-            eprintln!("the page leaves out the VAE: {e:#}");
-            None
-        }
-    };
 
     // Table II (and the latent sweep): the paper's view protocol.
     let view_cfg = ViewConfig::default();
@@ -547,48 +637,14 @@ unseen side, or off it; ESM does not see them, because the ground truth covers t
     camera_roll_table(&mut md, &roll_rows, &test, cfg.views, device)?;
 
     // Tables III/IV.
-    match &cvae {
-        Some(net) => {
-            for (title, group, src, views) in [
-                (
-                    "Table III: existing objects (training objects, new views)",
-                    "existing",
-                    &train_src,
-                    cfg.train_views,
-                ),
-                (
-                    "Held-out objects (per-category test lists)",
-                    "held-out",
-                    &held_src,
-                    cfg.views,
-                ),
-                ("Table IV: novel objects", "novel", &novel_src, cfg.views),
-            ] {
-                let _ = writeln!(
-                    md,
-                    "## {title}\n\nThe 100 best of {} candidates per view and task. All methods alike drop grasps that hold no points or collide and keep the successful ones (evaluator S_C ≥ 0.5); the baselines rank those by S_C, ours by S_F = 0.5·S_C + 0.5·S_V. \
-The last column is how many grasps each generator's candidates leave per view: where the IEN's leave fewer than 100, Baseline2 and ours keep the same grasps and score the same.\n",
-                    cfg.candidates
-                );
-                let methods = Methods {
-                    models: &models,
-                    cvae: net,
-                    cvae_cfg: &cvae_cfg,
-                    device,
-                };
-                let rows = compare_methods(&methods, src, views, cfg.candidates, 21)?;
-                methods_table(&mut md, &mut csv, group, &rows);
-            }
-            let _ = writeln!(md, "Paper (their objects, their Table III, task grasp): Baseline1 0.107–0.321, Baseline2 0.048–0.248, Ours 0.032–0.179.\n");
-        }
-        None => {
-            let _ = writeln!(
-                md,
-                "## Tables III/IV\n\nNot measured: no VAE at `{}`.\n",
-                cfg.vae.display()
-            );
-        }
-    }
+    let sources = MethodSources {
+        existing: &train_src,
+        held_out: &held_src,
+        novel: &novel_src,
+    };
+    let (methods_md, methods_csv) = methods_section(cfg, &models, cvae.as_ref(), &sources, device)?;
+    md.push_str(&methods_md);
+    csv.push_str(&methods_csv);
     std::fs::write(out_dir.join("results-methods.csv"), &csv)?;
 
     let ablation_at = md.len();
@@ -847,6 +903,9 @@ pub enum PageSection {
     Ablation,
     /// The latent-length sweep.
     Latent,
+    /// Tables III/IV (Baseline1, Baseline2, ours and the VAE + affordance), with
+    /// `results-methods.csv`.
+    Methods,
 }
 
 impl PageSection {
@@ -855,6 +914,7 @@ impl PageSection {
         match self {
             PageSection::Ablation => ABLATION_HEADING,
             PageSection::Latent => LATENT_HEADING,
+            PageSection::Methods => METHODS_HEADING,
         }
     }
 
@@ -880,10 +940,35 @@ pub fn refresh_section(
     let page = std::fs::read_to_string(&cfg.out)
         .with_context(|| format!("reading the page to refresh, {}", cfg.out.display()))?;
     let out_dir = cfg.out.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let test = load(&split.test)?;
+    // Fail on a page without the section before measuring anything.
+    let heading = section.heading();
+    anyhow::ensure!(
+        splice_section(&page, heading, "").is_some(),
+        "{} has no section \"{heading}\"",
+        cfg.out.display()
+    );
     let mut md = match section {
-        PageSection::Ablation => ablation_section(cfg, &test, &out_dir, device)?,
-        PageSection::Latent => latent_section(cfg, &test, &out_dir, device)?,
+        PageSection::Ablation => ablation_section(cfg, &load(&split.test)?, &out_dir, device)?,
+        PageSection::Latent => latent_section(cfg, &load(&split.test)?, &out_dir, device)?,
+        PageSection::Methods => {
+            let (existing, held_out, novel) = (
+                load(&split.train)?,
+                load(&held_out_names(split))?,
+                load(&split.novel)?,
+            );
+            let sources = MethodSources {
+                existing: &existing,
+                held_out: &held_out,
+                novel: &novel,
+            };
+            let (models, cvae) = load_networks(cfg, device)?;
+            let (md, csv) = methods_section(cfg, &models, cvae.as_ref(), &sources, device)?;
+            std::fs::write(
+                out_dir.join("results-methods.csv"),
+                format!("{METHODS_CSV_HEADER}\n{csv}"),
+            )?;
+            md
+        }
     };
     // One blank line before the note, however the section ends.
     md.truncate(md.trim_end().len());
@@ -894,7 +979,6 @@ pub fn refresh_section(
         section.name(),
         cfg.views
     );
-    let heading = section.heading();
     let page = splice_section(&page, heading, &md)
         .ok_or_else(|| anyhow::anyhow!("{} has no section \"{heading}\"", cfg.out.display()))?;
     std::fs::write(&cfg.out, &page)?;
@@ -1026,6 +1110,40 @@ mod tests {
         assert!(refreshed.contains("`report --section latent --views 2`"));
         assert!(refreshed.starts_with("# Results\n\nintro\n\n"));
         assert!(refreshed.ends_with("## Grasp evaluator (lite)\n\nkept\n"));
+        // Tables III/IV are measured again with the shipped networks (no objects here, so only
+        // their average rows), and their CSV is written again beside the page.
+        let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../static/models");
+        let page = format!(
+            "# Results\n\n{METHODS_HEADING}\n\n| Mug | grasp | 0.0581 |\n\n### Table IV: novel objects\n\nold\n\n## Grasp evaluator (lite)\n\nkept\n"
+        );
+        std::fs::write(&out, &page).expect("page");
+        let methods_cfg = ReportConfig {
+            vae: models.join("cvae-lite.bpk"),
+            models,
+            ..cfg.clone()
+        };
+        let refreshed = refresh_section(
+            &methods_cfg,
+            PageSection::Methods,
+            &split,
+            &|_| Ok(Vec::new()),
+            &Device::flex(),
+        )
+        .expect("refreshed");
+        assert!(!refreshed.contains("0.0581"), "{refreshed}");
+        for part in [
+            "### Table III: existing objects",
+            "### Held-out objects",
+            "### Table IV: novel objects",
+            "| VAE + affordance |",
+            "`report --section methods --views 2`",
+        ] {
+            assert!(refreshed.contains(part), "{part}: {refreshed}");
+        }
+        assert_eq!(refreshed.matches("### Table IV").count(), 1, "{refreshed}");
+        assert!(refreshed.ends_with("## Grasp evaluator (lite)\n\nkept\n"));
+        let csv = std::fs::read_to_string(dir.join("results-methods.csv")).expect("csv");
+        assert_eq!(csv, format!("{METHODS_CSV_HEADER}\n"));
         // A page without the section is an error, and is left as it was.
         std::fs::write(&out, "# Results\n").expect("page");
         assert!(refresh_section(
@@ -1058,14 +1176,14 @@ mod tests {
             MethodRow {
                 category: Category::Mug,
                 task: Task::Grasp,
-                sums: [(0.3, 3), (0.24, 3), (0.21, 3)],
-                kept: [90, 300, 300],
+                sums: [(0.3, 3), (0.24, 3), (0.21, 3), (0.27, 3)],
+                kept: [90, 300, 300, 90],
             },
             MethodRow {
                 category: Category::Knife,
                 task: Task::Cut,
-                sums: [(0.1, 1), (0.0, 0), (0.0, 0)],
-                kept: [12, 0, 0],
+                sums: [(0.1, 1), (0.0, 0), (0.0, 0), (0.09, 1)],
+                kept: [12, 0, 0, 12],
             },
         ];
         let (mut md, mut csv) = (String::new(), String::new());
@@ -1078,11 +1196,14 @@ mod tests {
             "{md}"
         );
         assert!(
-            lines[3].contains("| **0.100** | – | – |") && lines[3].contains("12 / –"),
+            lines[3].contains("| 0.100 | – | – | **0.090** |") && lines[3].contains("12 / –"),
             "{md}"
         );
         // The average row: each method's mean over its cells, and the mean of the kept counts.
-        assert!(lines[4].contains("| 0.100 | 0.080 | 0.070 |"), "{md}");
+        assert!(
+            lines[4].contains("| 0.100 | 0.080 | 0.070 | 0.090 |"),
+            "{md}"
+        );
         assert!(lines[4].contains("| 21 / 100 |"), "{md}");
         let header = METHODS_CSV_HEADER;
         for l in csv.lines() {

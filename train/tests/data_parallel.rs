@@ -1,5 +1,5 @@
 //! Data-parallel training takes the same step as one device: for each network's training loss
-//! (IEN, evaluator, affordance, CVAE), one SGD step with the batch shared out among two devices
+//! (IEN, evaluator, affordance, CVAE, the latent ranker on a frozen IEN), one SGD step with the batch shared out among two devices
 //! (two flex workers here; GPUs with `--device wgpu:0,wgpu:1`) moves every parameter as one step
 //! on one device does, up to float rounding, and reports the same batch loss.
 
@@ -106,11 +106,9 @@ fn handle_batch(points: usize, truths: usize) -> (Batch, Vec<[f32; 3]>) {
     (batch, pts)
 }
 
-#[test]
-fn the_ien_takes_the_same_step_on_two_devices() {
-    let net_cfg = common::small_ien();
-    let (batch, _) = handle_batch(net_cfg.points, 6);
-    let cfg = TrainConfig {
+/// The IEN's batches of [`handle_batch`]: 4 clouds, 8 latent samples and 6 ground truths each.
+fn four_cloud_config(net_cfg: &tograsp_core::nets::ien::IenConfig) -> TrainConfig {
+    TrainConfig {
         steps: 0,
         batch: 4,
         samples: 8,
@@ -118,7 +116,14 @@ fn the_ien_takes_the_same_step_on_two_devices() {
         lr: 0.1,
         checkpoint_every: 1,
         ..TrainConfig::new(net_cfg.clone(), std::env::temp_dir())
-    };
+    }
+}
+
+#[test]
+fn the_ien_takes_the_same_step_on_two_devices() {
+    let net_cfg = common::small_ien();
+    let (batch, _) = handle_batch(net_cfg.points, 6);
+    let cfg = four_cloud_config(&net_cfg);
     let z = sample_latents(4 * cfg.samples, net_cfg.latent, 5);
     let net = Ien::new(&net_cfg, Devices::flex().main());
     let step = |devices: &Devices| {
@@ -134,6 +139,40 @@ fn the_ien_takes_the_same_step_on_two_devices() {
     let one = step(&Devices::flex());
     let two = step(&Devices::parse("flex,flex").expect("devices"));
     agree("ien", &net, one, two);
+}
+
+#[test]
+fn the_latent_ranker_takes_the_same_step_on_two_devices() {
+    use tograsp_core::nets::latent_ranker::{LatentRanker, LatentRankerConfig, Rankable};
+    use tograsp_train::ranker_train::ranker_step;
+    let net_cfg = common::small_ien();
+    let rankable = Rankable::new(&net_cfg).expect("the latent enters after the backbone");
+    let (batch, _) = handle_batch(net_cfg.points, 6);
+    let cfg = four_cloud_config(&net_cfg);
+    let z = sample_latents(4 * cfg.samples, net_cfg.latent, 9);
+    let main = Devices::flex();
+    let ien = Ien::new(&net_cfg, main.main()).no_grad();
+    let net = LatentRanker::new(
+        &net_cfg,
+        &LatentRankerConfig { head: vec![32] },
+        main.main(),
+    );
+    let step = |devices: &Devices| {
+        let iens = devices.replicate(&ien);
+        ranker_step(
+            net.clone(),
+            &mut SgdConfig::new().init(),
+            &iens,
+            rankable,
+            &cfg,
+            &batch,
+            &z,
+            devices,
+        )
+    };
+    let one = step(&main);
+    let two = step(&Devices::parse("flex,flex").expect("devices"));
+    agree("latent ranker", &net, one, two);
 }
 
 /// Three labelled views of the mug (its handle grasps and those knocked off), with the lite
