@@ -34,6 +34,7 @@
 //! candidates = 256
 //! top_k = 10
 //! rolls = 4                     # camera roll copies (default 2; 1: none): README, camera roll
+//! generator = "vae"             # Baseline1's VAE proposes (default "ien")
 //! models = "static/models"
 //! topic = "/tograsp/grasps"      # PoseArray; JSON on tograsp/grasps/json
 //!
@@ -210,6 +211,14 @@ mod tests {
         assert_eq!(c.camera.distro, Distro::Jazzy);
         #[cfg(feature = "headless")]
         assert_eq!((c.headless.rolls, c.viser.rolls), (4, 2));
+        #[cfg(feature = "headless")]
+        assert_eq!(
+            (c.headless.generator, c.viser.generator),
+            (
+                tograsp_core::pipeline::Generator::Vae,
+                tograsp_core::pipeline::Generator::Ien
+            )
+        );
         assert_eq!(
             BridgeConfig::from_toml("", Path::new("x")).expect("empty"),
             BridgeConfig::default()

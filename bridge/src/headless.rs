@@ -15,7 +15,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use tograsp_core::api::{ApiError, DetectRequest, Detector};
-use tograsp_core::pipeline::Weights;
+use tograsp_core::pipeline::{DetectError, Generator, Weights};
 use zenoh::Wait;
 
 /// What headless mode detects and where it publishes.
@@ -30,11 +30,15 @@ pub struct HeadlessConfig {
     pub top_k: usize,
     /// Re-rank with the affordance heatmap.
     pub fine: bool,
+    /// The network that proposes the candidates: `"ien"` (default) or `"vae"` (Baseline1's
+    /// conditional VAE; needs `cvae-lite.bpk` in [`HeadlessConfig::models`]).
+    pub generator: Generator,
     /// Test-time camera roll: copies of each cloud, turned about the camera's optical axis, that
-    /// the IEN proposes on (1: the cloud as it is; default 2, the cloud and it upside down: see
+    /// the generator proposes on (1: the cloud as it is; default 2, the cloud and it upside down: see
     /// `tograsp_core::pipeline::DetectOptions::rolls`).
     pub rolls: usize,
-    /// Folder with `ien-lite.bpk`, `evaluator-lite.bpk` and (optional) `affordance-lite.bpk`.
+    /// Folder with `ien-lite.bpk`, `evaluator-lite.bpk` and (optional) `affordance-lite.bpk` and
+    /// `cvae-lite.bpk`.
     pub models: PathBuf,
     /// The PoseArray topic.
     pub topic: String,
@@ -49,6 +53,7 @@ impl Default for HeadlessConfig {
             candidates: 256,
             top_k: 10,
             fine: true,
+            generator: Generator::Ien,
             rolls: tograsp_core::pipeline::DetectOptions::default().rolls,
             models: PathBuf::from("static/models"),
             topic: "/tograsp/grasps".into(),
@@ -82,18 +87,30 @@ pub enum HeadlessError {
     Zenoh(String),
 }
 
-/// A checked detection request (task name, coarse candidates, grasps kept, fine ranking, camera
-/// roll copies), as headless mode and the viser viewer build them from their settings.
-pub fn detect_request(
-    task: &str,
-    candidates: usize,
-    top_k: usize,
-    fine: bool,
-    rolls: usize,
-) -> Result<DetectRequest, HeadlessError> {
+/// What a detection request is made of in headless mode and the viser viewer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RequestSettings<'a> {
+    /// The task's name.
+    pub task: &'a str,
+    /// The proposing network.
+    pub generator: Generator,
+    /// Coarse candidates.
+    pub candidates: usize,
+    /// Grasps kept.
+    pub top_k: usize,
+    /// Re-rank with the heatmap.
+    pub fine: bool,
+    /// Camera roll copies.
+    pub rolls: usize,
+}
+
+/// A checked detection request, as headless mode and the viser viewer build them from their
+/// settings.
+pub fn detect_request(s: &RequestSettings) -> Result<DetectRequest, HeadlessError> {
     let request = DetectRequest::from_json(
         &serde_json::json!({
-            "task": task, "candidates": candidates, "top_k": top_k, "fine": fine, "rolls": rolls
+            "task": s.task, "generator": s.generator, "candidates": s.candidates,
+            "top_k": s.top_k, "fine": s.fine, "rolls": s.rolls
         })
         .to_string(),
     )?;
@@ -102,13 +119,21 @@ pub fn detect_request(
 }
 
 /// The detector from the weights in `models` (`ien-lite.bpk`, `evaluator-lite.bpk`, optional
-/// `affordance-lite.bpk`), as headless mode and the viser viewer load it.
-pub fn load_detector(models: &std::path::Path) -> Result<Detector, HeadlessError> {
+/// `affordance-lite.bpk` and `cvae-lite.bpk`), as headless mode and the viser viewer load it: an
+/// error at start-up, not at every cloud, when `generator` has no weights there.
+pub fn load_detector(
+    models: &std::path::Path,
+    generator: Generator,
+) -> Result<Detector, HeadlessError> {
     let w = Weights::read_dir(models).map_err(|source| HeadlessError::Weights {
         path: models.to_path_buf(),
         source,
     })?;
-    Ok(Detector::from_bytes(w.ien, w.evaluator, w.affordance)?)
+    let detector = Detector::from_weights(w)?;
+    if !detector.generators().contains(&generator) {
+        return Err(ApiError::Detect(DetectError::NoGenerator(generator)).into());
+    }
+    Ok(detector)
 }
 
 /// Counts of what headless mode did.
@@ -137,8 +162,15 @@ impl Headless {
         camera: &CameraSettings,
         cfg: &HeadlessConfig,
     ) -> Result<Self, HeadlessError> {
-        let request = detect_request(&cfg.task, cfg.candidates, cfg.top_k, cfg.fine, cfg.rolls)?;
-        let detector = load_detector(&cfg.models)?;
+        let request = detect_request(&RequestSettings {
+            task: &cfg.task,
+            generator: cfg.generator,
+            candidates: cfg.candidates,
+            top_k: cfg.top_k,
+            fine: cfg.fine,
+            rolls: cfg.rolls,
+        })?;
+        let detector = load_detector(&cfg.models, cfg.generator)?;
         let key = TopicKey::new(
             camera.domain,
             &cfg.topic,
@@ -230,5 +262,30 @@ impl Drop for Headless {
         if let Some(w) = self.worker.take() {
             let _ = w.join();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_generator_without_weights_stops_start_up_with_a_typed_error() {
+        let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../static/models");
+        let dir = std::env::temp_dir().join(format!("tograsp-no-vae-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        for f in ["ien-lite.bpk", "evaluator-lite.bpk", "affordance-lite.bpk"] {
+            std::fs::copy(shipped.join(f), dir.join(f)).expect("copy");
+        }
+        assert!(matches!(
+            load_detector(&dir, Generator::Vae),
+            Err(HeadlessError::Api(ApiError::Detect(
+                DetectError::NoGenerator(Generator::Vae)
+            )))
+        ));
+        assert!(load_detector(&dir, Generator::Ien).is_ok());
+        let both = load_detector(&shipped, Generator::Vae).expect("the shipped VAE");
+        assert_eq!(both.generators(), vec![Generator::Ien, Generator::Vae]);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

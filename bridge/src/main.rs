@@ -96,6 +96,9 @@ enum Cmd {
         /// Camera roll copies per cloud (overrides the configuration's; default 2, 1: none).
         #[arg(long)]
         rolls: Option<usize>,
+        /// The proposing network, ien or vae (overrides the configuration's; default ien).
+        #[arg(long)]
+        generator: Option<tograsp_core::pipeline::Generator>,
         /// Camera PointCloud2 topic.
         #[arg(long)]
         camera_topic: Option<String>,
@@ -184,6 +187,7 @@ fn main() -> Result<()> {
             task,
             models,
             rolls,
+            generator,
             camera_topic,
             zenoh,
         } => {
@@ -194,6 +198,9 @@ fn main() -> Result<()> {
             if let Some(r) = rolls {
                 cfg.headless.rolls = r;
             }
+            if let Some(g) = generator {
+                cfg.headless.generator = g;
+            }
             if let Some(m) = models {
                 cfg.headless.models = m;
             }
@@ -201,8 +208,12 @@ fn main() -> Result<()> {
             let h =
                 tograsp_bridge::headless::Headless::start(&session, &cfg.camera, &cfg.headless)?;
             println!(
-                "headless: task {} on {}, grasps out on {} and {}",
-                cfg.headless.task, cfg.camera.topic, h.pose_key, cfg.headless.json_key
+                "headless: task {} ({} proposing) on {}, grasps out on {} and {}",
+                cfg.headless.task,
+                cfg.headless.generator,
+                cfg.camera.topic,
+                h.pose_key,
+                cfg.headless.json_key
             );
             let mut last = h.stats();
             loop {

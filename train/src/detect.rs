@@ -71,6 +71,15 @@ impl RollsArgs {
     }
 }
 
+/// `--generator` of the commands that detect (`detect`, `eval-real`).
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct GeneratorArgs {
+    /// The network that proposes the candidates: `ien` (the paper's method) or `vae`
+    /// (Baseline1's conditional VAE, `cvae-lite.bpk` in the weights folder).
+    #[arg(long, default_value = "ien")]
+    pub generator: tograsp_core::pipeline::Generator,
+}
+
 /// What a detect run produced.
 pub struct DetectReport {
     /// The detection.

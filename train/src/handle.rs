@@ -373,7 +373,7 @@ pub fn evaluate_real_mugs(
         };
         let coarse = DetectOptions { fine: None, ..fine };
         let prepared = Prepared::new(&models.config, &cloud);
-        let poses = block_on(propose(models, &prepared, &fine));
+        let poses = block_on(propose(models, &prepared, &fine))?;
         let sc = block_on(coarse_scores(models, &prepared, &poses));
         let heat = block_on(view_heat(models, &prepared));
         let score = |opts: &DetectOptions| {

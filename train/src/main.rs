@@ -65,6 +65,8 @@ enum Cmd {
         noise: tograsp_train::detect::SensorNoiseArgs,
         #[command(flatten)]
         rolls: tograsp_train::detect::RollsArgs,
+        #[command(flatten)]
+        generator: tograsp_train::detect::GeneratorArgs,
         /// Folder with the weights.
         #[arg(long, default_value = "static/models")]
         models: PathBuf,
@@ -322,6 +324,7 @@ fn main() -> Result<()> {
             coarse_only,
             noise,
             rolls,
+            generator,
             models,
             out,
         } => {
@@ -330,6 +333,7 @@ fn main() -> Result<()> {
             m.config.affordance = noise.apply(m.config.affordance);
             let opts = tograsp_core::pipeline::DetectOptions {
                 task,
+                generator: generator.generator,
                 candidates,
                 top_k: top,
                 seed: 0,

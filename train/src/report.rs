@@ -270,13 +270,15 @@ pub fn compare_methods(
             for tg in &s.grasps {
                 let opts = DetectOptions {
                     task: tg.task,
+                    generator: tograsp_core::pipeline::Generator::Ien,
                     candidates,
                     top_k: 100,
                     seed: seed ^ v as u64,
                     fine: None,
                     rolls: 1,
                 };
-                let ien_poses = block_on(tograsp_core::pipeline::propose(models, &prepared, &opts));
+                let ien_poses =
+                    block_on(tograsp_core::pipeline::propose(models, &prepared, &opts))?;
                 let vae_poses = block_on(cvae.propose(
                     cvae_cfg,
                     std::slice::from_ref(&cloud),

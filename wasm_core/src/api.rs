@@ -10,8 +10,8 @@ use crate::cloud::PointCloud;
 use crate::grasp::json::GraspSet;
 use crate::grasp::Task;
 use crate::pipeline::{
-    detect, CandidateCounts, DetectError, DetectOptions, FineRanking, ModelConfig, Models,
-    ScoreParts, StageTimings, Weights,
+    detect, CandidateCounts, DetectError, DetectOptions, FineRanking, Generator, ModelConfig,
+    Models, ScoreParts, StageTimings, Weights,
 };
 pub use crate::preprocess::roll::MAX_ROLLS;
 use burn::tensor::Device;
@@ -57,14 +57,18 @@ fn default_rolls() -> usize {
     DetectOptions::default().rolls
 }
 
-/// A detection request, as JSON: `{"task": "grasp", "candidates": 256, "top_k": 10, "seed": 0,
-/// "fine": true, "alpha_coarse": 0.5, "alpha_visual": 0.5, "min_coarse": 0.5, "rolls": 2}`; everything but
-/// `task` optional.
+/// A detection request, as JSON: `{"task": "grasp", "generator": "ien", "candidates": 256,
+/// "top_k": 10, "seed": 0, "fine": true, "alpha_coarse": 0.5, "alpha_visual": 0.5,
+/// "min_coarse": 0.5, "rolls": 2}`; everything but `task` optional.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DetectRequest {
     /// Task name (grasp, wrap, pour, contain, cut, wear, tooluse).
     pub task: String,
+    /// The network that proposes the candidates: `ien` (default) or `vae` (Baseline1's, when
+    /// its weights are loaded).
+    #[serde(default)]
+    pub generator: Generator,
     /// Coarse candidates (1..=[`MAX_CANDIDATES`]).
     #[serde(default = "default_candidates")]
     pub candidates: usize,
@@ -139,6 +143,7 @@ impl DetectRequest {
         }
         Ok(DetectOptions {
             task,
+            generator: self.generator,
             candidates: self.candidates,
             top_k: self.top_k,
             seed: self.seed,
@@ -162,6 +167,8 @@ pub struct DetectResponse {
     pub parts: Vec<ScoreParts>,
     /// `"fine"` (S_F with the heatmap) or `"coarse"` (S_C alone).
     pub ranking: &'static str,
+    /// The network that proposed the candidates (`"ien"` or `"vae"`).
+    pub generator: Generator,
     /// Milliseconds per stage.
     pub timings: StageTimings,
     /// The coarse candidates, and how many the geometric checks dropped as empty or colliding,
@@ -234,33 +241,20 @@ pub struct Detector {
 }
 
 impl Detector {
-    /// Load the lite networks from burnpack bytes (the affordance network optional) on flex.
-    pub fn from_bytes(
-        ien: Vec<u8>,
-        evaluator: Vec<u8>,
-        affordance: Option<Vec<u8>>,
-    ) -> Result<Self, ApiError> {
-        Self::from_bytes_on(ien, evaluator, affordance, Device::flex(), "flex (CPU)")
+    /// Load the lite networks from burnpack bytes (the affordance network and the VAE optional)
+    /// on flex.
+    pub fn from_weights(weights: Weights) -> Result<Self, ApiError> {
+        Self::from_weights_on(weights, Device::flex(), "flex (CPU)")
     }
 
     /// The same on `device`, reported as `backend` in every response (e.g. a WebGPU device from
     /// `Device::wgpu_options().init_async()`, "WebGPU").
-    pub fn from_bytes_on(
-        ien: Vec<u8>,
-        evaluator: Vec<u8>,
-        affordance: Option<Vec<u8>>,
+    pub fn from_weights_on(
+        weights: Weights,
         device: Device,
         backend: &'static str,
     ) -> Result<Self, ApiError> {
-        let models = Models::from_bytes(
-            ModelConfig::lite(),
-            Weights {
-                ien,
-                evaluator,
-                affordance,
-            },
-            device,
-        )?;
+        let models = Models::from_bytes(ModelConfig::lite(), weights, device)?;
         Ok(Self { models, backend })
     }
 
@@ -272,6 +266,11 @@ impl Detector {
     /// Whether the affordance network is loaded.
     pub fn has_affordance(&self) -> bool {
         self.models.has_affordance()
+    }
+
+    /// The generators a request may name: `ien`, and `vae` when its weights are loaded.
+    pub fn generators(&self) -> Vec<Generator> {
+        self.models.generators()
     }
 
     /// Detect on flat `xyz` points (input frame, metres) for `request`, blocking this thread
@@ -299,6 +298,7 @@ impl Detector {
                 grasps: GraspSet::from_grasps(&d.grasps, None, None),
                 parts: d.parts,
                 ranking: if fine { "fine" } else { "coarse" },
+                generator: opts.generator,
                 timings: d.timings,
                 candidates: d.candidates,
                 input_points,
@@ -323,12 +323,16 @@ mod tests {
         assert!(r.fine);
         assert_eq!(r.options().unwrap().task, Task::Pour);
         assert_eq!(r.options().unwrap().rolls, DetectOptions::default().rolls);
+        assert_eq!(r.options().unwrap().generator, Generator::Ien);
+        let vae = DetectRequest::from_json(r#"{"task": "wrap", "generator": "vae"}"#).unwrap();
+        assert_eq!(vae.options().unwrap().generator, Generator::Vae);
         let rolled = DetectRequest::from_json(r#"{"task": "grasp", "rolls": 8}"#).unwrap();
         assert_eq!(rolled.options().unwrap().rolls, 8);
         for bad in [
             r#"{"task": "grasp", "rolls": 0}"#,
             r#"{"task": "grasp", "rolls": 1000}"#,
             r#"{"task": "juggle"}"#,
+            r#"{"task": "grasp", "generator": "gan"}"#,
             r#"{"task": "grasp", "candidates": 0}"#,
             r#"{"task": "grasp", "candidates": 100000}"#,
             r#"{"task": "grasp", "top_k": 300}"#,
@@ -363,7 +367,10 @@ mod tests {
     #[test]
     fn bad_weights_and_tiny_clouds_are_errors_not_panics() {
         assert!(matches!(
-            Detector::from_bytes(vec![0; 10], vec![], None),
+            Detector::from_weights(Weights {
+                ien: vec![0; 10],
+                ..Default::default()
+            }),
             Err(ApiError::Detect(DetectError::Weights(_)))
         ));
     }

@@ -2,10 +2,11 @@
 //! [`crate::io`]: the app's Web Worker calls these, so the page never blocks on them.
 //!
 //! ```js
-//! const det = new Detector(ienBytes, evaluatorBytes, affordanceBytes /* or undefined */);
+//! const det = new Detector(ienBytes, evaluatorBytes, affordanceBytes, cvaeBytes /* each of the last two may be undefined */);
 //! // or, where navigator.gpu gives an adapter: await webgpuDetector(ienBytes, …)
 //! const cloud = parseCloud(fileBytes, "scan.pcd");          // flat xyz, dropped/decimated counts
 //! const out = await det.detect(cloud.points, JSON.stringify({ task: "grasp", candidates: 256 }));
+//! det.generators;                                           // ["ien", "vae"] with the VAE loaded
 //! JSON.parse(out.response); out.heat; out.sampled;          // Float32Arrays
 //! ```
 //!
@@ -14,6 +15,7 @@
 
 use crate::api::{decimate, DetectRequest, Detector as Inner, MAX_INPUT_POINTS};
 use crate::io::{parse_cloud as parse, ParseLimits};
+use crate::pipeline::Weights;
 use std::rc::Rc;
 use wasm_bindgen::prelude::*;
 
@@ -56,16 +58,33 @@ impl Detection {
 
 #[wasm_bindgen]
 impl Detector {
-    /// Load burnpack weights (the affordance network may be absent).
+    /// Load burnpack weights (the affordance network and Baseline1's VAE may be absent).
     #[wasm_bindgen(constructor)]
     pub fn new(
         ien: Vec<u8>,
         evaluator: Vec<u8>,
         affordance: Option<Vec<u8>>,
+        cvae: Option<Vec<u8>>,
     ) -> Result<Detector, JsError> {
+        let weights = Weights {
+            ien,
+            evaluator,
+            affordance,
+            cvae,
+        };
         Ok(Self {
-            inner: Rc::new(Inner::from_bytes(ien, evaluator, affordance).map_err(js_err)?),
+            inner: Rc::new(Inner::from_weights(weights).map_err(js_err)?),
         })
+    }
+
+    /// The generators a request may name ("ien", and "vae" when its weights are loaded).
+    #[wasm_bindgen(getter)]
+    pub fn generators(&self) -> Vec<String> {
+        self.inner
+            .generators()
+            .iter()
+            .map(|g| g.name().to_string())
+            .collect()
     }
 
     /// The backend the networks run on ("flex (CPU)" or "WebGPU").
@@ -105,13 +124,19 @@ pub async fn webgpu_detector(
     ien: Vec<u8>,
     evaluator: Vec<u8>,
     affordance: Option<Vec<u8>>,
+    cvae: Option<Vec<u8>>,
 ) -> Result<Detector, JsError> {
     let device = burn::tensor::Device::wgpu_options()
         .init_async()
         .await
         .map_err(js_err)?;
-    let inner =
-        Inner::from_bytes_on(ien, evaluator, affordance, device, "WebGPU").map_err(js_err)?;
+    let weights = Weights {
+        ien,
+        evaluator,
+        affordance,
+        cvae,
+    };
+    let inner = Inner::from_weights_on(weights, device, "WebGPU").map_err(js_err)?;
     Ok(Detector {
         inner: Rc::new(inner),
     })

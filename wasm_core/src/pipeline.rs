@@ -2,7 +2,8 @@
 //! and in the browser.
 //!
 //! clean (finite points only, by construction of [`PointCloud`]) → farthest point sampling to the
-//! network's size → centre on the mean → the implicit estimation network proposes `candidates`
+//! network's size → centre on the mean → the implicit estimation network (or, by
+//! [`DetectOptions::generator`], Baseline1's conditional VAE) proposes `candidates`
 //! coarse grasps for the task, on [`DetectOptions::rolls`] copies of the cloud turned about the
 //! camera's axis → the grasp evaluation network scores them (`S_C`) → the visual
 //! affordance network paints the heatmap and each grasp gets `S_V` from how close its middle
@@ -15,6 +16,7 @@
 use crate::cloud::PointCloud;
 use crate::grasp::{panda, Grasp, Task};
 use crate::nets::affordance::{AffordanceNet, AffordanceNetConfig, TASKS};
+use crate::nets::cvae::{Cvae, CvaeConfig};
 use crate::nets::evaluator::{Evaluator, EvaluatorConfig};
 use crate::nets::ien::{Ien, IenConfig};
 use crate::preprocess::roll::propose_rolled;
@@ -36,6 +38,54 @@ pub struct ModelConfig {
     pub evaluator: EvaluatorConfig,
     /// The affordance network's sizes.
     pub affordance: AffordanceNetConfig,
+    /// Baseline1's conditional VAE's sizes.
+    pub cvae: CvaeConfig,
+}
+
+/// Which network proposes the coarse candidates.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Generator {
+    /// The implicit estimation network, the paper's method (latents uniform in `[0, 1)`).
+    #[default]
+    Ien,
+    /// Baseline1's conditional VAE (latents standard normal): on the dataset's views its
+    /// proposals score a lower ESM than the IEN's (`docs/results.md`, Tables II–IV).
+    Vae,
+}
+
+impl Generator {
+    /// Every generator, in the order the apps list them.
+    pub const ALL: [Generator; 2] = [Generator::Ien, Generator::Vae];
+
+    /// Its name in requests and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Generator::Ien => "ien",
+            Generator::Vae => "vae",
+        }
+    }
+}
+
+impl std::fmt::Display for Generator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A generator name that is not one.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown generator {0:?} (ien or vae)")]
+pub struct UnknownGenerator(pub String);
+
+impl std::str::FromStr for Generator {
+    type Err = UnknownGenerator;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Generator::ALL
+            .into_iter()
+            .find(|g| g.name() == s.trim().to_ascii_lowercase())
+            .ok_or_else(|| UnknownGenerator(s.to_string()))
+    }
 }
 
 impl ModelConfig {
@@ -45,6 +95,7 @@ impl ModelConfig {
             ien: IenConfig::lite(),
             evaluator: EvaluatorConfig::lite(),
             affordance: AffordanceNetConfig::lite(),
+            cvae: CvaeConfig::lite(),
         }
     }
 
@@ -54,6 +105,7 @@ impl ModelConfig {
             ien: IenConfig::paper(),
             evaluator: EvaluatorConfig::paper(),
             affordance: AffordanceNetConfig::paper(),
+            cvae: CvaeConfig::paper(),
         }
     }
 }
@@ -70,6 +122,9 @@ pub enum DetectError {
     /// The task has no trained stream.
     #[error("task {0} is unknown to the loaded networks")]
     UnknownTask(Task),
+    /// The generator asked for has no weights loaded.
+    #[error("no weights are loaded for the {0} generator (cvae-lite.bpk for vae)")]
+    NoGenerator(Generator),
 }
 
 /// The loaded networks.
@@ -80,6 +135,7 @@ pub struct Models {
     ien: Ien,
     evaluator: Evaluator,
     affordance: Option<AffordanceNet>,
+    cvae: Option<Cvae>,
     device: Device,
 }
 
@@ -99,11 +155,13 @@ pub struct Weights {
     pub evaluator: Vec<u8>,
     /// The visual affordance network (none: rank by `S_C` alone).
     pub affordance: Option<Vec<u8>>,
+    /// Baseline1's conditional VAE (none: the IEN is the only generator).
+    pub cvae: Option<Vec<u8>>,
 }
 
 impl Weights {
     /// The shipped lite weights in `dir` (`static/models`): `ien-lite.bpk`, `evaluator-lite.bpk`
-    /// and, when present, `affordance-lite.bpk`. Errors name the file.
+    /// and, when present, `affordance-lite.bpk` and `cvae-lite.bpk`. Errors name the file.
     #[cfg(not(target_arch = "wasm32"))]
     pub fn read_dir(dir: &std::path::Path) -> std::io::Result<Self> {
         let read = |name: &str| {
@@ -111,15 +169,18 @@ impl Weights {
             std::fs::read(&path)
                 .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", path.display())))
         };
-        let affordance = dir.join("affordance-lite.bpk").exists();
+        let optional = |name: &str| {
+            if dir.join(name).exists() {
+                read(name).map(Some)
+            } else {
+                Ok(None)
+            }
+        };
         Ok(Self {
             ien: read("ien-lite.bpk")?,
             evaluator: read("evaluator-lite.bpk")?,
-            affordance: if affordance {
-                Some(read("affordance-lite.bpk")?)
-            } else {
-                None
-            },
+            affordance: optional("affordance-lite.bpk")?,
+            cvae: optional("cvae-lite.bpk")?,
         })
     }
 }
@@ -145,11 +206,16 @@ impl Models {
             )?),
             None => None,
         };
+        let cvae = match weights.cvae {
+            Some(b) => Some(load(Cvae::new(&config.cvae, &device), b, "VAE")?),
+            None => None,
+        };
         Ok(Self {
             config,
             ien,
             evaluator,
             affordance,
+            cvae,
             device,
         })
     }
@@ -161,6 +227,7 @@ impl Models {
             ien: Ien::new(&config.ien, &device),
             evaluator: Evaluator::new(&config.evaluator, &device),
             affordance: Some(AffordanceNet::new(&config.affordance, &device)),
+            cvae: Some(Cvae::new(&config.cvae, &device)),
             config,
             device,
         }
@@ -179,6 +246,14 @@ impl Models {
     /// Whether an affordance network is loaded (fine ranking available).
     pub fn has_affordance(&self) -> bool {
         self.affordance.is_some()
+    }
+
+    /// The generators that can propose: the IEN always, the VAE when its weights are loaded.
+    pub fn generators(&self) -> Vec<Generator> {
+        Generator::ALL
+            .into_iter()
+            .filter(|g| *g == Generator::Ien || self.cvae.is_some())
+            .collect()
     }
 }
 
@@ -216,7 +291,9 @@ impl Default for FineRanking {
 pub struct DetectOptions {
     /// The task.
     pub task: Task,
-    /// Coarse candidates the IEN proposes.
+    /// The network that proposes the coarse candidates.
+    pub generator: Generator,
+    /// Coarse candidates the generator proposes.
     pub candidates: usize,
     /// Grasps returned (the best ones).
     pub top_k: usize,
@@ -236,6 +313,7 @@ impl Default for DetectOptions {
     fn default() -> Self {
         Self {
             task: Task::Grasp,
+            generator: Generator::Ien,
             candidates: 256,
             top_k: 10,
             seed: 0,
@@ -250,7 +328,7 @@ impl Default for DetectOptions {
 pub struct StageTimings {
     /// Farthest point sampling and centring.
     pub fps_ms: f64,
-    /// The implicit estimation network.
+    /// The generator (the implicit estimation network, or the VAE when it proposes).
     pub ien_ms: f64,
     /// The grasp evaluator.
     pub evaluator_ms: f64,
@@ -758,33 +836,58 @@ pub fn rank_scored(
     }
 }
 
-/// Propose `opts.candidates` coarse grasps with the IEN on a prepared cloud (centred frame), over
-/// `opts.rolls` rolled copies of it.
+/// Propose `opts.candidates` coarse grasps with `opts.generator` on a prepared cloud (centred
+/// frame), over `opts.rolls` rolled copies of it. An error when that generator has no weights.
 pub async fn propose(
     models: &Models,
     prepared: &Prepared,
     opts: &DetectOptions,
-) -> Vec<Isometry3<f32>> {
-    propose_rolled(
+) -> Result<Vec<Isometry3<f32>>, DetectError> {
+    let cvae = match opts.generator {
+        Generator::Ien => None,
+        Generator::Vae => Some(
+            models
+                .cvae
+                .as_ref()
+                .ok_or(DetectError::NoGenerator(Generator::Vae))?,
+        ),
+    };
+    Ok(propose_rolled(
         prepared.ien_cloud(),
         opts.candidates,
         opts.rolls,
         |c, n| async move {
-            let ien = &models.ien;
-            ien.propose(
-                &models.config.ien,
-                &[c],
-                n,
-                opts.task,
-                opts.seed,
-                &models.device,
-            )
-            .await
-            .pop()
-            .unwrap_or_default()
+            let clouds = [c];
+            let proposed = match cvae {
+                Some(net) => {
+                    net.propose(
+                        &models.config.cvae,
+                        &clouds,
+                        n,
+                        opts.task,
+                        opts.seed,
+                        &models.device,
+                    )
+                    .await
+                }
+                None => {
+                    models
+                        .ien
+                        .propose(
+                            &models.config.ien,
+                            &clouds,
+                            n,
+                            opts.task,
+                            opts.seed,
+                            &models.device,
+                        )
+                        .await
+                }
+            };
+            proposed.into_iter().next().unwrap_or_default()
         },
     )
-    .await
+    .await)
 }
 
 /// Detect grasps for `opts.task` on `cloud` (every network read awaited: see [`crate::nets::read`]).
@@ -800,7 +903,7 @@ pub async fn detect(
     let prepared = Prepared::new(&models.config, cloud);
     let fps_ms = ms_since(t);
     let t = Instant::now();
-    let poses = propose(models, &prepared, opts).await;
+    let poses = propose(models, &prepared, opts).await?;
     let ien_ms = ms_since(t);
     let mut d = rank_proposals(models, &prepared, &poses, opts).await;
     d.timings.fps_ms = fps_ms;
@@ -824,6 +927,7 @@ mod tests {
             ien: bytes(Ien::new(&config.ien, device)),
             evaluator: bytes(Evaluator::new(&config.evaluator, device)),
             affordance: Some(bytes(AffordanceNet::new(&config.affordance, device))),
+            cvae: Some(bytes(Cvae::new(&config.cvae, device))),
         };
         Models::from_bytes(config, weights, device.clone()).unwrap()
     }
@@ -957,6 +1061,45 @@ mod tests {
     }
 
     #[test]
+    fn the_vae_proposes_when_asked_and_its_absence_is_a_typed_error() {
+        let device = Device::flex();
+        let m = untrained(&device);
+        assert_eq!(m.generators(), vec![Generator::Ien, Generator::Vae]);
+        let mut r = crate::rng::SplitMix64::new(5);
+        let cloud = PointCloud::from_points(
+            (0..2000)
+                .map(|_| [r.normal() as f32 * 0.03, r.normal() as f32 * 0.03, 0.4])
+                .collect(),
+        );
+        let prepared = Prepared::new(&m.config, &cloud);
+        let opts = |generator| DetectOptions {
+            generator,
+            candidates: 24,
+            ..Default::default()
+        };
+        let by = |g| block_on(propose(&m, &prepared, &opts(g))).expect("both are loaded");
+        let (ien, vae) = (by(Generator::Ien), by(Generator::Vae));
+        assert_eq!((ien.len(), vae.len()), (24, 24));
+        assert_ne!(ien, vae, "each network proposes its own grasps");
+        // Without the VAE's weights: the IEN still works, and asking for the VAE is an error.
+        let config = ModelConfig::lite();
+        let weights = Weights {
+            ien: bytes(Ien::new(&config.ien, &device)),
+            evaluator: bytes(Evaluator::new(&config.evaluator, &device)),
+            ..Default::default()
+        };
+        let no_vae = Models::from_bytes(config, weights, device).unwrap();
+        assert_eq!(no_vae.generators(), vec![Generator::Ien]);
+        assert_eq!(
+            block_on(detect(&no_vae, &cloud, &opts(Generator::Vae))).unwrap_err(),
+            DetectError::NoGenerator(Generator::Vae)
+        );
+        assert!(block_on(detect(&no_vae, &cloud, &opts(Generator::Ien))).is_ok());
+        assert_eq!("VAE".parse::<Generator>(), Ok(Generator::Vae));
+        assert!("gan".parse::<Generator>().is_err());
+    }
+
+    #[test]
     fn bad_weights_and_tiny_clouds_are_typed_errors() {
         let device = Device::flex();
         assert!(matches!(
@@ -1029,7 +1172,7 @@ mod tests {
             ..Default::default()
         };
         // The IEN's proposals, and grasps whose middle points sit on cloud points (they hold some).
-        let mut poses = block_on(propose(&m, &prepared, &opts));
+        let mut poses = block_on(propose(&m, &prepared, &opts)).expect("the IEN is loaded");
         let mid = panda::MIDDLE_POINT;
         poses.extend(
             prepared
@@ -1240,7 +1383,7 @@ mod tests {
                 rolls,
                 ..Default::default()
             };
-            block_on(propose(&m, &prepared, &opts))
+            block_on(propose(&m, &prepared, &opts)).expect("the IEN is loaded")
         };
         let matched = |a: &[Isometry3<f32>], b: &[Isometry3<f32>]| {
             a.iter()

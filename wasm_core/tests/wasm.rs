@@ -44,14 +44,9 @@ async fn browser_detections_on_webgpu_match_the_native_ones() {
         .init_async()
         .await
         .expect("a WebGPU device (Chromium with --enable-unsafe-webgpu gives SwiftShader's)");
-    let det = tograsp_core::api::Detector::from_bytes_on(
-        common::IEN.to_vec(),
-        common::EVALUATOR.to_vec(),
-        Some(common::AFFORDANCE.to_vec()),
-        device,
-        "WebGPU",
-    )
-    .expect("shipped weights load on WebGPU");
+    let det =
+        tograsp_core::api::Detector::from_weights_on(common::shipped_weights(), device, "WebGPU")
+            .expect("shipped weights load on WebGPU");
     // The two fine-ranked requests (all three networks); SwiftShader takes tens of seconds each.
     let responses = common::run_first(&det, 2).await;
     assert_eq!(responses[0]["backend"], "WebGPU");

@@ -1,6 +1,7 @@
 // End-to-end test of the served app in Debian's Chromium (playwright-core, no downloaded browser):
 // serve static/ with a real HTTP server, open the page, load a real capture through the file
-// input, run a task, check grasps are listed and drawn and the heatmap painted, select one, and
+// input, run a task, check grasps are listed and drawn and the heatmap painted, select one, run
+// it again with Baseline1's VAE as the generator, and
 // save a screenshot; then a non-cloud file and a 10-million-point file must give clear messages
 // without freezing the page or losing the grasps on screen. All of that on flex (?backend=flex);
 // then the page opened without a choice must pick WebGPU (SwiftShader's adapter, through
@@ -58,13 +59,26 @@ try {
   const sel = await page.evaluate(() => window.tograsp.selected());
   if (sel !== 1) await fail(`clicking the second grasp selected ${sel}`);
   console.log("ok: selecting a grasp from the list");
+  // Baseline1's VAE as the generator: its own grasps, and the page says who proposed them.
+  const generators = await page.$$eval("#generator option", (os) => os.map((o) => o.value));
+  if (generators.join(",") !== "ien,vae") await fail(`the generator menu offers ${generators}`);
+  await page.selectOption("#generator", "vae");
+  await page.click("#run");
+  await page.waitForFunction(() => /proposed by the VAE/.test(document.getElementById("status").textContent) || document.getElementById("status").className === "error", null, { timeout: 120000 })
+    .catch(async () => fail(`no VAE detection: ${await page.textContent("#status")}`));
+  const vae = await page.evaluate(() => ({ listed: window.tograsp.listed(), best: window.tograsp.grasps()[0], status: window.tograsp.status() }));
+  if (vae.listed === 0 || !/proposed by the VAE/.test(vae.status)) await fail(`the VAE's detection: ${vae.status}`);
+  if (JSON.stringify(vae.best.position) === JSON.stringify(flexBest.position)) await fail("the VAE's best grasp is the IEN's");
+  if (!/^FPS \d+ · VAE \d+/.test(await page.textContent("#timings"))) await fail(`the timings do not name the VAE: ${await page.textContent("#timings")}`);
+  console.log(`ok: ${vae.status}`);
+  await page.selectOption("#generator", "ien");
   // A file that is not a cloud: a clear message, the grasps on screen stay.
   const junk = resolve(tmpdir(), `tograsp-e2e-junk-${process.pid}.ply`);
   writeFileSync(junk, "this is not a point cloud\n");
   await page.setInputFiles("#file", junk);
   await page.waitForFunction(() => document.getElementById("status").className === "error", null, { timeout: 30000 })
     .catch(async () => fail(`no error for a non-cloud file: ${await page.textContent("#status")}`));
-  if ((await page.evaluate(() => window.tograsp.listed())) !== state.listed) await fail("a bad file swept the grasps away");
+  if ((await page.evaluate(() => window.tograsp.listed())) !== vae.listed) await fail("a bad file swept the grasps away");
   console.log(`ok: non-cloud file: ${await page.textContent("#status")}`);
   // Ten million points (binary PLY, 120 MB): parsed in the worker while the page keeps drawing,
   // decimated with a message.

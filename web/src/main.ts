@@ -187,11 +187,18 @@ async function loadBytes(bytes: ArrayBuffer, name: string) {
   }
 }
 
+/** What the generator menu calls each network the detector offers. */
+const GENERATOR_NAMES: Record<string, string> = {
+  ien: "IEN (the paper's)",
+  vae: "VAE (Baseline1)",
+};
+
 async function run() {
   if (!cloud) return;
   const task = ($("task") as HTMLSelectElement).value;
   const request = JSON.stringify({
     task,
+    generator: ($("generator") as HTMLSelectElement).value || "ien",
     candidates: Number(($("candidates") as HTMLInputElement).value),
     top_k: Number(($("topk") as HTMLInputElement).value),
     rolls: Number(($("rolls") as HTMLInputElement).value),
@@ -210,9 +217,10 @@ async function run() {
     drawCloud();
     select(selected);
     const t = d.response.timings;
-    $("timings").textContent = `FPS ${t.fps_ms.toFixed(0)} · IEN ${t.ien_ms.toFixed(0)} · evaluator ${t.evaluator_ms.toFixed(0)} · affordance ${t.affordance_ms.toFixed(0)} · ranking ${t.ranking_ms.toFixed(0)} ms — ${d.ms.toFixed(0)} ms in all, ${d.response.backend}, ranking ${d.response.ranking}`;
+    $("timings").textContent = `FPS ${t.fps_ms.toFixed(0)} · ${d.response.generator.toUpperCase()} ${t.ien_ms.toFixed(0)} · evaluator ${t.evaluator_ms.toFixed(0)} · affordance ${t.affordance_ms.toFixed(0)} · ranking ${t.ranking_ms.toFixed(0)} ms — ${d.ms.toFixed(0)} ms in all, ${d.response.backend}, ranking ${d.response.ranking}`;
     const checked = `of ${d.response.candidates.text}`;
-    status(d.response.grasps.grasps.length ? `${d.response.grasps.grasps.length} grasps for ${task} (${checked})` : `no grasp held the object for ${task} (${checked}): try more candidates`);
+    const by = d.response.generator === "ien" ? "" : `, proposed by the ${d.response.generator.toUpperCase()}`;
+    status(d.response.grasps.grasps.length ? `${d.response.grasps.grasps.length} grasps for ${task} (${checked}${by})` : `no grasp held the object for ${task} (${checked}): try more candidates`);
   } catch (e) {
     status(`detection failed: ${(e as Error).message}`, "error");
   } finally {
@@ -252,10 +260,11 @@ async function fetchBytes(url: string): Promise<ArrayBuffer | null> {
 
 async function start() {
   status("loading the networks …");
-  const [ien, evaluator, affordance] = await Promise.all([
+  const [ien, evaluator, affordance, cvae] = await Promise.all([
     fetchBytes("../models/ien-lite.bpk"),
     fetchBytes("../models/evaluator-lite.bpk"),
     fetchBytes("../models/affordance-lite.bpk"),
+    fetchBytes("../models/cvae-lite.bpk"),
   ]);
   if (!ien || !evaluator) return status("the weights (static/models) could not be fetched", "error");
   const info = await new Promise<Extract<FromWorker, { type: "ready" }>>((resolve, reject) => {
@@ -263,8 +272,8 @@ async function start() {
     readyFail = reject;
     const asked = new URLSearchParams(location.search).get("backend");
     const backend: BackendChoice = asked === "flex" || asked === "webgpu" ? asked : "auto";
-    const msg: ToWorker = { type: "init", ien, evaluator, affordance, backend };
-    worker.postMessage(msg, [ien, evaluator, ...(affordance ? [affordance] : [])]);
+    const msg: ToWorker = { type: "init", ien, evaluator, affordance, cvae, backend };
+    worker.postMessage(msg, [ien, evaluator, ...[affordance, cvae].filter((b): b is ArrayBuffer => b !== null)]);
   }).catch((e: Error) => {
     status(`the networks failed to load: ${e.message}`, "error");
     return null;
@@ -275,6 +284,9 @@ async function start() {
   $("backend").textContent = `backend: ${info.backend}${info.hasAffordance ? "" : " · no affordance network: ranking by S_C"}`;
   const sel = $("task") as HTMLSelectElement;
   sel.innerHTML = tasks.map((t) => `<option>${t}</option>`).join("");
+  ($("generator") as HTMLSelectElement).innerHTML = info.generators
+    .map((g) => `<option value="${g}">${GENERATOR_NAMES[g] ?? g}</option>`)
+    .join("");
   if (!cloud) status("ready: drop a cloud (PLY, PCD, XYZ, NPY) or pick a demo");
   const demos = await fetch("demo/index.json").then((r) => (r.ok ? r.json() : [])).catch(() => []) as { name: string; url: string }[];
   const ds = $("demo") as HTMLSelectElement;

@@ -5,6 +5,9 @@ export interface DetectResponse {
   grasps: { schema: string; grasps: GraspRecord[] };
   parts: { coarse: number; visual: number | null }[];
   ranking: "fine" | "coarse";
+  /** The network that proposed the candidates. */
+  generator: "ien" | "vae";
+  /** `ien_ms` is the generator's time, the IEN's or the VAE's. */
   timings: { fps_ms: number; ien_ms: number; evaluator_ms: number; affordance_ms: number; ranking_ms: number };
   /** The coarse candidates, how many the geometric checks dropped (closing on nothing, colliding),
    * and the counts in words ("256 candidates, 104 closed on nothing and 90 collided"). */
@@ -30,12 +33,12 @@ export interface GraspRecord {
 export type BackendChoice = "auto" | "webgpu" | "flex";
 
 export type ToWorker =
-  | { type: "init"; ien: ArrayBuffer; evaluator: ArrayBuffer; affordance: ArrayBuffer | null; backend: BackendChoice }
+  | { type: "init"; ien: ArrayBuffer; evaluator: ArrayBuffer; affordance: ArrayBuffer | null; cvae: ArrayBuffer | null; backend: BackendChoice }
   | { type: "parse"; id: number; bytes: ArrayBuffer; name: string }
   | { type: "detect"; id: number; points: Float32Array; request: string };
 
 export type FromWorker =
-  | { type: "ready"; hasAffordance: boolean; tasks: string[]; wireframe: number[]; backend: string }
+  | { type: "ready"; hasAffordance: boolean; generators: string[]; tasks: string[]; wireframe: number[]; backend: string }
   | { type: "cloud"; id: number; points: Float32Array; format: string; dropped: number; total: number; decimated: boolean }
   | { type: "detection"; id: number; response: DetectResponse; sampled: Float32Array; heat: Float32Array; ms: number }
   | { type: "error"; id: number; message: string };

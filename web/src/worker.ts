@@ -15,7 +15,7 @@ const post = (m: FromWorker, transfer: Transferable[] = []) =>
 
 /** The networks on WebGPU when `choice` allows it and the browser gives an adapter, else on flex;
  * the backend's name says which, and why not WebGPU when it was wanted. */
-async function load(ien: Uint8Array, evaluator: Uint8Array, affordance: Uint8Array | undefined, choice: BackendChoice) {
+async function load(ien: Uint8Array, evaluator: Uint8Array, affordance: Uint8Array | undefined, cvae: Uint8Array | undefined, choice: BackendChoice) {
   let why = "";
   if (choice !== "flex") {
     const gpu = (navigator as Navigator & { gpu?: { requestAdapter(): Promise<unknown> } }).gpu;
@@ -23,7 +23,7 @@ async function load(ien: Uint8Array, evaluator: Uint8Array, affordance: Uint8Arr
     if (adapter) {
       try {
         await webgpu.default({ module_or_path: new URL("./pkg-webgpu/tograsp_core_bg.wasm", import.meta.url) });
-        const det = await webgpu.webgpuDetector(ien, evaluator, affordance);
+        const det = await webgpu.webgpuDetector(ien, evaluator, affordance, cvae);
         return { core: webgpu as unknown as Core, det: det as unknown as flex.Detector, backend: "WebGPU (burn wgpu)" };
       } catch (e) {
         why = `WebGPU failed: ${e instanceof Error ? e.message : String(e)}`;
@@ -34,7 +34,7 @@ async function load(ien: Uint8Array, evaluator: Uint8Array, affordance: Uint8Arr
     if (choice === "webgpu") throw new Error(why);
   }
   await flex.default({ module_or_path: new URL("./pkg/tograsp_core_bg.wasm", import.meta.url) });
-  const det = new flex.Detector(ien, evaluator, affordance);
+  const det = new flex.Detector(ien, evaluator, affordance, cvae);
   return { core: flex, det, backend: `flex (CPU, wasm simd128)${why ? ` — ${why}` : ""}` };
 }
 
@@ -47,6 +47,7 @@ self.onmessage = async (ev: MessageEvent<ToWorker>) => {
         new Uint8Array(m.ien),
         new Uint8Array(m.evaluator),
         m.affordance ? new Uint8Array(m.affordance) : undefined,
+        m.cvae ? new Uint8Array(m.cvae) : undefined,
         m.backend,
       );
       detector = loaded.det;
@@ -54,6 +55,7 @@ self.onmessage = async (ev: MessageEvent<ToWorker>) => {
       post({
         type: "ready",
         hasAffordance: detector.hasAffordance(),
+        generators: detector.generators,
         tasks: core.taskNames(),
         wireframe: Array.from(core.gripperWireframe(1.0)),
         backend: loaded.backend,

@@ -19,7 +19,7 @@ use super::wire::{self, message, Batch, ClientMessage, GuiValue, SUBPROTOCOL};
 use crate::camera::{CameraIn, Frame};
 use crate::config::CameraSettings;
 use crate::grasp_out::GraspOut;
-use crate::headless::{detect_request, load_detector, HeadlessError};
+use crate::headless::{detect_request, load_detector, HeadlessError, RequestSettings};
 use crate::selection::SelectedGrasp;
 use crate::server::{admit, delivery_message, token_in, Bucket, ServerState};
 use crate::ws_protocol::ServerMessage;
@@ -63,6 +63,8 @@ pub struct ViserConfig {
     pub top_k: usize,
     /// Re-rank with the affordance heatmap.
     pub fine: bool,
+    /// The proposing network (see [`crate::headless::HeadlessConfig::generator`]).
+    pub generator: tograsp_core::pipeline::Generator,
     /// Test-time camera roll copies (see [`crate::headless::HeadlessConfig::rolls`]).
     pub rolls: usize,
     /// The weights folder (default: `models/` of the served tree, the weights the app loads).
@@ -80,6 +82,7 @@ impl Default for ViserConfig {
             candidates: 256,
             top_k: 10,
             fine: true,
+            generator: tograsp_core::pipeline::Generator::Ien,
             rolls: tograsp_core::pipeline::DetectOptions::default().rolls,
             models: None,
             max_points: 50_000,
@@ -176,7 +179,7 @@ impl ViserHub {
             .models
             .clone()
             .unwrap_or_else(|| static_dir.join("models"));
-        let detector = load_detector(&models)?;
+        let detector = load_detector(&models, cfg.generator)?;
         let client_page = match &cfg.client {
             Some(path) => Some(Bytes::from(std::fs::read(path).map_err(|source| {
                 ViserStartError::Client {
@@ -400,7 +403,14 @@ impl ViserHub {
 
 /// The detector's request for `task` with `rolls` camera rolls under `cfg`.
 fn request(cfg: &ViserConfig, task: Task, rolls: usize) -> Result<DetectRequest, HeadlessError> {
-    detect_request(task.name(), cfg.candidates, cfg.top_k, cfg.fine, rolls)
+    detect_request(&RequestSettings {
+        task: task.name(),
+        generator: cfg.generator,
+        candidates: cfg.candidates,
+        top_k: cfg.top_k,
+        fine: cfg.fine,
+        rolls,
+    })
 }
 
 fn decimated(frame: &Frame, max: usize) -> (Vec<[f32; 3]>, Option<Vec<[u8; 3]>>) {

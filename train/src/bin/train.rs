@@ -15,7 +15,7 @@ use tograsp_core::nets::latent_ranker::{LatentRanker, LatentRankerConfig, Rankab
 use tograsp_train::affordance::AffordanceConfig;
 use tograsp_train::cvae_train::train_cvae;
 use tograsp_train::data::DataRoot;
-use tograsp_train::detect::{RollsArgs, SensorNoiseArgs};
+use tograsp_train::detect::{GeneratorArgs, RollsArgs, SensorNoiseArgs};
 use tograsp_train::eval_train::{evaluate_evaluator, train_evaluator, EvalTrainConfig};
 use tograsp_train::frames::align_file;
 use tograsp_train::heat_train::{evaluate_heat, train_heat, HeatTrainConfig, TEST_VIEWS_SEED};
@@ -40,15 +40,6 @@ struct Cli {
     device: String,
     #[command(subcommand)]
     cmd: Cmd,
-}
-
-/// A generator of coarse grasps.
-#[derive(Clone, Copy, ValueEnum)]
-enum GeneratorKind {
-    /// The implicit estimation network.
-    Ien,
-    /// Baseline1's conditional VAE.
-    Vae,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -404,7 +395,9 @@ enum Cmd {
         noise: SensorNoiseArgs,
         #[command(flatten)]
         rolls: RollsArgs,
-        /// Seed of the IEN's latent samples.
+        #[command(flatten)]
+        generator: GeneratorArgs,
+        /// Seed of the generator's latent samples.
         #[arg(long, default_value_t = 0)]
         seed: u64,
         /// Also draw each capture's handle, as found, into this folder.
@@ -479,8 +472,8 @@ enum Cmd {
         config: Size,
         /// Which generator the run folder holds: `ien` (its `ien.bpk`) or `vae` (its `cvae.bpk`,
         /// from `cvae`; `--latent` is then ignored).
-        #[arg(long, value_enum, default_value = "ien")]
-        generator: GeneratorKind,
+        #[arg(long, default_value = "ien")]
+        generator: tograsp_core::pipeline::Generator,
         #[command(flatten)]
         latent: LatentArgs,
         /// Run folder.
@@ -573,7 +566,7 @@ fn bench_pipeline(
             }
             let t = best.unwrap_or_default();
             let prepared = Prepared::new(&models.config, &cloud);
-            let poses = block_on(propose(&models, &prepared, &opts));
+            let poses = block_on(propose(&models, &prepared, &opts))?;
             let every = (0..2)
                 .map(|_| {
                     let t = Instant::now();
@@ -843,6 +836,7 @@ fn main() -> Result<()> {
             candidates,
             noise,
             rolls,
+            generator,
             seed,
             pictures,
         } => {
@@ -856,6 +850,7 @@ fn main() -> Result<()> {
                 &clouds,
                 &tograsp_core::pipeline::DetectOptions {
                     candidates,
+                    generator: generator.generator,
                     seed,
                     rolls: rolls.get(),
                     ..Default::default()
@@ -945,7 +940,7 @@ fn main() -> Result<()> {
             let vae_cfg = config.vae();
             let (ien, vae, latent_ranker);
             let generator = match generator {
-                GeneratorKind::Ien => {
+                tograsp_core::pipeline::Generator::Ien => {
                     ien = load_module(Ien::new(&cfg, &device), &out.join("ien.bpk"))?;
                     match ranker {
                         Some(path) => {
@@ -966,7 +961,7 @@ fn main() -> Result<()> {
                         None => Generator::Ien(&ien, &cfg),
                     }
                 }
-                GeneratorKind::Vae => {
+                tograsp_core::pipeline::Generator::Vae => {
                     anyhow::ensure!(
                         ranker.is_none(),
                         "--ranker ranks the IEN's latents, not the VAE's"

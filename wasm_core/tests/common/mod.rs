@@ -13,16 +13,19 @@ pub const IEN: &[u8] = include_bytes!("../../../static/models/ien-lite.bpk");
 pub const EVALUATOR: &[u8] = include_bytes!("../../../static/models/evaluator-lite.bpk");
 /// The shipped affordance network.
 pub const AFFORDANCE: &[u8] = include_bytes!("../../../static/models/affordance-lite.bpk");
+/// The shipped Baseline1 VAE.
+pub const CVAE: &[u8] = include_bytes!("../../../static/models/cvae-lite.bpk");
 /// The bundled demo cloud.
 pub const MUG: &[u8] = include_bytes!("../../../static/demo/mug.pcd");
 /// The native results.
 pub const FIXTURE: &str = include_str!("../fixtures/demo-mug-detections.json");
 
 /// The requests compared.
-pub const REQUESTS: [&str; 3] = [
+pub const REQUESTS: [&str; 4] = [
     r#"{"task": "grasp", "candidates": 64, "top_k": 8, "seed": 1}"#,
     r#"{"task": "pour", "candidates": 64, "top_k": 8, "seed": 2}"#,
     r#"{"task": "grasp", "candidates": 64, "top_k": 8, "seed": 1, "fine": false}"#,
+    r#"{"task": "pour", "generator": "vae", "candidates": 64, "top_k": 8, "seed": 3}"#,
 ];
 
 /// Largest differences allowed from the stored native results: metres for positions and widths,
@@ -54,17 +57,22 @@ pub const GPU: Tolerance = Tolerance {
 
 /// The fixture's weights id for the shipped weights.
 pub fn shipped_weights_id() -> String {
-    weights_id(&[IEN, EVALUATOR, AFFORDANCE])
+    weights_id(&[IEN, EVALUATOR, AFFORDANCE, CVAE])
+}
+
+/// The shipped weights, as the detector takes them.
+pub fn shipped_weights() -> tograsp_core::pipeline::Weights {
+    tograsp_core::pipeline::Weights {
+        ien: IEN.to_vec(),
+        evaluator: EVALUATOR.to_vec(),
+        affordance: Some(AFFORDANCE.to_vec()),
+        cvae: Some(CVAE.to_vec()),
+    }
 }
 
 /// The shipped weights on flex.
 pub fn flex_detector() -> tograsp_core::api::Detector {
-    tograsp_core::api::Detector::from_bytes(
-        IEN.to_vec(),
-        EVALUATOR.to_vec(),
-        Some(AFFORDANCE.to_vec()),
-    )
-    .expect("shipped weights load")
+    tograsp_core::api::Detector::from_weights(shipped_weights()).expect("shipped weights load")
 }
 
 /// Run every request on the demo mug with `det`: the responses as JSON values.
@@ -149,8 +157,10 @@ pub fn compare(got: &Value, want: &Value, tol: Tolerance) -> Result<(), String> 
     if g.len() != w.len() || w.is_empty() {
         return Err(format!("{} grasps, want {}", g.len(), w.len()));
     }
-    if got["ranking"] != want["ranking"] {
-        return Err(format!("ranking {} vs {}", got["ranking"], want["ranking"]));
+    for key in ["ranking", "generator"] {
+        if got[key] != want[key] {
+            return Err(format!("{key} {} vs {}", got[key], want[key]));
+        }
     }
     for (i, (a, b)) in g.iter().zip(&w).enumerate() {
         let dp = (0..3)
