@@ -2,7 +2,8 @@
 // page from the viser wheel, served by the bridge at /viser/), in Debian's Chromium: the client
 // must connect with its subprotocol, draw the camera cloud, show tograsp's control panel, take its
 // camera-rolls setting, draw the heatmap and the grasps after "Detect", and "Send to robot" must reach the independent Python
-// controller (eclipse-zenoh + rosbags) once, in the camera's frame, and its answer must show.
+// controller (eclipse-zenoh + rosbags) once, in the camera's frame, and its answer must show; then
+// choosing Baseline1's VAE in the generator dropdown must detect again with it.
 // Usage: node e2e/viser.mjs <tograsp-bridge> <python> <viser index.html> <cloud> <task> <screenshot.png>
 
 import { mkdirSync } from "node:fs";
@@ -108,6 +109,12 @@ try {
   }
   if (!poses[0].attachment_ok || poses[0].frame_id !== "camera_depth_optical_frame") fail(`pose: ${JSON.stringify(poses[0])}`);
   console.log(`ok: the controller got ${details[0].detail.id} (${details[0].detail.task}) once in ${poses[0].frame_id} at ${poses[0].position.map((v) => v.toFixed(3))}`);
+  // Baseline1's VAE from the generator dropdown: with grasps on screen, choosing it detects again.
+  await page.click("#tograsp-generator");
+  await page.getByRole("option", { name: "vae", exact: true }).click();
+  await page.waitForFunction(() => /detection \d+ for \w+: \d+ grasps \(\w+ ranking, proposed by the VAE\)/.test(document.body.innerText), null, { timeout: 180000 })
+    .catch(async () => fail(`no VAE detection after choosing it: ${await status()}`));
+  console.log(`ok: ${(await status()).match(/detection \d+ for \w+: [^;]*proposed by the VAE[^;]*/)?.[0]}`);
   mkdirSync(dirname(resolve(shot)), { recursive: true });
   await page.screenshot({ path: shot });
   console.log(`ok: screenshot ${shot}`);

@@ -1,7 +1,7 @@
 //! What the bridge shows in the viser client, as viser 1.1.1 messages ([`super::wire`]): the
 //! camera cloud, the sampled points coloured by the task's heatmap, the ranked grasps as gripper
 //! wireframes (the selected one thicker and green), and a control panel with the task, the
-//! number of test-time camera rolls, a detect button, the grasp list, a send button and a status
+//! generator, the number of test-time camera rolls, a detect button, the grasp list, a send button and a status
 //! line.
 //!
 //! Everything here is plain data in, [`Batch`] out; the connection logic is in `super::server`.
@@ -11,6 +11,7 @@ use rmpv::Value;
 use tograsp_core::colormap::{heat_color, Rgb};
 use tograsp_core::grasp::json::GraspRecord;
 use tograsp_core::grasp::{panda, transform_points, Task};
+use tograsp_core::pipeline::Generator;
 
 /// The control panel's element ids.
 pub mod ids {
@@ -18,6 +19,8 @@ pub mod ids {
     pub const STATUS: &str = "tograsp-status";
     /// The task dropdown.
     pub const TASK: &str = "tograsp-task";
+    /// The generator dropdown (the IEN, or Baseline1's VAE when its weights are loaded).
+    pub const GENERATOR: &str = "tograsp-generator";
     /// The number of test-time camera rolls.
     pub const ROLLS: &str = "tograsp-rolls";
     /// "Detect on the newest cloud".
@@ -50,6 +53,10 @@ const SELECTED_GREEN: Rgb = [40, 200, 60];
 pub struct Panel {
     /// The task detected for.
     pub task: Task,
+    /// The network that proposes the next detections' candidates.
+    pub generator: Generator,
+    /// The generators the loaded weights offer.
+    pub generators: Vec<Generator>,
     /// Test-time camera roll copies the next detection uses.
     pub rolls: usize,
     /// One label per ranked grasp, best first.
@@ -95,6 +102,10 @@ fn strings(items: &[String]) -> Value {
 
 fn task_names() -> Vec<String> {
     Task::ALL.iter().map(|t| t.name().to_string()).collect()
+}
+
+fn generator_names(p: &Panel) -> Vec<String> {
+    p.generators.iter().map(|g| g.name().to_string()).collect()
 }
 
 fn grasp_options(p: &Panel) -> Vec<String> {
@@ -205,6 +216,14 @@ pub fn panel(p: &Panel) -> Batch {
         task_names(),
         false,
     ));
+    b.push(dropdown(
+        ids::GENERATOR,
+        1.2,
+        "Generator",
+        p.generator.name().into(),
+        generator_names(p),
+        p.generators.len() < 2,
+    ));
     b.push(number(
         ids::ROLLS,
         1.5,
@@ -255,6 +274,10 @@ pub fn panel_update(p: &Panel) -> Batch {
         vec![("_markdown", p.status.as_str().into())],
     ));
     b.push(update(ids::TASK, vec![("value", p.task.name().into())]));
+    b.push(update(
+        ids::GENERATOR,
+        vec![("value", p.generator.name().into())],
+    ));
     b.push(update(
         ids::ROLLS,
         vec![("value", Value::F64(p.rolls as f64))],
@@ -525,6 +548,8 @@ mod tests {
     fn the_panel_disables_sending_without_token_or_grasps() {
         let mut p = Panel {
             task: Task::Grasp,
+            generator: Generator::Ien,
+            generators: vec![Generator::Ien, Generator::Vae],
             rolls: 2,
             grasps: vec![],
             choice: 0,
@@ -539,14 +564,16 @@ mod tests {
         assert_eq!(p.grasps[0], "#1 · score 0.80 · 60 mm");
         p.can_send = false;
         assert!(send_disabled(&p));
-        assert_eq!(panel(&p).len(), 7);
-        assert_eq!(panel_update(&p).len(), 5);
+        assert_eq!(panel(&p).len(), 8);
+        assert_eq!(panel_update(&p).len(), 6);
     }
 
     #[test]
     fn the_rolls_input_is_a_whole_number_within_the_detectors_range() {
         let p = Panel {
             task: Task::Pour,
+            generator: Generator::Vae,
+            generators: vec![Generator::Ien],
             rolls: 4,
             grasps: vec![],
             choice: 0,
@@ -577,5 +604,51 @@ mod tests {
             .cloned()
             .expect("a rolls update");
         assert_eq!(get(get(&update, "updates"), "value").as_f64(), Some(4.0));
+    }
+
+    #[test]
+    fn the_generator_dropdown_offers_the_loaded_generators_and_shows_the_choice() {
+        let mut p = Panel {
+            task: Task::Pour,
+            generator: Generator::Vae,
+            generators: vec![Generator::Ien, Generator::Vae],
+            rolls: 2,
+            grasps: vec![],
+            choice: 0,
+            can_send: false,
+            send_hint: None,
+            status: String::new(),
+        };
+        let dropdown_of = |p: &Panel| {
+            let (top, _) = decode_frame(&panel(p).encode(0.0));
+            get(&top, "messages")
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|m| {
+                    kind(m) == "GuiDropdownMessage"
+                        && get(m, "uuid").as_str() == Some(ids::GENERATOR)
+                })
+                .cloned()
+                .expect("a generator dropdown")
+        };
+        let d = dropdown_of(&p);
+        assert_eq!(get(&d, "value").as_str(), Some("vae"));
+        let props = get(&d, "props");
+        let options: Vec<&str> = get(props, "options")
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|o| o.as_str())
+            .collect();
+        assert_eq!(options, vec!["ien", "vae"]);
+        assert_eq!(get(props, "disabled").as_bool(), Some(false));
+        // Weights without the VAE: nothing to choose.
+        p.generator = Generator::Ien;
+        p.generators = vec![Generator::Ien];
+        assert_eq!(
+            get(get(&dropdown_of(&p), "props"), "disabled").as_bool(),
+            Some(true)
+        );
     }
 }

@@ -42,7 +42,7 @@ use std::time::{Duration, Instant};
 use tograsp_core::api::{decimation_stride, DetectRequest, Detector, MAX_ROLLS};
 use tograsp_core::grasp::json::GraspRecord;
 use tograsp_core::grasp::Task;
-use tograsp_core::pipeline::heat_column;
+use tograsp_core::pipeline::{heat_column, Generator};
 use tokio::sync::watch;
 
 /// The `[viser]` section of the bridge's configuration.
@@ -112,6 +112,7 @@ struct Status {
 #[derive(Debug)]
 struct HubState {
     task: Task,
+    generator: Generator,
     rolls: usize,
     shown: Option<Shown>,
     choice: usize,
@@ -122,6 +123,7 @@ struct HubState {
 #[derive(Debug, Clone, Copy)]
 struct Ask {
     task: Task,
+    generator: Generator,
     rolls: usize,
 }
 
@@ -136,6 +138,8 @@ pub struct ViserHub {
     panel: watch::Sender<u64>,
     detect: Mutex<mpsc::Sender<Ask>>,
     grasp_out: Option<Arc<GraspOut>>,
+    /// The generators the loaded weights offer.
+    generators: Vec<Generator>,
     run: String,
     refused: AtomicU64,
     started: Instant,
@@ -174,7 +178,14 @@ impl ViserHub {
             .task
             .parse()
             .map_err(|e: tograsp_core::grasp::UnknownName| ViserStartError::Task(e.to_string()))?;
-        request(cfg, task, cfg.rolls)?;
+        request(
+            cfg,
+            Ask {
+                task,
+                generator: cfg.generator,
+                rolls: cfg.rolls,
+            },
+        )?;
         let models = cfg
             .models
             .clone()
@@ -199,6 +210,7 @@ impl ViserHub {
             client_page,
             state: Mutex::new(HubState {
                 task,
+                generator: cfg.generator,
                 rolls: cfg.rolls,
                 shown: None,
                 choice: 0,
@@ -212,6 +224,7 @@ impl ViserHub {
             panel: watch::channel(0).0,
             detect: Mutex::new(tx),
             grasp_out,
+            generators: detector.generators(),
             run: run.iter().map(|b| format!("{b:02x}")).collect(),
             refused: AtomicU64::new(0),
             started: Instant::now(),
@@ -270,6 +283,8 @@ impl ViserHub {
         let lines = [&s.status.camera, &s.status.detection, &s.status.delivery];
         Panel {
             task: s.task,
+            generator: s.generator,
+            generators: self.generators.clone(),
             rolls: s.rolls,
             grasps,
             choice: s.choice,
@@ -296,6 +311,7 @@ impl ViserHub {
             let s = self.lock();
             Ask {
                 task: s.task,
+                generator: s.generator,
                 rolls: s.rolls,
             }
         };
@@ -329,6 +345,36 @@ impl ViserHub {
             self.changed();
         }
         Ok(())
+    }
+
+    /// Choose the generator of the next detections, one the loaded weights offer; detects again
+    /// when grasps are on screen, as a new task does. A refused name leaves the old choice.
+    fn set_generator(&self, name: &str) -> Result<(), String> {
+        let chosen = name
+            .parse::<Generator>()
+            .map_err(|e| e.to_string())
+            .and_then(|g| {
+                if self.generators.contains(&g) {
+                    Ok(g)
+                } else {
+                    Err(format!("no weights are loaded for the {g} generator"))
+                }
+            });
+        let again = match chosen {
+            Ok(g) => {
+                let mut s = self.lock();
+                let again = s.generator != g && s.shown.is_some();
+                s.generator = g;
+                again
+            }
+            Err(_) => false,
+        };
+        if again {
+            self.ask_detection();
+        } else {
+            self.changed();
+        }
+        chosen.map(|_| ())
     }
 
     /// Set the camera rolls of the next detections: a whole number in 1..=[`MAX_ROLLS`], as the
@@ -401,15 +447,15 @@ impl ViserHub {
     }
 }
 
-/// The detector's request for `task` with `rolls` camera rolls under `cfg`.
-fn request(cfg: &ViserConfig, task: Task, rolls: usize) -> Result<DetectRequest, HeadlessError> {
+/// The detector's request for what a viewer asked, under `cfg`.
+fn request(cfg: &ViserConfig, ask: Ask) -> Result<DetectRequest, HeadlessError> {
     detect_request(&RequestSettings {
-        task: task.name(),
-        generator: cfg.generator,
+        task: ask.task.name(),
+        generator: ask.generator,
         candidates: cfg.candidates,
         top_k: cfg.top_k,
         fine: cfg.fine,
-        rolls,
+        rolls: ask.rolls,
     })
 }
 
@@ -484,9 +530,13 @@ fn detection_thread(
 }
 
 fn detect_and_show(hub: &ViserHub, detector: &Detector, f: &Frame, ask: Ask, seq: u64) {
-    let Ask { task, rolls } = ask;
+    let Ask {
+        task,
+        generator,
+        rolls,
+    } = ask;
     let xyz: Vec<f32> = f.cloud.cloud.points.iter().flatten().copied().collect();
-    let result = request(&hub.cfg, task, rolls)
+    let result = request(&hub.cfg, ask)
         .map_err(|e| e.to_string())
         .and_then(|r| detector.detect(&xyz, &r).map_err(|e| e.to_string()));
     let r = match result {
@@ -527,10 +577,11 @@ fn detect_and_show(hub: &ViserHub, detector: &Detector, f: &Frame, ask: Ask, seq
         );
         let c = r.response.candidates;
         s.status.detection = format!(
-            "detection {seq} for **{}**: {} grasps ({} ranking) on {} points, {rolls} camera {}, in {total:.0} ms; of {c}; {heat}",
+            "detection {seq} for **{}**: {} grasps ({} ranking, proposed by the {}) on {} points, {rolls} camera {}, in {total:.0} ms; of {c}; {heat}",
             task.name(),
             grasps.len(),
             r.response.ranking,
+            generator.name().to_uppercase(),
             r.response.input_points,
             if rolls == 1 { "roll" } else { "rolls" },
         );
@@ -743,6 +794,7 @@ fn act(
     };
     match (uuid.as_str(), value) {
         (ids::TASK, GuiValue::Text(t)) => hub.set_task(&t).err(),
+        (ids::GENERATOR, GuiValue::Text(g)) => hub.set_generator(&g).err(),
         (ids::ROLLS, GuiValue::Number(n)) => hub.set_rolls(n).err(),
         (ids::GRASP, GuiValue::Text(label)) => hub.choose(&label).err(),
         (ids::DETECT, GuiValue::Bool(true)) => {
@@ -773,7 +825,7 @@ fn act(
             });
             None
         }
-        (ids::TASK | ids::ROLLS | ids::GRASP | ids::DETECT | ids::SEND, v) => {
+        (ids::TASK | ids::GENERATOR | ids::ROLLS | ids::GRASP | ids::DETECT | ids::SEND, v) => {
             Some(format!("unexpected value {v:?} for {uuid}"))
         }
         _ => None,
