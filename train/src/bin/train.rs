@@ -128,9 +128,13 @@ enum Entry {
     PerPoint,
 }
 
-/// The IEN's latent, shared by `ien` and `eval-ien` (which must match the run).
+/// The IEN's latent and grouping, shared by `ien` and `eval-ien` (which must match the run).
 #[derive(clap::Args)]
 struct LatentArgs {
+    /// Multi-scale grouping: each PointNet++ level also groups a ball of twice its radius and
+    /// samples, through its own MLP (`BackboneSpec::with_msg`; default: single-scale).
+    #[arg(long)]
+    msg: bool,
     /// Latent vector length (the paper: 2).
     #[arg(long, default_value_t = 2)]
     latent: usize,
@@ -141,10 +145,16 @@ struct LatentArgs {
 }
 
 impl LatentArgs {
-    /// `size`'s IEN with this latent.
+    /// `size`'s IEN with this latent and grouping.
     fn ien(&self, size: Size) -> IenConfig {
         let base = size.config();
+        let backbone = if self.msg {
+            base.backbone.clone().with_msg()
+        } else {
+            base.backbone.clone()
+        };
         IenConfig {
+            backbone,
             latent: self.latent,
             entry: match self.latent_entry {
                 Entry::Config => base.entry,

@@ -37,6 +37,7 @@ pub fn small_ien() -> IenConfig {
             }],
             widths: vec![vec![32]],
             global: vec![64],
+            extra_scales: Vec::new(),
         },
         latent: 2,
         entry: LatentEntry::AfterBackbone,

@@ -8,7 +8,6 @@
 //!   middle point, expressed in the gripper frame, plus the gripper's points there — what decides a
 //!   grasp is what lies between and around the fingers, and this input is 10× smaller.
 
-use super::grouping::plan;
 use super::ien::flat_xyz;
 use super::pointnet2::{Backbone, BackboneSpec, SharedMlp};
 use crate::grasp::panda;
@@ -64,6 +63,7 @@ impl EvaluatorConfig {
                 levels: vec![],
                 widths: vec![],
                 global: vec![64, 128, 256],
+                extra_scales: Vec::new(),
             },
             fc: vec![128, 64],
         }
@@ -224,7 +224,7 @@ impl Evaluator {
         let (sets, channel) = Self::inputs(cfg, cloud, grasps);
         let n = channel.len();
         let ch = Tensor::<2>::from_data(TensorData::new(channel, [n, 1]), device);
-        let p = plan(&sets, &cfg.backbone.levels);
+        let p = cfg.backbone.plan(&sets);
         let feat = self.backbone.forward(flat_xyz(&sets, device), Some(ch), &p);
         let g = grasps.len();
         self.out.forward(self.fc.forward(feat)).reshape([g])

@@ -11,7 +11,7 @@
 //! Each stream outputs a quaternion (normalised) and a translation in the centred cloud frame.
 
 use super::geometry::quat_to_matrix;
-use super::grouping::{plan, LevelSpec, Plan};
+use super::grouping::{LevelSpec, Plan};
 use super::pointnet2::{Backbone, BackboneSpec, SharedMlp};
 use crate::grasp::Task;
 use crate::rng::SplitMix64;
@@ -76,6 +76,7 @@ impl IenConfig {
                 ],
                 widths: vec![vec![32, 64], vec![64, 128]],
                 global: vec![128, 256],
+                extra_scales: Vec::new(),
             },
             latent: 2,
             entry: LatentEntry::AfterBackbone,
@@ -157,7 +158,7 @@ impl Ien {
         clouds: &[Vec<[f32; 3]>],
         device: &Device,
     ) -> Tensor<2> {
-        let p = plan(clouds, &cfg.backbone.levels);
+        let p = cfg.backbone.plan(clouds);
         self.backbone.forward(flat_xyz(clouds, device), None, &p)
     }
 
@@ -209,7 +210,7 @@ impl Ien {
                     .iter()
                     .flat_map(|c| std::iter::repeat_n(c.clone(), samples))
                     .collect();
-                let p: Plan = plan(&rep, &cfg.backbone.levels);
+                let p: Plan = cfg.backbone.plan(&rep);
                 let mut zp = Vec::with_capacity(b * samples * n * l);
                 for s in 0..b * samples {
                     for _ in 0..n {
@@ -346,6 +347,7 @@ pub(crate) fn tiny_config(points: usize, centres: usize, entry: LatentEntry) -> 
             }],
             widths: vec![vec![16]],
             global: vec![32],
+            extra_scales: Vec::new(),
         },
         latent: 2,
         entry,

@@ -1,6 +1,8 @@
-//! PointNet++ (single-scale grouping): set abstraction layers and a backbone.
+//! PointNet++: set abstraction layers and a backbone, with single-scale grouping (SSG) and,
+//! where [`BackboneSpec::extra_scales`] names more balls around a level's centres, multi-scale
+//! grouping (MSG: each ball its own MLP, the pooled features concatenated).
 
-use super::grouping::{Level, LevelSpec, Plan};
+use super::grouping::{plan, Level, LevelSpec, Plan, Scale};
 use burn::module::Module;
 use burn::nn::{Linear, LinearConfig};
 use burn::tensor::activation::relu;
@@ -38,17 +40,25 @@ fn index_tensor(idx: &[i64], device: &Device) -> Tensor<1, Int> {
 }
 
 /// One set abstraction: group each centre's neighbours (local coordinates, scaled by the radius,
-/// ⊕ their features), run the shared MLP, max-pool over the group.
+/// ⊕ their features), run the shared MLP, max-pool over the group; with multi-scale grouping,
+/// the same for each extra ball with its own MLP, the pooled features concatenated.
 #[derive(Module, Debug)]
 pub struct SetAbstraction {
     mlp: SharedMlp,
+    /// One MLP per extra scale (none: single-scale grouping, the shipped networks).
+    extra: Vec<SharedMlp>,
 }
 
 impl SetAbstraction {
-    /// A layer taking `features` channels per point (plus 3 for coordinates).
-    pub fn new(features: usize, widths: &[usize], device: &Device) -> Self {
+    /// A layer taking `features` channels per point (plus 3 for coordinates), with MLP widths
+    /// `widths` and one MLP of widths `extra[i]` per extra scale.
+    pub fn new(features: usize, widths: &[usize], extra: &[Vec<usize>], device: &Device) -> Self {
         Self {
             mlp: SharedMlp::new(features + 3, widths, device),
+            extra: extra
+                .iter()
+                .map(|w| SharedMlp::new(features + 3, w, device))
+                .collect(),
         }
     }
 
@@ -61,27 +71,46 @@ impl SetAbstraction {
         level: &Level,
     ) -> (Tensor<2>, Tensor<2>) {
         let device = xyz.device();
-        let centres = index_tensor(&level.centres, &device);
-        let members = index_tensor(&level.members, &device);
+        let centre_xyz = xyz.clone().select(0, index_tensor(&level.centres, &device));
         let bs = level.centres.len();
-        let k = level.samples;
-        let centre_xyz = xyz.clone().select(0, centres);
-        let grouped = xyz.select(0, members).reshape([bs, k, 3]);
-        let local = (grouped - centre_xyz.clone().reshape([bs, 1, 3])).div_scalar(level.radius);
-        let input = match features {
-            Some(f) => {
-                let c = f.dims()[1];
-                let gf = f
-                    .select(0, index_tensor(&level.members, &device))
-                    .reshape([bs, k, c]);
-                Tensor::cat(vec![local, gf], 2)
-            }
-            None => local,
+        let pool = |mlp: &SharedMlp, members: &[i64], k: usize, radius: f32| {
+            let members = index_tensor(members, &device);
+            let grouped = xyz.clone().select(0, members.clone()).reshape([bs, k, 3]);
+            let local = (grouped - centre_xyz.clone().reshape([bs, 1, 3])).div_scalar(radius);
+            let input = match &features {
+                Some(f) => {
+                    let c = f.dims()[1];
+                    let gf = f.clone().select(0, members).reshape([bs, k, c]);
+                    Tensor::cat(vec![local, gf], 2)
+                }
+                None => local,
+            };
+            let out = mlp.forward(input).max_dim(1);
+            let c = out.dims()[2];
+            out.reshape([bs, c])
         };
-        let out = self.mlp.forward(input).max_dim(1);
-        let c = out.dims()[2];
-        (centre_xyz, out.reshape([bs, c]))
+        let mut pooled = vec![pool(&self.mlp, &level.members, level.samples, level.radius)];
+        for (mlp, g) in self.extra.iter().zip(&level.extra) {
+            pooled.push(pool(mlp, &g.members, g.samples, g.radius));
+        }
+        let out = if pooled.len() == 1 {
+            pooled.remove(0)
+        } else {
+            Tensor::cat(pooled, 1)
+        };
+        (centre_xyz, out)
     }
+}
+
+/// One extra ball of a level (multi-scale grouping).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScaleSpec {
+    /// Ball radius, metres.
+    pub radius: f32,
+    /// Points gathered per centre.
+    pub samples: usize,
+    /// Its MLP's widths.
+    pub widths: Vec<usize>,
 }
 
 /// Sizes of a backbone.
@@ -93,6 +122,9 @@ pub struct BackboneSpec {
     pub widths: Vec<Vec<usize>>,
     /// MLP widths of the final global abstraction.
     pub global: Vec<usize>,
+    /// Per grouped level, its extra balls (multi-scale grouping); empty, or shorter than
+    /// `levels`: single-scale grouping there.
+    pub extra_scales: Vec<Vec<ScaleSpec>>,
 }
 
 impl BackboneSpec {
@@ -114,7 +146,59 @@ impl BackboneSpec {
             ],
             widths: vec![vec![64, 64, 128], vec![128, 128, 256]],
             global,
+            extra_scales: Vec::new(),
         }
+    }
+
+    /// The same with multi-scale grouping: each level also groups a ball of twice its radius
+    /// and twice its samples, through an MLP of the level's widths (PointNet++'s MSG doubles
+    /// its radii the same way).
+    pub fn with_msg(self) -> Self {
+        let extra_scales = self
+            .levels
+            .iter()
+            .zip(&self.widths)
+            .map(|(l, w)| {
+                vec![ScaleSpec {
+                    radius: 2.0 * l.radius,
+                    samples: 2 * l.samples,
+                    widths: w.clone(),
+                }]
+            })
+            .collect();
+        Self {
+            extra_scales,
+            ..self
+        }
+    }
+
+    /// Whether any level groups at more than one scale.
+    pub fn is_msg(&self) -> bool {
+        self.extra_scales.iter().any(|s| !s.is_empty())
+    }
+
+    /// The grouping of `clouds` (each of the same length) for this backbone.
+    pub fn plan(&self, clouds: &[Vec<[f32; 3]>]) -> Plan {
+        let extra: Vec<Vec<Scale>> = self
+            .extra_scales
+            .iter()
+            .map(|s| {
+                s.iter()
+                    .map(|sc| Scale {
+                        radius: sc.radius,
+                        samples: sc.samples,
+                    })
+                    .collect()
+            })
+            .collect();
+        plan(clouds, &self.levels, &extra)
+    }
+
+    /// Level `l`'s extra scales' MLP widths.
+    fn extra_widths(&self, l: usize) -> Vec<Vec<usize>> {
+        self.extra_scales
+            .get(l)
+            .map_or_else(Vec::new, |s| s.iter().map(|sc| sc.widths.clone()).collect())
     }
 
     /// The feature length the backbone outputs.
@@ -135,9 +219,15 @@ impl Backbone {
     pub fn new(spec: &BackboneSpec, in_features: usize, device: &Device) -> Self {
         let mut c = in_features;
         let mut levels = Vec::new();
-        for w in &spec.widths {
-            levels.push(SetAbstraction::new(c, w, device));
-            c = w.last().copied().unwrap_or(c);
+        for (l, w) in spec.widths.iter().enumerate() {
+            let extra = spec.extra_widths(l);
+            levels.push(SetAbstraction::new(c, w, &extra, device));
+            // The pooled features of every scale, concatenated.
+            c = w.last().copied().unwrap_or(c)
+                + extra
+                    .iter()
+                    .map(|e| e.last().copied().unwrap_or(c))
+                    .sum::<usize>();
         }
         Self {
             levels,
@@ -172,5 +262,76 @@ impl Backbone {
     /// it is a max over points, sets can be pooled in parts and the parts' maxima combined.
     pub fn pool_points(&self, points: Tensor<3>) -> Tensor<3> {
         self.global.forward(points).max_dim(1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+
+    fn clouds(b: usize, n: usize) -> Vec<Vec<[f32; 3]>> {
+        let mut r = SplitMix64::new(2);
+        (0..b)
+            .map(|_| {
+                (0..n)
+                    .map(|_| {
+                        [
+                            r.normal() as f32 * 0.03,
+                            r.normal() as f32 * 0.03,
+                            r.normal() as f32 * 0.03,
+                        ]
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    fn flat(c: &[Vec<[f32; 3]>], device: &Device) -> Tensor<2> {
+        let v: Vec<f32> = c.iter().flatten().flatten().copied().collect();
+        let n = v.len() / 3;
+        Tensor::from_data(TensorData::new(v, [n, 3]), device)
+    }
+
+    #[test]
+    fn multi_scale_grouping_adds_a_ball_per_level_and_keeps_the_feature_size() {
+        let device = Device::flex();
+        let ssg = BackboneSpec {
+            levels: vec![
+                LevelSpec {
+                    centres: 16,
+                    radius: 0.02,
+                    samples: 8,
+                },
+                LevelSpec {
+                    centres: 4,
+                    radius: 0.05,
+                    samples: 4,
+                },
+            ],
+            widths: vec![vec![8, 16], vec![24]],
+            global: vec![32],
+            extra_scales: Vec::new(),
+        };
+        let msg = ssg.clone().with_msg();
+        assert!(!ssg.is_msg() && msg.is_msg());
+        assert_eq!(msg.extra_scales[0][0].radius, 0.04);
+        assert_eq!(msg.extra_scales[1][0].samples, 8);
+        let c = clouds(3, 64);
+        let plan = msg.plan(&c);
+        assert_eq!(plan.levels[0].extra[0].members.len(), 3 * 16 * 16);
+        for spec in [&ssg, &msg] {
+            let net = Backbone::new(spec, 0, &device);
+            let out = net.forward(flat(&c, &device), None, &spec.plan(&c));
+            assert_eq!(out.dims(), [3, spec.out_features()]);
+        }
+        // The second level reads both of the first level's scales: 16 + 16 channels (+ 3).
+        let net = Backbone::new(&msg, 0, &device);
+        let (_, f) = net.levels[0].forward(flat(&c, &device), None, &msg.plan(&c).levels[0]);
+        assert_eq!(f.dims(), [3 * 16, 32]);
+        // Without extra scales the level gives its one ball's 16 channels.
+        let one = Backbone::new(&ssg, 0, &device);
+        let (_, g) = one.levels[0].forward(flat(&c, &device), None, &ssg.plan(&c).levels[0]);
+        assert_eq!(g.dims(), [3 * 16, 16]);
     }
 }
