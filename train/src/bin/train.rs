@@ -473,6 +473,8 @@ enum Cmd {
         paper_max: usize,
         #[command(flatten)]
         rolls: RollsArgs,
+        #[command(flatten)]
+        generator: GeneratorArgs,
     },
     /// ESM, coverage and empty proposals of a trained generator (the IEN, or Baseline1's VAE with
     /// `--generator vae`) on the test split and on training objects' new views.
@@ -527,6 +529,7 @@ fn bench_pipeline(
     candidates: &[usize],
     paper_max: usize,
     rolls: usize,
+    generator: tograsp_core::pipeline::Generator,
     device: &burn::tensor::Device,
 ) -> Result<()> {
     use std::time::Instant;
@@ -538,11 +541,15 @@ fn bench_pipeline(
     let cloud = tograsp_core::io::parse_cloud(&bytes, Some("mug.pcd"), &Default::default())?.cloud;
     println!(
         "pipeline stages on static/demo/mug.pcd ({} points), flex backend, {} rayon threads, task grasp, \
-         fine ranking on, {rolls} camera roll(s); ms, the faster of 2 runs",
+         fine ranking on, {rolls} camera roll(s), the {} proposing; ms, the faster of 2 runs",
         cloud.len(),
-        std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| "all".into())
+        std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| "all".into()),
+        generator.name().to_uppercase()
     );
-    println!("| config | points | candidates | kept | FPS | IEN | evaluator | affordance | ranking | total | evaluator, every candidate |\n|---|---|---|---|---|---|---|---|---|---|---|");
+    println!(
+        "| config | points | candidates | kept | FPS | {} | evaluator | affordance | ranking | total | evaluator, every candidate |\n|---|---|---|---|---|---|---|---|---|---|---|",
+        generator.name().to_uppercase()
+    );
     for (label, config) in [
         ("lite", ModelConfig::lite()),
         ("paper", ModelConfig::paper()),
@@ -562,6 +569,7 @@ fn bench_pipeline(
             let opts = DetectOptions {
                 candidates: n,
                 rolls,
+                generator,
                 ..Default::default()
             };
             let mut best: Option<tograsp_core::pipeline::StageTimings> = None;
@@ -889,7 +897,14 @@ fn main() -> Result<()> {
             candidates,
             paper_max,
             rolls,
-        } => bench_pipeline(&candidates, paper_max, rolls.get(), &device),
+            generator,
+        } => bench_pipeline(
+            &candidates,
+            paper_max,
+            rolls.get(),
+            generator.generator,
+            &device,
+        ),
         Cmd::Report {
             models,
             vae,
