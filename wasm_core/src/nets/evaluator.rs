@@ -230,7 +230,8 @@ impl Evaluator {
         self.out.forward(self.fc.forward(feat)).reshape([g])
     }
 
-    /// Success probabilities for `grasps` on `cloud` (centred).
+    /// Success probabilities for `grasps` on `cloud` (centred), scored [`score_chunk`]`(cfg)`
+    /// grasps at a time so that memory does not grow with the candidates.
     pub async fn score(
         &self,
         cfg: &EvaluatorConfig,
@@ -238,10 +239,33 @@ impl Evaluator {
         grasps: &[Isometry3<f32>],
         device: &Device,
     ) -> Vec<f32> {
-        if grasps.is_empty() {
-            return Vec::new();
+        self.score_in_chunks(cfg, cloud, grasps, score_chunk(cfg), device)
+            .await
+    }
+
+    async fn score_in_chunks(
+        &self,
+        cfg: &EvaluatorConfig,
+        cloud: &[[f32; 3]],
+        grasps: &[Isometry3<f32>],
+        chunk: usize,
+        device: &Device,
+    ) -> Vec<f32> {
+        let mut out = Vec::with_capacity(grasps.len());
+        for part in grasps.chunks(chunk.max(1)) {
+            out.extend(super::read(sigmoid(self.logits(cfg, cloud, part, device))).await);
         }
-        super::read(sigmoid(self.logits(cfg, cloud, grasps, device))).await
+        out
+    }
+}
+
+/// Grasps the evaluator scores in one pass: 1,024 for the lite input (each grasp's 128 nearest
+/// points), 32 when every grasp takes the whole cloud through PointNet++ (the paper's: at 3,000
+/// candidates at once that pass needed 19 GB here).
+pub fn score_chunk(cfg: &EvaluatorConfig) -> usize {
+    match cfg.input {
+        EvaluatorInput::Local { .. } if cfg.backbone.levels.is_empty() => 1024,
+        _ => 32,
     }
 }
 
@@ -271,6 +295,26 @@ mod tests {
             let s = block_on(net.score(&cfg, &cloud, &grasps, &dev));
             assert_eq!(s.len(), 2);
             assert!(s.iter().all(|v| (0.0..=1.0).contains(v)));
+        }
+    }
+
+    #[test]
+    fn scoring_in_chunks_gives_the_same_scores_in_the_same_order() {
+        let dev = Device::flex();
+        let cloud: Vec<[f32; 3]> = (0..200)
+            .map(|i| [0.001 * i as f32, 0.0005 * (i % 7) as f32, 0.0])
+            .collect();
+        let grasps: Vec<Isometry3<f32>> = (0..5)
+            .map(|i| Isometry3::translation(0.02 * i as f32, 0.0, -0.09))
+            .collect();
+        for cfg in [EvaluatorConfig::lite(), EvaluatorConfig::paper()] {
+            let net = Evaluator::new(&cfg, &dev);
+            let once = block_on(net.score_in_chunks(&cfg, &cloud, &grasps, 5, &dev));
+            let parts = block_on(net.score_in_chunks(&cfg, &cloud, &grasps, 2, &dev));
+            assert_eq!(once.len(), 5);
+            for (a, b) in once.iter().zip(&parts) {
+                assert!((a - b).abs() < 1e-5, "{once:?} vs {parts:?}");
+            }
         }
     }
 

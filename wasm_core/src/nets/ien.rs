@@ -235,15 +235,55 @@ impl Ien {
         seed: u64,
         device: &Device,
     ) -> Vec<Vec<Isometry3<f32>>> {
-        let z = sample_latents(clouds.len() * samples, cfg.latent, seed);
-        isometries(
-            self.forward(cfg, clouds, &z, samples, task, device),
-            clouds.len(),
-            samples,
-        )
-        .await
+        let chunk = match cfg.entry {
+            LatentEntry::AfterBackbone => samples,
+            LatentEntry::PerPoint => PER_POINT_CHUNK,
+        };
+        self.propose_in_chunks(cfg, clouds, samples, task, seed, chunk, device)
+            .await
+    }
+
+    /// [`Ien::propose`] with at most `chunk` latent samples per cloud through the network at a
+    /// time: the same grasps, with memory bounded by `chunk` instead of `samples`.
+    #[allow(clippy::too_many_arguments)]
+    async fn propose_in_chunks(
+        &self,
+        cfg: &IenConfig,
+        clouds: &[Vec<[f32; 3]>],
+        samples: usize,
+        task: Task,
+        seed: u64,
+        chunk: usize,
+        device: &Device,
+    ) -> Vec<Vec<Isometry3<f32>>> {
+        let l = cfg.latent;
+        let z = sample_latents(clouds.len() * samples, l, seed);
+        let chunk = chunk.max(1);
+        let mut out: Vec<Vec<Isometry3<f32>>> = vec![Vec::with_capacity(samples); clouds.len()];
+        for start in (0..samples).step_by(chunk) {
+            let m = chunk.min(samples - start);
+            // Cloud b's samples start..start + m, in the row-major order `forward` takes.
+            let zc: Vec<f32> = (0..clouds.len())
+                .flat_map(|b| &z[(b * samples + start) * l..(b * samples + start + m) * l])
+                .copied()
+                .collect();
+            let part = isometries(
+                self.forward(cfg, clouds, &zc, m, task, device),
+                clouds.len(),
+                m,
+            )
+            .await;
+            for (all, p) in out.iter_mut().zip(part) {
+                all.extend(p);
+            }
+        }
+        out
     }
 }
+
+/// Latent samples per cloud that one forward pass of a per-point IEN takes at detection: it runs
+/// PointNet++ once per sample, so 3,000 candidates at once would need tens of GB.
+pub const PER_POINT_CHUNK: usize = 32;
 
 /// A stream's raw outputs `[R, 7]` as poses: the quaternion biased to the identity, the
 /// translation as is.
@@ -390,6 +430,27 @@ mod tests {
             assert!(poses.iter().all(|p| p.len() == 5), "{entry:?}");
             // Different latents give different grasps.
             assert!(poses[0][0] != poses[0][1], "{entry:?}");
+        }
+    }
+
+    #[test]
+    fn proposing_in_chunks_gives_the_same_grasps_in_the_same_order() {
+        let dev = Device::flex();
+        let cfg = tiny(LatentEntry::PerPoint);
+        let net = Ien::new(&cfg, &dev);
+        let clouds = vec![cloud(128, 4), cloud(128, 5)];
+        let at_once = block_on(net.propose_in_chunks(&cfg, &clouds, 7, Task::Grasp, 9, 7, &dev));
+        let chunked = block_on(net.propose_in_chunks(&cfg, &clouds, 7, Task::Grasp, 9, 3, &dev));
+        assert_eq!(chunked.len(), 2);
+        for (a, c) in at_once.iter().zip(&chunked) {
+            assert_eq!((a.len(), c.len()), (7, 7));
+            for (x, y) in a.iter().zip(c) {
+                assert!(
+                    (x.translation.vector - y.translation.vector).norm() < 1e-5
+                        && x.rotation.angle_to(&y.rotation) < 1e-4,
+                    "{x} vs {y}"
+                );
+            }
         }
     }
 }
