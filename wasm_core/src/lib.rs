@@ -14,6 +14,7 @@
 //! - `api` (feature `nets`): the app-facing calls in plain data (JSON requests, flat arrays), and
 //!   `js` (wasm32): their wasm-bindgen bindings for the browser's Web Worker.
 //! - [`colormap`]: the heat colour map the drawings and viewers share.
+//! - [`generator`]: the choice of network that proposes the coarse candidates (IEN or VAE).
 //! - `hugepages` (native): the native binaries turn on transparent huge pages for burn's large
 //!   tensors by restarting themselves with glibc's tunable.
 //! - [`metrics`]: the paper's ESM and the 3D AffordanceNet metrics (AP, ROC-AUC, aIOU, MSE).
@@ -22,6 +23,7 @@
 pub mod api;
 pub mod cloud;
 pub mod colormap;
+pub mod generator;
 pub mod grasp;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod hugepages;

@@ -9,9 +9,9 @@
 use super::wire::{map, message, Batch};
 use rmpv::Value;
 use tograsp_core::colormap::{heat_color, Rgb};
+use tograsp_core::generator::Generator;
 use tograsp_core::grasp::json::GraspRecord;
 use tograsp_core::grasp::{panda, transform_points, Task};
-use tograsp_core::pipeline::Generator;
 
 /// The control panel's element ids.
 pub mod ids {
