@@ -29,6 +29,9 @@ try {
   const page = await env.browser.newPage({ viewport: { width: 1200, height: 760 } });
   const errors = [];
   page.on("pageerror", (e) => errors.push(String(e)));
+  // The VAE's weights are downloaded only once a detection asks for the VAE.
+  let vaeFetches = 0;
+  page.on("request", (r) => { if (r.method() === "GET" && r.url().endsWith("/cvae-lite.bpk")) vaeFetches += 1; });
   await page.goto(`${env.url}?backend=flex`);
   await page.waitForFunction(() => document.getElementById("status").textContent.startsWith("ready"), null, { timeout: 60000 })
     .catch(async () => fail(`the page never got ready: ${await page.textContent("#status")}`));
@@ -62,6 +65,7 @@ try {
   // Baseline1's VAE as the generator: its own grasps, and the page says who proposed them.
   const generators = await page.$$eval("#generator option", (os) => os.map((o) => o.value));
   if (generators.join(",") !== "ien,vae") await fail(`the generator menu offers ${generators}`);
+  if (vaeFetches !== 0) await fail(`the VAE's weights were fetched ${vaeFetches} times before anyone asked for the VAE`);
   await page.selectOption("#generator", "vae");
   await page.click("#run");
   await page.waitForFunction(() => /proposed by the VAE/.test(document.getElementById("status").textContent) || document.getElementById("status").className === "error", null, { timeout: 120000 })
@@ -70,7 +74,8 @@ try {
   if (vae.listed === 0 || !/proposed by the VAE/.test(vae.status)) await fail(`the VAE's detection: ${vae.status}`);
   if (JSON.stringify(vae.best.position) === JSON.stringify(flexBest.position)) await fail("the VAE's best grasp is the IEN's");
   if (!/^FPS \d+ · VAE \d+/.test(await page.textContent("#timings"))) await fail(`the timings do not name the VAE: ${await page.textContent("#timings")}`);
-  console.log(`ok: ${vae.status}`);
+  if (vaeFetches !== 1) await fail(`the VAE's weights were fetched ${vaeFetches} times for one VAE detection`);
+  console.log(`ok: ${vae.status} (its weights fetched once, when first asked for)`);
   await page.selectOption("#generator", "ien");
   // A file that is not a cloud: a clear message, the grasps on screen stay.
   const junk = resolve(tmpdir(), `tograsp-e2e-junk-${process.pid}.ply`);

@@ -193,12 +193,29 @@ const GENERATOR_NAMES: Record<string, string> = {
   vae: "VAE (Baseline1)",
 };
 
+/** Where the VAE's weights are served. */
+const VAE_WEIGHTS = "../models/cvae-lite.bpk";
+/** The generators the worker's networks have now. */
+let generators: string[] = [];
+
+/** Load the VAE into the worker the first time it is asked for. */
+async function ensureGenerator(generator: string) {
+  if (generators.includes(generator) || generator !== "vae") return;
+  status("fetching the VAE's weights …");
+  const cvae = await fetchBytes(VAE_WEIGHTS);
+  if (!cvae) throw new Error(`${VAE_WEIGHTS} could not be fetched`);
+  status("loading the VAE …");
+  const r = await call<Extract<FromWorker, { type: "vae" }>>({ type: "vae", cvae }, [cvae]);
+  generators = r.generators;
+}
+
 async function run() {
   if (!cloud) return;
   const task = ($("task") as HTMLSelectElement).value;
+  const generator = ($("generator") as HTMLSelectElement).value || "ien";
   const request = JSON.stringify({
     task,
-    generator: ($("generator") as HTMLSelectElement).value || "ien",
+    generator,
     candidates: Number(($("candidates") as HTMLInputElement).value),
     top_k: Number(($("topk") as HTMLInputElement).value),
     rolls: Number(($("rolls") as HTMLInputElement).value),
@@ -206,8 +223,9 @@ async function run() {
   });
   const btn = $("run") as HTMLButtonElement;
   btn.disabled = true;
-  status(`detecting ${task} grasps in the worker …`);
   try {
+    await ensureGenerator(generator);
+    status(`detecting ${task} grasps in the worker …`);
     const d = await call<Extract<FromWorker, { type: "detection" }>>({ type: "detect", points: cloud.points.slice(), request });
     detections += 1;
     const tag = `${Date.now().toString(36)}-${detections}`;
@@ -260,11 +278,13 @@ async function fetchBytes(url: string): Promise<ArrayBuffer | null> {
 
 async function start() {
   status("loading the networks …");
-  const [ien, evaluator, affordance, cvae] = await Promise.all([
+  // Baseline1's VAE (6 MB) is fetched only when a detection first asks for it; here, only
+  // whether the server has it.
+  const [ien, evaluator, affordance, vaeServed] = await Promise.all([
     fetchBytes("../models/ien-lite.bpk"),
     fetchBytes("../models/evaluator-lite.bpk"),
     fetchBytes("../models/affordance-lite.bpk"),
-    fetchBytes("../models/cvae-lite.bpk"),
+    fetch(VAE_WEIGHTS, { method: "HEAD" }).then((r) => r.ok).catch(() => false),
   ]);
   if (!ien || !evaluator) return status("the weights (static/models) could not be fetched", "error");
   const info = await new Promise<Extract<FromWorker, { type: "ready" }>>((resolve, reject) => {
@@ -272,8 +292,8 @@ async function start() {
     readyFail = reject;
     const asked = new URLSearchParams(location.search).get("backend");
     const backend: BackendChoice = asked === "flex" || asked === "webgpu" ? asked : "auto";
-    const msg: ToWorker = { type: "init", ien, evaluator, affordance, cvae, backend };
-    worker.postMessage(msg, [ien, evaluator, ...[affordance, cvae].filter((b): b is ArrayBuffer => b !== null)]);
+    const msg: ToWorker = { type: "init", ien, evaluator, affordance, backend };
+    worker.postMessage(msg, [ien, evaluator, ...(affordance ? [affordance] : [])]);
   }).catch((e: Error) => {
     status(`the networks failed to load: ${e.message}`, "error");
     return null;
@@ -284,7 +304,9 @@ async function start() {
   $("backend").textContent = `backend: ${info.backend}${info.hasAffordance ? "" : " · no affordance network: ranking by S_C"}`;
   const sel = $("task") as HTMLSelectElement;
   sel.innerHTML = tasks.map((t) => `<option>${t}</option>`).join("");
-  ($("generator") as HTMLSelectElement).innerHTML = info.generators
+  generators = info.generators;
+  const offered = [...info.generators, ...(vaeServed && !info.generators.includes("vae") ? ["vae"] : [])];
+  ($("generator") as HTMLSelectElement).innerHTML = offered
     .map((g) => `<option value="${g}">${GENERATOR_NAMES[g] ?? g}</option>`)
     .join("");
   if (!cloud) status("ready: drop a cloud (PLY, PCD, XYZ, NPY) or pick a demo");

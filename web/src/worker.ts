@@ -10,6 +10,8 @@ import type { BackendChoice, FromWorker, ToWorker } from "./protocol";
 type Core = typeof flex;
 let core: Core | null = null;
 let detector: flex.Detector | null = null;
+/** The weights and backend choice of the last load, to load again with the VAE. */
+let loadedWith: { ien: Uint8Array; evaluator: Uint8Array; affordance: Uint8Array | undefined; choice: BackendChoice } | null = null;
 const post = (m: FromWorker, transfer: Transferable[] = []) =>
   (self as unknown as Worker).postMessage(m, transfer);
 
@@ -43,13 +45,14 @@ self.onmessage = async (ev: MessageEvent<ToWorker>) => {
   const id = "id" in m ? m.id : -1;
   try {
     if (m.type === "init") {
-      const loaded = await load(
-        new Uint8Array(m.ien),
-        new Uint8Array(m.evaluator),
-        m.affordance ? new Uint8Array(m.affordance) : undefined,
-        m.cvae ? new Uint8Array(m.cvae) : undefined,
-        m.backend,
-      );
+      loadedWith = {
+        ien: new Uint8Array(m.ien),
+        evaluator: new Uint8Array(m.evaluator),
+        affordance: m.affordance ? new Uint8Array(m.affordance) : undefined,
+        choice: m.backend,
+      };
+      const w = loadedWith;
+      const loaded = await load(w.ien, w.evaluator, w.affordance, undefined, w.choice);
       detector = loaded.det;
       core = loaded.core;
       post({
@@ -60,6 +63,14 @@ self.onmessage = async (ev: MessageEvent<ToWorker>) => {
         wireframe: Array.from(core.gripperWireframe(1.0)),
         backend: loaded.backend,
       });
+    } else if (m.type === "vae") {
+      if (!loadedWith || !detector) throw new Error("the networks are not loaded yet");
+      const w = loadedWith;
+      const loaded = await load(w.ien, w.evaluator, w.affordance, new Uint8Array(m.cvae), w.choice);
+      detector.free();
+      detector = loaded.det;
+      core = loaded.core;
+      post({ type: "vae", id, generators: detector.generators, backend: loaded.backend });
     } else if (m.type === "parse") {
       if (!core) throw new Error("the networks are not loaded yet");
       const c = core.parseCloud(new Uint8Array(m.bytes), m.name);
