@@ -429,7 +429,12 @@ fn held_out_names(split: &crate::data::Split) -> Vec<String> {
 /// The shipped networks in `cfg.models` (an affordance network among them: ours re-ranks with
 /// it) and Baseline1's VAE at `cfg.vae` (none, said on stderr, when it does not load).
 fn load_networks(cfg: &ReportConfig, device: &Device) -> Result<(Models, Option<Cvae>)> {
-    let weights = Weights::read_dir(&cfg.models)?;
+    // The page's VAE is the one at `cfg.vae` (a run's, or the shipped one), loaded below; the
+    // folder's own `cvae-lite.bpk` would be a second, unused copy in `models`.
+    let weights = Weights {
+        cvae: None,
+        ..Weights::read_dir(&cfg.models)?
+    };
     anyhow::ensure!(
         weights.affordance.is_some(),
         "{}: no affordance-lite.bpk, which Ours re-ranks with",

@@ -41,9 +41,10 @@ pub struct UnknownGenerator(pub String);
 impl std::str::FromStr for Generator {
     type Err = UnknownGenerator;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let name = s.trim().to_ascii_lowercase();
         Generator::ALL
             .into_iter()
-            .find(|g| g.name() == s.trim().to_ascii_lowercase())
+            .find(|g| g.name() == name)
             .ok_or_else(|| UnknownGenerator(s.to_string()))
     }
 }

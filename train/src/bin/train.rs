@@ -147,14 +147,11 @@ struct LatentArgs {
 impl LatentArgs {
     /// `size`'s IEN with this latent and grouping.
     fn ien(&self, size: Size) -> IenConfig {
-        let base = size.config();
-        let backbone = if self.msg {
-            base.backbone.clone().with_msg()
-        } else {
-            base.backbone.clone()
-        };
+        let mut base = size.config();
+        if self.msg {
+            base.backbone = base.backbone.with_msg();
+        }
         IenConfig {
-            backbone,
             latent: self.latent,
             entry: match self.latent_entry {
                 Entry::Config => base.entry,
