@@ -9,7 +9,8 @@ use crate::samples::SampleSource;
 use anyhow::Result;
 use burn::tensor::{Device, Tensor};
 use std::ops::Range;
-use tograsp_core::nets::cvae::{normal_latents, Cvae, CvaeBatch, CvaeConfig};
+use tograsp_core::nets::cvae::{Cvae, CvaeBatch, CvaeConfig};
+use tograsp_core::nets::ien::normal_latents;
 
 /// Train (or resume) the CVAE in `base.out` on `devices` (the batch's clouds shared out among
 /// them); `base.net` must be `cvae.ien` (its `samples` is unused: each ground truth is encoded

@@ -15,8 +15,8 @@ use tograsp_core::grasp::{panda::CONTROL_POINTS, transform_points, Task};
 use tograsp_core::metrics::{esm_and_coverage, EsmConfig};
 use tograsp_core::nets::block_on;
 use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
-use tograsp_core::nets::geometry::{control_points, imle_loss, precision_loss};
-use tograsp_core::nets::ien::{sample_latents, Ien, IenConfig};
+use tograsp_core::nets::geometry::{control_points, imle_loss, pooled_imle_loss, precision_loss};
+use tograsp_core::nets::ien::{Ien, IenConfig};
 use tograsp_core::nets::latent_ranker::{LatentRanker, Rankable};
 use tograsp_core::pipeline::{held, MIN_HELD_POINTS};
 use tograsp_core::preprocess::roll::propose_rolled;
@@ -32,10 +32,15 @@ pub struct TrainConfig {
     pub steps: usize,
     /// Clouds per step.
     pub batch: usize,
-    /// Latent samples per cloud.
+    /// Latent samples per cloud, one pool that every ground truth draws its nearest from (with
+    /// `pool` at 0).
     pub samples: usize,
     /// Ground-truth grasps per cloud.
     pub truths: usize,
+    /// Latent samples drawn for each ground truth on its own ([`pooled_imle_loss`]; `samples`
+    /// is then ignored); 0: one pool of `samples` shared by the cloud's ground truths, the
+    /// paper's IMLE.
+    pub pool: usize,
     /// Adam learning rate.
     pub lr: f64,
     /// Weight of the precision term ([`precision_loss`]: each sample pulled to its nearest
@@ -62,7 +67,8 @@ pub struct TrainConfig {
 impl TrainConfig {
     /// A run of `net` into `out` with the `ien` command's defaults: 3,000 steps of 8 clouds ×
     /// 32 latent samples against 32 ground truths, Adam at 1e-3, IMLE alone on every grasp of the
-    /// mesh, the paper's views, seed 1, a checkpoint every 50 steps, fresh weights.
+    /// mesh (one shared pool), the paper's views, seed 1, a checkpoint every 50 steps, fresh
+    /// weights.
     pub fn new(net: IenConfig, out: PathBuf) -> Self {
         Self {
             net,
@@ -70,6 +76,7 @@ impl TrainConfig {
             batch: 8,
             samples: 32,
             truths: 32,
+            pool: 0,
             lr: 1e-3,
             precision: 0.0,
             visible_truths: false,
@@ -78,6 +85,15 @@ impl TrainConfig {
             checkpoint_every: 50,
             out,
             init: None,
+        }
+    }
+
+    /// Latent samples drawn per cloud at each step: `truths · pool` with pools, else `samples`.
+    pub fn latents_per_cloud(&self) -> usize {
+        if self.pool > 0 {
+            self.truths * self.pool
+        } else {
+            self.samples
         }
     }
 }
@@ -206,8 +222,8 @@ pub fn make_batch(sources: &[SampleSource], cfg: &TrainConfig, step: usize) -> R
 /// returns the trained network.
 pub fn train(sources: &[SampleSource], cfg: &TrainConfig, devices: &Devices) -> Result<Ien> {
     anyhow::ensure!(
-        cfg.batch > 0 && cfg.samples > 0 && cfg.truths > 0,
-        "--batch, --samples and --truths must be at least 1"
+        cfg.batch > 0 && cfg.latents_per_cloud() > 0 && cfg.truths > 0,
+        "--batch, --samples (or --pool) and --truths must be at least 1"
     );
     let run = Run::open(
         &cfg.out,
@@ -222,8 +238,8 @@ pub fn train(sources: &[SampleSource], cfg: &TrainConfig, devices: &Devices) -> 
         cfg.checkpoint_every,
         &make,
         |net, optim, step, batch| {
-            let z = sample_latents(
-                batch.clouds.len() * cfg.samples,
+            let z = cfg.net.dist.draw(
+                batch.clouds.len() * cfg.latents_per_cloud(),
                 cfg.net.latent,
                 cfg.seed ^ step as u64,
             );
@@ -243,7 +259,7 @@ pub fn train_step(
     z: &[f32],
     devices: &Devices,
 ) -> (Ien, f32) {
-    let per_z = cfg.samples * cfg.net.latent;
+    let per_z = cfg.latents_per_cloud() * cfg.net.latent;
     devices.step(net, optim, cfg.lr, batch.clouds.len(), |net, r, device| {
         imle_batch_loss(
             net,
@@ -257,8 +273,9 @@ pub fn train_step(
     })
 }
 
-/// The IMLE control-point loss of `clouds` (mean over clouds and their ground truths), plus
-/// `cfg.precision` times the precision term.
+/// The IMLE control-point loss of `clouds` (mean over clouds and their ground truths; with
+/// `cfg.pool`, each ground truth against its own samples), plus `cfg.precision` times the
+/// precision term.
 fn imle_batch_loss(
     net: &Ien,
     cfg: &TrainConfig,
@@ -269,13 +286,19 @@ fn imle_batch_loss(
     device: &Device,
 ) -> Tensor<1> {
     let b = clouds.len();
-    let pred = net.forward(&cfg.net, clouds, z, cfg.samples, task, device);
-    let cp = control_points(pred.rotation, pred.translation).reshape([b, cfg.samples, 7, 3]);
+    let m = cfg.latents_per_cloud();
+    let pred = net.forward(&cfg.net, clouds, z, m, task, device);
+    let cp = control_points(pred.rotation, pred.translation).reshape([b, m, 7, 3]);
     let truth = truth_tensor(truth, b, cfg.truths, device);
-    if cfg.precision > 0.0 {
-        imle_loss(cp.clone(), truth.clone()) + precision_loss(cp, truth).mul_scalar(cfg.precision)
+    let recall = if cfg.pool > 0 {
+        pooled_imle_loss(cp.clone(), truth.clone(), cfg.pool)
     } else {
-        imle_loss(cp, truth)
+        imle_loss(cp.clone(), truth.clone())
+    };
+    if cfg.precision > 0.0 {
+        recall + precision_loss(cp, truth).mul_scalar(cfg.precision)
+    } else {
+        recall
     }
 }
 

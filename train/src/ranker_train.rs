@@ -13,7 +13,7 @@ use burn::optim::ModuleOptimizer;
 use burn::tensor::{Device, Tensor};
 use std::path::PathBuf;
 use tograsp_core::nets::geometry::nearest_truth_distances;
-use tograsp_core::nets::ien::{sample_latents, Ien};
+use tograsp_core::nets::ien::Ien;
 use tograsp_core::nets::latent_ranker::{
     decode, LatentRanker, LatentRankerConfig, Rankable, DISTANCE_SCALE,
 };
@@ -60,7 +60,7 @@ pub fn train_ranker(
         b.checkpoint_every,
         &make,
         |net, optim, step, batch| {
-            let z = sample_latents(
+            let z = b.net.dist.draw(
                 batch.clouds.len() * b.samples,
                 b.net.latent,
                 b.seed ^ step as u64,

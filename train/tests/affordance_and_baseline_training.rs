@@ -10,7 +10,8 @@ use tograsp_core::metrics::average_precision;
 use tograsp_core::nets::affordance::{
     affordance_loss, AffordanceNet, AffordanceNetConfig, AffordancePlan, TASKS,
 };
-use tograsp_core::nets::cvae::{normal_latents, Cvae, CvaeBatch, CvaeConfig};
+use tograsp_core::nets::cvae::{Cvae, CvaeBatch, CvaeConfig};
+use tograsp_core::nets::ien::normal_latents;
 use tograsp_train::ien_train::centred;
 
 mod common;

@@ -1,6 +1,6 @@
 //! The IEN learns: on a fixed cloud (the procedural demo mug) with a fixed set of ground-truth
-//! grasps, a few dozen Adam steps cut the IMLE loss well down, and a checkpoint written mid-way
-//! reloads to the same predictions.
+//! grasps, a few dozen Adam steps cut the IMLE loss well down (one shared pool of samples, or a
+//! pool per ground truth), and a checkpoint written mid-way reloads to the same predictions.
 
 use burn::module::Module;
 use burn::optim::AdamConfig;
@@ -42,6 +42,24 @@ fn imle_loss_falls_on_a_fixed_batch_and_checkpoints_reload() {
         clouds: vec![pts.clone(), pts.clone()],
         truth,
     };
+    // With each ground truth drawing from its own pool of 3 samples (`--pool 3`) it learns too.
+    let pooled = TrainConfig {
+        pool: 3,
+        ..cfg.clone()
+    };
+    assert_eq!(pooled.latents_per_cloud(), 18);
+    let mut pn = common::seeded(&device, 1, || Ien::new(&net_cfg, &device));
+    let mut optim = AdamConfig::new().init();
+    let z = sample_latents(2 * pooled.latents_per_cloud(), 2, 5);
+    let mut pooled_losses = Vec::new();
+    for _ in 0..60 {
+        let (next, loss) = train_step(pn, &mut optim, &pooled, &batch, &z, &devices);
+        pn = next;
+        pooled_losses.push(loss);
+    }
+    let (first, last) = (pooled_losses[0], *pooled_losses.last().expect("losses"));
+    assert!(last < 0.5 * first, "pooled loss {first} → {last}");
+
     let mut net = common::seeded(&device, 1, || Ien::new(&net_cfg, &device));
     let mut optim = AdamConfig::new().init();
     let z = sample_latents(2 * cfg.samples, 2, 5);

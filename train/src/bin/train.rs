@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig};
 use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::evaluator::EvaluatorConfig;
-use tograsp_core::nets::ien::{Ien, IenConfig, LatentEntry};
+use tograsp_core::nets::ien::{Ien, IenConfig, LatentDist, LatentEntry};
 use tograsp_core::nets::latent_ranker::{LatentRanker, LatentRankerConfig, Rankable};
 use tograsp_train::affordance::AffordanceConfig;
 use tograsp_train::cvae_train::train_cvae;
@@ -128,6 +128,17 @@ enum Entry {
     PerPoint,
 }
 
+/// What the IEN's latents are drawn from (`--latent-dist`).
+#[derive(Clone, Copy, ValueEnum)]
+enum Dist {
+    /// The config's own choice (uniform in [0, 1), as the authors' code draws them).
+    Config,
+    /// Uniform in [0, 1)^L.
+    Uniform,
+    /// Standard normal, N(0, I), as the paper's text writes it.
+    Normal,
+}
+
 /// The IEN's latent and grouping, shared by `ien` and `eval-ien` (which must match the run).
 #[derive(clap::Args)]
 struct LatentArgs {
@@ -142,6 +153,10 @@ struct LatentArgs {
     /// from its sizes.
     #[arg(long, value_enum, default_value = "config")]
     latent_entry: Entry,
+    /// What the latents are drawn from, in training and when proposing (a run's evaluation must
+    /// name the distribution it was trained with).
+    #[arg(long, value_enum, default_value = "config")]
+    latent_dist: Dist,
 }
 
 impl LatentArgs {
@@ -157,6 +172,11 @@ impl LatentArgs {
                 Entry::Config => base.entry,
                 Entry::AfterBackbone => LatentEntry::AfterBackbone,
                 Entry::PerPoint => LatentEntry::PerPoint,
+            },
+            dist: match self.latent_dist {
+                Dist::Config => base.dist,
+                Dist::Uniform => LatentDist::Uniform,
+                Dist::Normal => LatentDist::Normal,
             },
             ..base
         }
@@ -202,6 +222,11 @@ enum Cmd {
         truths: usize,
         #[command(flatten)]
         latent: LatentArgs,
+        /// Latent samples drawn for each ground truth on its own, which it alone is pulled to
+        /// the nearest of (`--samples` is then ignored); 0: one pool of `--samples` per cloud
+        /// that all its ground truths share, the paper's IMLE.
+        #[arg(long, default_value_t = 0)]
+        pool: usize,
         /// Learning rate.
         #[arg(long, default_value_t = 1e-3)]
         lr: f64,
@@ -633,6 +658,7 @@ fn main() -> Result<()> {
             batch,
             samples,
             truths,
+            pool,
             latent,
             lr,
             precision,
@@ -650,6 +676,7 @@ fn main() -> Result<()> {
                 batch,
                 samples,
                 truths,
+                pool,
                 lr,
                 precision,
                 visible_truths,
@@ -732,6 +759,7 @@ fn main() -> Result<()> {
                 batch,
                 samples: 0,
                 truths,
+                pool: 0,
                 lr,
                 precision: 0.0,
                 visible_truths: false,

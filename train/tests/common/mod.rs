@@ -8,7 +8,7 @@ use burn::tensor::Device;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use std::sync::Mutex;
 use tograsp_core::nets::grouping::LevelSpec;
-use tograsp_core::nets::ien::{IenConfig, LatentEntry};
+use tograsp_core::nets::ien::{IenConfig, LatentDist, LatentEntry};
 use tograsp_core::nets::pointnet2::BackboneSpec;
 use tograsp_train::render::{Renderer, View, ViewConfig};
 
@@ -41,6 +41,7 @@ pub fn small_ien() -> IenConfig {
         },
         latent: 2,
         entry: LatentEntry::AfterBackbone,
+        dist: LatentDist::Uniform,
         head: vec![64],
     }
 }

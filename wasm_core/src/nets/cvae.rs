@@ -8,10 +8,9 @@
 //! N(0, I)); generation decodes `z ~ N(0, I)`.
 
 use super::geometry::control_points;
-use super::ien::{isometries, Ien, IenConfig, LatentEntry};
+use super::ien::{isometries, Ien, IenConfig, LatentDist, LatentEntry};
 use super::pointnet2::SharedMlp;
 use crate::grasp::Task;
-use crate::rng::SplitMix64;
 use burn::module::Module;
 use burn::nn::{Linear, LinearConfig};
 use burn::tensor::{Device, Tensor, TensorData};
@@ -20,7 +19,7 @@ use nalgebra::Isometry3;
 /// Sizes of the baseline.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CvaeConfig {
-    /// The decoder (its latent always joins after the backbone).
+    /// The decoder (its latent always joins after the backbone and is drawn from N(0, I)).
     pub ien: IenConfig,
     /// Hidden widths of each task's encoder MLP.
     pub encoder: Vec<usize>,
@@ -43,6 +42,7 @@ impl CvaeConfig {
         Self {
             ien: IenConfig {
                 entry: LatentEntry::AfterBackbone,
+                dist: LatentDist::Normal,
                 ..ien
             },
             encoder: vec![256, 128],
@@ -168,7 +168,10 @@ impl Cvae {
         seed: u64,
         device: &Device,
     ) -> Vec<Vec<Isometry3<f32>>> {
-        let z = normal_latents(clouds.len() * samples, cfg.ien.latent, seed);
+        let z = cfg
+            .ien
+            .dist
+            .draw(clouds.len() * samples, cfg.ien.latent, seed);
         isometries(
             self.decoder
                 .forward(&cfg.ien, clouds, &z, samples, task, device),
@@ -179,21 +182,20 @@ impl Cvae {
     }
 }
 
-/// `n · l` standard normal values, deterministic for `seed`.
-pub fn normal_latents(n: usize, l: usize, seed: u64) -> Vec<f32> {
-    let mut r = SplitMix64::new(seed);
-    (0..n * l).map(|_| r.normal() as f32).collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::grasp::{panda::CONTROL_POINTS, transform_points};
     use crate::nets::block_on;
+    use crate::nets::ien::normal_latents;
+    use crate::rng::SplitMix64;
 
     fn tiny() -> CvaeConfig {
         CvaeConfig {
-            ien: crate::nets::ien::tiny_config(64, 16, LatentEntry::AfterBackbone),
+            ien: IenConfig {
+                dist: LatentDist::Normal,
+                ..crate::nets::ien::tiny_config(64, 16, LatentEntry::AfterBackbone)
+            },
             encoder: vec![32],
             kl_weight: 0.01,
         }

@@ -71,6 +71,23 @@ pub fn imle_loss(pred: Tensor<4>, truth: Tensor<4>) -> Tensor<1> {
     pair_distances(pred, truth).min_dim(2).mean()
 }
 
+/// IMLE with a pool of its own for each ground truth: `pred` `[B, G · K, 7, 3]` holds, for
+/// ground truth `g` of `truth` `[B, G, 7, 3]`, its `K = pool` samples at rows `g·K .. (g+1)·K`;
+/// each ground truth is pulled to the nearest of its own samples only. With one pool shared by
+/// all ([`imle_loss`]), two ground truths that claim the same sample pull it to a point between
+/// them; here no sample serves two. The distance and the mean are [`imle_loss`]'s.
+pub fn pooled_imle_loss(pred: Tensor<4>, truth: Tensor<4>, pool: usize) -> Tensor<1> {
+    let [b, g, k, _] = truth.dims();
+    let p = pred.reshape([b, g, pool, k, 3]);
+    let t = truth.unsqueeze_dim::<5>(2).expand([b, g, pool, k, 3]);
+    (p - t)
+        .abs()
+        .sum_dims(&[3, 4])
+        .div_scalar(k as f32)
+        .min_dim(2)
+        .mean()
+}
+
 /// The other direction: each prediction pulled to its nearest ground truth, the mean over clouds
 /// and predictions of the minimum over ground truths (ESM itself, on the batch). Alone it
 /// collapses the samples onto a few grasps; as a small extra term beside [`imle_loss`] it pulls
@@ -179,5 +196,25 @@ mod tests {
         let t = Tensor::<4>::zeros([1, 1, 7, 3], &dev());
         assert!((values(precision_loss(p.clone(), t.clone()))[0] - 0.15).abs() < 1e-6);
         assert!(values(imle_loss(p, t))[0].abs() < 1e-7);
+    }
+
+    #[test]
+    fn pooled_imle_keeps_each_truth_to_its_own_samples() {
+        // Truths at 0 and 0.02 (every coordinate); pools of two samples each: truth 0's pool at
+        // 0.01 and 0.5, truth 1's at 0.3 and 0.5. Shared, both truths claim the sample at 0.01:
+        // (0.01 + 0.01)·3 / 2. Pooled, truth 1 must take its own 0.3: (0.01 + 0.28)·3 / 2.
+        let at = |offsets: &[f32]| -> Vec<f32> { offsets.iter().flat_map(|o| [*o; 21]).collect() };
+        let n = 4;
+        let p = Tensor::<4>::from_data(
+            TensorData::new(at(&[0.01, 0.5, 0.3, 0.5]), [1, n, 7, 3]),
+            &dev(),
+        );
+        let t = Tensor::<4>::from_data(TensorData::new(at(&[0.0, 0.02]), [1, 2, 7, 3]), &dev());
+        assert!((values(imle_loss(p.clone(), t.clone()))[0] - 0.03).abs() < 1e-6);
+        assert!((values(pooled_imle_loss(p.clone(), t.clone(), 2))[0] - 0.435).abs() < 1e-5);
+        // Pools of one are a fixed pairing: the mean distance of each pair.
+        let p2 = p.narrow(1, 0, 2);
+        let want = (0.01 * 3.0 + 0.48 * 3.0) / 2.0;
+        assert!((values(pooled_imle_loss(p2, t, 1))[0] - want).abs() < 1e-5);
     }
 }

@@ -29,6 +29,25 @@ pub enum LatentEntry {
     AfterBackbone,
 }
 
+/// The distribution latents are drawn from, in training and at detection alike.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LatentDist {
+    /// Uniform in [0, 1)^L (the authors' released code; the shipped lite IEN).
+    Uniform,
+    /// Standard normal, N(0, I) (the paper's text, "ζ ∼ M(0, I)"; Baseline1's VAE prior).
+    Normal,
+}
+
+impl LatentDist {
+    /// `n · l` latents from this distribution, deterministic for `seed`.
+    pub fn draw(self, n: usize, l: usize, seed: u64) -> Vec<f32> {
+        match self {
+            LatentDist::Uniform => sample_latents(n, l, seed),
+            LatentDist::Normal => normal_latents(n, l, seed),
+        }
+    }
+}
+
 /// Sizes of an IEN.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IenConfig {
@@ -40,6 +59,8 @@ pub struct IenConfig {
     pub latent: usize,
     /// Where the latent enters.
     pub entry: LatentEntry,
+    /// What the latents are drawn from.
+    pub dist: LatentDist,
     /// Hidden widths of each stream's MLP.
     pub head: Vec<usize>,
 }
@@ -52,6 +73,7 @@ impl IenConfig {
             backbone: BackboneSpec::authors(vec![256, 512, 1024]),
             latent: 2,
             entry: LatentEntry::PerPoint,
+            dist: LatentDist::Uniform,
             head: vec![1024, 256],
         }
     }
@@ -80,6 +102,7 @@ impl IenConfig {
             },
             latent: 2,
             entry: LatentEntry::AfterBackbone,
+            dist: LatentDist::Uniform,
             head: vec![256, 128],
         }
     }
@@ -224,8 +247,8 @@ impl Ien {
         }
     }
 
-    /// Propose `samples` grasps for each cloud with latents drawn from `seed` (uniform in [0, 1]),
-    /// as poses in the centred cloud frame.
+    /// Propose `samples` grasps for each cloud with latents drawn from `seed` (from
+    /// [`IenConfig::dist`]), as poses in the centred cloud frame.
     pub async fn propose(
         &self,
         cfg: &IenConfig,
@@ -257,7 +280,7 @@ impl Ien {
         device: &Device,
     ) -> Vec<Vec<Isometry3<f32>>> {
         let l = cfg.latent;
-        let z = sample_latents(clouds.len() * samples, l, seed);
+        let z = cfg.dist.draw(clouds.len() * samples, l, seed);
         let chunk = chunk.max(1);
         let mut out: Vec<Vec<Isometry3<f32>>> = vec![Vec::with_capacity(samples); clouds.len()];
         for start in (0..samples).step_by(chunk) {
@@ -356,6 +379,12 @@ pub fn sample_latents(n: usize, l: usize, seed: u64) -> Vec<f32> {
     (0..n * l).map(|_| r.next_f64() as f32).collect()
 }
 
+/// `n · l` standard normal values, deterministic for `seed`.
+pub fn normal_latents(n: usize, l: usize, seed: u64) -> Vec<f32> {
+    let mut r = SplitMix64::new(seed);
+    (0..n * l).map(|_| r.normal() as f32).collect()
+}
+
 /// Adds (1, 0, 0, 0) so an untrained stream starts near the identity rotation rather than at a
 /// degenerate zero quaternion.
 fn identity_bias(rows: usize, device: &Device) -> Tensor<2> {
@@ -391,6 +420,7 @@ pub(crate) fn tiny_config(points: usize, centres: usize, entry: LatentEntry) -> 
         },
         latent: 2,
         entry,
+        dist: LatentDist::Uniform,
         head: vec![32],
     }
 }
@@ -452,5 +482,46 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn latents_come_from_the_configured_distribution() {
+        let n = 4000;
+        let u = LatentDist::Uniform.draw(n, 2, 7);
+        let g = LatentDist::Normal.draw(n, 2, 7);
+        assert_eq!((u.len(), g.len()), (2 * n, 2 * n));
+        assert!(u.iter().all(|v| (0.0..1.0).contains(v)));
+        let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
+        let var = |v: &[f32]| {
+            let m = mean(v);
+            v.iter().map(|x| (x - m).powi(2)).sum::<f32>() / v.len() as f32
+        };
+        assert!((mean(&u) - 0.5).abs() < 0.02 && (var(&u) - 1.0 / 12.0).abs() < 0.01);
+        assert!(mean(&g).abs() < 0.05 && (var(&g) - 1.0).abs() < 0.08);
+        assert!(
+            g.iter().any(|v| *v < 0.0),
+            "normal latents take negative values"
+        );
+        // Proposing draws from the config's distribution: one network, two configs.
+        let dev = Device::flex();
+        let cfg = tiny(LatentEntry::AfterBackbone);
+        let normal = IenConfig {
+            dist: LatentDist::Normal,
+            ..cfg.clone()
+        };
+        let net = Ien::new(&cfg, &dev);
+        let clouds = vec![cloud(128, 3)];
+        let direct = |z: Vec<f32>| {
+            block_on(isometries(
+                net.forward(&cfg, &clouds, &z, 6, Task::Wrap, &dev),
+                1,
+                6,
+            ))
+        };
+        let from_normal = block_on(net.propose(&normal, &clouds, 6, Task::Wrap, 11, &dev));
+        assert_eq!(from_normal, direct(normal_latents(6, 2, 11)));
+        let from_uniform = block_on(net.propose(&cfg, &clouds, 6, Task::Wrap, 11, &dev));
+        assert_eq!(from_uniform, direct(sample_latents(6, 2, 11)));
+        assert_ne!(from_normal, from_uniform);
     }
 }

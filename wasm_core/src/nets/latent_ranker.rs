@@ -10,9 +10,7 @@
 //! the latent after the backbone only ([`LatentEntry::AfterBackbone`]).
 
 use super::geometry::control_points;
-use super::ien::{
-    latent_tensor, sample_latents, Ien, IenConfig, LatentEntry, PosePrediction, PoseRows, Stream,
-};
+use super::ien::{latent_tensor, Ien, IenConfig, LatentEntry, PosePrediction, PoseRows, Stream};
 use crate::grasp::{panda::CONTROL_POINTS, Task};
 use burn::module::Module;
 use burn::tensor::{Device, Tensor};
@@ -133,7 +131,8 @@ impl LatentRanker {
         device: &Device,
     ) -> Vec<Vec<Isometry3<f32>>> {
         let drawn = samples * oversample.max(1);
-        let z = sample_latents(clouds.len() * drawn, cfg.config().latent, seed);
+        let c = cfg.config();
+        let z = c.dist.draw(clouds.len() * drawn, c.latent, seed);
         let d = decode(ien, cfg, clouds, &z, drawn, task, device);
         let scores = super::read(self.forward(d.input, task)).await;
         let rows = PoseRows::read(d.pred).await;
@@ -190,7 +189,7 @@ mod tests {
         assert_eq!(kept.len(), 2);
         // The same latents, every one decoded and scored.
         let drawn = samples * oversample;
-        let z = sample_latents(2 * drawn, cfg.latent, seed);
+        let z = cfg.dist.draw(2 * drawn, cfg.latent, seed);
         let all = block_on(ien.propose(&cfg, &clouds, drawn, Task::Pour, seed, &dev));
         let d = decode(&ien, rankable, &clouds, &z, drawn, Task::Pour, &dev);
         let scores = block_on(crate::nets::read(ranker.forward(d.input, Task::Pour)));
