@@ -1247,41 +1247,26 @@ mod tests {
             .find(GENERATORS_HEADING)
             .is_some_and(|t| t < roll_at));
         assert!(refreshed.ends_with(&format!("{METHODS_HEADING}\n\nkept\n")));
-        // Without its second heading the page is refused before anything is measured.
-        let half = format!("# Results\n\n{GENERATORS_HEADING}\n\nold\n");
-        std::fs::write(&out, &half).expect("page");
-        assert!(refresh_section(
+        // Refused, the page left as it was: without the second of Table II's headings (before
+        // anything is measured), without real captures, without the section at all.
+        let refused = |cfg: &ReportConfig, section: PageSection, page: &str| {
+            std::fs::write(&out, page).expect("page");
+            let result =
+                refresh_section(cfg, section, &split, &|_| Ok(Vec::new()), &Device::flex());
+            assert!(result.is_err(), "{}", section.name());
+            assert_eq!(std::fs::read_to_string(&out).expect("page"), page);
+        };
+        refused(
             &methods_cfg,
             PageSection::Generators,
-            &split,
-            &|_| Ok(Vec::new()),
-            &Device::flex()
-        )
-        .is_err());
-        assert_eq!(std::fs::read_to_string(&out).expect("page"), half);
-        // The real captures need the captures.
-        let real = format!("# Results\n\n{REAL_HEADING}\n\nold\n");
-        std::fs::write(&out, &real).expect("page");
-        assert!(refresh_section(
+            &format!("# Results\n\n{GENERATORS_HEADING}\n\nold\n"),
+        );
+        refused(
             &methods_cfg,
             PageSection::Real,
-            &split,
-            &|_| Ok(Vec::new()),
-            &Device::flex()
-        )
-        .is_err());
-        assert_eq!(std::fs::read_to_string(&out).expect("page"), real);
-        // A page without the section is an error, and is left as it was.
-        std::fs::write(&out, "# Results\n").expect("page");
-        assert!(refresh_section(
-            &cfg,
-            PageSection::Ablation,
-            &split,
-            &|_| Ok(Vec::new()),
-            &Device::flex()
-        )
-        .is_err());
-        assert_eq!(std::fs::read_to_string(&out).expect("kept"), "# Results\n");
+            &format!("# Results\n\n{REAL_HEADING}\n\nold\n"),
+        );
+        refused(&cfg, PageSection::Ablation, "# Results\n");
         let _ = std::fs::remove_dir_all(&dir);
     }
 

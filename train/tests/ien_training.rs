@@ -42,35 +42,33 @@ fn imle_loss_falls_on_a_fixed_batch_and_checkpoints_reload() {
         clouds: vec![pts.clone(), pts.clone()],
         truth,
     };
+    // 60 Adam steps from one seeded start on `batch`: the trained network; its loss falls by half.
+    let train_60 = |cfg: &TrainConfig| {
+        let mut net = common::seeded(&device, 1, || Ien::new(&net_cfg, &device));
+        let mut optim = AdamConfig::new().init();
+        let z = sample_latents(2 * cfg.latents_per_cloud(), 2, 5);
+        let mut losses = Vec::new();
+        for _ in 0..60 {
+            let (next, loss) = train_step(net, &mut optim, cfg, &batch, &z, &devices);
+            net = next;
+            losses.push(loss);
+        }
+        let (first, last) = (losses[0], *losses.last().expect("losses"));
+        assert!(
+            last < 0.5 * first,
+            "pool {}: loss {first} → {last}",
+            cfg.pool
+        );
+        net
+    };
     // With each ground truth drawing from its own pool of 3 samples (`--pool 3`) it learns too.
     let pooled = TrainConfig {
         pool: 3,
         ..cfg.clone()
     };
     assert_eq!(pooled.latents_per_cloud(), 18);
-    let mut pn = common::seeded(&device, 1, || Ien::new(&net_cfg, &device));
-    let mut optim = AdamConfig::new().init();
-    let z = sample_latents(2 * pooled.latents_per_cloud(), 2, 5);
-    let mut pooled_losses = Vec::new();
-    for _ in 0..60 {
-        let (next, loss) = train_step(pn, &mut optim, &pooled, &batch, &z, &devices);
-        pn = next;
-        pooled_losses.push(loss);
-    }
-    let (first, last) = (pooled_losses[0], *pooled_losses.last().expect("losses"));
-    assert!(last < 0.5 * first, "pooled loss {first} → {last}");
-
-    let mut net = common::seeded(&device, 1, || Ien::new(&net_cfg, &device));
-    let mut optim = AdamConfig::new().init();
-    let z = sample_latents(2 * cfg.samples, 2, 5);
-    let mut losses = Vec::new();
-    for _ in 0..60 {
-        let (next, loss) = train_step(net, &mut optim, &cfg, &batch, &z, &devices);
-        net = next;
-        losses.push(loss);
-    }
-    let (first, last) = (losses[0], *losses.last().expect("losses"));
-    assert!(last < 0.5 * first, "loss {first} → {last}");
+    train_60(&pooled);
+    let net = train_60(&cfg);
 
     // A saved record reloads to the same proposals.
     let dir = std::env::temp_dir().join(format!("tograsp-ien-{}", std::process::id()));
