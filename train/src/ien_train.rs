@@ -238,9 +238,8 @@ pub fn train(sources: &[SampleSource], cfg: &TrainConfig, devices: &Devices) -> 
         cfg.checkpoint_every,
         &make,
         |net, optim, step, batch| {
-            let z = cfg.net.dist.draw(
+            let z = cfg.net.draw_latents(
                 batch.clouds.len() * cfg.latents_per_cloud(),
-                cfg.net.latent,
                 cfg.seed ^ step as u64,
             );
             let (net, value) = train_step(net, optim, cfg, &batch, &z, devices);

@@ -60,11 +60,9 @@ pub fn train_ranker(
         b.checkpoint_every,
         &make,
         |net, optim, step, batch| {
-            let z = b.net.dist.draw(
-                batch.clouds.len() * b.samples,
-                b.net.latent,
-                b.seed ^ step as u64,
-            );
+            let z = b
+                .net
+                .draw_latents(batch.clouds.len() * b.samples, b.seed ^ step as u64);
             let (net, value) = ranker_step(net, optim, &iens, rankable, b, &batch, &z, devices);
             (net, batch.task.name(), value)
         },

@@ -168,10 +168,7 @@ impl Cvae {
         seed: u64,
         device: &Device,
     ) -> Vec<Vec<Isometry3<f32>>> {
-        let z = cfg
-            .ien
-            .dist
-            .draw(clouds.len() * samples, cfg.ien.latent, seed);
+        let z = cfg.ien.draw_latents(clouds.len() * samples, seed);
         isometries(
             self.decoder
                 .forward(&cfg.ien, clouds, &z, samples, task, device),

@@ -60,6 +60,13 @@ fn pair_distances(pred: Tensor<4>, truth: Tensor<4>) -> Tensor<5> {
     let g = truth.dims()[1];
     let p = pred.unsqueeze_dim::<5>(1).expand([b, g, m, k, 3]);
     let t = truth.unsqueeze_dim::<5>(2).expand([b, g, m, k, 3]);
+    grasp_distances(p, t)
+}
+
+/// The ESM distance of grasps given as control points `[.., .., .., 7, 3]` of equal shape: the
+/// mean over control points of the L1 distance, `[.., .., .., 1, 1]`.
+fn grasp_distances(p: Tensor<5>, t: Tensor<5>) -> Tensor<5> {
+    let k = p.dims()[3];
     (p - t).abs().sum_dims(&[3, 4]).div_scalar(k as f32)
 }
 
@@ -80,12 +87,7 @@ pub fn pooled_imle_loss(pred: Tensor<4>, truth: Tensor<4>, pool: usize) -> Tenso
     let [b, g, k, _] = truth.dims();
     let p = pred.reshape([b, g, pool, k, 3]);
     let t = truth.unsqueeze_dim::<5>(2).expand([b, g, pool, k, 3]);
-    (p - t)
-        .abs()
-        .sum_dims(&[3, 4])
-        .div_scalar(k as f32)
-        .min_dim(2)
-        .mean()
+    grasp_distances(p, t).min_dim(2).mean()
 }
 
 /// The other direction: each prediction pulled to its nearest ground truth, the mean over clouds

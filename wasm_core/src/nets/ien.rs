@@ -106,6 +106,11 @@ impl IenConfig {
             head: vec![256, 128],
         }
     }
+
+    /// `n` latents of this config's length from its distribution, deterministic for `seed`.
+    pub fn draw_latents(&self, n: usize, seed: u64) -> Vec<f32> {
+        self.dist.draw(n, self.latent, seed)
+    }
 }
 
 /// One task's stream head: MLP → a linear layer (the IEN's: 7 outputs, quaternion w x y z and
@@ -280,7 +285,7 @@ impl Ien {
         device: &Device,
     ) -> Vec<Vec<Isometry3<f32>>> {
         let l = cfg.latent;
-        let z = cfg.dist.draw(clouds.len() * samples, l, seed);
+        let z = cfg.draw_latents(clouds.len() * samples, seed);
         let chunk = chunk.max(1);
         let mut out: Vec<Vec<Isometry3<f32>>> = vec![Vec::with_capacity(samples); clouds.len()];
         for start in (0..samples).step_by(chunk) {

@@ -131,8 +131,7 @@ impl LatentRanker {
         device: &Device,
     ) -> Vec<Vec<Isometry3<f32>>> {
         let drawn = samples * oversample.max(1);
-        let c = cfg.config();
-        let z = c.dist.draw(clouds.len() * drawn, c.latent, seed);
+        let z = cfg.config().draw_latents(clouds.len() * drawn, seed);
         let d = decode(ien, cfg, clouds, &z, drawn, task, device);
         let scores = super::read(self.forward(d.input, task)).await;
         let rows = PoseRows::read(d.pred).await;
@@ -189,7 +188,7 @@ mod tests {
         assert_eq!(kept.len(), 2);
         // The same latents, every one decoded and scored.
         let drawn = samples * oversample;
-        let z = cfg.dist.draw(2 * drawn, cfg.latent, seed);
+        let z = cfg.draw_latents(2 * drawn, seed);
         let all = block_on(ien.propose(&cfg, &clouds, drawn, Task::Pour, seed, &dev));
         let d = decode(&ien, rankable, &clouds, &z, drawn, Task::Pour, &dev);
         let scores = block_on(crate::nets::read(ranker.forward(d.input, Task::Pour)));
