@@ -249,16 +249,7 @@ async fn scenario() {
 
     // An oversized message closes that connection only.
     op.send(Message::text("x".repeat(100_000))).await.ok();
-    let closed = tokio::time::timeout(Duration::from_secs(5), async {
-        loop {
-            match op.next().await {
-                None | Some(Err(_)) | Some(Ok(Message::Close(_))) => return true,
-                Some(Ok(_)) => {}
-            }
-        }
-    })
-    .await;
-    assert_eq!(closed, Ok(true));
+    assert!(common::closes_within(&mut op, 5).await);
 
     // A foreign origin is refused; the server still serves the app and new connections.
     assert!(connect(&addr, "", Some("http://evil.example"))

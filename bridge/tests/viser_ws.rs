@@ -22,7 +22,7 @@ use tograsp_bridge::ros2::rmw::{Attachment, TopicKey};
 use tograsp_bridge::server::{relay_camera, router, ServerState};
 use tograsp_bridge::viser::scene::ids;
 use tograsp_bridge::viser::server::{routes, ViserConfig, ViserHub};
-use tograsp_bridge::viser::wire::{map, message, SUBPROTOCOL};
+use tograsp_bridge::viser::wire::{map, message, MAX_CLIENT_MESSAGE, SUBPROTOCOL};
 use tokio_tungstenite::tungstenite::client::IntoClientRequest;
 use tokio_tungstenite::tungstenite::Message;
 use zenoh::Wait;
@@ -250,11 +250,19 @@ async fn scenario() {
         .iter()
         .any(|m| kind(m) == "SetCameraLookAtMessage" || kind(m) == "PointCloudMessage"));
 
-    // Without the token, send is refused (a notification); hostile frames too; the link stays.
+    // Without the token, send is refused (a notification); hostile frames within the size limit
+    // too; the link stays.
     press(&mut watcher, ids::SEND, true.into()).await;
     until(&mut watcher, "refusal", |m| notice_says(m, "token")).await;
-    for junk in [vec![0x82, 0xa4], vec![0x91; 5000], vec![0u8; 70_000]] {
-        let _ = watcher.send(Message::binary(junk)).await;
+    for junk in [
+        vec![0x82, 0xa4],
+        vec![0x91; 5000],
+        vec![0u8; MAX_CLIENT_MESSAGE],
+    ] {
+        watcher
+            .send(Message::binary(junk))
+            .await
+            .expect("hostile frame within the limit");
     }
     watcher
         .send(Message::text("hello"))
@@ -265,6 +273,22 @@ async fn scenario() {
     })
     .await;
     assert!(hub.refused() >= 1, "refused {}", hub.refused());
+    press(&mut watcher, ids::SEND, true.into()).await;
+    until(&mut watcher, "refusal after the hostile frames", |m| {
+        notice_says(m, "token")
+    })
+    .await;
+
+    // A frame over the limit closes that viewer's link only, as the websocket's frame limit does
+    // on the app's server; the operator below still connects.
+    watcher
+        .send(Message::binary(vec![0u8; MAX_CLIENT_MESSAGE + 1]))
+        .await
+        .ok();
+    assert!(
+        common::closes_within(&mut watcher, 5).await,
+        "an oversized frame left the link open"
+    );
 
     // The operator detects: the heatmap, the grasps and the selection arrive, and send is enabled.
     let mut op = connect(&addr, "?token=s3cret", SUBPROTOCOL).await;

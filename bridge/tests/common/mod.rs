@@ -1,6 +1,6 @@
 //! What the bridge's Zenoh tests share: two real peer sessions on 127.0.0.1 (multicast scouting
 //! off), a watchdog that turns a hang into a failure with a message, a plain HTTP GET, and the viser
-//! frame reader ([`viser_frames`]).
+//! frame reader ([`viser_frames`]), and a check that a websocket link closes.
 
 #![allow(dead_code)]
 
@@ -65,4 +65,29 @@ pub async fn http_get_with(addr: &str, path: &str, headers: &str) -> Vec<u8> {
     let mut out = Vec::new();
     s.read_to_end(&mut out).await.expect("read");
     out
+}
+
+/// Whether the server closes `ws` within `secs` seconds (a close frame, an error or the end),
+/// reading past whatever it still sends before that.
+pub async fn closes_within<S>(ws: &mut S, secs: u64) -> bool
+where
+    S: futures_util::Stream<
+            Item = Result<
+                tokio_tungstenite::tungstenite::Message,
+                tokio_tungstenite::tungstenite::Error,
+            >,
+        > + Unpin,
+{
+    use futures_util::StreamExt;
+    use tokio_tungstenite::tungstenite::Message;
+    tokio::time::timeout(Duration::from_secs(secs), async {
+        loop {
+            match ws.next().await {
+                None | Some(Err(_)) | Some(Ok(Message::Close(_))) => return,
+                Some(Ok(_)) => {}
+            }
+        }
+    })
+    .await
+    .is_ok()
 }
