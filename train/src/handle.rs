@@ -12,14 +12,14 @@
 //! many candidates the geometric checks dropped, and why (`pipeline::Fit`): a generator can place
 //! its grasps well on rendered views and still miss a real capture.
 
-use nalgebra::{Matrix3, Vector2, Vector3};
+use nalgebra::{Matrix3, Point3, Vector2, Vector3};
 use std::path::{Path, PathBuf};
-use tograsp_core::grasp::Task;
+use tograsp_core::grasp::{panda, transform_points, Task};
 use tograsp_core::metrics::affordance::roc_auc;
 use tograsp_core::nets::block_on;
 use tograsp_core::pipeline::{
-    coarse_scores, heat_column, propose, rank_scored, view_heat, CandidateCounts, DetectOptions,
-    Detection, Models, Prepared,
+    coarse_scores, heat_column, propose, rank_scored, view_heat, CandidateCounts, CoarseScores,
+    DetectOptions, Detection, Fit, Models, Prepared,
 };
 use tograsp_core::preprocess::descriptors::principal_axes;
 use tograsp_core::preprocess::KdTree;
@@ -237,23 +237,129 @@ pub fn draw_handle(
     title: &str,
     png: &Path,
 ) -> anyhow::Result<()> {
+    let size = 420;
+    let (mut c, _) = capture_canvas(
+        points,
+        handle,
+        size,
+        30,
+        [[220, 40, 40], [150, 160, 180]],
+        1.2,
+    )?;
+    c.text(8.0, size as f32 + 6.0, title, 1.5, [30, 30, 40]);
+    c.save_png(png)
+}
+
+/// A `size`-pixel square view of `points` (and `below` pixels under it for text), seen from a
+/// little above and to the side, the handle's points in `colors[0]` and the rest in `colors[1]`.
+fn capture_canvas(
+    points: &[[f32; 3]],
+    handle: &Handle,
+    size: u32,
+    below: u32,
+    colors: [crate::draw::Rgb; 2],
+    radius: f32,
+) -> anyhow::Result<(crate::draw::Canvas, crate::draw::Camera)> {
     use crate::draw::{Camera, Canvas, Rgb};
-    let size = 420u32;
     let cam = Camera::framing(
         points,
         nalgebra::UnitQuaternion::from_euler_angles(-0.5, 0.45, 0.0),
         size,
     );
-    let mut c =
-        Canvas::new(size, size + 30, [250, 250, 252]).ok_or_else(|| anyhow::anyhow!("canvas"))?;
+    let mut c = Canvas::new(size, size + below, [250, 250, 252])
+        .ok_or_else(|| anyhow::anyhow!("canvas"))?;
     let cols: Vec<Rgb> = handle
         .mask
         .iter()
-        .map(|&m| if m { [220, 40, 40] } else { [150, 160, 180] })
+        .map(|&m| if m { colors[0] } else { colors[1] })
         .collect();
-    c.points(&cam, points, &cols, 1.2);
+    c.points(&cam, points, &cols, radius);
+    Ok((c, cam))
+}
+
+/// The file `eval-real` draws capture `name`'s proposals into (`proposals-<stem>.png`).
+pub fn proposals_file(name: &str) -> String {
+    format!("proposals-{}.png", name.split('.').next().unwrap_or(name))
+}
+
+/// Proposals of each kind [`draw_proposals`] draws at most (evenly spaced in the list).
+const DRAWN_PER_FIT: usize = 40;
+
+/// Draw `points` (the handle's in orange) with the generator's proposals `poses` (the cloud's
+/// frame), each as its closing line, coloured by what the geometric checks made of them
+/// (`fits`): kept green, closing on nothing blue, colliding magenta. This is where a generator
+/// that misses the handle shows whether it proposed there at all.
+pub fn draw_proposals(
+    points: &[[f32; 3]],
+    handle: &Handle,
+    poses: &[nalgebra::Isometry3<f32>],
+    fits: &[Fit],
+    title: &str,
+    png: &Path,
+) -> anyhow::Result<()> {
+    use crate::draw::Rgb;
+    let size = 520;
+    let (mut c, cam) = capture_canvas(
+        points,
+        handle,
+        size,
+        64,
+        [[240, 150, 40], [170, 175, 190]],
+        1.0,
+    )?;
+    // Drawn in this order, so the kept ones lie on top.
+    let kinds: [(&str, Rgb); 3] = [
+        ("blue: empty", [60, 120, 230]),
+        ("magenta: colliding", [200, 40, 160]),
+        ("green: kept", [30, 160, 60]),
+    ];
+    let kind = |f: &Fit| match f {
+        Fit::Empty => 0,
+        Fit::Colliding => 1,
+        Fit::Kept { .. } => 2,
+    };
+    let mut legend = Vec::new();
+    for (k, (label, col)) in kinds.into_iter().enumerate() {
+        let these: Vec<&nalgebra::Isometry3<f32>> = poses
+            .iter()
+            .zip(fits)
+            .filter(|(_, f)| kind(f) == k)
+            .map(|(p, _)| p)
+            .collect();
+        let step = these.len().div_ceil(DRAWN_PER_FIT).max(1);
+        for pose in these.iter().step_by(step) {
+            c.segments(&cam, &closing_lines(pose), col, 1.4);
+        }
+        legend.push(format!("{label} {}", these.len()));
+    }
     c.text(8.0, size as f32 + 6.0, title, 1.5, [30, 30, 40]);
+    c.text(
+        8.0,
+        size as f32 + 26.0,
+        &legend.join(", "),
+        1.3,
+        [30, 30, 40],
+    );
+    c.text(
+        8.0,
+        size as f32 + 44.0,
+        &format!("({DRAWN_PER_FIT} of each drawn at most)"),
+        1.3,
+        [30, 30, 40],
+    );
     c.save_png(png)
+}
+
+/// A grasp drawn small enough to see where it closes: the line between its open pads through
+/// its middle point, and a 2 cm stub towards the palm.
+fn closing_lines(pose: &nalgebra::Isometry3<f32>) -> [[[f32; 3]; 2]; 2] {
+    let [_, _, z] = panda::MIDDLE_POINT;
+    let h = panda::MAX_WIDTH * 0.5;
+    let local = [
+        [[-h, 0.0, z], [h, 0.0, z]],
+        [[0.0, 0.0, z], [0.0, 0.0, z - 0.02]],
+    ];
+    local.map(|s| transform_points(pose, &s))
 }
 
 /// How one detection treats the handle.
@@ -276,6 +382,19 @@ pub struct HandleScores {
 /// The best grasps [`HandleScores::top_on_handle`] counts.
 pub const TOP: usize = 10;
 
+/// Whether the point of `points` (the tree's) nearest `p` is a handle point within `reach`.
+fn nearest_on_handle(tree: &KdTree<'_>, handle: &Handle, p: &[f32; 3], reach: f32) -> bool {
+    tree.nearest(p, 1)
+        .first()
+        .is_some_and(|&(i, dist)| handle.mask[i] && dist.sqrt() <= reach)
+}
+
+/// Whether a grasp whose middle point is `p` (the cloud's frame) holds the handle of `points`.
+fn holds_handle<'a>(points: &'a [[f32; 3]], handle: &'a Handle) -> impl Fn(&[f32; 3]) -> bool + 'a {
+    let tree = KdTree::new(points);
+    move |p| nearest_on_handle(&tree, handle, p, HOLD_DISTANCE)
+}
+
 /// Score detection `d` (task `task`; every ranked grasp kept) of the cloud `points` against its
 /// `handle`.
 pub fn score_handle(
@@ -285,21 +404,16 @@ pub fn score_handle(
     task: Task,
 ) -> HandleScores {
     let tree = KdTree::new(points);
-    let on_handle = |p: &[f32; 3], reach: f32| {
-        tree.nearest(p, 1)
-            .first()
-            .is_some_and(|&(i, dist)| handle.mask[i] && dist.sqrt() <= reach)
-    };
     let on: Vec<bool> = d
         .grasps
         .iter()
-        .map(|g| on_handle(&g.middle_point(), HOLD_DISTANCE))
+        .map(|g| nearest_on_handle(&tree, handle, &g.middle_point(), HOLD_DISTANCE))
         .collect();
     let heat_auc = d.heat.as_ref().map(|h| {
         let col = heat_column(h, task);
         let truth: Vec<bool> = d.sampled[..col.len()]
             .iter()
-            .map(|p| on_handle(p, f32::INFINITY))
+            .map(|p| nearest_on_handle(&tree, handle, p, f32::INFINITY))
             .collect();
         roc_auc(&truth, &col)
     });
@@ -330,6 +444,10 @@ pub struct RealMugRow {
     pub coarse: HandleScores,
     /// The candidates, and those the geometric checks dropped as closing on nothing or colliding.
     pub candidates: CandidateCounts,
+    /// The same for the candidates that hold the handle (their middle point within
+    /// [`HOLD_DISTANCE`] of a handle point): whether a generator that misses the handle never
+    /// proposes it or proposes it and loses it to the checks.
+    pub on_handle: CandidateCounts,
 }
 
 /// Detect task `grasp` on each cloud file in `clouds` that holds a mug with a handle, once with
@@ -380,6 +498,38 @@ pub fn evaluate_real_mugs(
             let d = rank_scored(models, &prepared, &poses, &sc, heat.clone(), opts);
             score_handle(&cloud.points, &handle, &d, Task::Grasp)
         };
+        if let Some(dir) = pictures {
+            let in_cloud: Vec<_> = poses
+                .iter()
+                .map(|p| prepared.normalization.invert_pose(p))
+                .collect();
+            draw_proposals(
+                &cloud.points,
+                &handle,
+                &in_cloud,
+                &sc.fits,
+                &format!("{name}: the generator's {} proposals", poses.len()),
+                &dir.join(proposals_file(name)),
+            )?;
+        }
+        let holds = holds_handle(&cloud.points, &handle);
+        let on_handle = CoarseScores {
+            scores: Vec::new(),
+            fits: poses
+                .iter()
+                .zip(&sc.fits)
+                .filter(|(p, _)| {
+                    let middle = *p * Point3::from(panda::MIDDLE_POINT);
+                    holds(
+                        &prepared
+                            .normalization
+                            .invert(&[middle.x, middle.y, middle.z]),
+                    )
+                })
+                .map(|(_, f)| *f)
+                .collect(),
+        }
+        .counts();
         rows.push(RealMugRow {
             name: name.to_string(),
             points: cloud.len(),
@@ -388,6 +538,7 @@ pub fn evaluate_real_mugs(
             fine: score(&fine),
             coarse: score(&coarse),
             candidates: sc.counts(),
+            on_handle,
         });
     }
     Ok(rows)
@@ -396,12 +547,12 @@ pub fn evaluate_real_mugs(
 /// `rows` as a Markdown table.
 pub fn real_mug_table(rows: &[RealMugRow]) -> String {
     let mut s = format!(
-        "| capture | points | body radius, points on it | handle points | best grasp on the handle, S_F / S_C | of the best {TOP} on the handle, S_F / S_C | of all ranked on the handle, S_F / S_C | candidates dropped: empty / colliding | `grasp` heat AUC, handle vs rest |\n|---|---|---|---|---|---|---|---|---|\n"
+        "| capture | points | body radius, points on it | handle points | best grasp on the handle, S_F / S_C | of the best {TOP} on the handle, S_F / S_C | of all ranked on the handle, S_F / S_C | candidates dropped: empty / colliding | on the handle: proposed, dropped empty / colliding | `grasp` heat AUC, handle vs rest |\n|---|---|---|---|---|---|---|---|---|---|\n"
     );
     let yes = |b: bool| if b { "yes" } else { "no" };
     for r in rows {
         s.push_str(&format!(
-            "| {} | {} | {:.1} cm, {:.0}% | {} ({:.1}%) | {} / {} | {} / {} | {}/{} / {}/{} | {} / {} of {} | {} |\n",
+            "| {} | {} | {:.1} cm, {:.0}% | {} ({:.1}%) | {} / {} | {} / {} | {}/{} / {}/{} | {} / {} of {} | {}, {} / {} | {} |\n",
             r.name,
             r.points,
             100.0 * r.body.0,
@@ -419,6 +570,9 @@ pub fn real_mug_table(rows: &[RealMugRow]) -> String {
             r.candidates.empty,
             r.candidates.colliding,
             r.candidates.proposed,
+            r.on_handle.proposed,
+            r.on_handle.empty,
+            r.on_handle.colliding,
             r.fine
                 .heat_auc
                 .map_or("–".to_string(), |a| format!("{a:.3}")),

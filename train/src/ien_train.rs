@@ -18,7 +18,7 @@ use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::geometry::{control_points, imle_loss, pooled_imle_loss, precision_loss};
 use tograsp_core::nets::ien::{Ien, IenConfig};
 use tograsp_core::nets::latent_ranker::{LatentRanker, Rankable};
-use tograsp_core::pipeline::{held, MIN_HELD_POINTS};
+use tograsp_core::pipeline::{fit, held, Fit, MIN_HELD_POINTS};
 use tograsp_core::preprocess::roll::propose_rolled;
 use tograsp_core::preprocess::{farthest_point_sampling, Normalization};
 use tograsp_core::rng::SplitMix64;
@@ -50,9 +50,9 @@ pub struct TrainConfig {
     /// [`MIN_HELD_POINTS`] of the view's points between the pads (a view with none keeps them
     /// all). `false`: every grasp of the mesh, seen or not, as the paper trains.
     pub visible_truths: bool,
-    /// Roll the camera of each training view by a random angle ([`ViewConfig::camera_roll`]);
-    /// `false`: the paper's protocol.
-    pub camera_roll: bool,
+    /// How the training views are rendered: [`ViewConfig::default`] is the paper's protocol with
+    /// a jitter σ per view; [`ViewConfig::camera_roll`] rolls each camera by a random angle.
+    pub view: ViewConfig,
     /// Seed of the whole run.
     pub seed: u64,
     /// Steps between checkpoints.
@@ -80,7 +80,7 @@ impl TrainConfig {
             lr: 1e-3,
             precision: 0.0,
             visible_truths: false,
-            camera_roll: false,
+            view: ViewConfig::default(),
             seed: 1,
             checkpoint_every: 50,
             out,
@@ -166,11 +166,24 @@ fn holds_seen(pts: &[[f32; 3]], grasp: &Isometry3<f32>) -> bool {
     held(pts, grasp).0 >= MIN_HELD_POINTS
 }
 
-/// The share of `grasps` that hold fewer than [`MIN_HELD_POINTS`] of `pts` between the pads
-/// (0 for no grasps).
-pub fn empty_share(pts: &[[f32; 3]], grasps: &[Isometry3<f32>]) -> f32 {
-    let empty = grasps.iter().filter(|g| !holds_seen(pts, g)).count();
-    empty as f32 / grasps.len().max(1) as f32
+/// What the ranking's geometric checks ([`fit`]) make of a set of grasps on a view, as shares of
+/// the set (0 for no grasps).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitShares {
+    /// Holding fewer than [`MIN_HELD_POINTS`] of the view's points between the pads.
+    pub empty: f32,
+    /// Holding some, with more than `MAX_COLLISION_POINTS` inside the hand or fingers.
+    pub colliding: f32,
+}
+
+/// [`FitShares`] of `grasps` on the view `pts` (same frame).
+pub fn fit_shares(pts: &[[f32; 3]], grasps: &[Isometry3<f32>]) -> FitShares {
+    let fits: Vec<Fit> = grasps.iter().map(|g| fit(pts, g)).collect();
+    let share = |f: Fit| fits.iter().filter(|&&x| x == f).count() as f32 / fits.len().max(1) as f32;
+    FitShares {
+        empty: share(Fit::Empty),
+        colliding: share(Fit::Colliding),
+    }
 }
 
 /// Draw a batch: a task, then `batch` objects that have it, each with a fresh view.
@@ -186,15 +199,11 @@ pub fn make_batch(sources: &[SampleSource], cfg: &TrainConfig, step: usize) -> R
         .iter()
         .filter(|s| s.object.tasks().contains(&task))
         .collect();
-    let view_cfg = ViewConfig {
-        camera_roll: cfg.camera_roll,
-        ..ViewConfig::default()
-    };
     let mut clouds = Vec::with_capacity(cfg.batch);
     let mut truth = Vec::with_capacity(cfg.batch * cfg.truths * 21);
     for _ in 0..cfg.batch {
         let src = with[rng.below(with.len())];
-        let sample = src.sample(&view_cfg, rng.next_u64())?;
+        let sample = src.sample(&cfg.view, rng.next_u64())?;
         let good = sample
             .grasps
             .iter()
@@ -326,6 +335,9 @@ pub struct EsmRow {
     /// [`MIN_HELD_POINTS`] of its points between the pads, the grasps `pipeline::rank` drops as
     /// empty): proposals on the object's unseen side, or off it.
     pub empty: f32,
+    /// Mean share of the proposals that hold points and collide with the view (the grasps
+    /// `pipeline::rank` drops as colliding).
+    pub colliding: f32,
     /// Views measured.
     pub views: usize,
 }
@@ -436,7 +448,7 @@ pub fn evaluate_esm_with(
                 let Some((e, c)) = esm_and_coverage(&pred, &grasps, &EsmConfig::default()) else {
                     continue;
                 };
-                let empty = empty_share(&pts, &pred);
+                let shares = fit_shares(&pts, &pred);
                 match rows
                     .iter_mut()
                     .find(|r| r.category == category && r.task == tg.task)
@@ -444,7 +456,8 @@ pub fn evaluate_esm_with(
                     Some(r) => {
                         r.esm += e;
                         r.coverage += c;
-                        r.empty += empty;
+                        r.empty += shares.empty;
+                        r.colliding += shares.colliding;
                         r.views += 1;
                     }
                     None => rows.push(EsmRow {
@@ -452,7 +465,8 @@ pub fn evaluate_esm_with(
                         task: tg.task,
                         esm: e,
                         coverage: c,
-                        empty,
+                        empty: shares.empty,
+                        colliding: shares.colliding,
                         views: 1,
                     }),
                 }
@@ -463,6 +477,7 @@ pub fn evaluate_esm_with(
         r.esm /= r.views as f32;
         r.coverage /= r.views as f32;
         r.empty /= r.views as f32;
+        r.colliding /= r.views as f32;
     }
     rows.sort_by_key(|r| (r.category, r.task));
     Ok(rows)
@@ -492,13 +507,22 @@ mod tests {
     }
 
     #[test]
-    fn the_empty_share_counts_the_grasps_that_hold_no_seen_point() {
+    fn the_fit_shares_count_the_grasps_that_hold_nothing_and_those_that_collide() {
         let bar = bar();
         let on = Isometry3::identity();
         let off = Isometry3::translation(0.0, 0.3, 0.0);
-        assert_eq!(empty_share(&bar, &[on, off, off, on]), 0.5);
-        assert_eq!(empty_share(&bar, &[on]), 0.0);
-        assert_eq!(empty_share(&[], &[on]), 1.0);
-        assert_eq!(empty_share(&bar, &[]), 0.0);
+        // Shifted 4 cm along the closing direction: half the bar between the pads, half in a
+        // finger.
+        let deep = Isometry3::translation(0.04, 0.0, 0.0);
+        let shares = |g: &[Isometry3<f32>]| {
+            let s = fit_shares(&bar, g);
+            (s.empty, s.colliding)
+        };
+        assert_eq!(shares(&[on, off, off, on]), (0.5, 0.0));
+        assert_eq!(shares(&[on]), (0.0, 0.0));
+        assert_eq!(shares(&[on, deep, off, deep]), (0.25, 0.5));
+        assert_eq!(shares(&[]), (0.0, 0.0));
+        let none = fit_shares(&[], &[on]);
+        assert_eq!((none.empty, none.colliding), (1.0, 0.0));
     }
 }

@@ -14,6 +14,7 @@
 //! - [`eval_train`]: training and evaluating the grasp evaluation network.
 //! - [`ien_train`]: training and evaluating the implicit estimation network.
 //! - [`ranker_train`]: training the latent ranker on a trained IEN.
+//! - [`average`]: the element-wise mean of several steps' weights of one network.
 //! - [`heat_train`]: training and evaluating the visual affordance network.
 //! - [`ablation`]: the affordance ablation's runs, their learning curves and equal-step comparison.
 //! - [`cvae_train`]: training Baseline1, the conditional VAE.
@@ -22,6 +23,7 @@
 
 pub mod ablation;
 pub mod affordance;
+pub mod average;
 pub mod cvae_train;
 pub mod data;
 pub mod demo;

@@ -28,6 +28,9 @@ pub struct ViewConfig {
     /// data) to a few millimetres, and a network trained at one fixed σ reads smooth real surfaces
     /// as another kind of object.
     pub jitter_sigma: f32,
+    /// Every view at σ = `jitter_sigma` instead of drawing its σ: the renders before
+    /// 2026-12-14, on which the shipped IEN was trained (at 1 mm).
+    pub jitter_fixed: bool,
     /// Jitter is clipped to ± this, metres.
     pub jitter_clip: f32,
     /// Largest share of points dropped (each view draws a share in [0, this)).
@@ -47,6 +50,7 @@ impl Default for ViewConfig {
             resolution: 160,
             fov_deg: 40.0,
             jitter_sigma: 0.002,
+            jitter_fixed: false,
             jitter_clip: 0.005,
             dropout_max: 0.3,
             points: 2048,
@@ -157,7 +161,11 @@ impl Renderer {
         let drop = rng.uniform(0.0, f64::from(cfg.dropout_max)) as f32;
         // σ = max·u², u uniform: a third of the views under a tenth of the largest σ (near-smooth
         // sensors), the rest spread up to it.
-        let sigma = (rng.next_f64().powi(2) * f64::from(cfg.jitter_sigma)) as f32;
+        let sigma = if cfg.jitter_fixed {
+            cfg.jitter_sigma
+        } else {
+            (rng.next_f64().powi(2) * f64::from(cfg.jitter_sigma)) as f32
+        };
         let mut kept: Vec<[f32; 3]> = Vec::with_capacity(total);
         for p in hits {
             if (rng.next_f64() as f32) < drop {
@@ -262,6 +270,54 @@ mod tests {
             .map(|s| r.random_view(&rolled, s).unwrap().euler[2])
             .collect();
         assert!(rolls.iter().any(|&z| z > 1.0), "{rolls:?}");
+    }
+
+    /// The jitter's σ in each of eight views of the cube's front face (off the face's plane).
+    fn jitter_sigmas(cfg: &ViewConfig) -> Vec<f32> {
+        let r = Renderer::new(&cube()).unwrap();
+        (0..8)
+            .map(|seed| {
+                let v = r.render([0.0, 0.0, 0.0], cfg, seed).unwrap();
+                let off: Vec<f32> = v
+                    .points_in_mesh_frame()
+                    .iter()
+                    .filter(|p| p[0].abs() < 0.04 && p[1].abs() < 0.04)
+                    .map(|p| p[2].abs() - 0.05)
+                    .collect();
+                (off.iter().map(|d| d * d).sum::<f32>() / off.len() as f32).sqrt()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn fixed_jitter_gives_every_view_one_sigma_and_per_view_jitter_spreads_it() {
+        let base = ViewConfig {
+            dropout_max: 0.0,
+            points: 1024,
+            resolution: 64,
+            jitter_sigma: 0.001,
+            jitter_clip: 0.01,
+            ..ViewConfig::default()
+        };
+        // Farthest point sampling favours the points jitter pushed out, so the σ measured on
+        // the sampled points reads about 10% high; what matters is one σ for every view.
+        let spread = |s: &[f32]| {
+            s.iter()
+                .fold((f32::MAX, 0.0f32), |(l, h), &x| (l.min(x), h.max(x)))
+        };
+        let fixed = jitter_sigmas(&ViewConfig {
+            jitter_fixed: true,
+            ..base
+        });
+        let (lo, hi) = spread(&fixed);
+        assert!(
+            lo > 0.0009 && hi < 0.0013 && hi - lo < 1e-4,
+            "fixed σ = 1 mm: {fixed:?}"
+        );
+        let drawn = jitter_sigmas(&base);
+        let (lo, hi) = spread(&drawn);
+        assert!(hi < 0.0013, "drawn σ ≤ 1 mm: {drawn:?}");
+        assert!(hi - lo > 3e-4, "per-view σ does not vary: {drawn:?}");
     }
 
     #[test]

@@ -39,7 +39,7 @@ use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::ien::{Ien, IenConfig};
 use tograsp_core::pipeline::{
     coarse_scores, rank_scored, view_heat, DetectOptions, Detection, FineRanking, ModelConfig,
-    Models, Prepared, Weights, MIN_HELD_POINTS,
+    Models, Prepared, Weights, MAX_COLLISION_POINTS, MIN_HELD_POINTS,
 };
 use tograsp_core::PointCloud;
 
@@ -509,7 +509,8 @@ pub const GENERATORS_HEADING: &str =
 /// The heading of the camera-roll section.
 pub const ROLL_HEADING: &str = "## Camera roll (test split, 100 raw proposals per view)";
 
-/// Table II's section (ESM, coverage and empty proposals of the raw generators, per category)
+/// Table II's section (ESM, coverage, empty and colliding proposals of the raw generators, per
+/// category)
 /// and the camera-roll section, on `views` views of each `test` object.
 fn generator_sections(
     models: &Models,
@@ -597,6 +598,14 @@ points between the pads, the ones the ranking drops as closing on nothing: grasp
 unseen side, or off it; ESM does not see them, because the ground truth covers the whole mesh).\n\n{header}"
     );
     ours(&mut md, |r| r.empty);
+    let _ = writeln!(
+        md,
+        "\nColliding proposals (share of the 100 that hold points but put more than \
+{MAX_COLLISION_POINTS} of the view's points inside the hand or a finger, the ones the ranking \
+drops as colliding; ESM does not see them either: a grasp a few millimetres too deep scores \
+almost as well as the ground truth beside it).\n\n{header}"
+    );
+    ours(&mut md, |r| r.colliding);
     let _ = writeln!(md);
     let mut roll_rows = vec![("IEN", Generator::Ien(ien, &ien_cfg), &ien_rows[..])];
     if let (Some(net), Some(rows)) = (cvae, &vae_rows) {
@@ -634,17 +643,19 @@ A grasp holds the handle when the cloud point nearest its middle point is a hand
         cfg.candidates,
         crate::handle::real_mug_table(&rows)
     );
-    let pics: Vec<String> = rows
-        .iter()
-        .map(|r| {
-            format!(
-                "![{}](img/{})",
-                r.name,
-                crate::handle::picture_file(&r.name)
-            )
-        })
-        .collect();
-    let _ = writeln!(md, "{}\n", pics.join(" "));
+    let pics = |file: fn(&str) -> String| -> String {
+        rows.iter()
+            .map(|r| format!("![{}](img/{})", r.name, file(&r.name)))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let _ = writeln!(
+        md,
+        "{}\n\nEach capture's candidates, drawn as the line between the open pads (green kept, blue \
+closing on nothing, magenta colliding; the handle in orange):\n\n{}\n",
+        pics(crate::handle::picture_file),
+        pics(crate::handle::proposals_file)
+    );
     Ok(md)
 }
 
@@ -945,7 +956,7 @@ pub enum PageSection {
     /// Tables III/IV (Baseline1, Baseline2, ours and the VAE + affordance), with
     /// `results-methods.csv`.
     Methods,
-    /// Table II (the raw generators' ESM, coverage and empty proposals) and the camera-roll
+    /// Table II (the raw generators' ESM, coverage, empty and colliding proposals) and the camera-roll
     /// table after it.
     Generators,
     /// The real captures (handle counts and pictures).

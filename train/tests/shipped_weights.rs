@@ -137,7 +137,8 @@ fn shipped_affordance_network_reads_real_mugs_as_mugs() {
 /// The paper's real-capture goal: on the authors' two mug captures and on Mech-Mind's p3, task
 /// `grasp` with the fine ranking puts the best grasp on the handle (found by geometry), and more of
 /// the ten best than the evaluator alone does. (p3 needs the default test-time roll: proposing on
-/// the cloud as it is, none of the ten best reach its handle.)
+/// the cloud as it is, none of the ten best reach its handle.) The candidates counted on the
+/// handle agree with the ranking, and both pictures of each capture are drawn.
 #[test]
 fn the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles() {
     let Some(data) =
@@ -148,6 +149,7 @@ fn the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles() {
     let device = Device::flex();
     let models = shipped_models(&device);
     let dir = data.join("real_captures/grasp_mug");
+    let pictures = std::env::temp_dir().join(format!("tograsp-real-mugs-{}", std::process::id()));
     let rows = tograsp_train::handle::evaluate_real_mugs(
         &models,
         &[
@@ -156,11 +158,38 @@ fn the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles() {
             data.join("real_captures/mechmind/p3.xyz"),
         ],
         &DetectOptions::default(),
-        None,
+        Some(&pictures),
     )
     .expect("evaluate");
     eprint!("{}", tograsp_train::handle::real_mug_table(&rows));
     assert_eq!(rows.len(), 3, "a handle found on every mug");
+    for r in &rows {
+        // The candidates on the handle are a part of all of them, and every ranked grasp on the
+        // handle is one of those the checks kept.
+        let (all, on) = (r.candidates, r.on_handle);
+        assert!(
+            on.proposed <= all.proposed && on.empty <= all.empty,
+            "{}",
+            r.name
+        );
+        assert!(on.colliding <= all.colliding, "{}", r.name);
+        let kept = on.proposed - on.empty - on.colliding;
+        assert!(
+            r.coarse.ranked_on_handle <= kept && r.fine.ranked_on_handle <= kept,
+            "{}: {kept} kept on the handle, {} / {} ranked there",
+            r.name,
+            r.fine.ranked_on_handle,
+            r.coarse.ranked_on_handle
+        );
+        for file in [
+            tograsp_train::handle::picture_file(&r.name),
+            tograsp_train::handle::proposals_file(&r.name),
+        ] {
+            let png = std::fs::read(pictures.join(&file)).expect("picture written");
+            assert!(png.starts_with(b"\x89PNG"), "{file} is not a PNG");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&pictures);
     for r in &rows {
         let share = r.handle_points as f64 / r.points as f64;
         assert!(r.body.1 > 0.85, "{}: {} on the body", r.name, r.body.1);

@@ -183,13 +183,41 @@ impl LatentArgs {
     }
 }
 
-/// `--camera-roll`, shared by `ien`, `cvae` and `eval-ien`.
+/// `--camera-roll` and `--fixed-jitter`: how views are rendered, shared by `ien`, `cvae` and
+/// `eval-ien`.
 #[derive(clap::Args)]
-struct RollArg {
+struct ViewArgs {
     /// Roll each view's camera about its optical axis by a random angle (the paper's protocol
     /// gives each viewing direction a single roll; a real camera may sit at any).
     #[arg(long)]
     camera_roll: bool,
+    /// Jitter every view's points at this one σ (metres; the shipped IEN trained at 0.001)
+    /// instead of a σ drawn per view up to 2 mm.
+    #[arg(long, value_parser = non_negative_metres)]
+    fixed_jitter: Option<f32>,
+}
+
+impl ViewArgs {
+    /// The views these flags ask for.
+    fn view(&self) -> ViewConfig {
+        let base = ViewConfig::default();
+        ViewConfig {
+            camera_roll: self.camera_roll,
+            jitter_sigma: self.fixed_jitter.unwrap_or(base.jitter_sigma),
+            jitter_fixed: self.fixed_jitter.is_some(),
+            ..base
+        }
+    }
+}
+
+/// A length in metres, 0 or more and under 5 cm.
+fn non_negative_metres(s: &str) -> Result<f32, String> {
+    let v: f32 = s.parse().map_err(|e| format!("{s:?}: {e}"))?;
+    if (0.0..0.05).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} m is not in [0, 0.05)"))
+    }
 }
 
 /// `--init`: fine-tuning, shared by the training commands.
@@ -239,7 +267,7 @@ enum Cmd {
         #[arg(long)]
         visible_truths: bool,
         #[command(flatten)]
-        roll: RollArg,
+        render: ViewArgs,
         /// Seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -338,7 +366,7 @@ enum Cmd {
         #[command(flatten)]
         init: InitArg,
         #[command(flatten)]
-        roll: RollArg,
+        render: ViewArgs,
     },
     /// Train the visual affordance network (resumes from the run folder's checkpoint).
     Affordance {
@@ -498,8 +526,24 @@ enum Cmd {
         #[command(flatten)]
         generator: GeneratorArgs,
     },
-    /// ESM, coverage and empty proposals of a trained generator (the IEN, or Baseline1's VAE with
-    /// `--generator vae`) on the test split and on training objects' new views.
+    /// Average several IEN weight files of one architecture (steps of one run, say) into one:
+    /// each parameter the element-wise mean (stochastic weight averaging without its schedule).
+    AverageIen {
+        /// Network sizes (must match the files).
+        #[arg(long, value_enum, default_value = "lite")]
+        config: Size,
+        #[command(flatten)]
+        latent: LatentArgs,
+        /// The weights averaged (`ien.bpk` files, two or more).
+        #[arg(required = true, num_args = 2..)]
+        files: Vec<PathBuf>,
+        /// Where to write the mean (a `.bpk` file).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// ESM, coverage, empty and colliding proposals of a trained generator (the IEN, or
+    /// Baseline1's VAE with `--generator vae`) on the test split and on training objects' new
+    /// views.
     EvalIen {
         /// Network sizes (must match the run).
         #[arg(long, value_enum, default_value = "lite")]
@@ -524,7 +568,7 @@ enum Cmd {
         #[arg(long, default_value_t = 2)]
         views: usize,
         #[command(flatten)]
-        roll: RollArg,
+        render: ViewArgs,
         #[command(flatten)]
         rolls: RollsArgs,
     },
@@ -663,7 +707,7 @@ fn main() -> Result<()> {
             lr,
             precision,
             visible_truths,
-            roll,
+            render,
             seed,
             out,
             categories,
@@ -680,7 +724,7 @@ fn main() -> Result<()> {
                 lr,
                 precision,
                 visible_truths,
-                camera_roll: roll.camera_roll,
+                view: render.view(),
                 seed,
                 checkpoint_every: 50,
                 out,
@@ -746,7 +790,7 @@ fn main() -> Result<()> {
             seed,
             out,
             init,
-            roll,
+            render,
         } => {
             let sources = training_sources(&[])?;
             let cvae = CvaeConfig {
@@ -763,7 +807,7 @@ fn main() -> Result<()> {
                 lr,
                 precision: 0.0,
                 visible_truths: false,
-                camera_roll: roll.camera_roll,
+                view: render.view(),
                 seed,
                 checkpoint_every: 50,
                 out,
@@ -971,6 +1015,22 @@ fn main() -> Result<()> {
             println!("{md}");
             Ok(())
         }
+        Cmd::AverageIen {
+            config,
+            latent,
+            files,
+            out,
+        } => {
+            let cfg = latent.ien(config);
+            let mean = tograsp_train::average::average_files(Ien::new(&cfg, &device), &files)?;
+            tograsp_train::run::save_module(&mean, &out)?;
+            println!(
+                "wrote the mean of {} files to {}",
+                files.len(),
+                out.display()
+            );
+            Ok(())
+        }
         Cmd::EvalIen {
             config,
             generator,
@@ -979,14 +1039,11 @@ fn main() -> Result<()> {
             ranker,
             oversample,
             views,
-            roll,
+            render,
             rolls,
         } => {
             let cfg = latent.ien(config);
-            let view_cfg = ViewConfig {
-                camera_roll: roll.camera_roll,
-                ..ViewConfig::default()
-            };
+            let view_cfg = render.view();
             let vae_cfg = config.vae();
             let (ien, vae, latent_ranker);
             let generator = match generator {
@@ -1037,12 +1094,13 @@ fn main() -> Result<()> {
                     &device,
                 )? {
                     println!(
-                        "  {:>8} {:>8}: ESM {:.4}, coverage {:.4}, empty {:.1}% over {} views",
+                        "  {:>8} {:>8}: ESM {:.4}, coverage {:.4}, empty {:.1}%, colliding {:.1}% over {} views",
                         r.category,
                         r.task,
                         r.esm,
                         r.coverage,
                         100.0 * r.empty,
+                        100.0 * r.colliding,
                         r.views
                     );
                 }
