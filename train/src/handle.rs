@@ -374,6 +374,10 @@ pub struct HandleScores {
     pub ranked_on_handle: usize,
     /// Grasps ranked.
     pub ranked: usize,
+    /// The best-ranked grasp on the handle: its rank (1 is the best) and its score beside the
+    /// best grasp's (`S_F` or `S_C`, as ranked); `None` when no ranked grasp holds the handle.
+    /// How far the ranking passed over the handle where the best grasp misses it.
+    pub first_on_handle: Option<(usize, f32, f32)>,
     /// ROC-AUC of the task's heat for "handle" over the network's points (`None` without a
     /// heatmap).
     pub heat_auc: Option<f64>,
@@ -423,6 +427,10 @@ pub fn score_handle(
         top_on_handle: count(&on[..on.len().min(TOP)]),
         ranked_on_handle: count(&on),
         ranked: on.len(),
+        first_on_handle: on.iter().position(|&o| o).map(|i| {
+            let best = d.grasps.first().map_or(0.0, |g| g.score);
+            (i + 1, d.grasps[i].score, best)
+        }),
         heat_auc,
     }
 }
@@ -547,12 +555,12 @@ pub fn evaluate_real_mugs(
 /// `rows` as a Markdown table.
 pub fn real_mug_table(rows: &[RealMugRow]) -> String {
     let mut s = format!(
-        "| capture | points | body radius, points on it | handle points | best grasp on the handle, S_F / S_C | of the best {TOP} on the handle, S_F / S_C | of all ranked on the handle, S_F / S_C | candidates dropped: empty / colliding | on the handle: proposed, dropped empty / colliding | `grasp` heat AUC, handle vs rest |\n|---|---|---|---|---|---|---|---|---|---|\n"
+        "| capture | points | body radius, points on it | handle points | best grasp on the handle, S_F / S_C | of the best {TOP} on the handle, S_F / S_C | of all ranked on the handle, S_F / S_C | first S_F grasp on the handle: rank, S_F / the best's | candidates dropped: empty / colliding | on the handle: proposed, dropped empty / colliding | `grasp` heat AUC, handle vs rest |\n|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     let yes = |b: bool| if b { "yes" } else { "no" };
     for r in rows {
         s.push_str(&format!(
-            "| {} | {} | {:.1} cm, {:.0}% | {} ({:.1}%) | {} / {} | {} / {} | {}/{} / {}/{} | {} / {} of {} | {}, {} / {} | {} |\n",
+            "| {} | {} | {:.1} cm, {:.0}% | {} ({:.1}%) | {} / {} | {} / {} | {}/{} / {}/{} | {} | {} / {} of {} | {}, {} / {} | {} |\n",
             r.name,
             r.points,
             100.0 * r.body.0,
@@ -567,6 +575,11 @@ pub fn real_mug_table(rows: &[RealMugRow]) -> String {
             r.fine.ranked,
             r.coarse.ranked_on_handle,
             r.coarse.ranked,
+            r.fine
+                .first_on_handle
+                .map_or("none".to_string(), |(rank, score, best)| format!(
+                    "{rank}, {score:.3} / {best:.3}"
+                )),
             r.candidates.empty,
             r.candidates.colliding,
             r.candidates.proposed,

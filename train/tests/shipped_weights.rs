@@ -199,6 +199,12 @@ fn the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles() {
             "{}: best grasp off the handle",
             r.name
         );
+        assert_eq!(
+            r.fine.first_on_handle.map(|f| f.0),
+            Some(1),
+            "{}: the first grasp on the handle is the best",
+            r.name
+        );
         assert!(
             r.fine.top_on_handle > r.coarse.top_on_handle,
             "{}: S_F {} vs S_C {} of the best ten on the handle",
