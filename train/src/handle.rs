@@ -18,8 +18,8 @@ use tograsp_core::grasp::{panda, transform_points, Task};
 use tograsp_core::metrics::affordance::roc_auc;
 use tograsp_core::nets::block_on;
 use tograsp_core::pipeline::{
-    coarse_scores, heat_column, propose, rank_scored, view_heat, CandidateCounts, CoarseScores,
-    DetectOptions, Detection, Fit, Models, Prepared,
+    coarse_scores, heat_column, propose, rank_scored, view_heat, CandidateCounts, DetectOptions,
+    Detection, Fit, Models, Prepared,
 };
 use tograsp_core::preprocess::descriptors::principal_axes;
 use tograsp_core::preprocess::KdTree;
@@ -227,7 +227,12 @@ fn circumcircle(a: Vector2<f32>, b: Vector2<f32>, c: Vector2<f32>) -> Option<(Ve
 
 /// The file `eval-real` and the report draw capture `name`'s handle into (`handle-<stem>.png`).
 pub fn picture_file(name: &str) -> String {
-    format!("handle-{}.png", name.split('.').next().unwrap_or(name))
+    capture_png("handle", name)
+}
+
+/// `<what>-<stem of name>.png`: the picture files of one capture.
+fn capture_png(what: &str, name: &str) -> String {
+    format!("{what}-{}.png", name.split('.').next().unwrap_or(name))
 }
 
 /// Draw `points` with the handle's in red (a check that the geometry found the handle).
@@ -279,7 +284,7 @@ fn capture_canvas(
 
 /// The file `eval-real` draws capture `name`'s proposals into (`proposals-<stem>.png`).
 pub fn proposals_file(name: &str) -> String {
-    format!("proposals-{}.png", name.split('.').next().unwrap_or(name))
+    capture_png("proposals", name)
 }
 
 /// Proposals of each kind [`draw_proposals`] draws at most (evenly spaced in the list).
@@ -386,38 +391,48 @@ pub struct HandleScores {
 /// The best grasps [`HandleScores::top_on_handle`] counts.
 pub const TOP: usize = 10;
 
-/// Whether the point of `points` (the tree's) nearest `p` is a handle point within `reach`.
-fn nearest_on_handle(tree: &KdTree<'_>, handle: &Handle, p: &[f32; 3], reach: f32) -> bool {
-    tree.nearest(p, 1)
-        .first()
-        .is_some_and(|&(i, dist)| handle.mask[i] && dist.sqrt() <= reach)
+/// A capture's cloud with its handle, indexed once for the questions asked of it.
+pub struct HandleProbe<'a> {
+    tree: KdTree<'a>,
+    handle: &'a Handle,
 }
 
-/// Whether a grasp whose middle point is `p` (the cloud's frame) holds the handle of `points`.
-fn holds_handle<'a>(points: &'a [[f32; 3]], handle: &'a Handle) -> impl Fn(&[f32; 3]) -> bool + 'a {
-    let tree = KdTree::new(points);
-    move |p| nearest_on_handle(&tree, handle, p, HOLD_DISTANCE)
+impl<'a> HandleProbe<'a> {
+    /// Index `points` (the cloud `handle` was found in).
+    pub fn new(points: &'a [[f32; 3]], handle: &'a Handle) -> Self {
+        Self {
+            tree: KdTree::new(points),
+            handle,
+        }
+    }
+
+    /// Whether the cloud point nearest `p` is a handle point within `reach`.
+    fn nearest_on_handle(&self, p: &[f32; 3], reach: f32) -> bool {
+        self.tree
+            .nearest(p, 1)
+            .first()
+            .is_some_and(|&(i, dist)| self.handle.mask[i] && dist.sqrt() <= reach)
+    }
+
+    /// Whether a grasp whose middle point is `p` (the cloud's frame) holds the handle.
+    pub fn holds(&self, p: &[f32; 3]) -> bool {
+        self.nearest_on_handle(p, HOLD_DISTANCE)
+    }
 }
 
-/// Score detection `d` (task `task`; every ranked grasp kept) of the cloud `points` against its
-/// `handle`.
-pub fn score_handle(
-    points: &[[f32; 3]],
-    handle: &Handle,
-    d: &Detection,
-    task: Task,
-) -> HandleScores {
-    let tree = KdTree::new(points);
+/// Score detection `d` (task `task`; every ranked grasp kept) of the probe's cloud against its
+/// handle.
+pub fn score_handle(probe: &HandleProbe<'_>, d: &Detection, task: Task) -> HandleScores {
     let on: Vec<bool> = d
         .grasps
         .iter()
-        .map(|g| nearest_on_handle(&tree, handle, &g.middle_point(), HOLD_DISTANCE))
+        .map(|g| probe.holds(&g.middle_point()))
         .collect();
     let heat_auc = d.heat.as_ref().map(|h| {
         let col = heat_column(h, task);
         let truth: Vec<bool> = d.sampled[..col.len()]
             .iter()
-            .map(|p| nearest_on_handle(&tree, handle, p, f32::INFINITY))
+            .map(|p| probe.nearest_on_handle(p, f32::INFINITY))
             .collect();
         roc_auc(&truth, &col)
     });
@@ -502,15 +517,16 @@ pub fn evaluate_real_mugs(
         let poses = block_on(propose(models, &prepared, &fine))?;
         let sc = block_on(coarse_scores(models, &prepared, &poses));
         let heat = block_on(view_heat(models, &prepared));
+        let probe = HandleProbe::new(&cloud.points, &handle);
         let score = |opts: &DetectOptions| {
             let d = rank_scored(models, &prepared, &poses, &sc, heat.clone(), opts);
-            score_handle(&cloud.points, &handle, &d, Task::Grasp)
+            score_handle(&probe, &d, Task::Grasp)
         };
+        let in_cloud: Vec<_> = poses
+            .iter()
+            .map(|p| prepared.normalization.invert_pose(p))
+            .collect();
         if let Some(dir) = pictures {
-            let in_cloud: Vec<_> = poses
-                .iter()
-                .map(|p| prepared.normalization.invert_pose(p))
-                .collect();
             draw_proposals(
                 &cloud.points,
                 &handle,
@@ -520,24 +536,10 @@ pub fn evaluate_real_mugs(
                 &dir.join(proposals_file(name)),
             )?;
         }
-        let holds = holds_handle(&cloud.points, &handle);
-        let on_handle = CoarseScores {
-            scores: Vec::new(),
-            fits: poses
-                .iter()
-                .zip(&sc.fits)
-                .filter(|(p, _)| {
-                    let middle = *p * Point3::from(panda::MIDDLE_POINT);
-                    holds(
-                        &prepared
-                            .normalization
-                            .invert(&[middle.x, middle.y, middle.z]),
-                    )
-                })
-                .map(|(_, f)| *f)
-                .collect(),
-        }
-        .counts();
+        let on_handle = CandidateCounts::of(in_cloud.iter().zip(&sc.fits).filter_map(|(p, f)| {
+            let middle = p * Point3::from(panda::MIDDLE_POINT);
+            probe.holds(&[middle.x, middle.y, middle.z]).then_some(f)
+        }));
         rows.push(RealMugRow {
             name: name.to_string(),
             points: cloud.len(),

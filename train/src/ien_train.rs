@@ -18,7 +18,7 @@ use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::geometry::{control_points, imle_loss, pooled_imle_loss, precision_loss};
 use tograsp_core::nets::ien::{Ien, IenConfig};
 use tograsp_core::nets::latent_ranker::{LatentRanker, Rankable};
-use tograsp_core::pipeline::{fit, held, Fit, MIN_HELD_POINTS};
+use tograsp_core::pipeline::{fit, held, CandidateCounts, Fit, MIN_HELD_POINTS};
 use tograsp_core::preprocess::roll::propose_rolled;
 use tograsp_core::preprocess::{farthest_point_sampling, Normalization};
 use tograsp_core::rng::SplitMix64;
@@ -179,10 +179,11 @@ pub struct FitShares {
 /// [`FitShares`] of `grasps` on the view `pts` (same frame).
 pub fn fit_shares(pts: &[[f32; 3]], grasps: &[Isometry3<f32>]) -> FitShares {
     let fits: Vec<Fit> = grasps.iter().map(|g| fit(pts, g)).collect();
-    let share = |f: Fit| fits.iter().filter(|&&x| x == f).count() as f32 / fits.len().max(1) as f32;
+    let c = CandidateCounts::of(&fits);
+    let share = |n: usize| n as f32 / c.proposed.max(1) as f32;
     FitShares {
-        empty: share(Fit::Empty),
-        colliding: share(Fit::Colliding),
+        empty: share(c.empty),
+        colliding: share(c.colliding),
     }
 }
 

@@ -632,6 +632,19 @@ impl From<CandidateCounts> for CountsJson {
 }
 
 impl CandidateCounts {
+    /// Count what the checks made of a set of candidates, one [`Fit`] each.
+    pub fn of<'a>(fits: impl IntoIterator<Item = &'a Fit>) -> Self {
+        fits.into_iter().fold(Self::default(), |mut c, f| {
+            c.proposed += 1;
+            match f {
+                Fit::Empty => c.empty += 1,
+                Fit::Colliding => c.colliding += 1,
+                Fit::Kept { .. } => {}
+            }
+            c
+        })
+    }
+
     /// The candidates that pass the checks: the ones the evaluator scores.
     pub fn kept(&self) -> usize {
         self.proposed
@@ -655,11 +668,7 @@ pub struct CoarseScores {
 impl CoarseScores {
     /// What the checks made of the candidates, counted from [`CoarseScores::fits`].
     pub fn counts(&self) -> CandidateCounts {
-        CandidateCounts {
-            proposed: self.fits.len(),
-            empty: self.fits.iter().filter(|f| **f == Fit::Empty).count(),
-            colliding: self.fits.iter().filter(|f| **f == Fit::Colliding).count(),
-        }
+        CandidateCounts::of(&self.fits)
     }
 }
 
