@@ -47,7 +47,8 @@ pub fn train_cvae(
                 cvae.ien.latent,
                 base.seed ^ (step as u64).wrapping_mul(0x632b_e59b_d9b4_e019),
             );
-            let (net, value) = devices.step(net, optim, base.lr, batch.clouds.len(), |n, r, d| {
+            let lr = base.lr.at(step, base.steps);
+            let (net, value) = devices.step(net, optim, lr, batch.clouds.len(), |n, r, d| {
                 cvae_loss(n, base, cvae, &batch, &eps, r, d)
             });
             (net, batch.task.name(), value)

@@ -12,7 +12,7 @@ use tograsp_core::grasp::{panda, transform_points, Task};
 use tograsp_core::io::{parse_cloud, ParseLimits};
 use tograsp_core::nets::affordance::AffordanceNetConfig;
 use tograsp_core::pipeline::{
-    detect, heat_column, DetectOptions, Detection, ModelConfig, Models, Weights,
+    detect, heat_column, DetectOptions, Detection, FineRanking, ModelConfig, Models, Weights,
 };
 
 /// Where the shipped weights are, relative to the repository root.
@@ -45,6 +45,45 @@ impl SensorNoiseArgs {
     /// `cfg` with these options applied.
     pub fn apply(&self, cfg: AffordanceNetConfig) -> AffordanceNetConfig {
         cfg.with_sensor_noise(self.sensor_noise_mm, self.noise_passes)
+    }
+}
+
+/// The fine ranking's options of the commands that rank by `S_F` (`detect`, `eval-real`,
+/// `report`): see [`FineRanking`]. Each defaults to the pipeline's.
+#[derive(Debug, Clone, Copy, Default, clap::Args)]
+pub struct FineArgs {
+    /// Weight α₁ of the evaluator's score `S_C` in the fine ranking [default: 0.5].
+    #[arg(long)]
+    pub alpha_coarse: Option<f32>,
+    /// Weight α₂ of the vision-guided score `S_V` in the fine ranking [default: 0.5].
+    #[arg(long)]
+    pub alpha_visual: Option<f32>,
+    /// `S_V = exp(−d / falloff)`, `d` the distance from a grasp's middle point to the task's
+    /// hottest points: the distance in millimetres at which `S_V` has fallen to 0.37 [default: 20].
+    #[arg(long)]
+    pub falloff_mm: Option<f32>,
+}
+
+impl FineArgs {
+    /// The fine ranking with these options.
+    pub fn ranking(&self) -> Result<FineRanking> {
+        let d = FineRanking::default();
+        let r = FineRanking {
+            alpha_coarse: self.alpha_coarse.unwrap_or(d.alpha_coarse),
+            alpha_visual: self.alpha_visual.unwrap_or(d.alpha_visual),
+            falloff: self.falloff_mm.map_or(d.falloff, |mm| mm / 1000.0),
+            ..d
+        };
+        let ok = |v: f32| v.is_finite() && v >= 0.0;
+        anyhow::ensure!(
+            ok(r.alpha_coarse) && ok(r.alpha_visual),
+            "--alpha-coarse and --alpha-visual must be finite and ≥ 0"
+        );
+        anyhow::ensure!(
+            r.falloff.is_finite() && r.falloff > 0.0,
+            "--falloff-mm must be finite and > 0"
+        );
+        Ok(r)
     }
 }
 
@@ -184,4 +223,38 @@ fn draw(points: &[[f32; 3]], d: &Detection, task: Task, name: &str, png: &Path) 
         [30, 30, 40],
     );
     c.save_png(png)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        fine: FineArgs,
+    }
+
+    fn ranking(args: &[&str]) -> Result<FineRanking> {
+        let cli = Cli::try_parse_from(std::iter::once("t").chain(args.iter().copied()))?;
+        cli.fine.ranking()
+    }
+
+    #[test]
+    fn fine_options_default_to_the_pipeline_and_refuse_nonsense() {
+        assert_eq!(ranking(&[]).unwrap(), FineRanking::default());
+        let r = ranking(&["--falloff-mm", "5", "--alpha-visual", "0.8"]).unwrap();
+        assert!((r.falloff - 0.005).abs() < 1e-7, "{}", r.falloff);
+        assert_eq!(r.alpha_visual, 0.8);
+        assert_eq!(r.alpha_coarse, FineRanking::default().alpha_coarse);
+        for bad in [
+            &["--falloff-mm", "0"][..],
+            &["--falloff-mm", "NaN"],
+            &["--alpha-coarse", "-1"],
+            &["--alpha-visual", "inf"],
+        ] {
+            assert!(ranking(bad).is_err(), "{bad:?} accepted");
+        }
+    }
 }

@@ -9,6 +9,7 @@ use crate::parallel::Devices;
 use crate::render::ViewConfig;
 use crate::run::Run;
 use crate::samples::SampleSource;
+use crate::schedule::LearningRate;
 use anyhow::Result;
 use burn::tensor::{Device, Tensor, TensorData};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -32,7 +33,7 @@ pub struct EvalTrainConfig {
     /// Grasps per view (half positives, half negatives).
     pub grasps: usize,
     /// Learning rate.
-    pub lr: f64,
+    pub lr: LearningRate,
     /// Seed.
     pub seed: u64,
     /// Steps between checkpoints.
@@ -168,8 +169,9 @@ pub fn train_evaluator(
         cfg.steps,
         cfg.checkpoint_every,
         &make,
-        |net, optim, _, views| {
-            let (net, value) = devices.step(net, optim, cfg.lr, views.len(), |n, r, d| {
+        |net, optim, step, views| {
+            let lr = cfg.lr.at(step, cfg.steps);
+            let (net, value) = devices.step(net, optim, lr, views.len(), |n, r, d| {
                 bce_loss(n, cfg, &views[r], d)
             });
             (net, "bce", value)

@@ -19,7 +19,7 @@ use tograsp_core::metrics::affordance::roc_auc;
 use tograsp_core::nets::block_on;
 use tograsp_core::pipeline::{
     coarse_scores, heat_column, propose, rank_scored, view_heat, CandidateCounts, DetectOptions,
-    Detection, Fit, Models, Prepared,
+    Detection, Fit, Models, Prepared, ScoreParts,
 };
 use tograsp_core::preprocess::descriptors::principal_axes;
 use tograsp_core::preprocess::KdTree;
@@ -379,14 +379,35 @@ pub struct HandleScores {
     pub ranked_on_handle: usize,
     /// Grasps ranked.
     pub ranked: usize,
-    /// The best-ranked grasp on the handle: its rank (1 is the best) and its score beside the
-    /// best grasp's (`S_F` or `S_C`, as ranked); `None` when no ranked grasp holds the handle.
-    /// How far the ranking passed over the handle where the best grasp misses it.
-    pub first_on_handle: Option<(usize, f32, f32)>,
+    /// The best-ranked grasp on the handle; `None` when no ranked grasp holds the handle. How far
+    /// the ranking passed over the handle where the best grasp misses it.
+    pub first_on_handle: Option<FirstOnHandle>,
+    /// The best grasp's scores (`None` when nothing was ranked).
+    pub best: Option<ScoreParts>,
     /// ROC-AUC of the task's heat for "handle" over the network's points (`None` without a
     /// heatmap).
     pub heat_auc: Option<f64>,
+    /// Share of the task's [`HOT_POINTS`] hottest points that are handle points: where `S_V`
+    /// pulls the grasps (`None` without a heatmap).
+    pub hot_on_handle: Option<f64>,
 }
+
+/// The best-ranked grasp that holds the handle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FirstOnHandle {
+    /// Its rank (1 is the best).
+    pub rank: usize,
+    /// Its ranking score (`S_F` or `S_C`, as ranked).
+    pub score: f32,
+    /// The best grasp's ranking score.
+    pub best_score: f32,
+    /// Its `S_C` and `S_V`.
+    pub parts: ScoreParts,
+}
+
+/// The hottest points [`HandleScores::hot_on_handle`] looks at: the fine ranking's default
+/// `top_points` (the paper's 100).
+pub const HOT_POINTS: usize = 100;
 
 /// The best grasps [`HandleScores::top_on_handle`] counts.
 pub const TOP: usize = 10;
@@ -428,13 +449,17 @@ pub fn score_handle(probe: &HandleProbe<'_>, d: &Detection, task: Task) -> Handl
         .iter()
         .map(|g| probe.holds(&g.middle_point()))
         .collect();
-    let heat_auc = d.heat.as_ref().map(|h| {
+    let heat = d.heat.as_ref().map(|h| {
         let col = heat_column(h, task);
         let truth: Vec<bool> = d.sampled[..col.len()]
             .iter()
             .map(|p| probe.nearest_on_handle(p, f32::INFINITY))
             .collect();
-        roc_auc(&truth, &col)
+        let mut order: Vec<usize> = (0..col.len()).collect();
+        order.sort_by(|&a, &b| col[b].total_cmp(&col[a]));
+        order.truncate(HOT_POINTS);
+        let hot = order.iter().filter(|&&i| truth[i]).count() as f64 / order.len().max(1) as f64;
+        (roc_auc(&truth, &col), hot)
     });
     let count = |v: &[bool]| v.iter().filter(|&&o| o).count();
     HandleScores {
@@ -442,11 +467,15 @@ pub fn score_handle(probe: &HandleProbe<'_>, d: &Detection, task: Task) -> Handl
         top_on_handle: count(&on[..on.len().min(TOP)]),
         ranked_on_handle: count(&on),
         ranked: on.len(),
-        first_on_handle: on.iter().position(|&o| o).map(|i| {
-            let best = d.grasps.first().map_or(0.0, |g| g.score);
-            (i + 1, d.grasps[i].score, best)
+        first_on_handle: on.iter().position(|&o| o).map(|i| FirstOnHandle {
+            rank: i + 1,
+            score: d.grasps[i].score,
+            best_score: d.grasps.first().map_or(0.0, |g| g.score),
+            parts: d.parts[i],
         }),
-        heat_auc,
+        best: d.parts.first().copied(),
+        heat_auc: heat.map(|h| h.0),
+        hot_on_handle: heat.map(|h| h.1),
     }
 }
 
@@ -475,8 +504,8 @@ pub struct RealMugRow {
 
 /// Detect task `grasp` on each cloud file in `clouds` that holds a mug with a handle, once with
 /// the fine ranking and once by `S_C` alone (same candidates: same seed). Clouds without a handle
-/// found are skipped. `detect` gives the candidates, seed and test-time roll; its task, `top_k`
-/// and ranking are set here.
+/// found are skipped. `detect` gives the candidates, seed, test-time roll and fine ranking
+/// (the default one when it has none); its task and `top_k` are set here.
 pub fn evaluate_real_mugs(
     models: &Models,
     clouds: &[PathBuf],
@@ -509,7 +538,7 @@ pub fn evaluate_real_mugs(
         let fine = DetectOptions {
             task: Task::Grasp,
             top_k: detect.candidates,
-            fine: Some(Default::default()),
+            fine: Some(detect.fine.unwrap_or_default()),
             ..*detect
         };
         let coarse = DetectOptions { fine: None, ..fine };
@@ -557,12 +586,12 @@ pub fn evaluate_real_mugs(
 /// `rows` as a Markdown table.
 pub fn real_mug_table(rows: &[RealMugRow]) -> String {
     let mut s = format!(
-        "| capture | points | body radius, points on it | handle points | best grasp on the handle, S_F / S_C | of the best {TOP} on the handle, S_F / S_C | of all ranked on the handle, S_F / S_C | first S_F grasp on the handle: rank, S_F / the best's | candidates dropped: empty / colliding | on the handle: proposed, dropped empty / colliding | `grasp` heat AUC, handle vs rest |\n|---|---|---|---|---|---|---|---|---|---|---|\n"
+        "| capture | points | body radius, points on it | handle points | best grasp on the handle, S_F / S_C | of the best {TOP} on the handle, S_F / S_C | of all ranked on the handle, S_F / S_C | first S_F grasp on the handle: rank, S_F (S_C, S_V) / the best's | candidates dropped: empty / colliding | on the handle: proposed, dropped empty / colliding | `grasp` heat AUC, handle vs rest | of the {HOT_POINTS} hottest points on the handle |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     let yes = |b: bool| if b { "yes" } else { "no" };
     for r in rows {
         s.push_str(&format!(
-            "| {} | {} | {:.1} cm, {:.0}% | {} ({:.1}%) | {} / {} | {} / {} | {}/{} / {}/{} | {} | {} / {} of {} | {}, {} / {} | {} |\n",
+            "| {} | {} | {:.1} cm, {:.0}% | {} ({:.1}%) | {} / {} | {} / {} | {}/{} / {}/{} | {} | {} / {} of {} | {}, {} / {} | {} | {} |\n",
             r.name,
             r.points,
             100.0 * r.body.0,
@@ -577,11 +606,14 @@ pub fn real_mug_table(rows: &[RealMugRow]) -> String {
             r.fine.ranked,
             r.coarse.ranked_on_handle,
             r.coarse.ranked,
-            r.fine
-                .first_on_handle
-                .map_or("none".to_string(), |(rank, score, best)| format!(
-                    "{rank}, {score:.3} / {best:.3}"
-                )),
+            r.fine.first_on_handle.map_or("none".to_string(), |f| format!(
+                "{}, {:.3} {} / {:.3} {}",
+                f.rank,
+                f.score,
+                parts_text(&f.parts),
+                f.best_score,
+                r.fine.best.as_ref().map_or(String::new(), parts_text)
+            )),
             r.candidates.empty,
             r.candidates.colliding,
             r.candidates.proposed,
@@ -591,9 +623,20 @@ pub fn real_mug_table(rows: &[RealMugRow]) -> String {
             r.fine
                 .heat_auc
                 .map_or("–".to_string(), |a| format!("{a:.3}")),
+            r.fine
+                .hot_on_handle
+                .map_or("–".to_string(), |h| format!("{:.0}%", 100.0 * h)),
         ));
     }
     s
+}
+
+/// A grasp's `S_C` and `S_V` as "(0.912, 0.034)".
+fn parts_text(p: &ScoreParts) -> String {
+    match p.visual {
+        Some(v) => format!("({:.3}, {v:.3})", p.coarse),
+        None => format!("({:.3})", p.coarse),
+    }
 }
 
 #[cfg(test)]

@@ -8,6 +8,7 @@ use crate::parallel::Devices;
 use crate::render::ViewConfig;
 use crate::run::Run;
 use crate::samples::SampleSource;
+use crate::schedule::LearningRate;
 use anyhow::Result;
 use burn::tensor::{Device, Tensor, TensorData};
 use std::path::PathBuf;
@@ -28,7 +29,7 @@ pub struct HeatTrainConfig {
     /// Views per step.
     pub batch: usize,
     /// Learning rate.
-    pub lr: f64,
+    pub lr: LearningRate,
     /// Weight of the cross-entropy term.
     pub w_ce: f32,
     /// Weight of the Dice term.
@@ -103,8 +104,9 @@ pub fn train_heat(
         cfg.steps,
         cfg.checkpoint_every,
         &make,
-        |net, optim, _, (views, flips)| {
-            let (net, value) = devices.step(net, optim, cfg.lr, views.len(), |n, r, d| {
+        |net, optim, step, (views, flips)| {
+            let lr = cfg.lr.at(step, cfg.steps);
+            let (net, value) = devices.step(net, optim, lr, views.len(), |n, r, d| {
                 heat_loss(n, cfg, &views[r.clone()], &flips[r], d)
             });
             (net, "ce+dice", value)

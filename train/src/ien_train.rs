@@ -5,6 +5,7 @@ use crate::parallel::Devices;
 use crate::render::ViewConfig;
 use crate::run::Run;
 use crate::samples::SampleSource;
+use crate::schedule::LearningRate;
 use anyhow::Result;
 use burn::optim::ModuleOptimizer;
 use burn::tensor::{Device, Tensor, TensorData};
@@ -42,7 +43,7 @@ pub struct TrainConfig {
     /// paper's IMLE.
     pub pool: usize,
     /// Adam learning rate.
-    pub lr: f64,
+    pub lr: LearningRate,
     /// Weight of the precision term ([`precision_loss`]: each sample pulled to its nearest
     /// ground truth) beside the IMLE loss; 0: IMLE alone, as the paper trains.
     pub precision: f32,
@@ -77,7 +78,7 @@ impl TrainConfig {
             samples: 32,
             truths: 32,
             pool: 0,
-            lr: 1e-3,
+            lr: LearningRate::constant(1e-3),
             precision: 0.0,
             visible_truths: false,
             view: ViewConfig::default(),
@@ -252,24 +253,26 @@ pub fn train(sources: &[SampleSource], cfg: &TrainConfig, devices: &Devices) -> 
                 batch.clouds.len() * cfg.latents_per_cloud(),
                 cfg.seed ^ step as u64,
             );
-            let (net, value) = train_step(net, optim, cfg, &batch, &z, devices);
+            let lr = cfg.lr.at(step, cfg.steps);
+            let (net, value) = train_step(net, optim, cfg, lr, &batch, &z, devices);
             (net, batch.task.name(), value)
         },
     )
 }
 
-/// One optimiser step on `batch` with latents `z` (`samples · latent` per cloud), its clouds
-/// shared out among `devices`; returns the updated network and the loss.
+/// One optimiser step at rate `lr` on `batch` with latents `z` (`samples · latent` per cloud),
+/// its clouds shared out among `devices`; returns the updated network and the loss.
 pub fn train_step(
     net: Ien,
     optim: &mut ModuleOptimizer,
     cfg: &TrainConfig,
+    lr: f64,
     batch: &Batch,
     z: &[f32],
     devices: &Devices,
 ) -> (Ien, f32) {
     let per_z = cfg.latents_per_cloud() * cfg.net.latent;
-    devices.step(net, optim, cfg.lr, batch.clouds.len(), |net, r, device| {
+    devices.step(net, optim, lr, batch.clouds.len(), |net, r, device| {
         imle_batch_loss(
             net,
             cfg,

@@ -43,3 +43,4 @@ pub mod render;
 pub mod report;
 pub mod run;
 pub mod samples;
+pub mod schedule;

@@ -52,12 +52,8 @@ enum Cmd {
         /// Grasps kept.
         #[arg(long, default_value_t = 10)]
         top: usize,
-        /// Weight α₁ of the evaluator's score in the fine ranking.
-        #[arg(long, default_value_t = 0.5)]
-        alpha_coarse: f32,
-        /// Weight α₂ of the vision-guided score in the fine ranking.
-        #[arg(long, default_value_t = 0.5)]
-        alpha_visual: f32,
+        #[command(flatten)]
+        fine: tograsp_train::detect::FineArgs,
         /// Rank by the evaluator's score alone (the paper's Baseline2).
         #[arg(long)]
         coarse_only: bool,
@@ -319,8 +315,7 @@ fn main() -> Result<()> {
             task,
             candidates,
             top,
-            alpha_coarse,
-            alpha_visual,
+            fine,
             coarse_only,
             noise,
             rolls,
@@ -337,11 +332,11 @@ fn main() -> Result<()> {
                 candidates,
                 top_k: top,
                 seed: 0,
-                fine: (!coarse_only).then_some(tograsp_core::pipeline::FineRanking {
-                    alpha_coarse,
-                    alpha_visual,
-                    ..Default::default()
-                }),
+                fine: if coarse_only {
+                    None
+                } else {
+                    Some(fine.ranking()?)
+                },
                 rolls: rolls.get(),
             };
             let r = tograsp_train::detect::run_detect(&cloud, &opts, &m, &out)?;

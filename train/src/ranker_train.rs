@@ -63,14 +63,15 @@ pub fn train_ranker(
             let z = b
                 .net
                 .draw_latents(batch.clouds.len() * b.samples, b.seed ^ step as u64);
-            let (net, value) = ranker_step(net, optim, &iens, rankable, b, &batch, &z, devices);
+            let lr = b.lr.at(step, b.steps);
+            let (net, value) = ranker_step(net, optim, &iens, rankable, b, lr, &batch, &z, devices);
             (net, batch.task.name(), value)
         },
     )
 }
 
-/// One optimiser step of the ranker on `batch` with latents `z` (`samples · latent` per cloud),
-/// its clouds shared out among `devices`; `iens` is the frozen IEN on each of them
+/// One optimiser step of the ranker at rate `lr` on `batch` with latents `z` (`samples · latent`
+/// per cloud), its clouds shared out among `devices`; `iens` is the frozen IEN on each of them
 /// ([`Devices::replicate`]). Returns the updated ranker and the loss.
 #[allow(clippy::too_many_arguments)]
 pub fn ranker_step(
@@ -79,6 +80,7 @@ pub fn ranker_step(
     iens: &Replicas<Ien>,
     rankable: Rankable,
     cfg: &TrainConfig,
+    lr: f64,
     batch: &Batch,
     z: &[f32],
     devices: &Devices,
@@ -87,7 +89,7 @@ pub fn ranker_step(
     devices.step_with(
         net,
         optim,
-        cfg.lr,
+        lr,
         batch.clouds.len(),
         iens,
         |net, r, device, ien| {

@@ -66,6 +66,9 @@ pub struct ReportConfig {
     /// The real captures whose mug handles the page's last table measures (none: no such
     /// table).
     pub real_captures: Vec<PathBuf>,
+    /// How "Ours" (and "VAE + affordance") rank: the paper's `S_F` with the pipeline's defaults
+    /// unless changed.
+    pub fine: FineRanking,
 }
 
 /// The paper's Table II, per category in [`PAPER_CATEGORIES`] order: (IEN, VAE).
@@ -183,6 +186,8 @@ pub struct Methods<'a> {
     pub cvae_cfg: &'a CvaeConfig,
     /// Where they run.
     pub device: &'a Device,
+    /// How ours ranks.
+    pub fine: FineRanking,
 }
 
 /// Test-time rolls of the camera-roll table: none, and enough for roll invariance.
@@ -255,6 +260,7 @@ pub fn compare_methods(
         cvae,
         cvae_cfg,
         device,
+        fine,
     } = *methods;
     let view_cfg = ViewConfig::default();
     let mut rows: Vec<MethodRow> = Vec::new();
@@ -299,7 +305,7 @@ pub fn compare_methods(
                     ..opts
                 };
                 let fine = DetectOptions {
-                    fine: Some(FineRanking::default()),
+                    fine: Some(fine),
                     ..opts
                 };
                 let vae_sc = block_on(coarse_scores(models, &prepared, &vae_poses));
@@ -463,10 +469,14 @@ fn methods_section(
     let (mut md, mut csv) = (String::new(), String::new());
     let _ = writeln!(
         md,
-        "{METHODS_HEADING}\n\nThe 100 best of {} candidates per view and task. All methods alike drop grasps that hold no points or collide and keep the successful ones (evaluator S_C ≥ 0.5); the baselines rank those by S_C, ours by S_F = 0.5·S_C + 0.5·S_V. \
+        "{METHODS_HEADING}\n\nThe 100 best of {} candidates per view and task. All methods alike drop grasps that hold no points or collide and keep the successful ones (evaluator S_C ≥ 0.5); the baselines rank those by S_C, ours by S_F = {}·S_C + {}·S_V, with S_V = exp(−d / {} mm) for the distance d from a grasp's middle point to the task's {} hottest points. \
 The last column, \"VAE + affordance\", is not in the paper: Baseline1's candidates ranked by S_F as ours are, which says whether the heatmap's re-ranking helps whichever generator proposes. \
 The column \"kept\" is how many grasps each generator's candidates leave per view: where the IEN's leave fewer than 100, Baseline2 and ours keep the same grasps and score the same.\n",
-        cfg.candidates
+        cfg.candidates,
+        cfg.fine.alpha_coarse,
+        cfg.fine.alpha_visual,
+        1000.0 * cfg.fine.falloff,
+        cfg.fine.top_points,
     );
     let Some(net) = cvae else {
         let _ = writeln!(md, "Not measured: no VAE at `{}`.\n", cfg.vae.display());
@@ -478,6 +488,7 @@ The column \"kept\" is how many grasps each generator's candidates leave per vie
         cvae: net,
         cvae_cfg: &cvae_cfg,
         device,
+        fine: cfg.fine,
     };
     for (title, group, src, views) in [
         (
@@ -627,6 +638,7 @@ fn real_captures_section(cfg: &ReportConfig, models: &Models, out_dir: &Path) ->
         &cfg.real_captures,
         &DetectOptions {
             candidates: cfg.candidates,
+            fine: Some(cfg.fine),
             ..Default::default()
         },
         Some(&out_dir.join("img")),
@@ -739,7 +751,7 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
         steps: 0,
         views: 1,
         grasps: 32,
-        lr: 0.0,
+        lr: crate::schedule::LearningRate::constant(0.0),
         seed: 0,
         checkpoint_every: 1,
         out: dir("evaluator-lite"),
@@ -1166,6 +1178,7 @@ mod tests {
             candidates: 100,
             out: out.clone(),
             real_captures: Vec::new(),
+            fine: FineRanking::default(),
         };
         let split = crate::data::Split {
             train: Vec::new(),

@@ -17,6 +17,7 @@ use tograsp_train::eval_train::{bce_loss, perturb, EvalTrainConfig, Labelled};
 use tograsp_train::heat_train::{heat_loss, HeatTrainConfig, HeatView};
 use tograsp_train::ien_train::{centred, train_step, Batch, TrainConfig};
 use tograsp_train::parallel::Devices;
+use tograsp_train::schedule::LearningRate;
 
 mod common;
 
@@ -113,7 +114,7 @@ fn four_cloud_config(net_cfg: &tograsp_core::nets::ien::IenConfig) -> TrainConfi
         batch: 4,
         samples: 8,
         truths: 6,
-        lr: 0.1,
+        lr: LearningRate::constant(0.1),
         checkpoint_every: 1,
         ..TrainConfig::new(net_cfg.clone(), std::env::temp_dir())
     }
@@ -131,6 +132,7 @@ fn the_ien_takes_the_same_step_on_two_devices() {
             net.clone(),
             &mut SgdConfig::new().init(),
             &cfg,
+            cfg.lr.base,
             &batch,
             &z,
             devices,
@@ -165,6 +167,7 @@ fn the_latent_ranker_takes_the_same_step_on_two_devices() {
             &iens,
             rankable,
             &cfg,
+            cfg.lr.base,
             &batch,
             &z,
             devices,
@@ -187,7 +190,7 @@ fn evaluator_views() -> (EvalTrainConfig, Vec<Labelled>) {
         steps: 0,
         views: 3,
         grasps: 8,
-        lr: 0.1,
+        lr: LearningRate::constant(0.1),
         seed: 1,
         checkpoint_every: 1,
         out: std::env::temp_dir(),
@@ -230,7 +233,7 @@ fn the_affordance_network_takes_the_same_step_on_two_devices() {
         },
         steps: 0,
         batch: 3,
-        lr: 0.1,
+        lr: LearningRate::constant(0.1),
         w_ce: 0.4,
         w_dice: 0.6,
         seed: 1,
@@ -273,7 +276,7 @@ fn the_cvae_takes_the_same_step_on_two_devices() {
         batch: 4,
         samples: 0,
         truths: 6,
-        lr: 0.1,
+        lr: LearningRate::constant(0.1),
         checkpoint_every: 1,
         ..TrainConfig::new(cvae.ien.clone(), std::env::temp_dir())
     };

@@ -9,6 +9,7 @@ use tograsp_core::grasp::{panda::CONTROL_POINTS, transform_points, Task};
 use tograsp_core::nets::ien::{sample_latents, Ien};
 use tograsp_train::ien_train::{centred, train_step, Batch, TrainConfig};
 use tograsp_train::parallel::Devices;
+use tograsp_train::schedule::LearningRate;
 
 mod common;
 
@@ -25,7 +26,7 @@ fn imle_loss_falls_on_a_fixed_batch_and_checkpoints_reload() {
         batch: 2,
         samples: 8,
         truths: 6,
-        lr: 3e-3,
+        lr: LearningRate::constant(3e-3),
         checkpoint_every: 1,
         ..TrainConfig::new(net_cfg.clone(), std::env::temp_dir())
     };
@@ -49,7 +50,7 @@ fn imle_loss_falls_on_a_fixed_batch_and_checkpoints_reload() {
         let z = sample_latents(2 * cfg.latents_per_cloud(), 2, 5);
         let mut losses = Vec::new();
         for _ in 0..60 {
-            let (next, loss) = train_step(net, &mut optim, cfg, &batch, &z, &devices);
+            let (next, loss) = train_step(net, &mut optim, cfg, cfg.lr.base, &batch, &z, &devices);
             net = next;
             losses.push(loss);
         }
@@ -132,7 +133,7 @@ fn the_latent_ranker_learns_which_samples_lie_near_the_truths() {
         batch: 1,
         samples: 32,
         truths: 6,
-        lr: 3e-3,
+        lr: LearningRate::constant(3e-3),
         checkpoint_every: 1,
         ..TrainConfig::new(net_cfg.clone(), std::env::temp_dir())
     };

@@ -7,6 +7,7 @@ use tograsp_core::nets::block_on;
 use tograsp_train::heat_train::{heat_view, train_heat, HeatTrainConfig};
 use tograsp_train::parallel::Devices;
 use tograsp_train::run::load_module;
+use tograsp_train::schedule::LearningRate;
 
 mod common;
 
@@ -27,7 +28,7 @@ fn fresh_runs_with_one_seed_write_the_same_weights() {
             },
             steps: 1,
             batch: 2,
-            lr: 1e-3,
+            lr: LearningRate::constant(1e-3),
             w_ce: 0.4,
             w_dice: 0.6,
             seed,

@@ -200,7 +200,7 @@ fn the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles() {
             r.name
         );
         assert_eq!(
-            r.fine.first_on_handle.map(|f| f.0),
+            r.fine.first_on_handle.map(|f| f.rank),
             Some(1),
             "{}: the first grasp on the handle is the best",
             r.name

@@ -15,7 +15,7 @@ use tograsp_core::nets::latent_ranker::{LatentRanker, LatentRankerConfig, Rankab
 use tograsp_train::affordance::AffordanceConfig;
 use tograsp_train::cvae_train::train_cvae;
 use tograsp_train::data::DataRoot;
-use tograsp_train::detect::{GeneratorArgs, RollsArgs, SensorNoiseArgs};
+use tograsp_train::detect::{FineArgs, GeneratorArgs, RollsArgs, SensorNoiseArgs};
 use tograsp_train::eval_train::{evaluate_evaluator, train_evaluator, EvalTrainConfig};
 use tograsp_train::frames::align_file;
 use tograsp_train::heat_train::{evaluate_heat, train_heat, HeatTrainConfig, TEST_VIEWS_SEED};
@@ -25,6 +25,7 @@ use tograsp_train::ranker_train::{train_ranker, RankerTrainConfig};
 use tograsp_train::render::ViewConfig;
 use tograsp_train::run::load_module;
 use tograsp_train::samples::SampleSource;
+use tograsp_train::schedule::{LearningRate, LrArgs};
 
 #[derive(Parser)]
 #[command(
@@ -96,7 +97,7 @@ impl Size {
         steps: usize,
         views: usize,
         grasps: usize,
-        lr: f64,
+        lr: LearningRate,
         seed: u64,
     ) -> EvalTrainConfig {
         EvalTrainConfig {
@@ -255,9 +256,8 @@ enum Cmd {
         /// that all its ground truths share, the paper's IMLE.
         #[arg(long, default_value_t = 0)]
         pool: usize,
-        /// Learning rate.
-        #[arg(long, default_value_t = 1e-3)]
-        lr: f64,
+        #[command(flatten)]
+        lr: LrArgs,
         /// Weight of an extra precision term (each latent sample pulled to its nearest ground
         /// truth) beside the IMLE loss; 0 trains with IMLE alone, as the paper does.
         #[arg(long, default_value_t = 0.0)]
@@ -299,9 +299,8 @@ enum Cmd {
         /// Ground-truth grasps per cloud.
         #[arg(long, default_value_t = 64)]
         truths: usize,
-        /// Learning rate.
-        #[arg(long, default_value_t = 1e-3)]
-        lr: f64,
+        #[command(flatten)]
+        lr: LrArgs,
         /// Seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -325,9 +324,8 @@ enum Cmd {
         /// Grasps per view.
         #[arg(long, default_value_t = 32)]
         grasps: usize,
-        /// Learning rate.
-        #[arg(long, default_value_t = 1e-3)]
-        lr: f64,
+        #[command(flatten)]
+        lr: LrArgs,
         /// Seed.
         #[arg(long, default_value_t = 2)]
         seed: u64,
@@ -354,9 +352,8 @@ enum Cmd {
         /// Weight of the KL term.
         #[arg(long, default_value_t = 0.01)]
         kl_weight: f32,
-        /// Learning rate.
-        #[arg(long, default_value_t = 1e-3)]
-        lr: f64,
+        #[command(flatten)]
+        lr: LrArgs,
         /// Seed.
         #[arg(long, default_value_t = 4)]
         seed: u64,
@@ -386,9 +383,8 @@ enum Cmd {
         /// Views per step.
         #[arg(long, default_value_t = 8)]
         batch: usize,
-        /// Learning rate.
-        #[arg(long, default_value_t = 1e-3)]
-        lr: f64,
+        #[command(flatten)]
+        lr: LrArgs,
         /// Seed.
         #[arg(long, default_value_t = 3)]
         seed: u64,
@@ -457,6 +453,8 @@ enum Cmd {
         rolls: RollsArgs,
         #[command(flatten)]
         generator: GeneratorArgs,
+        #[command(flatten)]
+        fine: FineArgs,
         /// Seed of the generator's latent samples.
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -507,6 +505,9 @@ enum Cmd {
         /// page (the rest of the page is kept as it was measured).
         #[arg(long, value_enum)]
         section: Option<tograsp_train::report::PageSection>,
+        /// How "Ours" ranks (Tables III/IV and the real captures).
+        #[command(flatten)]
+        fine: FineArgs,
     },
     /// Per-stage pipeline timings (FPS, IEN, evaluator, affordance, ranking) for both configs on
     /// the demo cloud, printed as a table. The evaluator scores only the candidates that pass the
@@ -721,7 +722,7 @@ fn main() -> Result<()> {
                 samples,
                 truths,
                 pool,
-                lr,
+                lr: lr.rate(),
                 precision,
                 visible_truths,
                 view: render.view(),
@@ -751,7 +752,7 @@ fn main() -> Result<()> {
                     batch,
                     samples,
                     truths,
-                    lr,
+                    lr: lr.rate(),
                     seed,
                     init: init.init,
                     ..TrainConfig::new(IenConfig::lite(), out)
@@ -775,7 +776,7 @@ fn main() -> Result<()> {
             let sources = training_sources(&[])?;
             let cfg = EvalTrainConfig {
                 init: init.init,
-                ..config.evaluator(out, steps, views, grasps, lr, seed)
+                ..config.evaluator(out, steps, views, grasps, lr.rate(), seed)
             };
             train_evaluator(&sources, &cfg, &devices)?;
             Ok(())
@@ -804,7 +805,7 @@ fn main() -> Result<()> {
                 samples: 0,
                 truths,
                 pool: 0,
-                lr,
+                lr: lr.rate(),
                 precision: 0.0,
                 visible_truths: false,
                 view: render.view(),
@@ -833,7 +834,7 @@ fn main() -> Result<()> {
                 net: config.affordance(&streams, coords_only)?,
                 steps,
                 batch,
-                lr,
+                lr: lr.rate(),
                 w_ce: 0.4,
                 w_dice: 0.6,
                 seed,
@@ -924,6 +925,7 @@ fn main() -> Result<()> {
             noise,
             rolls,
             generator,
+            fine,
             seed,
             pictures,
         } => {
@@ -940,6 +942,7 @@ fn main() -> Result<()> {
                     generator: generator.generator,
                     seed,
                     rolls: rolls.get(),
+                    fine: Some(fine.ranking()?),
                     ..Default::default()
                 },
                 pictures.as_deref(),
@@ -948,7 +951,7 @@ fn main() -> Result<()> {
             Ok(())
         }
         Cmd::EvalEvaluator { config, out, views } => {
-            let cfg = config.evaluator(out.clone(), 0, 1, 32, 0.0, 0);
+            let cfg = config.evaluator(out.clone(), 0, 1, 32, LearningRate::constant(0.0), 0);
             let net = load_module(
                 tograsp_core::nets::evaluator::Evaluator::new(&cfg.net, &device),
                 &out.join("evaluator.bpk"),
@@ -983,6 +986,7 @@ fn main() -> Result<()> {
             candidates,
             out,
             section,
+            fine,
         } => {
             let root = DataRoot::discover()?;
             let real_captures = root.real_captures().unwrap_or_else(|e| {
@@ -998,6 +1002,7 @@ fn main() -> Result<()> {
                 candidates,
                 out,
                 real_captures,
+                fine: fine.ranking()?,
             };
             let split = root.split()?;
             let md = match section {
