@@ -1,0 +1,77 @@
+//! How a generator does on an object it never trained on, from many viewpoints: the bundled demo
+//! mug's mesh (`tograsp_train::demo::synthetic_mug`, this project's own procedural geometry)
+//! rendered from random viewpoints, each camera also at a random roll, and for each view and task
+//! the share of the generator's candidates that the geometric checks keep (points between the pads,
+//! none to speak of in the hand). The bundled `static/demo/mug.pcd` is one such view; this says
+//! whether a weights folder that keeps few candidates there does so on the mug or on that view.
+//!
+//! ```text
+//! cargo run --release -p tograsp-train --example demo_views -- [views] [models folder…]
+//! ```
+//! Defaults: 24 views, the shipped weights (`static/models`).
+
+use anyhow::{Context, Result};
+use std::path::PathBuf;
+use tograsp_core::nets::block_on;
+use tograsp_core::pipeline::{coarse_scores, propose, DetectOptions, Prepared};
+use tograsp_core::{PointCloud, Task};
+use tograsp_train::demo::synthetic_mug;
+use tograsp_train::detect::load_models;
+use tograsp_train::render::{Renderer, ViewConfig};
+
+/// The tasks counted: the ones the demo runs.
+const TASKS: [Task; 2] = [Task::Grasp, Task::Pour];
+
+fn main() -> Result<()> {
+    let mut args = std::env::args().skip(1);
+    let views: usize = match args.next() {
+        Some(v) => v
+            .parse()
+            .context("the first argument is the number of views")?,
+        None => 24,
+    };
+    let mut folders: Vec<PathBuf> = args.map(PathBuf::from).collect();
+    if folders.is_empty() {
+        folders.push(PathBuf::from("static/models"));
+    }
+    let renderer = Renderer::new(&synthetic_mug())?;
+    let cfg = ViewConfig {
+        camera_roll: true,
+        ..ViewConfig::default()
+    };
+    let clouds = (0..views as u64)
+        .map(|seed| renderer.random_view(&cfg, seed).map(|v| v.points))
+        .collect::<Result<Vec<_>, _>>()?;
+    let device = burn::tensor::Device::flex();
+    println!("| weights | task | kept of 256, per view | views with none kept | kept in all |");
+    println!("|---|---|---|---|---|");
+    for dir in &folders {
+        let models = load_models(dir, &device)?;
+        for task in TASKS {
+            let opts = DetectOptions {
+                task,
+                ..DetectOptions::default()
+            };
+            let kept: Vec<usize> = clouds
+                .iter()
+                .map(|points| {
+                    let prepared =
+                        Prepared::new(&models.config, &PointCloud::from_points(points.clone()));
+                    let poses = block_on(propose(&models, &prepared, &opts))?;
+                    let c = block_on(coarse_scores(&models, &prepared, &poses)).counts();
+                    Ok(c.proposed - c.empty - c.colliding)
+                })
+                .collect::<Result<_>>()?;
+            let list: Vec<String> = kept.iter().map(usize::to_string).collect();
+            println!(
+                "| {} | {task} | {} | {} | {} of {} |",
+                dir.display(),
+                list.join(" "),
+                kept.iter().filter(|&&k| k == 0).count(),
+                kept.iter().sum::<usize>(),
+                256 * kept.len()
+            );
+        }
+    }
+    Ok(())
+}
