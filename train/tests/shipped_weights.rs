@@ -19,7 +19,7 @@ const SEED: u64 = 7;
 
 /// The shipped networks, built under [`common::seeded`].
 fn shipped_models(device: &Device) -> tograsp_core::pipeline::Models {
-    common::seeded(device, SEED, || {
+    common::exclusive(|| {
         tograsp_train::detect::load_models(&root().join("static/models"), device)
             .expect("shipped weights load")
     })
@@ -244,15 +244,14 @@ fn shipped_baseline1_vae_proposes_grasps_that_hold_the_demo_mug() {
     use tograsp_core::pipeline::{fit, Fit, ModelConfig, Prepared};
     let device = Device::flex();
     let cfg = CvaeConfig::lite();
-    let (untrained, shipped) = common::seeded(&device, SEED, || {
-        let untrained = Cvae::new(&cfg, &device);
-        let shipped = tograsp_train::run::load_module(
+    let untrained = common::seeded(&device, SEED, || Cvae::new(&cfg, &device));
+    let shipped = common::exclusive(|| {
+        tograsp_train::run::load_module(
             Cvae::new(&cfg, &device),
             &root().join("static/models/cvae-lite.bpk"),
-        );
-        (untrained, shipped)
-    });
-    let shipped = shipped.expect("the shipped VAE loads");
+        )
+    })
+    .expect("the shipped VAE loads");
     let bytes = std::fs::read(root().join("static/demo/mug.pcd")).expect("demo cloud");
     let cloud = parse_cloud(&bytes, Some("mug.pcd"), &ParseLimits::default())
         .expect("parse")

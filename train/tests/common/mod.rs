@@ -4,7 +4,8 @@
 
 #![allow(dead_code)]
 
-use burn::tensor::Device;
+use burn::module::{Module, ModuleVisitor, Param};
+use burn::tensor::{Device, Tensor};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use std::sync::Mutex;
 use tograsp_core::nets::grouping::LevelSpec;
@@ -12,17 +13,38 @@ use tograsp_core::nets::ien::{IenConfig, LatentDist, LatentEntry};
 use tograsp_core::nets::pointnet2::BackboneSpec;
 use tograsp_train::render::{Renderer, View, ViewConfig};
 
-/// Runs `build`, which makes networks, with burn-flex's random generator seeded to `seed` and no
-/// other test of the binary drawing from it meanwhile: the generator is one for the whole process
-/// and the tests run on parallel threads, so without the lock a fresh network's weights depend on
-/// what the other tests drew first. Built here, a fresh network has the same weights in every run.
-pub fn seeded<T>(device: &Device, seed: u64, build: impl FnOnce() -> T) -> T {
-    static GENERATOR: Mutex<()> = Mutex::new(());
+/// The lock on burn-flex's random generator: it is one for the whole process and the tests run on
+/// parallel threads.
+static GENERATOR: Mutex<()> = Mutex::new(());
+
+/// Runs `build` with no other test of the binary drawing from burn-flex's random generator
+/// meanwhile (see [`seeded`]).
+pub fn exclusive<T>(build: impl FnOnce() -> T) -> T {
     let _only_us = GENERATOR
         .lock()
         .unwrap_or_else(|poisoned| poisoned.into_inner());
-    device.seed(seed);
     build()
+}
+
+/// Runs `build`, which makes networks, with burn-flex's random generator seeded to `seed` and no
+/// other test of the binary drawing from it meanwhile, and draws every parameter before it lets
+/// go: burn initialises a parameter when it is first used, so a network built here and used
+/// after the lock would take its weights from whatever the other tests had drawn by then (a
+/// Baseline1 test's untrained VAE kept 0 of 1,000 candidates in one run and 23 in another). Built
+/// here, a fresh network has the same weights in every run.
+pub fn seeded<M: Module>(device: &Device, seed: u64, build: impl FnOnce() -> M) -> M {
+    struct Draw;
+    impl ModuleVisitor for Draw {
+        fn visit_float<const D: usize>(&mut self, p: &Param<Tensor<D>>) {
+            let _ = p.val();
+        }
+    }
+    exclusive(|| {
+        device.seed(seed);
+        let m = build();
+        m.visit(&mut Draw);
+        m
+    })
 }
 
 /// An IEN small enough to train for a few dozen steps in a test.
