@@ -2,7 +2,9 @@
 //! mug's mesh (`tograsp_train::demo::synthetic_mug`, this project's own procedural geometry)
 //! rendered from random viewpoints, each camera also at a random roll, and for each view and task
 //! the share of the generator's candidates that the geometric checks keep (points between the pads,
-//! none to speak of in the hand). The bundled `static/demo/mug.pcd` is one such view; this says
+//! none to speak of in the hand), and the median distance from a candidate's middle point (between
+//! the pads) to the nearest cloud point: whether the candidates the checks drop are off the object
+//! or on it at a bad angle or depth. The bundled `static/demo/mug.pcd` is one such view; this says
 //! whether a weights folder that keeps few candidates there does so on the mug or on that view.
 //!
 //! ```text
@@ -11,9 +13,12 @@
 //! Defaults: 24 views, the shipped weights (`static/models`).
 
 use anyhow::{Context, Result};
+use nalgebra::Point3;
 use std::path::PathBuf;
+use tograsp_core::grasp::panda;
 use tograsp_core::nets::block_on;
 use tograsp_core::pipeline::{coarse_scores, propose, DetectOptions, Prepared};
+use tograsp_core::preprocess::KdTree;
 use tograsp_core::{PointCloud, Task};
 use tograsp_train::demo::synthetic_mug;
 use tograsp_train::detect::load_models;
@@ -43,8 +48,10 @@ fn main() -> Result<()> {
         .map(|seed| renderer.random_view(&cfg, seed).map(|v| v.points))
         .collect::<Result<Vec<_>, _>>()?;
     let device = burn::tensor::Device::flex();
-    println!("| weights | task | kept of 256, per view | views with none kept | kept in all |");
-    println!("|---|---|---|---|---|");
+    println!(
+        "| weights | task | kept of 256, per view | views with none kept | kept in all | middle point to the cloud, median (mm) |"
+    );
+    println!("|---|---|---|---|---|---|");
     for dir in &folders {
         let models = load_models(dir, &device)?;
         for task in TASKS {
@@ -52,24 +59,33 @@ fn main() -> Result<()> {
                 task,
                 ..DetectOptions::default()
             };
+            let mut gaps = Vec::new();
             let kept: Vec<usize> = clouds
                 .iter()
                 .map(|points| {
                     let prepared =
                         Prepared::new(&models.config, &PointCloud::from_points(points.clone()));
                     let poses = block_on(propose(&models, &prepared, &opts))?;
+                    let tree = KdTree::new(prepared.ien_cloud());
+                    gaps.extend(poses.iter().filter_map(|p| {
+                        let m = p * Point3::from(panda::MIDDLE_POINT);
+                        let nearest = tree.nearest(&[m.x, m.y, m.z], 1);
+                        nearest.first().map(|&(_, d2)| d2.sqrt())
+                    }));
                     let c = block_on(coarse_scores(&models, &prepared, &poses)).counts();
                     Ok(c.proposed - c.empty - c.colliding)
                 })
                 .collect::<Result<_>>()?;
+            gaps.sort_by(f32::total_cmp);
             let list: Vec<String> = kept.iter().map(usize::to_string).collect();
             println!(
-                "| {} | {task} | {} | {} | {} of {} |",
+                "| {} | {task} | {} | {} | {} of {} | {:.1} |",
                 dir.display(),
                 list.join(" "),
                 kept.iter().filter(|&&k| k == 0).count(),
                 kept.iter().sum::<usize>(),
-                256 * kept.len()
+                256 * kept.len(),
+                1000.0 * gaps.get(gaps.len() / 2).copied().unwrap_or(f32::NAN)
             );
         }
     }
