@@ -24,6 +24,11 @@ use tograsp_train::demo::synthetic_mug;
 use tograsp_train::detect::load_models;
 use tograsp_train::render::{Renderer, ViewConfig};
 
+/// A candidate whose middle point is further than this from every point of the view (mm) is off
+/// the object: the mug's walls are 4 mm thick and its body 8 cm across, so a grasp that holds any
+/// of it has its middle point within about 4 cm of what the camera sees.
+const OFF_MM: f32 = 40.0;
+
 /// The tasks counted: the ones the demo runs.
 const TASKS: [Task; 2] = [Task::Grasp, Task::Pour];
 
@@ -49,9 +54,9 @@ fn main() -> Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     let device = burn::tensor::Device::flex();
     println!(
-        "| weights | task | kept of 256, per view | views with none kept | kept in all | middle point to the cloud, median (mm) |"
+        "| weights | task | kept of 256, per view | views with none kept | kept in all | middle point to the cloud, median (mm) | middle point over {OFF_MM} mm from the cloud |"
     );
-    println!("|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|");
     for dir in &folders {
         let models = load_models(dir, &device)?;
         for task in TASKS {
@@ -77,15 +82,17 @@ fn main() -> Result<()> {
                 })
                 .collect::<Result<_>>()?;
             gaps.sort_by(f32::total_cmp);
+            let off = gaps.iter().filter(|&&g| g > OFF_MM / 1000.0).count();
             let list: Vec<String> = kept.iter().map(usize::to_string).collect();
             println!(
-                "| {} | {task} | {} | {} | {} of {} | {:.1} |",
+                "| {} | {task} | {} | {} | {} of {} | {:.1} | {:.0}% |",
                 dir.display(),
                 list.join(" "),
                 kept.iter().filter(|&&k| k == 0).count(),
                 kept.iter().sum::<usize>(),
                 256 * kept.len(),
-                1000.0 * gaps.get(gaps.len() / 2).copied().unwrap_or(f32::NAN)
+                1000.0 * gaps.get(gaps.len() / 2).copied().unwrap_or(f32::NAN),
+                100.0 * off as f64 / gaps.len().max(1) as f64
             );
         }
     }
