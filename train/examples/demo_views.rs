@@ -13,9 +13,8 @@
 //! Defaults: 24 views, the shipped weights (`static/models`).
 
 use anyhow::{Context, Result};
-use nalgebra::Point3;
 use std::path::PathBuf;
-use tograsp_core::grasp::panda;
+use tograsp_core::grasp::middle_point;
 use tograsp_core::nets::block_on;
 use tograsp_core::pipeline::{coarse_scores, propose, DetectOptions, Prepared};
 use tograsp_core::preprocess::KdTree;
@@ -54,31 +53,39 @@ fn main() -> Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     let device = burn::tensor::Device::flex();
     println!(
-        "| weights | task | kept of 256, per view | views with none kept | kept in all | middle point to the cloud, median (mm) | middle point over {OFF_MM} mm from the cloud |"
+        "| weights | task | kept of {}, per view | views with none kept | kept in all | middle point to the cloud, median (mm) | middle point over {OFF_MM} mm from the cloud |",
+        DetectOptions::default().candidates
     );
     println!("|---|---|---|---|---|---|---|");
     for dir in &folders {
         let models = load_models(dir, &device)?;
+        // Each view prepared and indexed once, for both tasks.
+        let prepared: Vec<Prepared> = clouds
+            .iter()
+            .map(|points| Prepared::new(&models.config, &PointCloud::from_points(points.clone())))
+            .collect();
+        let trees: Vec<KdTree> = prepared
+            .iter()
+            .map(|p| KdTree::new(p.ien_cloud()))
+            .collect();
         for task in TASKS {
             let opts = DetectOptions {
                 task,
                 ..DetectOptions::default()
             };
             let mut gaps = Vec::new();
-            let kept: Vec<usize> = clouds
+            let kept: Vec<usize> = prepared
                 .iter()
-                .map(|points| {
-                    let prepared =
-                        Prepared::new(&models.config, &PointCloud::from_points(points.clone()));
-                    let poses = block_on(propose(&models, &prepared, &opts))?;
-                    let tree = KdTree::new(prepared.ien_cloud());
+                .zip(&trees)
+                .map(|(prepared, tree)| {
+                    let poses = block_on(propose(&models, prepared, &opts))?;
                     gaps.extend(poses.iter().filter_map(|p| {
-                        let m = p * Point3::from(panda::MIDDLE_POINT);
-                        let nearest = tree.nearest(&[m.x, m.y, m.z], 1);
+                        let nearest = tree.nearest(&middle_point(p), 1);
                         nearest.first().map(|&(_, d2)| d2.sqrt())
                     }));
-                    let c = block_on(coarse_scores(&models, &prepared, &poses)).counts();
-                    Ok(c.proposed - c.empty - c.colliding)
+                    Ok(block_on(coarse_scores(&models, prepared, &poses))
+                        .counts()
+                        .kept())
                 })
                 .collect::<Result<_>>()?;
             gaps.sort_by(f32::total_cmp);
@@ -90,7 +97,7 @@ fn main() -> Result<()> {
                 list.join(" "),
                 kept.iter().filter(|&&k| k == 0).count(),
                 kept.iter().sum::<usize>(),
-                256 * kept.len(),
+                opts.candidates * kept.len(),
                 1000.0 * gaps.get(gaps.len() / 2).copied().unwrap_or(f32::NAN),
                 100.0 * off as f64 / gaps.len().max(1) as f64
             );

@@ -74,15 +74,8 @@ impl FineArgs {
             falloff: self.falloff_mm.map_or(d.falloff, |mm| mm / 1000.0),
             ..d
         };
-        let ok = |v: f32| v.is_finite() && v >= 0.0;
-        anyhow::ensure!(
-            ok(r.alpha_coarse) && ok(r.alpha_visual),
-            "--alpha-coarse and --alpha-visual must be finite and ≥ 0"
-        );
-        anyhow::ensure!(
-            r.falloff.is_finite() && r.falloff > 0.0,
-            "--falloff-mm must be finite and > 0"
-        );
+        r.check()
+            .map_err(|e| anyhow::anyhow!("fine ranking options: {e}"))?;
         Ok(r)
     }
 }

@@ -12,14 +12,14 @@
 //! many candidates the geometric checks dropped, and why (`pipeline::Fit`): a generator can place
 //! its grasps well on rendered views and still miss a real capture.
 
-use nalgebra::{Matrix3, Point3, Vector2, Vector3};
+use nalgebra::{Matrix3, Vector2, Vector3};
 use std::path::{Path, PathBuf};
-use tograsp_core::grasp::{panda, transform_points, Task};
+use tograsp_core::grasp::{middle_point, panda, transform_points, Task};
 use tograsp_core::metrics::affordance::roc_auc;
 use tograsp_core::nets::block_on;
 use tograsp_core::pipeline::{
-    coarse_scores, heat_column, propose, rank_scored, view_heat, CandidateCounts, DetectOptions,
-    Detection, Fit, Models, Prepared, ScoreParts,
+    coarse_scores, heat_column, hottest, propose, rank_scored, view_heat, CandidateCounts,
+    DetectOptions, Detection, Fit, Models, Prepared, ScoreParts,
 };
 use tograsp_core::preprocess::descriptors::principal_axes;
 use tograsp_core::preprocess::KdTree;
@@ -407,7 +407,7 @@ pub struct FirstOnHandle {
 
 /// The hottest points [`HandleScores::hot_on_handle`] looks at: the fine ranking's default
 /// `top_points` (the paper's 100).
-pub const HOT_POINTS: usize = 100;
+pub const HOT_POINTS: usize = tograsp_core::pipeline::TOP_POINTS;
 
 /// The best grasps [`HandleScores::top_on_handle`] counts.
 pub const TOP: usize = 10;
@@ -455,10 +455,8 @@ pub fn score_handle(probe: &HandleProbe<'_>, d: &Detection, task: Task) -> Handl
             .iter()
             .map(|p| probe.nearest_on_handle(p, f32::INFINITY))
             .collect();
-        let mut order: Vec<usize> = (0..col.len()).collect();
-        order.sort_by(|&a, &b| col[b].total_cmp(&col[a]));
-        order.truncate(HOT_POINTS);
-        let hot = order.iter().filter(|&&i| truth[i]).count() as f64 / order.len().max(1) as f64;
+        let hot = hottest(&col, HOT_POINTS);
+        let hot = hot.iter().filter(|&&i| truth[i]).count() as f64 / hot.len().max(1) as f64;
         (roc_auc(&truth, &col), hot)
     });
     let count = |v: &[bool]| v.iter().filter(|&&o| o).count();
@@ -565,10 +563,12 @@ pub fn evaluate_real_mugs(
                 &dir.join(proposals_file(name)),
             )?;
         }
-        let on_handle = CandidateCounts::of(in_cloud.iter().zip(&sc.fits).filter_map(|(p, f)| {
-            let middle = p * Point3::from(panda::MIDDLE_POINT);
-            probe.holds(&[middle.x, middle.y, middle.z]).then_some(f)
-        }));
+        let on_handle = CandidateCounts::of(
+            in_cloud
+                .iter()
+                .zip(&sc.fits)
+                .filter_map(|(p, f)| probe.holds(&middle_point(p)).then_some(f)),
+        );
         rows.push(RealMugRow {
             name: name.to_string(),
             points: cloud.len(),

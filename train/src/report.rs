@@ -521,8 +521,7 @@ pub const GENERATORS_HEADING: &str =
 pub const ROLL_HEADING: &str = "## Camera roll (test split, 100 raw proposals per view)";
 
 /// Table II's section (ESM, coverage, empty and colliding proposals of the raw generators, per
-/// category)
-/// and the camera-roll section, on `views` views of each `test` object.
+/// category) and the camera-roll section, on `views` views of each `test` object.
 fn generator_sections(
     models: &Models,
     cvae: Option<&Cvae>,
@@ -968,8 +967,8 @@ pub enum PageSection {
     /// Tables III/IV (Baseline1, Baseline2, ours and the VAE + affordance), with
     /// `results-methods.csv`.
     Methods,
-    /// Table II (the raw generators' ESM, coverage, empty and colliding proposals) and the camera-roll
-    /// table after it.
+    /// Table II (the raw generators' ESM, coverage, empty and colliding proposals) and the
+    /// camera-roll table after it.
     Generators,
     /// The real captures (handle counts and pictures).
     Real,

@@ -123,18 +123,15 @@ impl DetectRequest {
                 self.candidates, self.top_k
             )));
         }
-        let alphas = [self.alpha_coarse, self.alpha_visual];
-        if alphas.iter().any(|a| !a.is_finite() || *a < 0.0) {
-            return Err(ApiError::BadRequest(format!(
-                "alpha_coarse and alpha_visual must be finite and ≥ 0, not {alphas:?}"
-            )));
-        }
-        if !(0.0..=1.0).contains(&self.min_coarse) {
-            return Err(ApiError::BadRequest(format!(
-                "min_coarse must be in [0, 1], not {}",
-                self.min_coarse
-            )));
-        }
+        let ranking = FineRanking {
+            alpha_coarse: self.alpha_coarse,
+            alpha_visual: self.alpha_visual,
+            min_coarse: self.min_coarse,
+            ..Default::default()
+        };
+        ranking
+            .check()
+            .map_err(|e| ApiError::BadRequest(e.to_string()))?;
         if !(1..=MAX_ROLLS).contains(&self.rolls) {
             return Err(ApiError::BadRequest(format!(
                 "rolls must be 1..={MAX_ROLLS}, not {}",
@@ -147,12 +144,7 @@ impl DetectRequest {
             candidates: self.candidates,
             top_k: self.top_k,
             seed: self.seed,
-            fine: self.fine.then_some(FineRanking {
-                alpha_coarse: self.alpha_coarse,
-                alpha_visual: self.alpha_visual,
-                min_coarse: self.min_coarse,
-                ..Default::default()
-            }),
+            fine: self.fine.then_some(ranking),
             rolls: self.rolls,
         })
     }

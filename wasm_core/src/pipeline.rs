@@ -230,15 +230,51 @@ pub struct FineRanking {
     pub min_coarse: f32,
 }
 
+/// The hottest heatmap points the fine ranking takes for the task's region by default (the
+/// paper's 100).
+pub const TOP_POINTS: usize = 100;
+
 impl Default for FineRanking {
     fn default() -> Self {
         Self {
             alpha_coarse: 0.5,
             alpha_visual: 0.5,
-            top_points: 100,
+            top_points: TOP_POINTS,
             falloff: 0.02,
             min_coarse: 0.5,
         }
+    }
+}
+
+/// Why a [`FineRanking`] cannot rank.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FineRankingError {
+    /// A weight is negative, NaN or infinite.
+    #[error("alpha_coarse and alpha_visual must be finite and ≥ 0, not {0:?}")]
+    Alphas([f32; 2]),
+    /// `min_coarse` is outside [0, 1].
+    #[error("min_coarse must be in [0, 1], not {0}")]
+    MinCoarse(f32),
+    /// `falloff` is not a positive length.
+    #[error("falloff must be finite and > 0 m, not {0}")]
+    Falloff(f32),
+}
+
+impl FineRanking {
+    /// Check the weights, the threshold and the falloff (in that order), for every caller that
+    /// takes a ranking from a user: the API's requests and the commands' options.
+    pub fn check(&self) -> Result<(), FineRankingError> {
+        let alphas = [self.alpha_coarse, self.alpha_visual];
+        if alphas.iter().any(|a| !a.is_finite() || *a < 0.0) {
+            return Err(FineRankingError::Alphas(alphas));
+        }
+        if !(0.0..=1.0).contains(&self.min_coarse) {
+            return Err(FineRankingError::MinCoarse(self.min_coarse));
+        }
+        if !(self.falloff.is_finite() && self.falloff > 0.0) {
+            return Err(FineRankingError::Falloff(self.falloff));
+        }
+        Ok(())
     }
 }
 
@@ -338,15 +374,24 @@ pub fn heat_column(heat: &[f32], task: Task) -> Vec<f32> {
 /// The points standing for the task's region: the `top` hottest points of `column`, less
 /// statistical outliers among them (the paper's "outliers are filtered").
 pub fn hot_points(centred: &[[f32; 3]], column: &[f32], top: usize) -> Vec<[f32; 3]> {
-    let mut order: Vec<usize> = (0..column.len().min(centred.len())).collect();
-    order.sort_by(|&a, &b| column[b].total_cmp(&column[a]));
-    order.truncate(top);
-    let pts: Vec<[f32; 3]> = order.iter().map(|&i| centred[i]).collect();
+    let n = column.len().min(centred.len());
+    let pts: Vec<[f32; 3]> = hottest(&column[..n], top)
+        .iter()
+        .map(|&i| centred[i])
+        .collect();
     if pts.len() < 10 {
         return pts;
     }
     let keep = statistical_outlier_removal(&pts, 8, 2.0);
     keep.iter().map(|&i| pts[i]).collect()
+}
+
+/// The indices of the `top` hottest entries of `column`, hottest first.
+pub fn hottest(column: &[f32], top: usize) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..column.len()).collect();
+    order.sort_by(|&a, &b| column[b].total_cmp(&column[a]));
+    order.truncate(top);
+    order
 }
 
 /// `S_V` of each pose: `exp(−d / falloff)`, `d` the distance from its middle control point to the

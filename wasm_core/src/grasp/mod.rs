@@ -82,9 +82,14 @@ impl Grasp {
 
     /// The point between the fingertips' centres ([`panda::MIDDLE_POINT`]), where the object should be.
     pub fn middle_point(&self) -> [f32; 3] {
-        let p = self.pose * Point3::from(panda::MIDDLE_POINT);
-        [p.x, p.y, p.z]
+        middle_point(&self.pose)
     }
+}
+
+/// The point between the fingertips' centres ([`panda::MIDDLE_POINT`]) of a gripper at `pose`.
+pub fn middle_point(pose: &Isometry3<f32>) -> [f32; 3] {
+    let [p] = transform_points(pose, &[panda::MIDDLE_POINT]);
+    p
 }
 
 /// Apply `pose` to each of `points`.
