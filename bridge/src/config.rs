@@ -34,6 +34,7 @@
 //! candidates = 256
 //! top_k = 10
 //! rolls = 4                     # camera roll copies (default 2; 1: none): README, camera roll
+//! depth_search_mm = 10          # depth search reach (default 20; 0: the generator's depths)
 //! generator = "vae"             # Baseline1's VAE proposes (default "ien")
 //! models = "static/models"
 //! topic = "/tograsp/grasps"      # PoseArray; JSON on tograsp/grasps/json
@@ -211,6 +212,11 @@ mod tests {
         assert_eq!(c.camera.distro, Distro::Jazzy);
         #[cfg(feature = "headless")]
         assert_eq!((c.headless.rolls, c.viser.rolls), (4, 2));
+        #[cfg(feature = "headless")]
+        assert_eq!(
+            (c.headless.depth_search_mm, c.viser.depth_search_mm),
+            (10.0, 20.0)
+        );
         #[cfg(feature = "headless")]
         assert_eq!(
             (c.headless.generator, c.viser.generator),

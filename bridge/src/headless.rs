@@ -37,6 +37,9 @@ pub struct HeadlessConfig {
     /// the generator proposes on (1: the cloud as it is; default 2, the cloud and it upside down: see
     /// `tograsp_core::pipeline::DetectOptions::rolls`).
     pub rolls: usize,
+    /// The depth search's reach in millimetres (0: off; default 20: see
+    /// `tograsp_core::pipeline::DetectOptions::depth_search`).
+    pub depth_search_mm: f32,
     /// Folder with `ien-lite.bpk`, `evaluator-lite.bpk` and (optional) `affordance-lite.bpk` and
     /// `cvae-lite.bpk`.
     pub models: PathBuf,
@@ -55,6 +58,7 @@ impl Default for HeadlessConfig {
             fine: true,
             generator: Generator::Ien,
             rolls: tograsp_core::pipeline::DetectOptions::default().rolls,
+            depth_search_mm: default_depth_search_mm(),
             models: PathBuf::from("static/models"),
             topic: "/tograsp/grasps".into(),
             json_key: "tograsp/grasps/json".into(),
@@ -102,6 +106,13 @@ pub struct RequestSettings<'a> {
     pub fine: bool,
     /// Camera roll copies.
     pub rolls: usize,
+    /// The depth search's reach (mm).
+    pub depth_search_mm: f32,
+}
+
+/// The pipeline's depth search reach in millimetres, the settings' default.
+pub fn default_depth_search_mm() -> f32 {
+    tograsp_core::pipeline::DEPTH_SEARCH * 1000.0
 }
 
 /// A checked detection request, as headless mode and the viser viewer build them from their
@@ -110,7 +121,8 @@ pub fn detect_request(s: &RequestSettings) -> Result<DetectRequest, HeadlessErro
     let request = DetectRequest::from_json(
         &serde_json::json!({
             "task": s.task, "generator": s.generator, "candidates": s.candidates,
-            "top_k": s.top_k, "fine": s.fine, "rolls": s.rolls
+            "top_k": s.top_k, "fine": s.fine, "rolls": s.rolls,
+            "depth_search_mm": s.depth_search_mm
         })
         .to_string(),
     )?;
@@ -169,6 +181,7 @@ impl Headless {
             top_k: cfg.top_k,
             fine: cfg.fine,
             rolls: cfg.rolls,
+            depth_search_mm: cfg.depth_search_mm,
         })?;
         let detector = load_detector(&cfg.models, cfg.generator)?;
         let key = TopicKey::new(

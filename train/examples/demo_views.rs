@@ -6,6 +6,8 @@
 //! the pads) to the nearest cloud point: whether the candidates the checks drop are off the object
 //! or on it at a bad angle or depth. The bundled `static/demo/mug.pcd` is one such view; this says
 //! whether a weights folder that keeps few candidates there does so on the mug or on that view.
+//! Counts are after the pipeline's depth search (`DetectOptions::depth_search`), with the count
+//! without it beside them.
 //!
 //! ```text
 //! cargo run --release -p tograsp-train --example demo_views -- [views] [models folder…]
@@ -16,7 +18,9 @@ use anyhow::{Context, Result};
 use std::path::PathBuf;
 use tograsp_core::grasp::middle_point;
 use tograsp_core::nets::block_on;
-use tograsp_core::pipeline::{coarse_scores, propose, DetectOptions, Prepared};
+use tograsp_core::pipeline::{
+    coarse_scores, fit, propose, settle_depths, DetectOptions, Prepared, DEPTH_SEARCH,
+};
 use tograsp_core::preprocess::KdTree;
 use tograsp_core::{PointCloud, Task};
 use tograsp_train::demo::synthetic_mug;
@@ -53,10 +57,10 @@ fn main() -> Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     let device = burn::tensor::Device::flex();
     println!(
-        "| weights | task | kept of {}, per view | views with none kept | kept in all | middle point to the cloud, median (mm) | middle point over {OFF_MM} mm from the cloud |",
+        "| weights | task | kept of {}, per view | views with none kept | kept in all | without the depth search | middle point to the cloud, median (mm) | middle point over {OFF_MM} mm from the cloud |",
         DetectOptions::default().candidates
     );
-    println!("|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|");
     for dir in &folders {
         let models = load_models(dir, &device)?;
         // Each view prepared and indexed once, for both tasks.
@@ -69,16 +73,22 @@ fn main() -> Result<()> {
             .map(|p| KdTree::new(p.ien_cloud()))
             .collect();
         for task in TASKS {
+            // Proposed at the generator's depths, searched below.
             let opts = DetectOptions {
                 task,
+                depth_search: 0.0,
                 ..DetectOptions::default()
             };
             let mut gaps = Vec::new();
+            let mut raw = 0;
             let kept: Vec<usize> = prepared
                 .iter()
                 .zip(&trees)
                 .map(|(prepared, tree)| {
-                    let poses = block_on(propose(&models, prepared, &opts))?;
+                    let mut poses = block_on(propose(&models, prepared, &opts))?;
+                    let cloud = prepared.ien_cloud();
+                    raw += poses.iter().filter(|p| fit(cloud, p).is_kept()).count();
+                    settle_depths(cloud, &mut poses, DEPTH_SEARCH);
                     gaps.extend(poses.iter().filter_map(|p| {
                         let nearest = tree.nearest(&middle_point(p), 1);
                         nearest.first().map(|&(_, d2)| d2.sqrt())
@@ -92,7 +102,7 @@ fn main() -> Result<()> {
             let off = gaps.iter().filter(|&&g| g > OFF_MM / 1000.0).count();
             let list: Vec<String> = kept.iter().map(usize::to_string).collect();
             println!(
-                "| {} | {task} | {} | {} | {} of {} | {:.1} | {:.0}% |",
+                "| {} | {task} | {} | {} | {} of {} | {raw} | {:.1} | {:.0}% |",
                 dir.display(),
                 list.join(" "),
                 kept.iter().filter(|&&k| k == 0).count(),

@@ -13,6 +13,7 @@ use tograsp_core::io::{parse_cloud, ParseLimits};
 use tograsp_core::nets::affordance::AffordanceNetConfig;
 use tograsp_core::pipeline::{
     detect, heat_column, DetectOptions, Detection, FineRanking, ModelConfig, Models, Weights,
+    MAX_DEPTH_SEARCH,
 };
 
 /// Where the shipped weights are, relative to the repository root.
@@ -77,6 +78,34 @@ impl FineArgs {
         r.check()
             .map_err(|e| anyhow::anyhow!("fine ranking options: {e}"))?;
         Ok(r)
+    }
+}
+
+/// `--depth-search-mm` of the commands that detect (`detect`, `eval-real`, `report`): see
+/// [`DetectOptions::depth_search`].
+#[derive(Debug, Clone, Copy, Default, clap::Args)]
+pub struct DepthSearchArgs {
+    /// How far (mm) each proposal the geometric checks would drop may move along its approach
+    /// axis, either way, to a depth they keep (0: off, the generator's depths as they are)
+    /// [default: 20].
+    #[arg(long)]
+    pub depth_search_mm: Option<f32>,
+}
+
+impl DepthSearchArgs {
+    /// The reach in metres, the pipeline's default unless given; an error outside
+    /// 0..=[`MAX_DEPTH_SEARCH`].
+    pub fn get(&self) -> Result<f32> {
+        let Some(mm) = self.depth_search_mm else {
+            return Ok(DetectOptions::default().depth_search);
+        };
+        let reach = mm / 1000.0;
+        anyhow::ensure!(
+            (0.0..=MAX_DEPTH_SEARCH).contains(&reach),
+            "--depth-search-mm must be 0..={}, not {mm}",
+            MAX_DEPTH_SEARCH * 1000.0
+        );
+        Ok(reach)
     }
 }
 

@@ -54,6 +54,8 @@ enum Cmd {
         top: usize,
         #[command(flatten)]
         fine: tograsp_train::detect::FineArgs,
+        #[command(flatten)]
+        depth: tograsp_train::detect::DepthSearchArgs,
         /// Rank by the evaluator's score alone (the paper's Baseline2).
         #[arg(long)]
         coarse_only: bool,
@@ -316,6 +318,7 @@ fn main() -> Result<()> {
             candidates,
             top,
             fine,
+            depth,
             coarse_only,
             noise,
             rolls,
@@ -338,6 +341,7 @@ fn main() -> Result<()> {
                     Some(fine.ranking()?)
                 },
                 rolls: rolls.get(),
+                depth_search: depth.get()?,
             };
             let r = tograsp_train::detect::run_detect(&cloud, &opts, &m, &out)?;
             print_detect(&cloud, &r);

@@ -38,8 +38,8 @@ use tograsp_core::nets::block_on;
 use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::ien::{Ien, IenConfig};
 use tograsp_core::pipeline::{
-    coarse_scores, rank_scored, view_heat, DetectOptions, Detection, FineRanking, ModelConfig,
-    Models, Prepared, Weights, MAX_COLLISION_POINTS, MIN_HELD_POINTS,
+    coarse_scores, rank_scored, settle_depths, view_heat, DetectOptions, Detection, FineRanking,
+    ModelConfig, Models, Prepared, Weights, MAX_COLLISION_POINTS, MIN_HELD_POINTS,
 };
 use tograsp_core::PointCloud;
 
@@ -69,6 +69,9 @@ pub struct ReportConfig {
     /// How "Ours" (and "VAE + affordance") rank: the paper's `S_F` with the pipeline's defaults
     /// unless changed.
     pub fine: FineRanking,
+    /// The depth search of every method's candidates (metres; 0: off):
+    /// [`DetectOptions::depth_search`].
+    pub depth_search: f32,
 }
 
 /// The paper's Table II, per category in [`PAPER_CATEGORIES`] order: (IEN, VAE).
@@ -188,6 +191,8 @@ pub struct Methods<'a> {
     pub device: &'a Device,
     /// How ours ranks.
     pub fine: FineRanking,
+    /// The depth search of both generators' candidates (metres; 0: off).
+    pub depth_search: f32,
 }
 
 /// Test-time rolls of the camera-roll table: none, and enough for roll invariance.
@@ -261,6 +266,7 @@ pub fn compare_methods(
         cvae_cfg,
         device,
         fine,
+        depth_search,
     } = *methods;
     let view_cfg = ViewConfig::default();
     let mut rows: Vec<MethodRow> = Vec::new();
@@ -282,10 +288,11 @@ pub fn compare_methods(
                     seed: seed ^ v as u64,
                     fine: None,
                     rolls: 1,
+                    depth_search,
                 };
                 let ien_poses =
                     block_on(tograsp_core::pipeline::propose(models, &prepared, &opts))?;
-                let vae_poses = block_on(cvae.propose(
+                let mut vae_poses = block_on(cvae.propose(
                     cvae_cfg,
                     std::slice::from_ref(&cloud),
                     candidates,
@@ -294,6 +301,7 @@ pub fn compare_methods(
                     device,
                 ))
                 .remove(0);
+                settle_depths(&cloud, &mut vae_poses, depth_search);
                 // Every method ranks the same successful coarse candidates (S_C ≥ 0.5): the
                 // baselines by S_C alone (α₂ = 0), ours by S_F.
                 let coarse = DetectOptions {
@@ -469,10 +477,11 @@ fn methods_section(
     let (mut md, mut csv) = (String::new(), String::new());
     let _ = writeln!(
         md,
-        "{METHODS_HEADING}\n\nThe 100 best of {} candidates per view and task. All methods alike drop grasps that hold no points or collide and keep the successful ones (evaluator S_C ≥ 0.5); the baselines rank those by S_C, ours by S_F = {}·S_C + {}·S_V, with S_V = exp(−d / {} mm) for the distance d from a grasp's middle point to the task's {} hottest points. \
+        "{METHODS_HEADING}\n\nThe 100 best of {} candidates per view and task. All methods alike {}, drop grasps that hold no points or collide and keep the successful ones (evaluator S_C ≥ 0.5); the baselines rank those by S_C, ours by S_F = {}·S_C + {}·S_V, with S_V = exp(−d / {} mm) for the distance d from a grasp's middle point to the task's {} hottest points. \
 The last column, \"VAE + affordance\", is not in the paper: Baseline1's candidates ranked by S_F as ours are, which says whether the heatmap's re-ranking helps whichever generator proposes. \
 The column \"kept\" is how many grasps each generator's candidates leave per view: where the IEN's leave fewer than 100, Baseline2 and ours keep the same grasps and score the same.\n",
         cfg.candidates,
+        depth_search_words(cfg.depth_search),
         cfg.fine.alpha_coarse,
         cfg.fine.alpha_visual,
         1000.0 * cfg.fine.falloff,
@@ -489,6 +498,7 @@ The column \"kept\" is how many grasps each generator's candidates leave per vie
         cvae_cfg: &cvae_cfg,
         device,
         fine: cfg.fine,
+        depth_search: cfg.depth_search,
     };
     for (title, group, src, views) in [
         (
@@ -626,6 +636,18 @@ almost as well as the ground truth beside it).\n\n{header}"
     Ok((md, roll))
 }
 
+/// What the page says of a depth search's reach (metres).
+fn depth_search_words(reach: f32) -> String {
+    if reach > 0.0 {
+        format!(
+            "move each candidate that the checks would drop along its approach axis, up to {:.0} mm either way, to the nearest depth they keep (`--depth-search-mm`)",
+            1000.0 * reach
+        )
+    } else {
+        "take the candidates at the generator's depths (`--depth-search-mm 0`)".to_string()
+    }
+}
+
 /// The heading of the real captures' section.
 pub const REAL_HEADING: &str = "## Real captures (task `grasp`, the authors' Mech-Mind clouds)";
 
@@ -638,6 +660,7 @@ fn real_captures_section(cfg: &ReportConfig, models: &Models, out_dir: &Path) ->
         &DetectOptions {
             candidates: cfg.candidates,
             fine: Some(cfg.fine),
+            depth_search: cfg.depth_search,
             ..Default::default()
         },
         Some(&out_dir.join("img")),
@@ -649,9 +672,10 @@ fn real_captures_section(cfg: &ReportConfig, models: &Models, out_dir: &Path) ->
 The paper's goal: the best grasps on the mug's handle. The captures have no labels, so each mug's handle is found by geometry \
 (`train/src/handle.rs`: the body's circle seen along its axis, the handle what sticks out of it; captures where none is found, the knives, are left out). \
 A grasp holds the handle when the cloud point nearest its middle point is a handle point within 2 cm. \
-{} candidates, the same for both rankings; \"all ranked\" counts what is left after the geometric checks (and, for S_F, the S_C ≥ 0.5 threshold). \
+{} candidates, the same for both rankings, which alike {}; \"all ranked\" counts what is left after the geometric checks (and, for S_F, the S_C ≥ 0.5 threshold). \
 `cargo run --release -p tograsp-train --bin tograsp-train -- eval-real` prints this table alone.\n\n{}",
         cfg.candidates,
+        depth_search_words(cfg.depth_search),
         crate::handle::real_mug_table(&rows)
     );
     let pics = |file: fn(&str) -> String| -> String {
@@ -1178,6 +1202,7 @@ mod tests {
             out: out.clone(),
             real_captures: Vec::new(),
             fine: FineRanking::default(),
+            depth_search: tograsp_core::pipeline::DEPTH_SEARCH,
         };
         let split = crate::data::Split {
             train: Vec::new(),

@@ -25,14 +25,19 @@ fn shipped_models(device: &Device) -> tograsp_core::pipeline::Models {
     })
 }
 
+/// The bundled demo cloud (`static/demo/mug.pcd`).
+fn demo_cloud() -> tograsp_core::PointCloud {
+    let bytes = std::fs::read(root().join("static/demo/mug.pcd")).expect("demo cloud");
+    parse_cloud(&bytes, Some("mug.pcd"), &ParseLimits::default())
+        .expect("parse")
+        .cloud
+}
+
 #[test]
 fn shipped_weights_grasp_the_demo_mug() {
     let device = Device::flex();
     let models = shipped_models(&device);
-    let bytes = std::fs::read(root().join("static/demo/mug.pcd")).expect("demo cloud");
-    let cloud = parse_cloud(&bytes, Some("mug.pcd"), &ParseLimits::default())
-        .expect("parse")
-        .cloud;
+    let cloud = demo_cloud();
     for task in [Task::Grasp, Task::Pour] {
         let d = tograsp_core::nets::block_on(detect(
             &models,
@@ -77,6 +82,69 @@ fn shipped_weights_grasp_the_demo_mug() {
                 "{task}: {inside} points inside the gripper, {held} held"
             );
         }
+    }
+}
+
+/// The depth search turns proposals the checks would drop into grasps they keep, on the demo mug
+/// with the shipped IEN: each one moved only along its own approach axis, by no more than the
+/// reach, and the number kept well up (measured at seed 0: `grasp` 83 → 167 of 256, `pour`
+/// 62 → 169; the bound asks for half the gain).
+#[test]
+fn the_depth_search_saves_demo_mug_proposals_by_moving_them_along_their_approach() {
+    use tograsp_core::pipeline::{fit, propose, settle_depth, Prepared, DEPTH_SEARCH};
+    let device = Device::flex();
+    let models = shipped_models(&device);
+    let cloud = demo_cloud();
+    let prepared = Prepared::new(&models.config, &cloud);
+    let net_cloud = prepared.ien_cloud();
+    for task in [Task::Grasp, Task::Pour] {
+        let raw = tograsp_core::nets::block_on(propose(
+            &models,
+            &prepared,
+            &DetectOptions {
+                task,
+                depth_search: 0.0,
+                ..Default::default()
+            },
+        ))
+        .expect("propose");
+        let settled = tograsp_core::nets::block_on(propose(
+            &models,
+            &prepared,
+            &DetectOptions {
+                task,
+                ..Default::default()
+            },
+        ))
+        .expect("propose");
+        assert_eq!(raw.len(), settled.len());
+        let (mut before, mut after) = (0, 0);
+        for (r, s) in raw.iter().zip(&settled) {
+            let kept_raw = fit(net_cloud, r).is_kept();
+            before += kept_raw as usize;
+            after += fit(net_cloud, s).is_kept() as usize;
+            // Same orientation; the offset lies along the approach axis, within reach.
+            assert!(r.rotation.angle_to(&s.rotation) < 1e-5);
+            let offset = r.inverse() * s;
+            let t = offset.translation.vector;
+            assert!(t.x.abs() < 1e-5 && t.y.abs() < 1e-5, "{t:?}");
+            assert!(t.z.abs() <= DEPTH_SEARCH + 1e-5, "{t:?}");
+            if kept_raw {
+                assert_eq!(r, s, "a proposal the checks keep is left where it is");
+            }
+            assert_eq!(
+                settle_depth(net_cloud, r, DEPTH_SEARCH).map(|(p, _)| p),
+                fit(net_cloud, s).is_kept().then_some(*s),
+            );
+        }
+        eprintln!(
+            "{task}: {before} of {} kept at the IEN's depths, {after} after the search",
+            raw.len()
+        );
+        assert!(
+            2 * after >= 3 * before && after >= before + 40,
+            "{task}: {before} kept before the search, {after} after"
+        );
     }
 }
 
@@ -252,10 +320,7 @@ fn shipped_baseline1_vae_proposes_grasps_that_hold_the_demo_mug() {
         )
     })
     .expect("the shipped VAE loads");
-    let bytes = std::fs::read(root().join("static/demo/mug.pcd")).expect("demo cloud");
-    let cloud = parse_cloud(&bytes, Some("mug.pcd"), &ParseLimits::default())
-        .expect("parse")
-        .cloud;
+    let cloud = demo_cloud();
     let prepared = Prepared::new(&ModelConfig::lite(), &cloud);
     let kept = |vae: &Cvae, task: Task| {
         let poses = tograsp_core::nets::block_on(vae.propose(

@@ -11,7 +11,7 @@ use crate::grasp::json::GraspSet;
 use crate::grasp::Task;
 use crate::pipeline::{
     detect, CandidateCounts, DetectError, DetectOptions, FineRanking, Generator, ModelConfig,
-    Models, ScoreParts, StageTimings, Weights,
+    Models, ScoreParts, StageTimings, Weights, DEPTH_SEARCH, MAX_DEPTH_SEARCH,
 };
 pub use crate::preprocess::roll::MAX_ROLLS;
 use burn::tensor::Device;
@@ -56,10 +56,13 @@ fn default_half() -> f32 {
 fn default_rolls() -> usize {
     DetectOptions::default().rolls
 }
+fn default_depth_search_mm() -> f32 {
+    DEPTH_SEARCH * 1000.0
+}
 
 /// A detection request, as JSON: `{"task": "grasp", "generator": "ien", "candidates": 256,
 /// "top_k": 10, "seed": 0, "fine": true, "alpha_coarse": 0.5, "alpha_visual": 0.5,
-/// "min_coarse": 0.5, "rolls": 2}`; everything but `task` optional.
+/// "min_coarse": 0.5, "rolls": 2, "depth_search_mm": 20}`; everything but `task` optional.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DetectRequest {
@@ -94,6 +97,10 @@ pub struct DetectRequest {
     /// optical axis (1..=[`MAX_ROLLS`]; 1: the cloud as it is; default [`DetectOptions::rolls`]'s).
     #[serde(default = "default_rolls")]
     pub rolls: usize,
+    /// The depth search's reach in millimetres (0 ..= [`MAX_DEPTH_SEARCH`] in mm; 0: off; default
+    /// [`DEPTH_SEARCH`]'s): see [`DetectOptions::depth_search`].
+    #[serde(default = "default_depth_search_mm")]
+    pub depth_search_mm: f32,
 }
 
 impl DetectRequest {
@@ -138,6 +145,14 @@ impl DetectRequest {
                 self.rolls
             )));
         }
+        let depth_search = self.depth_search_mm / 1000.0;
+        if !(0.0..=MAX_DEPTH_SEARCH).contains(&depth_search) {
+            return Err(ApiError::BadRequest(format!(
+                "depth_search_mm must be 0..={}, not {}",
+                MAX_DEPTH_SEARCH * 1000.0,
+                self.depth_search_mm
+            )));
+        }
         Ok(DetectOptions {
             task,
             generator: self.generator,
@@ -146,6 +161,7 @@ impl DetectRequest {
             seed: self.seed,
             fine: self.fine.then_some(ranking),
             rolls: self.rolls,
+            depth_search,
         })
     }
 }
@@ -320,7 +336,15 @@ mod tests {
         assert_eq!(vae.options().unwrap().generator, Generator::Vae);
         let rolled = DetectRequest::from_json(r#"{"task": "grasp", "rolls": 8}"#).unwrap();
         assert_eq!(rolled.options().unwrap().rolls, 8);
+        assert_eq!(r.options().unwrap().depth_search, DEPTH_SEARCH);
+        let off = DetectRequest::from_json(r#"{"task": "grasp", "depth_search_mm": 0}"#).unwrap();
+        assert_eq!(off.options().unwrap().depth_search, 0.0);
+        let far = DetectRequest::from_json(r#"{"task": "grasp", "depth_search_mm": 35}"#).unwrap();
+        assert!((far.options().unwrap().depth_search - 0.035).abs() < 1e-6);
         for bad in [
+            r#"{"task": "grasp", "depth_search_mm": -1}"#,
+            r#"{"task": "grasp", "depth_search_mm": 51}"#,
+            r#"{"task": "grasp", "depth_search_mm": 1e40}"#,
             r#"{"task": "grasp", "rolls": 0}"#,
             r#"{"task": "grasp", "rolls": 1000}"#,
             r#"{"task": "juggle"}"#,

@@ -299,6 +299,11 @@ pub struct DetectOptions {
     /// on it turned upside down: the paper's views show an upright object upright from some sides
     /// and upside down from the others, and a real camera's cloud may match either.
     pub rolls: usize,
+    /// The depth search's reach (metres; 0: off, the generator's depths as they are): each
+    /// proposal the geometric checks would drop is moved along its approach axis, up to this
+    /// far either way, to the nearest depth at which they keep it ([`settle_depth`]). Default
+    /// [`DEPTH_SEARCH`].
+    pub depth_search: f32,
 }
 
 impl Default for DetectOptions {
@@ -311,6 +316,7 @@ impl Default for DetectOptions {
             seed: 0,
             fine: Some(FineRanking::default()),
             rolls: 2,
+            depth_search: DEPTH_SEARCH,
         }
     }
 }
@@ -489,13 +495,86 @@ impl Fit {
 /// ([`panda::within_reach`]) are kept for the two checks.
 pub fn fit(cloud: &[[f32; 3]], pose: &Isometry3<f32>) -> Fit {
     let near: Vec<[f32; 3]> = in_frame(cloud, pose).filter(panda::within_reach).collect();
-    let (n, width) = held_of(near.iter().copied());
+    fit_local(near.iter().copied())
+}
+
+/// [`fit`] of points already in the gripper frame.
+fn fit_local(local: impl Iterator<Item = [f32; 3]> + Clone) -> Fit {
+    let (n, width) = held_of(local.clone());
     if n < MIN_HELD_POINTS {
         Fit::Empty
-    } else if collisions_of(near.iter().copied(), width) > MAX_COLLISION_POINTS {
+    } else if collisions_of(local, width) > MAX_COLLISION_POINTS {
         Fit::Colliding
     } else {
         Fit::Kept { width }
+    }
+}
+
+/// Step (metres) of the depth search ([`settle_depth`]).
+pub const DEPTH_STEP: f32 = 0.002;
+
+/// The depth search's default reach (metres): [`DetectOptions::depth_search`].
+pub const DEPTH_SEARCH: f32 = 0.02;
+
+/// The depth search's longest reach (metres): [`settle_depth`] searches no further, whatever it
+/// is asked. The fingers are 46 mm long; a grasp moved further than this is another grasp.
+pub const MAX_DEPTH_SEARCH: f32 = 0.05;
+
+/// `pose` moved along its approach axis (+z of the gripper frame) by `advance` metres: forward
+/// (deeper into the object) when positive, back when negative.
+pub fn advanced(pose: &Isometry3<f32>, advance: f32) -> Isometry3<f32> {
+    pose * nalgebra::Translation3::new(0.0, 0.0, advance)
+}
+
+/// The depth search: `pose` moved along its approach axis to the nearest depth, within `reach`
+/// metres either way in [`DEPTH_STEP`]s, at which [`fit`] on `cloud` keeps it, and the move
+/// (metres, as [`advanced`] takes it); at a tie, backing off wins over going deeper. A generator
+/// gets a grasp's orientation and place right more often than its depth: a proposal whose hand
+/// would sit in the rim, or whose fingertips stop short of it, becomes a grasp the robot can make
+/// by approaching a little less or a little more along the same line. `None` when no depth in
+/// reach passes (the pose is then wrong in more than its depth), and `Some((pose, 0.0))` when
+/// the pose passes as it is. A `reach` over [`MAX_DEPTH_SEARCH`] searches that far; a NaN or
+/// negative one, not at all.
+pub fn settle_depth(
+    cloud: &[[f32; 3]],
+    pose: &Isometry3<f32>,
+    reach: f32,
+) -> Option<(Isometry3<f32>, f32)> {
+    let reach = if reach.is_nan() {
+        0.0
+    } else {
+        reach.clamp(0.0, MAX_DEPTH_SEARCH)
+    };
+    let near: Vec<[f32; 3]> = in_frame(cloud, pose)
+        .filter(|q| panda::within_reach_along(q, reach))
+        .collect();
+    let steps = (reach / DEPTH_STEP + 1e-3).floor() as i32;
+    // 0, back 1 step, forward 1 step, back 2, forward 2, …
+    let moves = std::iter::once(0).chain((1..=steps).flat_map(|k| [-k, k]));
+    moves
+        .map(|k| k as f32 * DEPTH_STEP)
+        .find(|&advance| {
+            // Moving the gripper forward by `advance` moves the points back by as much in its
+            // frame; only those within its reach there count, as in `fit`.
+            let moved = near
+                .iter()
+                .map(move |q| [q[0], q[1], q[2] - advance])
+                .filter(panda::within_reach);
+            fit_local(moved).is_kept()
+        })
+        .map(|advance| (advanced(pose, advance), advance))
+}
+
+/// [`settle_depth`] of each of `poses` on `cloud`, in place; the poses no depth in reach saves
+/// are left as they are (the checks then drop them).
+pub fn settle_depths(cloud: &[[f32; 3]], poses: &mut [Isometry3<f32>], reach: f32) {
+    if reach <= 0.0 {
+        return;
+    }
+    for pose in poses.iter_mut() {
+        if let Some((settled, _)) = settle_depth(cloud, pose, reach) {
+            *pose = settled;
+        }
     }
 }
 
@@ -847,7 +926,8 @@ pub fn rank_scored(
 }
 
 /// Propose `opts.candidates` coarse grasps with `opts.generator` on a prepared cloud (centred
-/// frame), over `opts.rolls` rolled copies of it. An error when that generator has no weights.
+/// frame), over `opts.rolls` rolled copies of it, each settled to a depth the checks keep within
+/// `opts.depth_search` ([`settle_depths`]). An error when that generator has no weights.
 pub async fn propose(
     models: &Models,
     prepared: &Prepared,
@@ -862,7 +942,7 @@ pub async fn propose(
                 .ok_or(DetectError::NoGenerator(Generator::Vae))?,
         ),
     };
-    Ok(propose_rolled(
+    let mut poses = propose_rolled(
         prepared.ien_cloud(),
         opts.candidates,
         opts.rolls,
@@ -897,7 +977,9 @@ pub async fn propose(
             proposed.into_iter().next().unwrap_or_default()
         },
     )
-    .await)
+    .await;
+    settle_depths(prepared.ien_cloud(), &mut poses, opts.depth_search);
+    Ok(poses)
 }
 
 /// Detect grasps for `opts.task` on `cloud` (every network read awaited: see [`crate::nets::read`]).
@@ -1365,6 +1447,75 @@ mod tests {
             }] += 1;
         }
         assert!(seen.iter().all(|&k| k > 0), "every outcome met: {seen:?}");
+    }
+
+    /// A wall 4 mm thick (the demo mug's), x ∈ [−2, 2] mm, spanning y and z, seen as points on
+    /// both faces: what a rim or a mug's side looks like to a grasp that closes across it.
+    fn wall(z_top: f32) -> Vec<[f32; 3]> {
+        let mut pts = Vec::new();
+        for i in 0..30 {
+            for j in 0..40 {
+                let (y, z) = (-0.03 + 0.002 * i as f32, z_top + 0.002 * j as f32);
+                pts.push([-0.002, y, z]);
+                pts.push([0.002, y, z]);
+            }
+        }
+        pts
+    }
+
+    #[test]
+    fn the_depth_search_backs_off_a_grasp_whose_hand_sits_in_the_rim() {
+        let id = Isometry3::identity();
+        // The rim 2 mm below the hand's face: the hand is in the wall.
+        let rim = wall(panda::HAND_TOP_Z - 0.002);
+        assert_eq!(fit(&rim, &id), Fit::Colliding);
+        let (pose, advance) = settle_depth(&rim, &id, DEPTH_SEARCH).expect("a depth in reach");
+        assert!(advance < 0.0, "it backs off: {advance}");
+        assert!(advance >= -DEPTH_SEARCH, "within reach: {advance}");
+        assert!(fit(&rim, &pose).is_kept());
+        // The nearest depth that passes: one step less and the hand is still in the wall.
+        assert!(!fit(&rim, &advanced(&id, advance + DEPTH_STEP)).is_kept());
+        assert!((pose.translation.z - advance).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_depth_search_takes_a_grasp_that_stops_short_further_in() {
+        let id = Isometry3::identity();
+        // The rim 9 mm past the fingertips: the pads close on nothing.
+        let rim = wall(panda::FINGER_TIP_Z + 0.009);
+        assert_eq!(fit(&rim, &id), Fit::Empty);
+        let (pose, advance) = settle_depth(&rim, &id, DEPTH_SEARCH).expect("a depth in reach");
+        assert!((0.009..=0.012).contains(&advance), "{advance}");
+        assert!(fit(&rim, &pose).is_kept());
+        // Too far for a shorter reach.
+        assert_eq!(settle_depth(&rim, &id, 0.004), None);
+    }
+
+    #[test]
+    fn the_depth_search_leaves_good_grasps_alone_and_gives_up_on_hopeless_ones() {
+        let id = Isometry3::identity();
+        let bar = bar_between_the_pads();
+        assert_eq!(settle_depth(&bar, &id, DEPTH_SEARCH), Some((id, 0.0)));
+        // Beside the fingers at every depth: no move saves it.
+        let beside: Vec<[f32; 3]> = bar.iter().map(|p| [p[0], p[1] + 0.03, p[2]]).collect();
+        assert_eq!(settle_depth(&beside, &id, DEPTH_SEARCH), None);
+        // Off (0), NaN or negative reach: only the pose as it is.
+        let rim = wall(panda::HAND_TOP_Z - 0.002);
+        for reach in [0.0, f32::NAN, -1.0] {
+            assert_eq!(settle_depth(&rim, &id, reach), None, "{reach}");
+        }
+        // A hostile reach is cut to the longest: the same answer as at that reach.
+        let deep = wall(panda::FINGER_TIP_Z + 0.045);
+        let longest = settle_depth(&deep, &id, MAX_DEPTH_SEARCH);
+        assert!(longest.is_some());
+        for reach in [1e9, f32::INFINITY] {
+            assert_eq!(settle_depth(&deep, &id, reach), longest, "{reach}");
+        }
+        // In place on many: the ones saved move, the others stay.
+        let mut poses = vec![id, advanced(&id, 0.2)];
+        settle_depths(&rim, &mut poses, DEPTH_SEARCH);
+        assert!(fit(&rim, &poses[0]).is_kept());
+        assert_eq!(poses[1], advanced(&id, 0.2));
     }
 
     #[test]

@@ -219,6 +219,7 @@ async function run() {
     candidates: Number(($("candidates") as HTMLInputElement).value),
     top_k: Number(($("topk") as HTMLInputElement).value),
     rolls: Number(($("rolls") as HTMLInputElement).value),
+    depth_search_mm: Number(($("depth") as HTMLInputElement).value),
     fine: ($("fine") as HTMLInputElement).checked,
   });
   const btn = $("run") as HTMLButtonElement;

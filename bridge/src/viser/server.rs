@@ -67,6 +67,9 @@ pub struct ViserConfig {
     pub generator: tograsp_core::pipeline::Generator,
     /// Test-time camera roll copies (see [`crate::headless::HeadlessConfig::rolls`]).
     pub rolls: usize,
+    /// The depth search's reach in millimetres (see
+    /// [`crate::headless::HeadlessConfig::depth_search_mm`]).
+    pub depth_search_mm: f32,
     /// The weights folder (default: `models/` of the served tree, the weights the app loads).
     pub models: Option<PathBuf>,
     /// Camera points shown (decimated to this).
@@ -84,6 +87,7 @@ impl Default for ViserConfig {
             fine: true,
             generator: tograsp_core::pipeline::Generator::Ien,
             rolls: tograsp_core::pipeline::DetectOptions::default().rolls,
+            depth_search_mm: crate::headless::default_depth_search_mm(),
             models: None,
             max_points: 50_000,
         }
@@ -456,6 +460,7 @@ fn request(cfg: &ViserConfig, ask: Ask) -> Result<DetectRequest, HeadlessError> 
         top_k: cfg.top_k,
         fine: cfg.fine,
         rolls: ask.rolls,
+        depth_search_mm: cfg.depth_search_mm,
     })
 }
 

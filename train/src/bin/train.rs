@@ -15,7 +15,7 @@ use tograsp_core::nets::latent_ranker::{LatentRanker, LatentRankerConfig, Rankab
 use tograsp_train::affordance::AffordanceConfig;
 use tograsp_train::cvae_train::train_cvae;
 use tograsp_train::data::DataRoot;
-use tograsp_train::detect::{FineArgs, GeneratorArgs, RollsArgs, SensorNoiseArgs};
+use tograsp_train::detect::{DepthSearchArgs, FineArgs, GeneratorArgs, RollsArgs, SensorNoiseArgs};
 use tograsp_train::eval_train::{evaluate_evaluator, train_evaluator, EvalTrainConfig};
 use tograsp_train::frames::align_file;
 use tograsp_train::heat_train::{evaluate_heat, train_heat, HeatTrainConfig, TEST_VIEWS_SEED};
@@ -455,6 +455,8 @@ enum Cmd {
         generator: GeneratorArgs,
         #[command(flatten)]
         fine: FineArgs,
+        #[command(flatten)]
+        depth: DepthSearchArgs,
         /// Seed of the generator's latent samples.
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -508,6 +510,9 @@ enum Cmd {
         /// How "Ours" ranks (Tables III/IV and the real captures).
         #[command(flatten)]
         fine: FineArgs,
+        /// The depth search of every method's candidates (Tables III/IV and the real captures).
+        #[command(flatten)]
+        depth: DepthSearchArgs,
     },
     /// Per-stage pipeline timings (FPS, IEN, evaluator, affordance, ranking) for both configs on
     /// the demo cloud, printed as a table. The evaluator scores only the candidates that pass the
@@ -926,6 +931,7 @@ fn main() -> Result<()> {
             rolls,
             generator,
             fine,
+            depth,
             seed,
             pictures,
         } => {
@@ -943,6 +949,7 @@ fn main() -> Result<()> {
                     seed,
                     rolls: rolls.get(),
                     fine: Some(fine.ranking()?),
+                    depth_search: depth.get()?,
                     ..Default::default()
                 },
                 pictures.as_deref(),
@@ -987,6 +994,7 @@ fn main() -> Result<()> {
             out,
             section,
             fine,
+            depth,
         } => {
             let root = DataRoot::discover()?;
             let real_captures = root.real_captures().unwrap_or_else(|e| {
@@ -1003,6 +1011,7 @@ fn main() -> Result<()> {
                 out,
                 real_captures,
                 fine: fine.ranking()?,
+                depth_search: depth.get()?,
             };
             let split = root.split()?;
             let md = match section {

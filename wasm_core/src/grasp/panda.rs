@@ -72,6 +72,12 @@ pub fn in_gripper_body(p: &[f32; 3], width: f32) -> bool {
 /// the closing region between them: outside it no point is held or collides at any opening up to
 /// [`MAX_WIDTH`].
 pub fn within_reach(p: &[f32; 3]) -> bool {
+    within_reach_along(p, 0.0)
+}
+
+/// Whether `p` (gripper frame) is [`within_reach`] of the gripper moved along its approach axis
+/// by up to `slack` metres either way: the points that matter to a search over depths.
+pub fn within_reach_along(p: &[f32; 3], slack: f32) -> bool {
     let (lo, hi) = HAND_BOX;
     let x = (MAX_WIDTH * 0.5 + FINGER_THICKNESS_X)
         .max(-lo[0])
@@ -79,8 +85,8 @@ pub fn within_reach(p: &[f32; 3]) -> bool {
     let y = FINGER_HALF_Y.max(-lo[1]).max(hi[1]);
     p[0].abs() <= x
         && p[1].abs() <= y
-        && p[2] >= lo[2].min(HAND_TOP_Z)
-        && p[2] <= FINGER_TIP_Z.max(hi[2])
+        && p[2] >= lo[2].min(HAND_TOP_Z) - slack
+        && p[2] <= FINGER_TIP_Z.max(hi[2]) + slack
 }
 
 /// The boxes (min, max) that make up the gripper at opening `width`: hand, +x finger, −x finger.
