@@ -23,6 +23,10 @@ pub struct AffordanceConfig {
     pub sigma: f32,
     /// Most good grasps used per task (spread evenly over the array).
     pub max_grasps: usize,
+    /// Label only the surface within this distance (metres) of the pads' middle along the
+    /// approach axis, instead of the whole closing region ([`contacts`]); `None`, the default,
+    /// is what the shipped weights trained on.
+    pub pad_band: Option<f32>,
 }
 
 impl Default for AffordanceConfig {
@@ -30,6 +34,7 @@ impl Default for AffordanceConfig {
         Self {
             sigma: 0.005,
             max_grasps: 400,
+            pad_band: None,
         }
     }
 }
@@ -44,14 +49,19 @@ pub struct SurfaceAffordance {
 }
 
 /// Contact points of `grasps` (mesh frame) on the surface: the samples in each grasp's closing
-/// region, the part of the object the pads hold. (Taking only the samples each finger reaches
+/// region, the part of the object the pads hold; with `band`, only those within that distance of
+/// the pads' middle along the approach axis. The closing region is as deep as the fingers (46
+/// mm), and at the full opening it takes in more than the pads hold: for a grasp on a mug's handle
+/// it reaches the wall behind it (`examples/mug_labels.rs` measures how much). (Taking only the samples each finger reaches
 /// first was tried: with the gripper's box model the fingertips graze neighbouring surface, e.g. a
 /// mug's wall behind its handle, and those grazes would win; the held part is the better label.)
 pub fn contacts(
     surface: &Surface,
     grasps: &[nalgebra::Isometry3<f32>],
     width: f32,
+    band: Option<f32>,
 ) -> Vec<[f32; 3]> {
+    let in_band = |l: &[f32; 3]| band.is_none_or(|b| (l[2] - panda::MIDDLE_POINT[2]).abs() <= b);
     let mut idx = Vec::new();
     let mut out = Vec::new();
     for g in grasps {
@@ -59,7 +69,7 @@ pub fn contacts(
         out.extend(
             idx.iter()
                 .zip(&local)
-                .filter(|(_, l)| panda::in_closing_region(l, width))
+                .filter(|(_, l)| panda::in_closing_region(l, width) && in_band(l))
                 .map(|(&i, _)| surface.points()[i]),
         );
     }
@@ -90,7 +100,7 @@ pub fn surface_affordance(obj: &AlignedObject, cfg: &AffordanceConfig) -> Surfac
         let good = obj.good(task);
         let step = good.len().div_ceil(cfg.max_grasps.max(1)).max(1);
         let used: Vec<_> = good.iter().step_by(step).copied().collect();
-        let c = contacts(&surface, &used, obj.file.width);
+        let c = contacts(&surface, &used, obj.file.width, cfg.pad_band);
         let h = heat_from_contacts(&obj.surface, &c, cfg.sigma);
         for (i, v) in h.into_iter().enumerate() {
             heat[i * Task::ALL.len() + task.index()] = v;
@@ -147,10 +157,30 @@ mod tests {
             .collect();
         pts.push([0.0, 0.0, 0.2]);
         let s = Surface::new(&pts);
-        let c = contacts(&s, &[nalgebra::Isometry3::identity()], 0.08);
+        let c = contacts(&s, &[nalgebra::Isometry3::identity()], 0.08, None);
         // The samples strictly between the pads (|x| < 0.04) at z = 0.09; not the one beyond the tips.
         assert!((15..=17).contains(&c.len()), "{}", c.len());
         assert!(c.iter().all(|p| p[0].abs() < 0.04 && p[2] == 0.09));
+    }
+
+    #[test]
+    fn a_pad_band_keeps_only_the_surface_level_with_the_pads() {
+        // A handle at the pads' middle (z = 0.09) and a wall behind it, deeper (z = 0.108), both
+        // inside the closing region.
+        let mut pts: Vec<[f32; 3]> = (0..9)
+            .map(|i| [-0.004 + i as f32 * 0.001, 0.0, 0.09])
+            .collect();
+        pts.extend((0..9).map(|i| [-0.03 + i as f32 * 0.0075, 0.0, 0.108]));
+        let s = Surface::new(&pts);
+        let id = [nalgebra::Isometry3::identity()];
+        let all = contacts(&s, &id, 0.08, None);
+        assert_eq!(all.len(), 18, "the whole region takes the wall too");
+        let band = contacts(&s, &id, 0.08, Some(0.01));
+        assert_eq!(band.len(), 9);
+        assert!(
+            band.iter().all(|p| p[2] == 0.09),
+            "only the handle: {band:?}"
+        );
     }
 
     #[test]

@@ -393,6 +393,8 @@ enum Cmd {
         out: PathBuf,
         #[command(flatten)]
         init: InitArg,
+        #[command(flatten)]
+        labels: LabelArgs,
     },
     /// The affordance ablation's runs (`tools/train-report-runs.sh`) on the test split: every
     /// stage's weights measured once (cached in each run's `curve.csv`, shared with `report`), the
@@ -434,6 +436,9 @@ enum Cmd {
         train_objects: bool,
         #[command(flatten)]
         noise: SensorNoiseArgs,
+        /// The labels measured against.
+        #[command(flatten)]
+        labels: LabelArgs,
     },
     /// The paper's real-capture goal, measured: on each real capture of a mug (the authors'
     /// Mech-Mind clouds, or the files given), find the handle by geometry and say whether task
@@ -581,6 +586,15 @@ enum Cmd {
 }
 
 fn load(names: &[String], categories: &[String]) -> Result<Vec<SampleSource>> {
+    load_labelled(names, categories, &AffordanceConfig::default())
+}
+
+/// [`load`] with affordance labels made under `labels`.
+fn load_labelled(
+    names: &[String],
+    categories: &[String],
+    labels: &AffordanceConfig,
+) -> Result<Vec<SampleSource>> {
     let root = DataRoot::discover()?;
     let dir = root.grasps_dir().join("grasps");
     let pb = indicatif::ProgressBar::new(names.len() as u64);
@@ -591,10 +605,31 @@ fn load(names: &[String], categories: &[String]) -> Result<Vec<SampleSource>> {
             continue;
         }
         let obj = align_file(&root, &dir.join(n))?;
-        out.push(SampleSource::new(obj, &AffordanceConfig::default())?);
+        out.push(SampleSource::new(obj, labels)?);
     }
     pb.finish_and_clear();
     Ok(out)
+}
+
+/// `--label-band-mm` of the commands that make affordance labels (`affordance`,
+/// `eval-affordance`): see [`AffordanceConfig::pad_band`].
+#[derive(Debug, Clone, Copy, clap::Args)]
+struct LabelArgs {
+    /// Label only the surface within this many millimetres of the pads' middle, along the
+    /// approach, as each good grasp's contact (default: the whole closing region, what the
+    /// shipped weights trained on).
+    #[arg(long)]
+    label_band_mm: Option<f32>,
+}
+
+impl LabelArgs {
+    /// The label settings these options ask for.
+    fn config(&self) -> AffordanceConfig {
+        AffordanceConfig {
+            pad_band: self.label_band_mm.map(|mm| mm / 1000.0),
+            ..AffordanceConfig::default()
+        }
+    }
 }
 
 fn bench_pipeline(
@@ -832,8 +867,11 @@ fn main() -> Result<()> {
             seed,
             out,
             init,
+            labels,
         } => {
-            let sources = training_sources(&[])?;
+            let split = DataRoot::discover()?.split()?;
+            let sources = load_labelled(&split.train, &[], &labels.config())?;
+            println!("training on {} objects", sources.len());
             let cfg = HeatTrainConfig {
                 init: init.init,
                 net: config.affordance(&streams, coords_only)?,
@@ -876,6 +914,7 @@ fn main() -> Result<()> {
             views,
             train_objects,
             noise,
+            labels,
         } => {
             let cfg = noise.apply(config.affordance(&streams, coords_only)?);
             let net = load_module(
@@ -883,13 +922,14 @@ fn main() -> Result<()> {
                 &out.join("affordance.bpk"),
             )?;
             let split = DataRoot::discover()?.split()?;
-            let sources = load(
+            let sources = load_labelled(
                 if train_objects {
                     &split.train
                 } else {
                     &split.test
                 },
                 &[],
+                &labels.config(),
             )?;
             let s = evaluate_heat(&net, &cfg, &sources, views, TEST_VIEWS_SEED, &device)?
                 .ok_or_else(|| anyhow::anyhow!("no views to evaluate"))?;
