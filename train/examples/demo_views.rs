@@ -10,21 +10,29 @@
 //! without it beside them.
 //!
 //! ```text
-//! cargo run --release -p tograsp-train --example demo_views -- [views] [models folder…]
+//! cargo run --release -p tograsp-train --example demo_views -- [views] [models folder…] [--picture=PNG]
 //! ```
-//! Defaults: 24 views, the shipped weights (`static/models`).
+//! Defaults: 24 views, the shipped weights (`static/models`). `--picture` also draws each folder's
+//! `grasp` candidates on the bundled `static/demo/mug.pcd` (after the depth search), one row per
+//! folder, from the camera and from two sides: each candidate's middle point with a 3 cm line back
+//! along its approach, green where the checks keep it, red where it closes on nothing, blue where
+//! it collides.
 
 use anyhow::{Context, Result};
+use nalgebra::UnitQuaternion;
 use std::path::PathBuf;
 use tograsp_core::grasp::middle_point;
+use tograsp_core::io::{parse_cloud, ParseLimits};
 use tograsp_core::nets::block_on;
 use tograsp_core::pipeline::{
-    coarse_scores, fit, propose, settle_depths, DetectOptions, Prepared, DEPTH_SEARCH,
+    coarse_scores, fit, propose, settle_depths, CandidateCounts, DetectOptions, Fit, Prepared,
+    DEPTH_SEARCH,
 };
 use tograsp_core::preprocess::KdTree;
 use tograsp_core::{PointCloud, Task};
 use tograsp_train::demo::synthetic_mug;
 use tograsp_train::detect::load_models;
+use tograsp_train::draw::{Camera, Canvas};
 use tograsp_train::render::{Renderer, ViewConfig};
 
 /// A candidate whose middle point is further than this from every point of the view (mm) is off
@@ -43,7 +51,12 @@ fn main() -> Result<()> {
             .context("the first argument is the number of views")?,
         None => 24,
     };
-    let mut folders: Vec<PathBuf> = args.map(PathBuf::from).collect();
+    let (pictures, folders): (Vec<String>, Vec<String>) =
+        args.partition(|a| a.starts_with("--picture="));
+    let picture = pictures
+        .last()
+        .map(|a| PathBuf::from(a.trim_start_matches("--picture=")));
+    let mut folders: Vec<PathBuf> = folders.into_iter().map(PathBuf::from).collect();
     if folders.is_empty() {
         folders.push(PathBuf::from("static/models"));
     }
@@ -56,6 +69,10 @@ fn main() -> Result<()> {
         .map(|seed| renderer.random_view(&cfg, seed).map(|v| v.points))
         .collect::<Result<Vec<_>, _>>()?;
     let device = burn::tensor::Device::flex();
+    if let Some(png) = &picture {
+        draw_demo_candidates(&folders, png, &device)?;
+        println!("candidates on the demo cloud: {}", png.display());
+    }
     println!(
         "| weights | task | kept of {}, per view | views with none kept | kept in all | without the depth search | middle point to the cloud, median (mm) | middle point over {OFF_MM} mm from the cloud |",
         DetectOptions::default().candidates
@@ -114,4 +131,62 @@ fn main() -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Side of each panel of the picture (pixels).
+const PANEL: u32 = 480;
+
+/// The picture `--picture` asks for: each folder's `grasp` candidates on `static/demo/mug.pcd`.
+fn draw_demo_candidates(
+    folders: &[PathBuf],
+    png: &std::path::Path,
+    device: &burn::tensor::Device,
+) -> Result<()> {
+    let bytes = std::fs::read("static/demo/mug.pcd").context("static/demo/mug.pcd")?;
+    let cloud = parse_cloud(&bytes, Some("mug.pcd"), &ParseLimits::default())?.cloud;
+    let sides = [
+        UnitQuaternion::identity(),
+        UnitQuaternion::from_euler_angles(0.0, std::f32::consts::FRAC_PI_2, 0.0),
+        UnitQuaternion::from_euler_angles(std::f32::consts::FRAC_PI_2, 0.0, 0.0),
+    ];
+    let rows = folders.len().max(1) as u32;
+    let mut sheet =
+        Canvas::new(PANEL * sides.len() as u32, PANEL * rows, [255; 3]).context("picture size")?;
+    for (row, dir) in folders.iter().enumerate() {
+        let models = load_models(dir, device)?;
+        let prepared = Prepared::new(&models.config, &cloud);
+        let points = prepared.ien_cloud();
+        let poses = block_on(propose(&models, &prepared, &DetectOptions::default()))?;
+        let fits: Vec<Fit> = poses.iter().map(|p| fit(points, p)).collect();
+        let counts = CandidateCounts::of(&fits);
+        for (col, side) in sides.iter().enumerate() {
+            let cam = Camera::framing(points, *side, PANEL);
+            let mut c = Canvas::new(PANEL, PANEL, [255; 3]).context("panel size")?;
+            c.points(&cam, points, &[[120, 120, 130]], 1.5);
+            for (pose, f) in poses.iter().zip(&fits) {
+                let color = match f {
+                    Fit::Kept { .. } => [0, 160, 0],
+                    Fit::Empty => [220, 0, 0],
+                    Fit::Colliding => [0, 0, 220],
+                };
+                let m = middle_point(pose);
+                let a = pose.rotation * nalgebra::Vector3::z();
+                let back = [m[0] - 0.03 * a.x, m[1] - 0.03 * a.y, m[2] - 0.03 * a.z];
+                c.segments(&cam, &[[back, m]], color, 0.8);
+                c.points(&cam, &[m], &[color], 2.5);
+            }
+            if col == 0 {
+                let label = format!(
+                    "{}: {} kept, {} empty, {} colliding",
+                    dir.display(),
+                    counts.kept(),
+                    counts.empty,
+                    counts.colliding
+                );
+                c.text(6.0, 6.0, &label, 1.1, [0; 3]);
+            }
+            sheet.blit(&c, (col as u32 * PANEL) as i32, (row as u32 * PANEL) as i32);
+        }
+    }
+    sheet.save_png(png)
 }
