@@ -536,6 +536,8 @@ enum Cmd {
         rolls: RollsArgs,
         #[command(flatten)]
         generator: GeneratorArgs,
+        #[command(flatten)]
+        depth: DepthSearchArgs,
     },
     /// Average several IEN weight files of one architecture (steps of one run, say) into one:
     /// each parameter the element-wise mean (stochastic weight averaging without its schedule).
@@ -637,6 +639,7 @@ fn bench_pipeline(
     paper_max: usize,
     rolls: usize,
     generator: tograsp_core::pipeline::Generator,
+    depth_search: f32,
     device: &burn::tensor::Device,
 ) -> Result<()> {
     use std::time::Instant;
@@ -677,6 +680,7 @@ fn bench_pipeline(
                 candidates: n,
                 rolls,
                 generator,
+                depth_search,
                 ..Default::default()
             };
             let mut best: Option<tograsp_core::pipeline::StageTimings> = None;
@@ -1017,11 +1021,13 @@ fn main() -> Result<()> {
             paper_max,
             rolls,
             generator,
+            depth,
         } => bench_pipeline(
             &candidates,
             paper_max,
             rolls.get(),
             generator.generator,
+            depth.get()?,
             &device,
         ),
         Cmd::Report {
