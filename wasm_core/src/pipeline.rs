@@ -5,7 +5,9 @@
 //! network's size → centre on the mean → the implicit estimation network (or, by
 //! [`DetectOptions::generator`], Baseline1's conditional VAE) proposes `candidates`
 //! coarse grasps for the task, on [`DetectOptions::rolls`] copies of the cloud turned about the
-//! camera's axis → the grasp evaluation network scores them (`S_C`) → the visual
+//! camera's axis → each candidate the geometric checks would drop slides along its approach axis
+//! to the nearest depth they keep, within [`DetectOptions::depth_search`] ([`settle_depth`]) →
+//! the grasp evaluation network scores them (`S_C`) → the visual
 //! affordance network paints the heatmap and each grasp gets `S_V` from how close its middle
 //! control point is to the task's hottest points → ranked by `S_F = α₁·S_C + α₂·S_V` (the paper's
 //! fine ranking; by `S_C` alone, the paper's Baseline2, without an affordance network or with
