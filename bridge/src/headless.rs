@@ -58,7 +58,7 @@ impl Default for HeadlessConfig {
             fine: true,
             generator: Generator::Ien,
             rolls: tograsp_core::pipeline::DetectOptions::default().rolls,
-            depth_search_mm: default_depth_search_mm(),
+            depth_search_mm: tograsp_core::api::default_depth_search_mm(),
             models: PathBuf::from("static/models"),
             topic: "/tograsp/grasps".into(),
             json_key: "tograsp/grasps/json".into(),
@@ -108,11 +108,6 @@ pub struct RequestSettings<'a> {
     pub rolls: usize,
     /// The depth search's reach (mm).
     pub depth_search_mm: f32,
-}
-
-/// The pipeline's depth search reach in millimetres, the settings' default.
-pub fn default_depth_search_mm() -> f32 {
-    tograsp_core::pipeline::DEPTH_SEARCH * 1000.0
 }
 
 /// A checked detection request, as headless mode and the viser viewer build them from their

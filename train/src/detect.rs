@@ -12,8 +12,8 @@ use tograsp_core::grasp::{panda, transform_points, Task};
 use tograsp_core::io::{parse_cloud, ParseLimits};
 use tograsp_core::nets::affordance::AffordanceNetConfig;
 use tograsp_core::pipeline::{
-    detect, heat_column, DetectOptions, Detection, FineRanking, ModelConfig, Models, Weights,
-    MAX_DEPTH_SEARCH,
+    depth_search_from_mm, detect, heat_column, DetectOptions, Detection, FineRanking, ModelConfig,
+    Models, Weights,
 };
 
 /// Where the shipped weights are, relative to the repository root.
@@ -94,18 +94,12 @@ pub struct DepthSearchArgs {
 
 impl DepthSearchArgs {
     /// The reach in metres, the pipeline's default unless given; an error outside
-    /// 0..=[`MAX_DEPTH_SEARCH`].
+    /// 0..=[`tograsp_core::pipeline::MAX_DEPTH_SEARCH`] ([`depth_search_from_mm`]).
     pub fn get(&self) -> Result<f32> {
         let Some(mm) = self.depth_search_mm else {
             return Ok(DetectOptions::default().depth_search);
         };
-        let reach = mm / 1000.0;
-        anyhow::ensure!(
-            (0.0..=MAX_DEPTH_SEARCH).contains(&reach),
-            "--depth-search-mm must be 0..={}, not {mm}",
-            MAX_DEPTH_SEARCH * 1000.0
-        );
-        Ok(reach)
+        depth_search_from_mm(mm).map_err(|e| anyhow::anyhow!("--depth-search-mm {e}"))
     }
 }
 

@@ -10,8 +10,8 @@ use crate::cloud::PointCloud;
 use crate::grasp::json::GraspSet;
 use crate::grasp::Task;
 use crate::pipeline::{
-    detect, CandidateCounts, DetectError, DetectOptions, FineRanking, Generator, ModelConfig,
-    Models, ScoreParts, StageTimings, Weights, DEPTH_SEARCH, MAX_DEPTH_SEARCH,
+    depth_search_from_mm, detect, CandidateCounts, DetectError, DetectOptions, FineRanking,
+    Generator, ModelConfig, Models, ScoreParts, StageTimings, Weights, DEPTH_SEARCH,
 };
 pub use crate::preprocess::roll::MAX_ROLLS;
 use burn::tensor::Device;
@@ -56,7 +56,9 @@ fn default_half() -> f32 {
 fn default_rolls() -> usize {
     DetectOptions::default().rolls
 }
-fn default_depth_search_mm() -> f32 {
+/// The pipeline's depth search reach in millimetres ([`DEPTH_SEARCH`]): the request's default, and
+/// the bridge's settings'.
+pub fn default_depth_search_mm() -> f32 {
     DEPTH_SEARCH * 1000.0
 }
 
@@ -97,7 +99,7 @@ pub struct DetectRequest {
     /// optical axis (1..=[`MAX_ROLLS`]; 1: the cloud as it is; default [`DetectOptions::rolls`]'s).
     #[serde(default = "default_rolls")]
     pub rolls: usize,
-    /// The depth search's reach in millimetres (0 ..= [`MAX_DEPTH_SEARCH`] in mm; 0: off; default
+    /// The depth search's reach in millimetres (0 ..= [`crate::pipeline::MAX_DEPTH_SEARCH`] in mm; 0: off; default
     /// [`DEPTH_SEARCH`]'s): see [`DetectOptions::depth_search`].
     #[serde(default = "default_depth_search_mm")]
     pub depth_search_mm: f32,
@@ -145,14 +147,8 @@ impl DetectRequest {
                 self.rolls
             )));
         }
-        let depth_search = self.depth_search_mm / 1000.0;
-        if !(0.0..=MAX_DEPTH_SEARCH).contains(&depth_search) {
-            return Err(ApiError::BadRequest(format!(
-                "depth_search_mm must be 0..={}, not {}",
-                MAX_DEPTH_SEARCH * 1000.0,
-                self.depth_search_mm
-            )));
-        }
+        let depth_search = depth_search_from_mm(self.depth_search_mm)
+            .map_err(|e| ApiError::BadRequest(format!("depth_search_mm {e}")))?;
         Ok(DetectOptions {
             task,
             generator: self.generator,

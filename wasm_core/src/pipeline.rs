@@ -522,6 +522,23 @@ pub const DEPTH_SEARCH: f32 = 0.02;
 /// is asked. The fingers are 46 mm long; a grasp moved further than this is another grasp.
 pub const MAX_DEPTH_SEARCH: f32 = 0.05;
 
+/// A depth search's reach outside 0..=[`MAX_DEPTH_SEARCH`] (or NaN), as a user gave it in
+/// millimetres.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("must be 0..={max} mm, not {0}", max = MAX_DEPTH_SEARCH * 1000.0)]
+pub struct DepthSearchError(pub f32);
+
+/// The depth search's reach in metres from a user's millimetres, checked for every caller that
+/// takes one from a user (the API's requests and the commands' `--depth-search-mm`).
+pub fn depth_search_from_mm(mm: f32) -> Result<f32, DepthSearchError> {
+    let reach = mm / 1000.0;
+    if (0.0..=MAX_DEPTH_SEARCH).contains(&reach) {
+        Ok(reach)
+    } else {
+        Err(DepthSearchError(mm))
+    }
+}
+
 /// `pose` moved along its approach axis (+z of the gripper frame) by `advance` metres: forward
 /// (deeper into the object) when positive, back when negative.
 pub fn advanced(pose: &Isometry3<f32>, advance: f32) -> Isometry3<f32> {
@@ -1512,6 +1529,12 @@ mod tests {
         assert!(longest.is_some());
         for reach in [1e9, f32::INFINITY] {
             assert_eq!(settle_depth(&deep, &id, reach), longest, "{reach}");
+        }
+        // A user's millimetres: 0 ..= 50 in metres, anything else (NaN too) refused.
+        assert_eq!(depth_search_from_mm(0.0), Ok(0.0));
+        assert_eq!(depth_search_from_mm(50.0), Ok(MAX_DEPTH_SEARCH));
+        for bad in [-1.0, 51.0, f32::NAN, f32::INFINITY] {
+            assert!(depth_search_from_mm(bad).is_err(), "{bad}");
         }
         // In place on many: the ones saved move, the others stay.
         let mut poses = vec![id, advanced(&id, 0.2)];

@@ -87,7 +87,7 @@ impl Default for ViserConfig {
             fine: true,
             generator: tograsp_core::pipeline::Generator::Ien,
             rolls: tograsp_core::pipeline::DetectOptions::default().rolls,
-            depth_search_mm: crate::headless::default_depth_search_mm(),
+            depth_search_mm: tograsp_core::api::default_depth_search_mm(),
             models: None,
             max_points: 50_000,
         }
