@@ -17,7 +17,7 @@ use tograsp_core::grasp::{panda, Task};
 use tograsp_core::preprocess::KdTree;
 
 /// How the ground truth is derived.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct AffordanceConfig {
     /// Falloff of the heat around contact points, metres.
     pub sigma: f32,
@@ -27,6 +27,10 @@ pub struct AffordanceConfig {
     /// approach axis, instead of the whole closing region ([`contacts`]); `None`, the default,
     /// is what the shipped weights trained on.
     pub pad_band: Option<f32>,
+    /// The tasks whose labels [`Self::pad_band`] narrows; `None`: every task. (The band was
+    /// made for `grasp`, whose closing regions on a mug's handle reach the wall behind it;
+    /// narrowing `pour` and `contain` to the rim's band paints real mugs cold.)
+    pub pad_band_tasks: Option<Vec<Task>>,
 }
 
 impl Default for AffordanceConfig {
@@ -35,6 +39,7 @@ impl Default for AffordanceConfig {
             sigma: 0.005,
             max_grasps: 400,
             pad_band: None,
+            pad_band_tasks: None,
         }
     }
 }
@@ -91,6 +96,17 @@ pub fn heat_from_contacts(points: &[[f32; 3]], contacts: &[[f32; 3]], sigma: f32
         .collect()
 }
 
+impl AffordanceConfig {
+    /// The pad band that narrows `task`'s labels, if any.
+    pub fn band_of(&self, task: Task) -> Option<f32> {
+        let narrowed = self
+            .pad_band_tasks
+            .as_ref()
+            .is_none_or(|tasks| tasks.contains(&task));
+        self.pad_band.filter(|_| narrowed)
+    }
+}
+
 /// Surface heat for every task of an aligned object.
 pub fn surface_affordance(obj: &AlignedObject, cfg: &AffordanceConfig) -> SurfaceAffordance {
     let surface = Surface::new(&obj.surface);
@@ -100,7 +116,7 @@ pub fn surface_affordance(obj: &AlignedObject, cfg: &AffordanceConfig) -> Surfac
         let good = obj.good(task);
         let step = good.len().div_ceil(cfg.max_grasps.max(1)).max(1);
         let used: Vec<_> = good.iter().step_by(step).copied().collect();
-        let c = contacts(&surface, &used, obj.file.width, cfg.pad_band);
+        let c = contacts(&surface, &used, obj.file.width, cfg.band_of(task));
         let h = heat_from_contacts(&obj.surface, &c, cfg.sigma);
         for (i, v) in h.into_iter().enumerate() {
             heat[i * Task::ALL.len() + task.index()] = v;
@@ -181,6 +197,26 @@ mod tests {
             band.iter().all(|p| p[2] == 0.09),
             "only the handle: {band:?}"
         );
+    }
+
+    #[test]
+    fn the_pad_band_narrows_only_the_tasks_it_names() {
+        let every = AffordanceConfig {
+            pad_band: Some(0.01),
+            ..AffordanceConfig::default()
+        };
+        assert_eq!(every.band_of(Task::Pour), Some(0.01));
+        let grasp_only = AffordanceConfig {
+            pad_band_tasks: Some(vec![Task::Grasp]),
+            ..every.clone()
+        };
+        assert_eq!(grasp_only.band_of(Task::Grasp), Some(0.01));
+        assert_eq!(grasp_only.band_of(Task::Pour), None);
+        let no_band = AffordanceConfig {
+            pad_band: None,
+            ..grasp_only
+        };
+        assert_eq!(no_band.band_of(Task::Grasp), None);
     }
 
     #[test]

@@ -263,14 +263,20 @@ impl AlignedObject {
 
     /// The tasks this object has aligned good grasps for.
     pub fn tasks(&self) -> Vec<Task> {
-        self.file
-            .id
-            .category
-            .tasks()
-            .iter()
-            .copied()
-            .filter(|&t| !self.good(t).is_empty())
-            .collect()
+        self.category_tasks(|t| !self.good(t).is_empty())
+    }
+
+    /// The tasks of the object's category that this file leaves unlabelled: no aligned grasp of
+    /// the task at all, good or bad. (Most of the dataset's bowls have no `grasp` grasps, and some
+    /// mugs no `wrap` ones; a task with bad grasps only is labelled: nothing there serves it.)
+    pub fn unlabelled_tasks(&self) -> Vec<Task> {
+        self.category_tasks(|t| self.good(t).is_empty() && self.bad(t).is_empty())
+    }
+
+    /// The tasks of the object's category for which `pick` holds.
+    fn category_tasks(&self, pick: impl Fn(Task) -> bool) -> Vec<Task> {
+        let tasks = self.file.id.category.tasks().iter().copied();
+        tasks.filter(|&t| pick(t)).collect()
     }
 
     fn poses(&self, pick: impl Fn(&GraspArray) -> bool) -> Vec<Isometry3<f32>> {

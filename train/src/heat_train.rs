@@ -14,7 +14,7 @@ use burn::tensor::{Device, Tensor, TensorData};
 use std::path::PathBuf;
 use tograsp_core::metrics::{evaluate_heatmaps, HeatmapScores};
 use tograsp_core::nets::affordance::{
-    affordance_loss, AffordanceNet, AffordanceNetConfig, AffordancePlan, TASKS,
+    masked_affordance_loss, AffordanceNet, AffordanceNetConfig, AffordancePlan, TASKS,
 };
 use tograsp_core::preprocess::farthest_point_sampling;
 use tograsp_core::rng::SplitMix64;
@@ -43,6 +43,9 @@ pub struct HeatTrainConfig {
     /// Weights to start from when the run folder has no checkpoint yet (fine-tuning, e.g. the
     /// shipped `static/models/affordance-lite.bpk`); `None`: fresh weights.
     pub init: Option<PathBuf>,
+    /// Leave out of the loss the tasks a view's file has no grasps of
+    /// ([`crate::frames::AlignedObject::unlabelled_tasks`]) instead of training them cold.
+    pub mask_unlabelled: bool,
 }
 
 /// A view subsampled to the network's size, centred, with its heat rows (`points × TASKS`).
@@ -51,6 +54,8 @@ pub struct HeatView {
     pub cloud: Vec<[f32; 3]>,
     /// Ground-truth heat, row-major `points × TASKS`.
     pub heat: Vec<f32>,
+    /// Per task, whether the view's file labels it (see [`HeatTrainConfig::mask_unlabelled`]).
+    pub labelled: [bool; TASKS],
 }
 
 /// Render one view of `src` for `seed` and subsample it to `points`.
@@ -62,7 +67,15 @@ pub fn heat_view(src: &SampleSource, points: usize, seed: u64) -> Result<HeatVie
         .iter()
         .flat_map(|&i| s.heat[i * TASKS..(i + 1) * TASKS].iter().copied())
         .collect();
-    Ok(HeatView { cloud, heat })
+    let mut labelled = [true; TASKS];
+    for t in src.object.unlabelled_tasks() {
+        labelled[t.index()] = false;
+    }
+    Ok(HeatView {
+        cloud,
+        heat,
+        labelled,
+    })
 }
 
 /// Train (or resume) the affordance network in `cfg.out` on `devices` (the step's views shared
@@ -114,7 +127,8 @@ pub fn train_heat(
     )
 }
 
-/// The paper's `0.4·CE + 0.6·Dice` of `net` on `views` (mean over views); with the
+/// The paper's `0.4·CE + 0.6·Dice` of `net` on `views` (mean over views; with
+/// [`HeatTrainConfig::mask_unlabelled`], over the tasks each view's file labels); with the
 /// principal-axes input, view `b`'s axis signs are flipped by `flips[b]`.
 pub fn heat_loss(
     net: &AffordanceNet,
@@ -136,9 +150,19 @@ pub fn heat_loss(
         device,
     )
     .reshape([plan.batch, plan.points, TASKS]);
-    affordance_loss(
+    let known: Vec<f32> = views
+        .iter()
+        .flat_map(|v| {
+            v.labelled
+                .map(|l| f32::from(u8::from(l || !cfg.mask_unlabelled)))
+        })
+        .collect();
+    let known = Tensor::<1>::from_data(TensorData::new(known, [plan.batch * TASKS]), device)
+        .reshape([plan.batch, 1, TASKS]);
+    masked_affordance_loss(
         net.forward(&cfg.net, &plan, device),
         target,
+        known,
         cfg.w_ce,
         cfg.w_dice,
     )

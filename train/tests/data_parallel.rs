@@ -240,6 +240,7 @@ fn the_affordance_network_takes_the_same_step_on_two_devices() {
         checkpoint_every: 1,
         out: std::env::temp_dir(),
         init: None,
+        mask_unlabelled: true,
     };
     let view = common::mug_view(512);
     let (cloud, _, _) = centred(&view.points, &[], cfg.net.points);
@@ -255,6 +256,8 @@ fn the_affordance_network_takes_the_same_step_on_two_devices() {
                 })
                 .collect(),
             cloud: cloud.clone(),
+            // View 2 leaves task 2 unlabelled: the mask must split the same way.
+            labelled: std::array::from_fn(|t| k != 2 || t != 2),
         })
         .collect();
     let flips = [[false; 3], [true, false, true], [false, true, false]];

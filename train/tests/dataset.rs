@@ -142,6 +142,33 @@ fn frame_check_aligns_every_array_of_a_mug() {
     );
 }
 
+/// The affordance training's `--mask-unlabelled` leaves out a task only where the file has no
+/// grasp of it at all: the mug's first file labels all four of its tasks, its second has no
+/// `contain` grasp, good or bad, but five bad `wrap` ones (so `wrap` is labelled: cold), and the
+/// dataset's bowls have no `grasp` grasps (h5py lists `good_grasp` empty and no `bad_grasp`).
+#[test]
+fn unlabelled_tasks_are_those_without_any_grasp() {
+    let Some(root) = root("unlabelled_tasks_are_those_without_any_grasp") else {
+        return;
+    };
+    let files = root.grasp_files().expect("list");
+    let named = |part: &str| {
+        let mut f: Vec<_> = files
+            .iter()
+            .filter(|p| p.to_string_lossy().contains(part))
+            .collect();
+        f.sort();
+        f.into_iter().cloned().collect::<Vec<_>>()
+    };
+    let mugs = named(MUG);
+    assert_eq!(mugs.len(), 2, "{mugs:?}");
+    let unlabelled = |p: &Path| align_file(&root, p).expect("align").unlabelled_tasks();
+    assert_eq!(unlabelled(&mugs[0]), Vec::<Task>::new());
+    assert_eq!(unlabelled(&mugs[1]), vec![Task::Contain]);
+    let bowl = named("Bowl_1be987c137d37f0b7c15f7bdb6fa82dd");
+    assert_eq!(unlabelled(&bowl[0]), vec![Task::Grasp]);
+}
+
 #[test]
 fn mug_heat_sits_on_the_handle_for_grasp_and_near_the_rim_for_pour() {
     let Some(root) = root("mug_heat_sits_on_the_handle_for_grasp_and_near_the_rim_for_pour") else {

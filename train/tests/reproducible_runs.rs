@@ -35,6 +35,7 @@ fn fresh_runs_with_one_seed_write_the_same_weights() {
             checkpoint_every: 1,
             out: base.join(name),
             init: None,
+            mask_unlabelled: false,
         };
         train_heat(&sources, &cfg, &devices).expect("train");
         // The weights, seen through the heat they paint on a fixed cloud (the burnpack file also

@@ -395,6 +395,10 @@ enum Cmd {
         init: InitArg,
         #[command(flatten)]
         labels: LabelArgs,
+        /// Leave out of the loss each view's tasks that its file has no grasps of, good or bad
+        /// (most bowls' `grasp`, some mugs' `wrap`), instead of training them cold.
+        #[arg(long)]
+        mask_unlabelled: bool,
     },
     /// The affordance ablation's runs (`tools/train-report-runs.sh`) on the test split: every
     /// stage's weights measured once (cached in each run's `curve.csv`, shared with `report`), the
@@ -554,6 +558,20 @@ enum Cmd {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Average several affordance weight files of one architecture (the full network: point,
+    /// edge and attention streams) into one, each parameter the element-wise mean. A file
+    /// listed twice counts twice, so `a a b` weighs `a` two to one.
+    AverageAffordance {
+        /// Network sizes (must match the files).
+        #[arg(long, value_enum, default_value = "lite")]
+        config: Size,
+        /// The weights averaged (`affordance.bpk` files, two or more).
+        #[arg(required = true, num_args = 2..)]
+        files: Vec<PathBuf>,
+        /// Where to write the mean (a `.bpk` file).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// ESM, coverage, empty and colliding proposals of a trained generator (the IEN, or
     /// Baseline1's VAE with `--generator vae`) on the test split and on training objects' new
     /// views.
@@ -615,13 +633,16 @@ fn load_labelled(
 
 /// `--label-band-mm` of the commands that make affordance labels (`affordance`,
 /// `eval-affordance`): see [`AffordanceConfig::pad_band`].
-#[derive(Debug, Clone, Copy, clap::Args)]
+#[derive(Debug, Clone, clap::Args)]
 struct LabelArgs {
     /// Label only the surface within this many millimetres of the pads' middle, along the
     /// approach, as each good grasp's contact (default: the whole closing region, what the
     /// shipped weights trained on).
     #[arg(long)]
     label_band_mm: Option<f32>,
+    /// The tasks `--label-band-mm` narrows, comma-separated (default: every task).
+    #[arg(long, value_delimiter = ',', requires = "label_band_mm")]
+    label_band_tasks: Option<Vec<tograsp_core::Task>>,
 }
 
 impl LabelArgs {
@@ -629,9 +650,26 @@ impl LabelArgs {
     fn config(&self) -> AffordanceConfig {
         AffordanceConfig {
             pad_band: self.label_band_mm.map(|mm| mm / 1000.0),
+            pad_band_tasks: self.label_band_tasks.clone(),
             ..AffordanceConfig::default()
         }
     }
+}
+
+/// Write the element-wise mean of `files` (weights of `net`'s architecture) to `out`.
+fn save_average<M: burn::module::Module + Clone>(
+    net: M,
+    files: &[PathBuf],
+    out: &std::path::Path,
+) -> Result<()> {
+    let mean = tograsp_train::average::average_files(net, files)?;
+    tograsp_train::run::save_module(&mean, out)?;
+    println!(
+        "wrote the mean of {} files to {}",
+        files.len(),
+        out.display()
+    );
+    Ok(())
 }
 
 fn bench_pipeline(
@@ -872,6 +910,7 @@ fn main() -> Result<()> {
             out,
             init,
             labels,
+            mask_unlabelled,
         } => {
             let split = DataRoot::discover()?.split()?;
             let sources = load_labelled(&split.train, &[], &labels.config())?;
@@ -887,6 +926,7 @@ fn main() -> Result<()> {
                 seed,
                 checkpoint_every: 50,
                 out,
+                mask_unlabelled,
             };
             println!("affordance streams: {}", cfg.net.streams_name());
             train_heat(&sources, &cfg, &devices)?;
@@ -1082,14 +1122,12 @@ fn main() -> Result<()> {
             out,
         } => {
             let cfg = latent.ien(config);
-            let mean = tograsp_train::average::average_files(Ien::new(&cfg, &device), &files)?;
-            tograsp_train::run::save_module(&mean, &out)?;
-            println!(
-                "wrote the mean of {} files to {}",
-                files.len(),
-                out.display()
-            );
-            Ok(())
+            save_average(Ien::new(&cfg, &device), &files, &out)
+        }
+        Cmd::AverageAffordance { config, files, out } => {
+            let streams = ["point", "edge", "mhsa"].map(String::from);
+            let cfg = config.affordance(&streams, false)?;
+            save_average(AffordanceNet::new(&cfg, &device), &files, &out)
         }
         Cmd::EvalIen {
             config,

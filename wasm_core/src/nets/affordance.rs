@@ -602,18 +602,34 @@ impl AffordanceNet {
 /// in [0, 1]: CE is binary cross-entropy per point and task (mean), Dice is `1 − (2·Σpm + 1) /
 /// (Σp + Σm + 1)` per cloud and task (mean), as 3D AffordanceNet trains.
 pub fn affordance_loss(logits: Tensor<3>, target: Tensor<3>, w_ce: f32, w_dice: f32) -> Tensor<1> {
+    let [b, _, t] = logits.dims();
+    let known = Tensor::<3>::ones([b, 1, t], &logits.device());
+    masked_affordance_loss(logits, target, known, w_ce, w_dice)
+}
+
+/// [`affordance_loss`] over the (cloud, task) pairs whose labels are known only: `known` is
+/// `[B, 1, T]`, 1 where cloud `b`'s task `t` is labelled (hot or cold) and 0 where it is not (the
+/// dataset's file has no grasp of that task at all, neither good nor bad). An unknown pair adds
+/// nothing, and the means still divide by every pair, so a known pair's gradient is what the plain
+/// loss gives it, and a batch split across devices sums to the same loss.
+pub fn masked_affordance_loss(
+    logits: Tensor<3>,
+    target: Tensor<3>,
+    known: Tensor<3>,
+    w_ce: f32,
+    w_dice: f32,
+) -> Tensor<1> {
     let [b, n, t] = logits.dims();
-    let ce = super::evaluator::bce_with_logits(
-        logits.clone().reshape([b * n * t]),
-        target.clone().reshape([b * n * t]),
-    );
+    let pairs = (b * t) as f32;
+    let bce = super::evaluator::bce_terms(logits.clone(), target.clone()) * known.clone();
+    let ce = bce.sum().div_scalar(pairs * n as f32);
     let p = sigmoid(logits);
     let inter = (p.clone() * target.clone()).sum_dim(1);
     let card = p.sum_dim(1) + target.sum_dim(1);
     let dice = (inter.mul_scalar(2.0).add_scalar(1.0) / card.add_scalar(1.0))
         .neg()
-        .add_scalar(1.0)
-        .mean();
+        .add_scalar(1.0);
+    let dice = (dice * known).sum().div_scalar(pairs);
     ce.mul_scalar(w_ce) + dice.mul_scalar(w_dice)
 }
 
@@ -877,5 +893,27 @@ mod tests {
         assert!(lg < 0.01, "{lg}");
         // CE ≈ softplus(8), Dice = 1 − (0 + 1)/(4 + 1) for the inverted heat.
         assert!((lb - (0.4 * 8.0003 + 0.6 * 0.8)).abs() < 0.01, "{lb}");
+    }
+
+    #[test]
+    fn an_unlabelled_task_adds_nothing_to_the_loss() {
+        let dev = Device::flex();
+        // Task 0 is labelled and predicted right; task 1 is unlabelled (target 0) and predicted
+        // hot, which the plain loss counts as wrong.
+        let t3 =
+            |v: Vec<f32>, dims: [usize; 3]| Tensor::<3>::from_data(TensorData::new(v, dims), &dev);
+        let target = t3(vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0], [1, 4, 2]);
+        let logits = t3(vec![8.0, 8.0, -8.0, 8.0, 8.0, 8.0, -8.0, 8.0], [1, 4, 2]);
+        let known = t3(vec![1.0, 0.0], [1, 1, 2]);
+        let masked: f32 =
+            masked_affordance_loss(logits.clone(), target.clone(), known, 0.4, 0.6).into_scalar();
+        let plain: f32 = affordance_loss(logits.clone(), target.clone(), 0.4, 0.6).into_scalar();
+        assert!(masked < 0.01, "{masked}");
+        assert!(plain > 1.0, "{plain}");
+        // All known: the plain loss.
+        let all: f32 =
+            masked_affordance_loss(logits, target, t3(vec![1.0, 1.0], [1, 1, 2]), 0.4, 0.6)
+                .into_scalar();
+        assert!((all - plain).abs() < 1e-6, "{all} vs {plain}");
     }
 }

@@ -271,10 +271,16 @@ pub fn score_chunk(cfg: &EvaluatorConfig) -> usize {
 
 /// Binary cross-entropy with logits, mean over the batch: `labels` are 0/1.
 pub fn bce_with_logits(logits: Tensor<1>, labels: Tensor<1>) -> Tensor<1> {
+    bce_terms(logits, labels).mean()
+}
+
+/// The binary cross-entropy of each logit against its label in [0, 1], element-wise (the terms
+/// [`bce_with_logits`] averages).
+pub fn bce_terms<const D: usize>(logits: Tensor<D>, labels: Tensor<D>) -> Tensor<D> {
     // max(x, 0) − x·y + log(1 + exp(−|x|)), the numerically stable form.
     let relu = logits.clone().clamp_min(0.0);
     let softplus = logits.clone().abs().neg().exp().add_scalar(1.0).log();
-    (relu - logits * labels + softplus).mean()
+    relu - logits * labels + softplus
 }
 
 #[cfg(test)]
