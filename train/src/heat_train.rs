@@ -128,7 +128,8 @@ pub fn train_heat(
 }
 
 /// The paper's `0.4·CE + 0.6·Dice` of `net` on `views` (mean over views; with
-/// [`HeatTrainConfig::mask_unlabelled`], over the tasks each view's file labels); with the
+/// [`HeatTrainConfig::mask_unlabelled`], the tasks a view's file leaves unlabelled add nothing,
+/// [`masked_affordance_loss`]); with the
 /// principal-axes input, view `b`'s axis signs are flipped by `flips[b]`.
 pub fn heat_loss(
     net: &AffordanceNet,
