@@ -18,6 +18,7 @@ use tograsp_core::nets::affordance::{
 };
 use tograsp_core::preprocess::farthest_point_sampling;
 use tograsp_core::rng::SplitMix64;
+use tograsp_core::{Category, Task};
 
 /// How the affordance network trains.
 #[derive(Debug, Clone)]
@@ -46,9 +47,14 @@ pub struct HeatTrainConfig {
     /// Leave out of the loss the tasks a view's file has no grasps of
     /// ([`crate::frames::AlignedObject::unlabelled_tasks`]) instead of training them cold.
     pub mask_unlabelled: bool,
+    /// Also leave out these tasks of these categories, which the dataset does not label for the
+    /// category at all (a bowl's `pour` and `contain`: the dataset gives bowls only `grasp` and
+    /// `wrap`, but a bowl does hold and pour), instead of training them cold.
+    pub unlabelled_pairs: Vec<(Category, Task)>,
 }
 
 /// A view subsampled to the network's size, centred, with its heat rows (`points × TASKS`).
+#[derive(Debug, Clone)]
 pub struct HeatView {
     /// Centred points.
     pub cloud: Vec<[f32; 3]>,
@@ -56,6 +62,8 @@ pub struct HeatView {
     pub heat: Vec<f32>,
     /// Per task, whether the view's file labels it (see [`HeatTrainConfig::mask_unlabelled`]).
     pub labelled: [bool; TASKS],
+    /// The object's category.
+    pub category: Category,
 }
 
 /// Render one view of `src` for `seed` and subsample it to `points`.
@@ -75,6 +83,7 @@ pub fn heat_view(src: &SampleSource, points: usize, seed: u64) -> Result<HeatVie
         cloud,
         heat,
         labelled,
+        category: src.object.file.id.category,
     })
 }
 
@@ -128,8 +137,8 @@ pub fn train_heat(
 }
 
 /// The paper's `0.4·CE + 0.6·Dice` of `net` on `views` (mean over views; with
-/// [`HeatTrainConfig::mask_unlabelled`], the tasks a view's file leaves unlabelled add nothing,
-/// [`masked_affordance_loss`]); with the
+/// [`HeatTrainConfig::mask_unlabelled`] and [`HeatTrainConfig::unlabelled_pairs`], the tasks
+/// left unlabelled add nothing, [`masked_affordance_loss`]); with the
 /// principal-axes input, view `b`'s axis signs are flipped by `flips[b]`.
 pub fn heat_loss(
     net: &AffordanceNet,
@@ -153,10 +162,7 @@ pub fn heat_loss(
     .reshape([plan.batch, plan.points, TASKS]);
     let known: Vec<f32> = views
         .iter()
-        .flat_map(|v| {
-            v.labelled
-                .map(|l| f32::from(u8::from(l || !cfg.mask_unlabelled)))
-        })
+        .flat_map(|v| known_tasks(cfg, v).map(|k| f32::from(u8::from(k))))
         .collect();
     let known = Tensor::<1>::from_data(TensorData::new(known, [plan.batch * TASKS]), device)
         .reshape([plan.batch, 1, TASKS]);
@@ -167,6 +173,15 @@ pub fn heat_loss(
         cfg.w_ce,
         cfg.w_dice,
     )
+}
+
+/// Per task, whether `view`'s labels count in the loss under `cfg`'s masks
+/// ([`HeatTrainConfig::mask_unlabelled`], [`HeatTrainConfig::unlabelled_pairs`]).
+pub fn known_tasks(cfg: &HeatTrainConfig, view: &HeatView) -> [bool; TASKS] {
+    Task::ALL.map(|t| {
+        let file_labels = view.labelled[t.index()] || !cfg.mask_unlabelled;
+        file_labels && !cfg.unlabelled_pairs.contains(&(view.category, t))
+    })
 }
 
 /// Seed of the test-split views the affordance network is measured on (`eval-affordance`,
@@ -201,4 +216,55 @@ pub fn evaluate_heat(
         .map(|(t, p)| (t.as_slice(), p.as_slice()))
         .collect();
     Ok(evaluate_heatmaps(&refs, TASKS))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_masks_leave_out_unlabelled_tasks_and_named_pairs_only() {
+        let mut cfg = HeatTrainConfig {
+            net: AffordanceNetConfig::lite(),
+            steps: 0,
+            batch: 1,
+            lr: crate::schedule::LearningRate::constant(1e-3),
+            w_ce: 0.4,
+            w_dice: 0.6,
+            seed: 0,
+            checkpoint_every: 1,
+            out: PathBuf::new(),
+            init: None,
+            mask_unlabelled: false,
+            unlabelled_pairs: Vec::new(),
+        };
+        let mut labelled = [true; TASKS];
+        labelled[Task::Grasp.index()] = false;
+        let bowl = HeatView {
+            cloud: Vec::new(),
+            heat: Vec::new(),
+            labelled,
+            category: Category::Bowl,
+        };
+        let mug = HeatView {
+            category: Category::Mug,
+            ..bowl.clone()
+        };
+        assert_eq!(
+            known_tasks(&cfg, &bowl),
+            [true; TASKS],
+            "no mask: all count"
+        );
+        cfg.mask_unlabelled = true;
+        let known = known_tasks(&cfg, &bowl);
+        assert!(!known[Task::Grasp.index()]);
+        assert_eq!(known.iter().filter(|&&k| k).count(), TASKS - 1);
+        cfg.unlabelled_pairs = vec![(Category::Bowl, Task::Pour)];
+        assert!(!known_tasks(&cfg, &bowl)[Task::Pour.index()]);
+        assert!(
+            known_tasks(&cfg, &mug)[Task::Pour.index()],
+            "a mug's pour still counts"
+        );
+        assert!(known_tasks(&cfg, &bowl)[Task::Contain.index()]);
+    }
 }

@@ -7,7 +7,7 @@ use burn::module::{Module, ModuleVisitor, Param};
 use burn::optim::SgdConfig;
 use burn::tensor::{Device, Tensor};
 use std::ops::Range;
-use tograsp_core::grasp::{panda::CONTROL_POINTS, transform_points, Task};
+use tograsp_core::grasp::{panda::CONTROL_POINTS, transform_points, Category, Task};
 use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig, TASKS};
 use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::evaluator::{Evaluator, EvaluatorConfig};
@@ -241,6 +241,7 @@ fn the_affordance_network_takes_the_same_step_on_two_devices() {
         out: std::env::temp_dir(),
         init: None,
         mask_unlabelled: true,
+        unlabelled_pairs: vec![(Category::Mug, Task::Wrap)],
     };
     let view = common::mug_view(512);
     let (cloud, _, _) = centred(&view.points, &[], cfg.net.points);
@@ -258,6 +259,12 @@ fn the_affordance_network_takes_the_same_step_on_two_devices() {
             cloud: cloud.clone(),
             // View 2 leaves task 2 unlabelled: the mask must split the same way.
             labelled: std::array::from_fn(|t| k != 2 || t != 2),
+            // View 1 is a mug: its `wrap` is left out by the pair above.
+            category: if k == 1 {
+                Category::Mug
+            } else {
+                Category::Bowl
+            },
         })
         .collect();
     let flips = [[false; 3], [true, false, true], [false, true, false]];

@@ -36,6 +36,7 @@ fn fresh_runs_with_one_seed_write_the_same_weights() {
             out: base.join(name),
             init: None,
             mask_unlabelled: false,
+            unlabelled_pairs: Vec::new(),
         };
         train_heat(&sources, &cfg, &devices).expect("train");
         // The weights, seen through the heat they paint on a fixed cloud (the burnpack file also

@@ -399,6 +399,11 @@ enum Cmd {
         /// (most bowls' `grasp`, some mugs' `wrap`), instead of training them cold.
         #[arg(long)]
         mask_unlabelled: bool,
+        /// Also leave out of the loss these tasks of these categories, comma-separated
+        /// `category:task` pairs (e.g. `bowl:pour,bowl:contain`: the dataset labels neither for
+        /// bowls), instead of training them cold.
+        #[arg(long, value_delimiter = ',', value_parser = parse_category_task)]
+        unlabel: Vec<(tograsp_core::Category, tograsp_core::Task)>,
     },
     /// The affordance ablation's runs (`tools/train-report-runs.sh`) on the test split: every
     /// stage's weights measured once (cached in each run's `curve.csv`, shared with `report`), the
@@ -656,6 +661,17 @@ impl LabelArgs {
     }
 }
 
+/// A `category:task` pair of `--unlabel`.
+fn parse_category_task(s: &str) -> Result<(tograsp_core::Category, tograsp_core::Task), String> {
+    let (c, t) = s
+        .split_once(':')
+        .ok_or_else(|| format!("{s:?}: expected category:task, e.g. bowl:pour"))?;
+    Ok((
+        c.parse().map_err(|e| format!("{e}"))?,
+        t.parse().map_err(|e| format!("{e}"))?,
+    ))
+}
+
 /// Write the element-wise mean of `files` (weights of `net`'s architecture) to `out`.
 fn save_average<M: burn::module::Module + Clone>(
     net: M,
@@ -911,6 +927,7 @@ fn main() -> Result<()> {
             init,
             labels,
             mask_unlabelled,
+            unlabel,
         } => {
             let split = DataRoot::discover()?.split()?;
             let sources = load_labelled(&split.train, &[], &labels.config())?;
@@ -927,6 +944,7 @@ fn main() -> Result<()> {
                 checkpoint_every: 50,
                 out,
                 mask_unlabelled,
+                unlabelled_pairs: unlabel,
             };
             println!("affordance streams: {}", cfg.net.streams_name());
             train_heat(&sources, &cfg, &devices)?;
