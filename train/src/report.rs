@@ -826,6 +826,10 @@ accuracy at 0.5 **{acc:.3}**, ROC-AUC **{auc:.3}**.\n");
             "affordance (shipped: second fine-tune at lr 2e-4, `tools/affordance-finetune.sh`; its 750-step copy)",
             "loss-affordance-ft2.png".to_string(),
         ),
+        (
+            "affordance (shipped: third fine-tune, `grasp` in a 10 mm pad band, unlabelled tasks masked)",
+            "loss-affordance-shipped-ft3.png".to_string(),
+        ),
         ("Baseline1's VAE", "loss-cvae-lite.png".to_string()),
     ]
     .into_iter()
