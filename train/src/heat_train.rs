@@ -76,7 +76,7 @@ pub fn heat_view(src: &SampleSource, points: usize, seed: u64) -> Result<HeatVie
         .flat_map(|&i| s.heat[i * TASKS..(i + 1) * TASKS].iter().copied())
         .collect();
     let mut labelled = [true; TASKS];
-    for t in src.object.unlabelled_tasks() {
+    for t in src.unlabelled_tasks() {
         labelled[t.index()] = false;
     }
     Ok(HeatView {

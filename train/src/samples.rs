@@ -48,6 +48,7 @@ pub struct SampleSource {
     renderer: Renderer,
     affordance: SurfaceAffordance,
     grasps: Vec<TaskGrasps>,
+    unlabelled: Vec<Task>,
 }
 
 impl SampleSource {
@@ -64,12 +65,20 @@ impl SampleSource {
                 bad: object.bad(task),
             })
             .collect();
+        let unlabelled = object.unlabelled_tasks();
         Ok(Self {
             object,
             renderer,
             affordance,
             grasps,
+            unlabelled,
         })
+    }
+
+    /// [`AlignedObject::unlabelled_tasks`], found once when the source is prepared (every
+    /// training view asks).
+    pub fn unlabelled_tasks(&self) -> &[Task] {
+        &self.unlabelled
     }
 
     /// Render the sample for `seed` (the paper's random viewpoint, jitter and dropout).
