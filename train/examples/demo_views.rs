@@ -10,11 +10,12 @@
 //! without it beside them.
 //!
 //! ```text
-//! cargo run --release -p tograsp-train --example demo_views -- [views] [models folder…] [--picture=PNG]
+//! cargo run --release -p tograsp-train --example demo_views -- [views] [models folder…] [--picture=PNG] [--rolls=N]
 //! ```
-//! Defaults: 24 views, the shipped weights (`static/models`). `--picture` also draws each folder's
-//! `grasp` candidates on the bundled `static/demo/mug.pcd` (after the depth search), one row per
-//! folder, from the camera and from two sides: each candidate's middle point with a 3 cm line back
+//! Defaults: 24 views, the shipped weights (`static/models`), detection's default test-time rolls
+//! (`--rolls`: the cloud proposed on N copies turned about the camera axis). `--picture` also draws
+//! each folder's `grasp` candidates on the bundled `static/demo/mug.pcd` (after the depth search),
+//! one row per folder, from the camera and from two sides: each candidate's middle point with a 3 cm line back
 //! along its approach, green where the checks keep it, red where it closes on nothing, blue where
 //! it collides.
 
@@ -51,11 +52,18 @@ fn main() -> Result<()> {
             .context("the first argument is the number of views")?,
         None => 24,
     };
-    let (pictures, folders): (Vec<String>, Vec<String>) =
-        args.partition(|a| a.starts_with("--picture="));
-    let picture = pictures
-        .last()
-        .map(|a| PathBuf::from(a.trim_start_matches("--picture=")));
+    let (options, folders): (Vec<String>, Vec<String>) = args.partition(|a| a.starts_with("--"));
+    let mut picture = None;
+    let mut rolls = DetectOptions::default().rolls;
+    for option in &options {
+        if let Some(png) = option.strip_prefix("--picture=") {
+            picture = Some(PathBuf::from(png));
+        } else if let Some(n) = option.strip_prefix("--rolls=") {
+            rolls = n.parse().context("--rolls=N takes a whole number")?;
+        } else {
+            anyhow::bail!("unknown option {option}: the options are --picture=PNG and --rolls=N");
+        }
+    }
     let mut folders: Vec<PathBuf> = folders.into_iter().map(PathBuf::from).collect();
     if folders.is_empty() {
         folders.push(PathBuf::from("static/models"));
@@ -70,7 +78,7 @@ fn main() -> Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     let device = burn::tensor::Device::flex();
     if let Some(png) = &picture {
-        draw_demo_candidates(&folders, png, &device)?;
+        draw_demo_candidates(&folders, png, rolls, &device)?;
         println!("candidates on the demo cloud: {}", png.display());
     }
     println!(
@@ -94,6 +102,7 @@ fn main() -> Result<()> {
             let opts = DetectOptions {
                 task,
                 depth_search: 0.0,
+                rolls,
                 ..DetectOptions::default()
             };
             let mut gaps = Vec::new();
@@ -140,6 +149,7 @@ const PANEL: u32 = 480;
 fn draw_demo_candidates(
     folders: &[PathBuf],
     png: &std::path::Path,
+    rolls: usize,
     device: &burn::tensor::Device,
 ) -> Result<()> {
     let bytes = std::fs::read("static/demo/mug.pcd").context("static/demo/mug.pcd")?;
@@ -156,7 +166,14 @@ fn draw_demo_candidates(
         let models = load_models(dir, device)?;
         let prepared = Prepared::new(&models.config, &cloud);
         let points = prepared.ien_cloud();
-        let poses = block_on(propose(&models, &prepared, &DetectOptions::default()))?;
+        let poses = block_on(propose(
+            &models,
+            &prepared,
+            &DetectOptions {
+                rolls,
+                ..DetectOptions::default()
+            },
+        ))?;
         let fits: Vec<Fit> = poses.iter().map(|p| fit(points, p)).collect();
         let counts = CandidateCounts::of(&fits);
         for (col, side) in sides.iter().enumerate() {
