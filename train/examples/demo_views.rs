@@ -26,8 +26,7 @@ use tograsp_core::grasp::middle_point;
 use tograsp_core::io::{parse_cloud, ParseLimits};
 use tograsp_core::nets::block_on;
 use tograsp_core::pipeline::{
-    coarse_scores, fit, propose, settle_depths, CandidateCounts, DetectOptions, Fit, Prepared,
-    DEPTH_SEARCH,
+    coarse_scores, propose, CandidateCounts, DetectOptions, Fit, Prepared, Proposals, DEPTH_SEARCH,
 };
 use tograsp_core::preprocess::KdTree;
 use tograsp_core::{PointCloud, Task};
@@ -111,15 +110,15 @@ fn main() -> Result<()> {
                 .iter()
                 .zip(&trees)
                 .map(|(prepared, tree)| {
-                    let mut poses = block_on(propose(&models, prepared, &opts))?;
-                    let cloud = prepared.ien_cloud();
-                    raw += poses.iter().filter(|p| fit(cloud, p).is_kept()).count();
-                    settle_depths(cloud, &mut poses, DEPTH_SEARCH);
-                    gaps.extend(poses.iter().filter_map(|p| {
+                    let proposed = block_on(propose(&models, prepared, &opts))?;
+                    raw += CandidateCounts::of(&proposed.fits).kept();
+                    let settled =
+                        Proposals::settled(prepared.ien_cloud(), proposed.poses, DEPTH_SEARCH);
+                    gaps.extend(settled.poses.iter().filter_map(|p| {
                         let nearest = tree.nearest(&middle_point(p), 1);
                         nearest.first().map(|&(_, d2)| d2.sqrt())
                     }));
-                    Ok(block_on(coarse_scores(&models, prepared, &poses))
+                    Ok(block_on(coarse_scores(&models, prepared, &settled))
                         .counts()
                         .kept())
                 })
@@ -166,7 +165,7 @@ fn draw_demo_candidates(
         let models = load_models(dir, device)?;
         let prepared = Prepared::new(&models.config, &cloud);
         let points = prepared.ien_cloud();
-        let poses = block_on(propose(
+        let Proposals { poses, fits } = block_on(propose(
             &models,
             &prepared,
             &DetectOptions {
@@ -174,7 +173,6 @@ fn draw_demo_candidates(
                 ..DetectOptions::default()
             },
         ))?;
-        let fits: Vec<Fit> = poses.iter().map(|p| fit(points, p)).collect();
         let counts = CandidateCounts::of(&fits);
         for (col, side) in sides.iter().enumerate() {
             let cam = Camera::framing(points, *side, PANEL);

@@ -541,8 +541,9 @@ pub fn evaluate_real_mugs(
         };
         let coarse = DetectOptions { fine: None, ..fine };
         let prepared = Prepared::new(&models.config, &cloud);
-        let poses = block_on(propose(models, &prepared, &fine))?;
-        let sc = block_on(coarse_scores(models, &prepared, &poses));
+        let proposals = block_on(propose(models, &prepared, &fine))?;
+        let sc = block_on(coarse_scores(models, &prepared, &proposals));
+        let poses = proposals.poses;
         let heat = block_on(view_heat(models, &prepared));
         let probe = HandleProbe::new(&cloud.points, &handle);
         let score = |opts: &DetectOptions| {

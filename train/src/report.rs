@@ -38,8 +38,8 @@ use tograsp_core::nets::block_on;
 use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::ien::{Ien, IenConfig};
 use tograsp_core::pipeline::{
-    coarse_scores, rank_scored, settle_depths, view_heat, DetectOptions, Detection, FineRanking,
-    ModelConfig, Models, Prepared, Weights, MAX_COLLISION_POINTS, MIN_HELD_POINTS,
+    coarse_scores, rank_scored, view_heat, DetectOptions, Detection, FineRanking, ModelConfig,
+    Models, Prepared, Proposals, Weights, MAX_COLLISION_POINTS, MIN_HELD_POINTS,
 };
 use tograsp_core::PointCloud;
 
@@ -290,9 +290,8 @@ pub fn compare_methods(
                     rolls: 1,
                     depth_search,
                 };
-                let ien_poses =
-                    block_on(tograsp_core::pipeline::propose(models, &prepared, &opts))?;
-                let mut vae_poses = block_on(cvae.propose(
+                let ien = block_on(tograsp_core::pipeline::propose(models, &prepared, &opts))?;
+                let vae_poses = block_on(cvae.propose(
                     cvae_cfg,
                     std::slice::from_ref(&cloud),
                     candidates,
@@ -301,7 +300,7 @@ pub fn compare_methods(
                     device,
                 ))
                 .remove(0);
-                settle_depths(&cloud, &mut vae_poses, depth_search);
+                let vae = Proposals::settled(&cloud, vae_poses, depth_search);
                 // Every method ranks the same successful coarse candidates (S_C ≥ 0.5): the
                 // baselines by S_C alone (α₂ = 0), ours by S_F.
                 let coarse = DetectOptions {
@@ -316,15 +315,16 @@ pub fn compare_methods(
                     fine: Some(fine),
                     ..opts
                 };
-                let vae_sc = block_on(coarse_scores(models, &prepared, &vae_poses));
-                let ien_sc = block_on(coarse_scores(models, &prepared, &ien_poses));
+                let vae_sc = block_on(coarse_scores(models, &prepared, &vae));
+                let ien_sc = block_on(coarse_scores(models, &prepared, &ien));
+                let (vae_poses, ien_poses) = (&vae.poses[..], &ien.poses[..]);
                 let rank =
                     |poses, sc, opts| rank_scored(models, &prepared, poses, sc, heat.clone(), opts);
                 let picks: [Detection; N_METHODS] = [
-                    rank(&vae_poses, &vae_sc, &coarse),
-                    rank(&ien_poses, &ien_sc, &coarse),
-                    rank(&ien_poses, &ien_sc, &fine),
-                    rank(&vae_poses, &vae_sc, &fine),
+                    rank(vae_poses, &vae_sc, &coarse),
+                    rank(ien_poses, &ien_sc, &coarse),
+                    rank(ien_poses, &ien_sc, &fine),
+                    rank(vae_poses, &vae_sc, &fine),
                 ];
                 let row = match rows
                     .iter()

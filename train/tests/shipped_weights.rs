@@ -91,7 +91,7 @@ fn shipped_weights_grasp_the_demo_mug() {
 /// 62 → 169; the bound asks for half the gain).
 #[test]
 fn the_depth_search_saves_demo_mug_proposals_by_moving_them_along_their_approach() {
-    use tograsp_core::pipeline::{fit, propose, settle_depth, Prepared, DEPTH_SEARCH};
+    use tograsp_core::pipeline::{fit, propose, settle_depth, Fit, Prepared, DEPTH_SEARCH};
     let device = Device::flex();
     let models = shipped_models(&device);
     let cloud = demo_cloud();
@@ -117,6 +117,21 @@ fn the_depth_search_saves_demo_mug_proposals_by_moving_them_along_their_approach
             },
         ))
         .expect("propose");
+        // Each proposal comes with what the checks make of it where it ends up: the verdict of
+        // checking it again, the opening up to float rounding (the search moves the points, a
+        // check again moves the gripper).
+        for p in [&raw, &settled] {
+            assert_eq!(p.fits.len(), p.poses.len());
+            for (f, pose) in p.fits.iter().zip(&p.poses) {
+                match (f, fit(net_cloud, pose)) {
+                    (Fit::Kept { width: a }, Fit::Kept { width: b }) => {
+                        assert!((a - b).abs() < 1e-5, "opening {a} against {b}")
+                    }
+                    (f, again) => assert_eq!(*f, again),
+                }
+            }
+        }
+        let (raw, settled) = (raw.poses, settled.poses);
         assert_eq!(raw.len(), settled.len());
         let (mut before, mut after) = (0, 0);
         for (r, s) in raw.iter().zip(&settled) {

@@ -559,6 +559,15 @@ pub fn settle_depth(
     pose: &Isometry3<f32>,
     reach: f32,
 ) -> Option<(Isometry3<f32>, f32)> {
+    search_depth(cloud, pose, reach)
+        .0
+        .map(|advance| (advanced(pose, advance), advance))
+}
+
+/// The depth search on one pose: the move [`settle_depth`] makes (`None` when no depth in reach
+/// passes), and what [`fit`] makes of the pose after it, or at its own depth when nothing in reach
+/// passes. The verdict at depth 0 is [`fit`]'s own: the same points, the same checks.
+fn search_depth(cloud: &[[f32; 3]], pose: &Isometry3<f32>, reach: f32) -> (Option<f32>, Fit) {
     let reach = if reach.is_nan() {
         0.0
     } else {
@@ -567,33 +576,72 @@ pub fn settle_depth(
     let near: Vec<[f32; 3]> = in_frame(cloud, pose)
         .filter(|q| panda::within_reach_along(q, reach))
         .collect();
-    let steps = (reach / DEPTH_STEP + 1e-3).floor() as i32;
-    // 0, back 1 step, forward 1 step, back 2, forward 2, …
-    let moves = std::iter::once(0).chain((1..=steps).flat_map(|k| [-k, k]));
-    moves
-        .map(|k| k as f32 * DEPTH_STEP)
-        .find(|&advance| {
-            // Moving the gripper forward by `advance` moves the points back by as much in its
-            // frame; only those within its reach there count, as in `fit`.
-            let moved = near
-                .iter()
+    // Moving the gripper forward by `advance` moves the points back by as much in its frame;
+    // only those within its reach there count, as in `fit`.
+    let fit_at = |advance: f32| {
+        fit_local(
+            near.iter()
                 .map(move |q| [q[0], q[1], q[2] - advance])
-                .filter(panda::within_reach);
-            fit_local(moved).is_kept()
+                .filter(panda::within_reach),
+        )
+    };
+    let as_proposed = fit_at(0.0);
+    if as_proposed.is_kept() {
+        return (Some(0.0), as_proposed);
+    }
+    let steps = (reach / DEPTH_STEP + 1e-3).floor() as i32;
+    // Back 1 step, forward 1 step, back 2, forward 2, …
+    (1..=steps)
+        .flat_map(|k| [-k, k])
+        .map(|k| k as f32 * DEPTH_STEP)
+        .find_map(|advance| {
+            let verdict = fit_at(advance);
+            verdict.is_kept().then_some((Some(advance), verdict))
         })
-        .map(|advance| (advanced(pose, advance), advance))
+        .unwrap_or((None, as_proposed))
 }
 
-/// [`settle_depth`] of each of `poses` on `cloud`, in place; the poses no depth in reach saves
-/// are left as they are (the checks then drop them).
-pub fn settle_depths(cloud: &[[f32; 3]], poses: &mut [Isometry3<f32>], reach: f32) {
-    if reach <= 0.0 {
-        return;
+/// [`settle_depth`] of each of `poses` on `cloud`, in place, and what [`fit`] makes of each
+/// afterwards (the ranking's verdicts, so that no candidate is checked twice). The poses no depth
+/// in reach saves are left as they are, with the verdict at their own depth; a `reach` of 0 (or
+/// less, or NaN) moves none and is [`fit`] of each.
+pub fn settle_depths(cloud: &[[f32; 3]], poses: &mut [Isometry3<f32>], reach: f32) -> Vec<Fit> {
+    poses
+        .iter_mut()
+        .map(|pose| {
+            let (advance, verdict) = search_depth(cloud, pose, reach);
+            if let Some(advance) = advance {
+                *pose = advanced(pose, advance);
+            }
+            verdict
+        })
+        .collect()
+}
+
+/// Coarse candidates (centred frame) with what the geometric checks ([`fit`] on the IEN's cloud)
+/// made of each: what [`propose`] returns and [`coarse_scores`] takes, so that the checks the
+/// depth search ends with are the ones the evaluator and the ranking go by.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Proposals {
+    /// The candidates' poses.
+    pub poses: Vec<Isometry3<f32>>,
+    /// Per pose, [`fit`] of it on the IEN's cloud.
+    pub fits: Vec<Fit>,
+}
+
+impl Proposals {
+    /// `poses` as they are, each checked with [`fit`] on `cloud` (no depth search): any
+    /// generator's candidates, or hand-made ones.
+    pub fn checked(cloud: &[[f32; 3]], poses: Vec<Isometry3<f32>>) -> Self {
+        let fits = poses.iter().map(|p| fit(cloud, p)).collect();
+        Self { poses, fits }
     }
-    for pose in poses.iter_mut() {
-        if let Some((settled, _)) = settle_depth(cloud, pose, reach) {
-            *pose = settled;
-        }
+
+    /// `poses` settled to a depth the checks keep within `reach` ([`settle_depths`]), with the
+    /// checks' verdicts.
+    pub fn settled(cloud: &[[f32; 3]], mut poses: Vec<Isometry3<f32>>, reach: f32) -> Self {
+        let fits = settle_depths(cloud, &mut poses, reach);
+        Self { poses, fits }
     }
 }
 
@@ -815,17 +863,18 @@ impl CoarseScores {
     }
 }
 
-/// The evaluator's `S_C` of each of `poses` (centred frame) on a prepared cloud. Only the poses
-/// that pass the geometric checks ([`fit`] on the IEN's cloud, the same checks [`rank`] makes)
-/// are scored: a grasp that closes on nothing or collides is dropped whatever its score, and on
-/// real captures that is often more than half the candidates.
+/// The evaluator's `S_C` of each of `proposals` (centred frame) on a prepared cloud. Only the
+/// poses that passed the geometric checks ([`Proposals::fits`], [`fit`] on the IEN's cloud, the
+/// same checks [`rank`] makes) are scored: a grasp that closes on nothing or collides is dropped
+/// whatever its score, and on real captures that is often more than half the candidates.
 pub async fn coarse_scores(
     models: &Models,
     prepared: &Prepared,
-    poses: &[Isometry3<f32>],
+    proposals: &Proposals,
 ) -> CoarseScores {
-    let fits: Vec<Fit> = poses.iter().map(|p| fit(prepared.ien_cloud(), p)).collect();
-    let checked: Vec<Isometry3<f32>> = poses
+    let fits = proposals.fits.clone();
+    let checked: Vec<Isometry3<f32>> = proposals
+        .poses
         .iter()
         .zip(&fits)
         .filter(|(_, f)| f.is_kept())
@@ -854,23 +903,23 @@ pub async fn coarse_scores(
     CoarseScores { scores, fits }
 }
 
-/// Score, re-rank and keep the best of candidate `poses` (centred frame) on a prepared cloud: the
-/// evaluator's `S_C`, and with an affordance network and `opts.fine`, the heatmap's `S_V` and
-/// `S_F`. Any generator's poses can be ranked this way (the evaluation ranks the baselines' too).
-/// `timings.fps_ms` and `timings.ien_ms` are left at 0.
+/// Score, re-rank and keep the best of candidate `proposals` (centred frame) on a prepared
+/// cloud: the evaluator's `S_C`, and with an affordance network and `opts.fine`, the heatmap's
+/// `S_V` and `S_F`. Any generator's poses can be ranked this way (the evaluation ranks the
+/// baselines' too). `timings.fps_ms` and `timings.ien_ms` are left at 0.
 pub async fn rank_proposals(
     models: &Models,
     prepared: &Prepared,
-    poses: &[Isometry3<f32>],
+    proposals: &Proposals,
     opts: &DetectOptions,
 ) -> Detection {
     let t = Instant::now();
-    let coarse = coarse_scores(models, prepared, poses).await;
+    let coarse = coarse_scores(models, prepared, proposals).await;
     let evaluator_ms = ms_since(t);
     let t = Instant::now();
     let heat = view_heat(models, prepared).await;
     let affordance_ms = ms_since(t);
-    let mut d = rank_scored(models, prepared, poses, &coarse, heat, opts);
+    let mut d = rank_scored(models, prepared, &proposals.poses, &coarse, heat, opts);
     d.timings.evaluator_ms = evaluator_ms;
     d.timings.affordance_ms = affordance_ms;
     d
@@ -946,12 +995,13 @@ pub fn rank_scored(
 
 /// Propose `opts.candidates` coarse grasps with `opts.generator` on a prepared cloud (centred
 /// frame), over `opts.rolls` rolled copies of it, each settled to a depth the checks keep within
-/// `opts.depth_search` ([`settle_depths`]). An error when that generator has no weights.
+/// `opts.depth_search` ([`settle_depths`]), with the checks' verdicts. An error when that
+/// generator has no weights.
 pub async fn propose(
     models: &Models,
     prepared: &Prepared,
     opts: &DetectOptions,
-) -> Result<Vec<Isometry3<f32>>, DetectError> {
+) -> Result<Proposals, DetectError> {
     let cvae = match opts.generator {
         Generator::Ien => None,
         Generator::Vae => Some(
@@ -961,7 +1011,7 @@ pub async fn propose(
                 .ok_or(DetectError::NoGenerator(Generator::Vae))?,
         ),
     };
-    let mut poses = propose_rolled(
+    let poses = propose_rolled(
         prepared.ien_cloud(),
         opts.candidates,
         opts.rolls,
@@ -997,8 +1047,11 @@ pub async fn propose(
         },
     )
     .await;
-    settle_depths(prepared.ien_cloud(), &mut poses, opts.depth_search);
-    Ok(poses)
+    Ok(Proposals::settled(
+        prepared.ien_cloud(),
+        poses,
+        opts.depth_search,
+    ))
 }
 
 /// Detect grasps for `opts.task` on `cloud` (every network read awaited: see [`crate::nets::read`]).
@@ -1014,9 +1067,9 @@ pub async fn detect(
     let prepared = Prepared::new(&models.config, cloud);
     let fps_ms = ms_since(t);
     let t = Instant::now();
-    let poses = propose(models, &prepared, opts).await?;
+    let proposals = propose(models, &prepared, opts).await?;
     let ien_ms = ms_since(t);
-    let mut d = rank_proposals(models, &prepared, &poses, opts).await;
+    let mut d = rank_proposals(models, &prepared, &proposals, opts).await;
     d.timings.fps_ms = fps_ms;
     d.timings.ien_ms = ien_ms;
     Ok(d)
@@ -1188,7 +1241,11 @@ mod tests {
             candidates: 24,
             ..Default::default()
         };
-        let by = |g| block_on(propose(&m, &prepared, &opts(g))).expect("both are loaded");
+        let by = |g| {
+            block_on(propose(&m, &prepared, &opts(g)))
+                .expect("both are loaded")
+                .poses
+        };
         let (ien, vae) = (by(Generator::Ien), by(Generator::Vae));
         assert_eq!((ien.len(), vae.len()), (24, 24));
         assert_ne!(ien, vae, "each network proposes its own grasps");
@@ -1283,7 +1340,9 @@ mod tests {
             ..Default::default()
         };
         // The IEN's proposals, and grasps whose middle points sit on cloud points (they hold some).
-        let mut poses = block_on(propose(&m, &prepared, &opts)).expect("the IEN is loaded");
+        let mut poses = block_on(propose(&m, &prepared, &opts))
+            .expect("the IEN is loaded")
+            .poses;
         let mid = panda::MIDDLE_POINT;
         poses.extend(
             prepared
@@ -1292,7 +1351,8 @@ mod tests {
                 .step_by(97)
                 .map(|p| Isometry3::translation(p[0] - mid[0], p[1] - mid[1], p[2] - mid[2])),
         );
-        let coarse = block_on(coarse_scores(&m, &prepared, &poses));
+        let proposals = Proposals::checked(prepared.ien_cloud(), poses.clone());
+        let coarse = block_on(coarse_scores(&m, &prepared, &proposals));
         let heat = block_on(view_heat(&m, &prepared));
         let summary = |d: &Detection| {
             d.grasps
@@ -1303,7 +1363,7 @@ mod tests {
         let coarse_only = DetectOptions { fine: None, ..opts };
         for o in [opts, coarse_only] {
             let shared = rank_scored(&m, &prepared, &poses, &coarse, heat.clone(), &o);
-            let scratch = block_on(rank_proposals(&m, &prepared, &poses, &o));
+            let scratch = block_on(rank_proposals(&m, &prepared, &proposals, &o));
             assert_eq!(summary(&shared), summary(&scratch));
             assert_eq!(shared.heat, scratch.heat);
             if o.fine.is_none() {
@@ -1537,10 +1597,24 @@ mod tests {
             assert!(depth_search_from_mm(bad).is_err(), "{bad}");
         }
         // In place on many: the ones saved move, the others stay.
+        // Each comes with what `fit` makes of it where it ends up, the verdict the ranking uses.
         let mut poses = vec![id, advanced(&id, 0.2)];
-        settle_depths(&rim, &mut poses, DEPTH_SEARCH);
+        let verdicts = settle_depths(&rim, &mut poses, DEPTH_SEARCH);
         assert!(fit(&rim, &poses[0]).is_kept());
         assert_eq!(poses[1], advanced(&id, 0.2));
+        let refit: Vec<Fit> = poses.iter().map(|p| fit(&rim, p)).collect();
+        assert_eq!(verdicts, refit);
+        assert!(verdicts[0].is_kept() && !verdicts[1].is_kept());
+        // No reach: nothing moves, and the verdicts are `fit`'s.
+        let mut unmoved = vec![id, advanced(&id, 0.2)];
+        for reach in [0.0, -1.0, f32::NAN] {
+            let verdicts = settle_depths(&rim, &mut unmoved, reach);
+            assert_eq!(unmoved, vec![id, advanced(&id, 0.2)]);
+            assert_eq!(
+                verdicts,
+                vec![fit(&rim, &id), fit(&rim, &advanced(&id, 0.2))]
+            );
+        }
     }
 
     #[test]
@@ -1569,7 +1643,9 @@ mod tests {
                 rolls,
                 ..Default::default()
             };
-            block_on(propose(&m, &prepared, &opts)).expect("the IEN is loaded")
+            block_on(propose(&m, &prepared, &opts))
+                .expect("the IEN is loaded")
+                .poses
         };
         let matched = |a: &[Isometry3<f32>], b: &[Isometry3<f32>]| {
             a.iter()

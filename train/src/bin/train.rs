@@ -749,7 +749,7 @@ fn bench_pipeline(
             }
             let t = best.unwrap_or_default();
             let prepared = Prepared::new(&models.config, &cloud);
-            let poses = block_on(propose(&models, &prepared, &opts))?;
+            let poses = block_on(propose(&models, &prepared, &opts))?.poses;
             let every = (0..2)
                 .map(|_| {
                     let t = Instant::now();
