@@ -494,22 +494,10 @@ impl Fit {
 
 /// The geometric checks on one candidate `pose` against `cloud` (same frame): see [`Fit`]. One
 /// pass over the cloud: only the points within the gripper's reach
-/// ([`panda::within_reach`]) are kept for the two checks.
+/// ([`panda::within_reach`]) are kept for the two checks, and the collision count stops once
+/// it is over [`MAX_COLLISION_POINTS`].
 pub fn fit(cloud: &[[f32; 3]], pose: &Isometry3<f32>) -> Fit {
-    let near: Vec<[f32; 3]> = in_frame(cloud, pose).filter(panda::within_reach).collect();
-    fit_local(near.iter().copied())
-}
-
-/// [`fit`] of points already in the gripper frame.
-fn fit_local(local: impl Iterator<Item = [f32; 3]> + Clone) -> Fit {
-    let (n, width) = held_of(local.clone());
-    if n < MIN_HELD_POINTS {
-        Fit::Empty
-    } else if collisions_of(local, width) > MAX_COLLISION_POINTS {
-        Fit::Colliding
-    } else {
-        Fit::Kept { width }
-    }
+    DepthProbe::new(cloud, pose, 0.0).fit_at(0.0)
 }
 
 /// Step (metres) of the depth search ([`settle_depth`]).
@@ -573,19 +561,8 @@ fn search_depth(cloud: &[[f32; 3]], pose: &Isometry3<f32>, reach: f32) -> (Optio
     } else {
         reach.clamp(0.0, MAX_DEPTH_SEARCH)
     };
-    let near: Vec<[f32; 3]> = in_frame(cloud, pose)
-        .filter(|q| panda::within_reach_along(q, reach))
-        .collect();
-    // Moving the gripper forward by `advance` moves the points back by as much in its frame;
-    // only those within its reach there count, as in `fit`.
-    let fit_at = |advance: f32| {
-        fit_local(
-            near.iter()
-                .map(move |q| [q[0], q[1], q[2] - advance])
-                .filter(panda::within_reach),
-        )
-    };
-    let as_proposed = fit_at(0.0);
+    let probe = DepthProbe::new(cloud, pose, reach);
+    let as_proposed = probe.fit_at(0.0);
     if as_proposed.is_kept() {
         return (Some(0.0), as_proposed);
     }
@@ -595,10 +572,85 @@ fn search_depth(cloud: &[[f32; 3]], pose: &Isometry3<f32>, reach: f32) -> (Optio
         .flat_map(|k| [-k, k])
         .map(|k| k as f32 * DEPTH_STEP)
         .find_map(|advance| {
-            let verdict = fit_at(advance);
+            let verdict = probe.fit_at(advance);
             verdict.is_kept().then_some((Some(advance), verdict))
         })
         .unwrap_or((None, as_proposed))
+}
+
+/// The points one pose's checks can see at any depth the search tries, in its gripper frame.
+/// For a search over depths they are sorted along the approach axis, so that each depth looks
+/// only at the points level with the parts that can hold or hit them; for one depth they are
+/// scanned as they are (sorting would cost more than it saves).
+struct DepthProbe {
+    /// The cloud's points within reach of the gripper moved up to the search's reach either way
+    /// ([`panda::within_reach_along`]).
+    near: Vec<[f32; 3]>,
+    /// Whether `near` is sorted by z.
+    sorted: bool,
+}
+
+impl DepthProbe {
+    fn new(cloud: &[[f32; 3]], pose: &Isometry3<f32>, reach: f32) -> Self {
+        let mut near: Vec<[f32; 3]> = in_frame(cloud, pose)
+            .filter(|q| panda::within_reach_along(q, reach))
+            .collect();
+        let sorted = reach > 0.0;
+        if sorted {
+            near.sort_by(|a, b| a[2].total_cmp(&b[2]));
+        }
+        Self { near, sorted }
+    }
+
+    /// The points whose z, less `advance`, lies in `lo..=hi` (`lo` excluded when `open_lo`),
+    /// or some more (every point, unsorted): moving the gripper forward by `advance` moves the
+    /// points back by as much in its frame. The shifted z is monotone in z, so these are one run
+    /// of the sorted points. The checks test z themselves, so the extra points change nothing.
+    fn level(&self, advance: f32, lo: f32, open_lo: bool, hi: f32) -> &[[f32; 3]] {
+        if !self.sorted {
+            return &self.near;
+        }
+        let start = self.near.partition_point(|q| {
+            let z = q[2] - advance;
+            if open_lo {
+                z <= lo
+            } else {
+                z < lo
+            }
+        });
+        let end = self.near.partition_point(|q| q[2] - advance <= hi);
+        &self.near[start..end.max(start)]
+    }
+
+    /// [`fit`] of the pose moved forward by `advance`. Only the points level with the closing
+    /// region can be held and only those level with the hand or the fingers can collide, and
+    /// those lie within reach wherever they are, so the verdict is [`fit`]'s exactly.
+    fn fit_at(&self, advance: f32) -> Fit {
+        let moved = |q: &[f32; 3]| [q[0], q[1], q[2] - advance];
+        let between = self.level(advance, panda::HAND_TOP_Z, true, panda::FINGER_TIP_Z);
+        let (n, width) = held_of(between.iter().map(moved));
+        if n < MIN_HELD_POINTS {
+            return Fit::Empty;
+        }
+        let (lo, hi) = panda::HAND_BOX;
+        let body = self.level(
+            advance,
+            lo[2].min(panda::HAND_TOP_Z),
+            false,
+            hi[2].max(panda::FINGER_TIP_Z),
+        );
+        let inside = body
+            .iter()
+            .map(moved)
+            .filter(|q| panda::in_gripper_body(q, width))
+            .take(MAX_COLLISION_POINTS + 1)
+            .count();
+        if inside > MAX_COLLISION_POINTS {
+            Fit::Colliding
+        } else {
+            Fit::Kept { width }
+        }
+    }
 }
 
 /// [`settle_depth`] of each of `poses` on `cloud`, in place, and what [`fit`] makes of each
@@ -1568,6 +1620,62 @@ mod tests {
         assert!(fit(&rim, &pose).is_kept());
         // Too far for a shorter reach.
         assert_eq!(settle_depth(&rim, &id, 0.004), None);
+    }
+
+    #[test]
+    fn the_sorted_depth_search_gives_the_plain_checks_verdicts() {
+        // The plain way: at each depth every point moved, filtered to the reach and checked.
+        let plain = |cloud: &[[f32; 3]], pose: &Isometry3<f32>, reach: f32| {
+            let near: Vec<[f32; 3]> = in_frame(cloud, pose)
+                .filter(|q| panda::within_reach_along(q, reach))
+                .collect();
+            let at = |advance: f32| {
+                let local: Vec<[f32; 3]> = near
+                    .iter()
+                    .map(|q| [q[0], q[1], q[2] - advance])
+                    .filter(panda::within_reach)
+                    .collect();
+                let (n, width) = held_of(local.iter().copied());
+                if n < MIN_HELD_POINTS {
+                    Fit::Empty
+                } else if collisions_of(local.iter().copied(), width) > MAX_COLLISION_POINTS {
+                    Fit::Colliding
+                } else {
+                    Fit::Kept { width }
+                }
+            };
+            let steps = (reach / DEPTH_STEP + 1e-3).floor() as i32;
+            std::iter::once(0)
+                .chain((1..=steps).flat_map(|k| [-k, k]))
+                .map(|k| k as f32 * DEPTH_STEP)
+                .find_map(|a| at(a).is_kept().then(|| (Some(a), at(a))))
+                .unwrap_or((None, at(0.0)))
+        };
+        // A mug-sized shell and grasps aimed at its points from every direction.
+        let mut r = crate::rng::SplitMix64::new(5);
+        let cloud: Vec<[f32; 3]> = (0..1500)
+            .map(|_| {
+                let (a, h) = (r.uniform(0.0, std::f64::consts::TAU), r.uniform(0.0, 0.1));
+                [(0.04 * a.cos()) as f32, (0.04 * a.sin()) as f32, h as f32]
+            })
+            .collect();
+        let mut seen = std::collections::HashSet::new();
+        for i in 0..400 {
+            let p = cloud[r.below(cloud.len())];
+            let axis = nalgebra::Vector3::new(r.normal(), r.normal(), r.normal()).cast::<f32>();
+            let rotation = nalgebra::UnitQuaternion::from_scaled_axis(axis * 2.0);
+            let mid = nalgebra::Vector3::from(panda::MIDDLE_POINT);
+            let off = r.uniform(-0.01, 0.06) as f32;
+            let target = nalgebra::Vector3::from(p) + rotation * nalgebra::Vector3::z() * off;
+            let pose = Isometry3::from_parts((target - rotation * mid).into(), rotation);
+            for reach in [0.0, DEPTH_SEARCH, MAX_DEPTH_SEARCH] {
+                let (advance, verdict) = search_depth(&cloud, &pose, reach);
+                assert_eq!((advance, verdict), plain(&cloud, &pose, reach), "pose {i}");
+                seen.insert((std::mem::discriminant(&verdict), advance.map(|a| a != 0.0)));
+            }
+        }
+        // Kept as proposed, kept after a move, and each way of failing all came up.
+        assert!(seen.len() >= 4, "{seen:?}");
     }
 
     #[test]
