@@ -15,9 +15,9 @@
 //! Defaults: 24 views, the shipped weights (`static/models`), detection's default test-time rolls
 //! (`--rolls`: the cloud proposed on N copies turned about the camera axis). `--picture` also draws
 //! each folder's `grasp` candidates on the bundled `static/demo/mug.pcd` (after the depth search),
-//! one row per folder, from the camera and from two sides: each candidate's middle point with a 3 cm line back
-//! along its approach, green where the checks keep it, red where it closes on nothing, blue where
-//! it collides.
+//! one row per folder, from the camera and from two sides: each candidate's middle point with a
+//! 3 cm line back along its approach, green where the checks keep it, red where it closes on
+//! nothing, blue where it collides.
 
 use anyhow::{Context, Result};
 use nalgebra::UnitQuaternion;

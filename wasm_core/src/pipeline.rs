@@ -602,22 +602,15 @@ impl DepthProbe {
         Self { near, sorted }
     }
 
-    /// The points whose z, less `advance`, lies in `lo..=hi` (`lo` excluded when `open_lo`),
-    /// or some more (every point, unsorted): moving the gripper forward by `advance` moves the
-    /// points back by as much in its frame. The shifted z is monotone in z, so these are one run
-    /// of the sorted points. The checks test z themselves, so the extra points change nothing.
-    fn level(&self, advance: f32, lo: f32, open_lo: bool, hi: f32) -> &[[f32; 3]] {
+    /// The points whose z, less `advance`, lies in `lo..=hi`, or some more (every point,
+    /// unsorted): moving the gripper forward by `advance` moves the points back by as much in
+    /// its frame. The shifted z is monotone in z, so these are one run of the sorted points. The
+    /// checks test z themselves, so the extra points change nothing.
+    fn level(&self, advance: f32, lo: f32, hi: f32) -> &[[f32; 3]] {
         if !self.sorted {
             return &self.near;
         }
-        let start = self.near.partition_point(|q| {
-            let z = q[2] - advance;
-            if open_lo {
-                z <= lo
-            } else {
-                z < lo
-            }
-        });
+        let start = self.near.partition_point(|q| q[2] - advance < lo);
         let end = self.near.partition_point(|q| q[2] - advance <= hi);
         &self.near[start..end.max(start)]
     }
@@ -627,7 +620,7 @@ impl DepthProbe {
     /// those lie within reach wherever they are, so the verdict is [`fit`]'s exactly.
     fn fit_at(&self, advance: f32) -> Fit {
         let moved = |q: &[f32; 3]| [q[0], q[1], q[2] - advance];
-        let between = self.level(advance, panda::HAND_TOP_Z, true, panda::FINGER_TIP_Z);
+        let between = self.level(advance, panda::HAND_TOP_Z, panda::FINGER_TIP_Z);
         let (n, width) = held_of(between.iter().map(moved));
         if n < MIN_HELD_POINTS {
             return Fit::Empty;
@@ -636,7 +629,6 @@ impl DepthProbe {
         let body = self.level(
             advance,
             lo[2].min(panda::HAND_TOP_Z),
-            false,
             hi[2].max(panda::FINGER_TIP_Z),
         );
         let inside = body
