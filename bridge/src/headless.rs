@@ -40,6 +40,9 @@ pub struct HeadlessConfig {
     /// The depth search's reach in millimetres (0: off; default 20: see
     /// `tograsp_core::pipeline::DetectOptions::depth_search`).
     pub depth_search_mm: f32,
+    /// The most rounds of `candidates` proposals per cloud while fewer than `top_k` grasps
+    /// pass (1: one round; default 8: see `tograsp_core::pipeline::DetectOptions::draws`).
+    pub draws: usize,
     /// Folder with `ien-lite.bpk`, `evaluator-lite.bpk` and (optional) `affordance-lite.bpk` and
     /// `cvae-lite.bpk`.
     pub models: PathBuf,
@@ -59,6 +62,7 @@ impl Default for HeadlessConfig {
             generator: Generator::Ien,
             rolls: tograsp_core::pipeline::DetectOptions::default().rolls,
             depth_search_mm: tograsp_core::api::default_depth_search_mm(),
+            draws: tograsp_core::pipeline::DetectOptions::default().draws,
             models: PathBuf::from("static/models"),
             topic: "/tograsp/grasps".into(),
             json_key: "tograsp/grasps/json".into(),
@@ -108,6 +112,8 @@ pub struct RequestSettings<'a> {
     pub rolls: usize,
     /// The depth search's reach (mm).
     pub depth_search_mm: f32,
+    /// The most rounds of proposals.
+    pub draws: usize,
 }
 
 /// A checked detection request, as headless mode and the viser viewer build them from their
@@ -117,7 +123,7 @@ pub fn detect_request(s: &RequestSettings) -> Result<DetectRequest, HeadlessErro
         &serde_json::json!({
             "task": s.task, "generator": s.generator, "candidates": s.candidates,
             "top_k": s.top_k, "fine": s.fine, "rolls": s.rolls,
-            "depth_search_mm": s.depth_search_mm
+            "depth_search_mm": s.depth_search_mm, "draws": s.draws
         })
         .to_string(),
     )?;
@@ -177,6 +183,7 @@ impl Headless {
             fine: cfg.fine,
             rolls: cfg.rolls,
             depth_search_mm: cfg.depth_search_mm,
+            draws: cfg.draws,
         })?;
         let detector = load_detector(&cfg.models, cfg.generator)?;
         let key = TopicKey::new(

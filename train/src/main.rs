@@ -63,6 +63,12 @@ enum Cmd {
         noise: tograsp_train::detect::SensorNoiseArgs,
         #[command(flatten)]
         rolls: tograsp_train::detect::RollsArgs,
+        /// While fewer than `--top` grasps pass, propose `--candidates` more, up to this many
+        /// rounds in all (1: one round).
+        #[arg(long, default_value_t = tograsp_core::pipeline::DRAWS,
+              value_parser = clap::builder::RangedU64ValueParser::<usize>::new()
+                  .range(1..=tograsp_core::pipeline::MAX_DRAWS as u64))]
+        draws: usize,
         #[command(flatten)]
         generator: tograsp_train::detect::GeneratorArgs,
         /// Folder with the weights.
@@ -322,6 +328,7 @@ fn main() -> Result<()> {
             coarse_only,
             noise,
             rolls,
+            draws,
             generator,
             models,
             out,
@@ -342,6 +349,7 @@ fn main() -> Result<()> {
                 },
                 rolls: rolls.get(),
                 depth_search: depth.get()?,
+                draws,
             };
             let r = tograsp_train::detect::run_detect(&cloud, &opts, &m, &out)?;
             print_detect(&cloud, &r);

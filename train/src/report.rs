@@ -289,6 +289,8 @@ pub fn compare_methods(
                     fine: None,
                     rolls: 1,
                     depth_search,
+                    // The paper's fixed budget: the report proposes once per view and task.
+                    draws: 1,
                 };
                 let ien = block_on(tograsp_core::pipeline::propose(models, &prepared, &opts))?;
                 let vae_poses = block_on(cvae.propose(
@@ -812,7 +814,22 @@ accuracy at 0.5 **{acc:.3}**, ROC-AUC **{auc:.3}**.\n");
     }
     let _ = writeln!(md, "## Training curves\n");
     let curves = [
-        ("IEN (shipped)", "ien-loss.png".to_string()),
+        (
+            "IEN (shipped: first 20,000 steps, `--pool 8`)",
+            "loss-ien-pool8.png".to_string(),
+        ),
+        (
+            "IEN (shipped: 6,000 more steps, a fresh Adam)",
+            "loss-ien-pool8-perview.png".to_string(),
+        ),
+        (
+            "IEN (shipped: last 3,000 steps, cosine rate, seed 5)",
+            "loss-ien-pool8-cos.png".to_string(),
+        ),
+        (
+            "IEN shipped until 2026-12-21 (`static/models/previous-ien`)",
+            "ien-loss.png".to_string(),
+        ),
         ("evaluator (shipped)", "evaluator-loss.png".to_string()),
         (
             "affordance (shipped: first 4,250 steps)",

@@ -9,6 +9,7 @@
 use crate::cloud::PointCloud;
 use crate::grasp::json::GraspSet;
 use crate::grasp::Task;
+pub use crate::pipeline::MAX_DRAWS;
 use crate::pipeline::{
     depth_search_from_mm, detect, CandidateCounts, DetectError, DetectOptions, FineRanking,
     Generator, ModelConfig, Models, ScoreParts, StageTimings, Weights, DEPTH_SEARCH,
@@ -56,6 +57,9 @@ fn default_half() -> f32 {
 fn default_rolls() -> usize {
     DetectOptions::default().rolls
 }
+fn default_draws() -> usize {
+    DetectOptions::default().draws
+}
 /// The pipeline's depth search reach in millimetres ([`DEPTH_SEARCH`]): the request's default, and
 /// the bridge's settings'.
 pub fn default_depth_search_mm() -> f32 {
@@ -64,7 +68,8 @@ pub fn default_depth_search_mm() -> f32 {
 
 /// A detection request, as JSON: `{"task": "grasp", "generator": "ien", "candidates": 256,
 /// "top_k": 10, "seed": 0, "fine": true, "alpha_coarse": 0.5, "alpha_visual": 0.5,
-/// "min_coarse": 0.5, "rolls": 2, "depth_search_mm": 20}`; everything but `task` optional.
+/// "min_coarse": 0.5, "rolls": 2, "depth_search_mm": 20, "draws": 8}`; everything but `task`
+/// optional.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DetectRequest {
@@ -103,6 +108,11 @@ pub struct DetectRequest {
     /// [`DEPTH_SEARCH`]'s): see [`DetectOptions::depth_search`].
     #[serde(default = "default_depth_search_mm")]
     pub depth_search_mm: f32,
+    /// The most rounds of `candidates` proposals drawn while fewer than `top_k` grasps pass
+    /// (1..=[`MAX_DRAWS`]; 1: one round; default [`DetectOptions::draws`]'s): see
+    /// [`DetectOptions::draws`].
+    #[serde(default = "default_draws")]
+    pub draws: usize,
 }
 
 impl DetectRequest {
@@ -149,6 +159,12 @@ impl DetectRequest {
         }
         let depth_search = depth_search_from_mm(self.depth_search_mm)
             .map_err(|e| ApiError::BadRequest(format!("depth_search_mm {e}")))?;
+        if !(1..=MAX_DRAWS).contains(&self.draws) {
+            return Err(ApiError::BadRequest(format!(
+                "draws must be 1..={MAX_DRAWS}, not {}",
+                self.draws
+            )));
+        }
         Ok(DetectOptions {
             task,
             generator: self.generator,
@@ -158,6 +174,7 @@ impl DetectRequest {
             fine: self.fine.then_some(ranking),
             rolls: self.rolls,
             depth_search,
+            draws: self.draws,
         })
     }
 }
@@ -337,7 +354,12 @@ mod tests {
         assert_eq!(off.options().unwrap().depth_search, 0.0);
         let far = DetectRequest::from_json(r#"{"task": "grasp", "depth_search_mm": 35}"#).unwrap();
         assert!((far.options().unwrap().depth_search - 0.035).abs() < 1e-6);
+        assert_eq!(r.options().unwrap().draws, DetectOptions::default().draws);
+        let once = DetectRequest::from_json(r#"{"task": "grasp", "draws": 1}"#).unwrap();
+        assert_eq!(once.options().unwrap().draws, 1);
         for bad in [
+            r#"{"task": "grasp", "draws": 0}"#,
+            r#"{"task": "grasp", "draws": 17}"#,
             r#"{"task": "grasp", "depth_search_mm": -1}"#,
             r#"{"task": "grasp", "depth_search_mm": 51}"#,
             r#"{"task": "grasp", "depth_search_mm": 1e40}"#,

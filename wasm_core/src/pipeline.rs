@@ -306,6 +306,28 @@ pub struct DetectOptions {
     /// far either way, to the nearest depth at which they keep it ([`settle_depth`]). Default
     /// [`DEPTH_SEARCH`].
     pub depth_search: f32,
+    /// The most rounds of `candidates` proposals [`detect`] draws: while fewer than `top_k`
+    /// grasps pass the ranking, the generator proposes `candidates` more from fresh latents
+    /// ([`draw_seed`]), until `top_k` pass or this many rounds are spent. 1: one round, the
+    /// paper's fixed budget. Default [`DRAWS`]; at most [`MAX_DRAWS`] count.
+    pub draws: usize,
+}
+
+/// [`DetectOptions::draws`]' default: a view on which the first `candidates` proposals give
+/// fewer than `top_k` grasps gets up to seven more rounds (2,048 candidates at the default 256).
+pub const DRAWS: usize = 8;
+
+/// The most rounds [`detect`] draws, whatever it is asked.
+pub const MAX_DRAWS: usize = 16;
+
+/// The seed of draw `draw` (0-based) of a detection with `seed`: the seed itself for the first,
+/// so one draw gives what the seed always gave, and a hash of both for the others (SplitMix64
+/// seeds one step apart would give the same latents shifted by one).
+pub fn draw_seed(seed: u64, draw: usize) -> u64 {
+    if draw == 0 {
+        return seed;
+    }
+    crate::rng::SplitMix64::new(seed ^ (draw as u64).wrapping_mul(0xD1B5_4A32_D192_ED03)).next_u64()
 }
 
 impl Default for DetectOptions {
@@ -319,6 +341,7 @@ impl Default for DetectOptions {
             fine: Some(FineRanking::default()),
             rolls: 2,
             depth_search: DEPTH_SEARCH,
+            draws: DRAWS,
         }
     }
 }
@@ -687,6 +710,12 @@ impl Proposals {
         let fits = settle_depths(cloud, &mut poses, reach);
         Self { poses, fits }
     }
+
+    /// Append `more` (another draw's candidates).
+    pub fn extend(&mut self, more: Proposals) {
+        self.poses.extend(more.poses);
+        self.fits.extend(more.fits);
+    }
 }
 
 /// Rank candidate `poses` (centred frame) by `scores`: drop those holding fewer than
@@ -905,6 +934,17 @@ impl CoarseScores {
     pub fn counts(&self) -> CandidateCounts {
         CandidateCounts::of(&self.fits)
     }
+
+    /// Whether every candidate has its score (the network's output was read).
+    pub fn is_complete(&self) -> bool {
+        self.scores.len() == self.fits.len()
+    }
+
+    /// Append `more` (another draw's candidates' scores).
+    pub fn extend(&mut self, more: CoarseScores) {
+        self.scores.extend(more.scores);
+        self.fits.extend(more.fits);
+    }
 }
 
 /// The evaluator's `S_C` of each of `proposals` (centred frame) on a prepared cloud. Only the
@@ -1098,7 +1138,33 @@ pub async fn propose(
     ))
 }
 
-/// Detect grasps for `opts.task` on `cloud` (every network read awaited: see [`crate::nets::read`]).
+/// Draw `draw` of a detection ([`draw_seed`]): its proposals and their `S_C`, the time taken
+/// added to `timings`.
+async fn draw_scored(
+    models: &Models,
+    prepared: &Prepared,
+    opts: &DetectOptions,
+    draw: usize,
+    timings: &mut StageTimings,
+) -> Result<(Proposals, CoarseScores), DetectError> {
+    let t = Instant::now();
+    let seeded = DetectOptions {
+        seed: draw_seed(opts.seed, draw),
+        ..*opts
+    };
+    let proposals = propose(models, prepared, &seeded).await?;
+    timings.ien_ms += ms_since(t);
+    let t = Instant::now();
+    let scored = coarse_scores(models, prepared, &proposals).await;
+    timings.evaluator_ms += ms_since(t);
+    Ok((proposals, scored))
+}
+
+/// Detect grasps for `opts.task` on `cloud` (every network read awaited: see [`crate::nets::read`]):
+/// propose, score and rank `opts.candidates`, and while fewer than `opts.top_k` grasps pass,
+/// draw `opts.candidates` more, up to `opts.draws` rounds ([`DetectOptions::draws`]). Every
+/// round's candidates are ranked together, and [`Detection::candidates`] counts them all; the
+/// heatmap, one per view, is painted once.
 pub async fn detect(
     models: &Models,
     cloud: &PointCloud,
@@ -1109,13 +1175,41 @@ pub async fn detect(
     }
     let t = Instant::now();
     let prepared = Prepared::new(&models.config, cloud);
-    let fps_ms = ms_since(t);
+    let mut timings = StageTimings {
+        fps_ms: ms_since(t),
+        ..StageTimings::default()
+    };
     let t = Instant::now();
-    let proposals = propose(models, &prepared, opts).await?;
-    let ien_ms = ms_since(t);
-    let mut d = rank_proposals(models, &prepared, &proposals, opts).await;
-    d.timings.fps_ms = fps_ms;
-    d.timings.ien_ms = ien_ms;
+    let heat = view_heat(models, &prepared).await;
+    timings.affordance_ms = ms_since(t);
+    let rank = |proposals: &Proposals, coarse: &CoarseScores, timings: &mut StageTimings| {
+        let d = rank_scored(
+            models,
+            &prepared,
+            &proposals.poses,
+            coarse,
+            heat.clone(),
+            opts,
+        );
+        timings.ranking_ms += d.timings.ranking_ms;
+        d
+    };
+    let (mut proposals, mut coarse) = draw_scored(models, &prepared, opts, 0, &mut timings).await?;
+    let mut d = rank(&proposals, &coarse, &mut timings);
+    for draw in 1..opts.draws.min(MAX_DRAWS) {
+        if d.grasps.len() >= opts.top_k || !coarse.is_complete() {
+            break;
+        }
+        let (more, scored) = draw_scored(models, &prepared, opts, draw, &mut timings).await?;
+        // A draw whose scores could not be read adds nothing.
+        if !scored.is_complete() {
+            break;
+        }
+        proposals.extend(more);
+        coarse.extend(scored);
+        d = rank(&proposals, &coarse, &mut timings);
+    }
+    d.timings = timings;
     Ok(d)
 }
 
@@ -1266,6 +1360,22 @@ mod tests {
         assert!(d.grasps.windows(2).all(|w| w[0].score >= w[1].score));
         assert_eq!(d.sampled.len(), m.config.affordance.points);
         assert!((d.normalization.centre[0] - 1.0).abs() < 0.01);
+    }
+
+    #[test]
+    fn each_draw_has_latents_of_its_own_and_the_first_the_seeds() {
+        assert_eq!(draw_seed(7, 0), 7);
+        let seeds: std::collections::HashSet<u64> =
+            (0..MAX_DRAWS).map(|d| draw_seed(7, d)).collect();
+        assert_eq!(seeds.len(), MAX_DRAWS);
+        // Not the next seeds' streams either (SplitMix64 seeds one apart share theirs).
+        for d in 1..MAX_DRAWS {
+            let s = draw_seed(7, d);
+            assert!(
+                s.abs_diff(7) > 1 << 32 && s != draw_seed(8, d),
+                "draw {d}: {s}"
+            );
+        }
     }
 
     #[test]

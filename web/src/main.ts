@@ -220,6 +220,7 @@ async function run() {
     top_k: Number(($("topk") as HTMLInputElement).value),
     rolls: Number(($("rolls") as HTMLInputElement).value),
     depth_search_mm: Number(($("depth") as HTMLInputElement).value),
+    draws: Number(($("draws") as HTMLInputElement).value),
     fine: ($("fine") as HTMLInputElement).checked,
   });
   const btn = $("run") as HTMLButtonElement;
@@ -239,7 +240,7 @@ async function run() {
     $("timings").textContent = `FPS ${t.fps_ms.toFixed(0)} · ${d.response.generator.toUpperCase()} ${t.ien_ms.toFixed(0)} · evaluator ${t.evaluator_ms.toFixed(0)} · affordance ${t.affordance_ms.toFixed(0)} · ranking ${t.ranking_ms.toFixed(0)} ms — ${d.ms.toFixed(0)} ms in all, ${d.response.backend}, ranking ${d.response.ranking}`;
     const checked = `of ${d.response.candidates.text}`;
     const by = d.response.generator === "ien" ? "" : `, proposed by the ${d.response.generator.toUpperCase()}`;
-    status(d.response.grasps.grasps.length ? `${d.response.grasps.grasps.length} grasps for ${task} (${checked}${by})` : `no grasp held the object for ${task} (${checked}): try more candidates`);
+    status(d.response.grasps.grasps.length ? `${d.response.grasps.grasps.length} grasps for ${task} (${checked}${by})` : `no grasp held the object for ${task} (${checked}): try more candidates or draws`);
   } catch (e) {
     status(`detection failed: ${(e as Error).message}`, "error");
   } finally {

@@ -70,6 +70,9 @@ pub struct ViserConfig {
     /// The depth search's reach in millimetres (see
     /// [`crate::headless::HeadlessConfig::depth_search_mm`]).
     pub depth_search_mm: f32,
+    /// The most rounds of proposals per detection (see
+    /// [`crate::headless::HeadlessConfig::draws`]).
+    pub draws: usize,
     /// The weights folder (default: `models/` of the served tree, the weights the app loads).
     pub models: Option<PathBuf>,
     /// Camera points shown (decimated to this).
@@ -88,6 +91,7 @@ impl Default for ViserConfig {
             generator: tograsp_core::pipeline::Generator::Ien,
             rolls: tograsp_core::pipeline::DetectOptions::default().rolls,
             depth_search_mm: tograsp_core::api::default_depth_search_mm(),
+            draws: tograsp_core::pipeline::DetectOptions::default().draws,
             models: None,
             max_points: 50_000,
         }
@@ -461,6 +465,7 @@ fn request(cfg: &ViserConfig, ask: Ask) -> Result<DetectRequest, HeadlessError> 
         fine: cfg.fine,
         rolls: ask.rolls,
         depth_search_mm: cfg.depth_search_mm,
+        draws: cfg.draws,
     })
 }
 

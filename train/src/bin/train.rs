@@ -730,11 +730,13 @@ fn bench_pipeline(
                 println!("| {label} | {points} | {n} | skipped (over --paper-max) | | | | | | | |");
                 continue;
             }
+            // One round of `n` candidates, however few grasps pass: the row's figures are n's.
             let opts = DetectOptions {
                 candidates: n,
                 rolls,
                 generator,
                 depth_search,
+                draws: 1,
                 ..Default::default()
             };
             let mut best: Option<tograsp_core::pipeline::StageTimings> = None;
