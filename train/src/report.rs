@@ -135,7 +135,11 @@ fn cell(v: Option<f32>) -> String {
 
 /// The columns of `results-methods.csv` (Tables III/IV's rows, beside the page).
 pub const METHODS_CSV_HEADER: &str =
-    "group,category,task,baseline1,baseline2,ours,vae_affordance,views,kept_vae,kept_ien";
+    "group,category,task,baseline1,baseline2,ours,vae_affordance,views,kept_vae,kept_ien,\
+baseline1_best10,baseline2_best10,ours_best10,vae_affordance_best10";
+
+/// How many of each method's best grasps the ranking-sensitive ESM takes ([`MethodRow::best`]).
+pub const BEST: usize = 10;
 
 /// The methods of Tables III/IV, in column order: the paper's three, then Baseline1's VAE
 /// re-ranked by the heatmap as ours is (whether the fine ranking helps whichever generator
@@ -159,6 +163,10 @@ pub struct MethodRow {
     pub task: Task,
     /// Per method of [`METHODS`]: summed ESM and views counted.
     pub sums: [(f32, usize); N_METHODS],
+    /// Per method: summed ESM of its [`BEST`] best grasps alone, over the same views. The 100
+    /// measured are the same set for two rankings of the same candidates wherever fewer than 100
+    /// pass; the best ten are where the rankings differ.
+    pub best: [f32; N_METHODS],
     /// Per method: grasps kept, summed over the views counted (at most 100 a view: fewer when
     /// fewer candidates pass the checks and `S_C ≥ 0.5`).
     pub kept: [usize; N_METHODS],
@@ -169,6 +177,12 @@ impl MethodRow {
     pub fn mean(&self, m: usize) -> Option<f32> {
         let (s, n) = self.sums[m];
         (n > 0).then(|| s / n as f32)
+    }
+
+    /// Mean ESM of method `m`'s [`BEST`] best grasps.
+    pub fn mean_best(&self, m: usize) -> Option<f32> {
+        let n = self.sums[m].1;
+        (n > 0).then(|| self.best[m] / n as f32)
     }
 
     /// Mean grasps kept per view by method `m`.
@@ -338,6 +352,7 @@ pub fn compare_methods(
                             category,
                             task: tg.task,
                             sums: [(0.0, 0); N_METHODS],
+                            best: [0.0; N_METHODS],
                             kept: [0; N_METHODS],
                         });
                         rows.last_mut().context("row")?
@@ -345,9 +360,14 @@ pub fn compare_methods(
                 };
                 for (m, d) in picks.iter().enumerate() {
                     let poses: Vec<_> = d.grasps.iter().map(|g| g.pose).collect();
-                    if let Some(e) = esm(&poses, &tg.good, &EsmConfig::default()) {
+                    let cfg = EsmConfig::default();
+                    let best = &poses[..poses.len().min(BEST)];
+                    if let (Some(e), Some(b)) =
+                        (esm(&poses, &tg.good, &cfg), esm(best, &tg.good, &cfg))
+                    {
                         row.sums[m].0 += e;
                         row.sums[m].1 += 1;
+                        row.best[m] += b;
                         row.kept[m] += poses.len();
                     }
                 }
@@ -367,6 +387,7 @@ fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodR
         "---|".repeat(N_METHODS)
     );
     let mut avg: [Vec<f32>; N_METHODS] = Default::default();
+    let mut avg_best: [Vec<f32>; N_METHODS] = Default::default();
     let mut kept: [Vec<f32>; 2] = Default::default();
     let count = |v: Option<f32>| v.map_or("–".into(), |x| format!("{x:.0}"));
     for r in rows {
@@ -387,6 +408,10 @@ fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodR
                 avg[m].push(*x);
             }
         }
+        let best: Vec<Option<f32>> = (0..N_METHODS).map(|m| r.mean_best(m)).collect();
+        for (m, v) in best.iter().enumerate() {
+            avg_best[m].extend(*v);
+        }
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {} / {} |",
@@ -398,24 +423,32 @@ fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodR
             count(r.kept(1))
         );
         let plain: Vec<String> = vals.iter().map(|v| cell(*v)).collect();
+        let plain_best: Vec<String> = best.iter().map(|v| cell(*v)).collect();
         let _ = writeln!(
             csv,
-            "{group},{},{},{},{},{},{}",
+            "{group},{},{},{},{},{},{},{}",
             r.category,
             r.task,
             plain.join(","),
             r.sums[1].1,
             count(r.kept(0)),
-            count(r.kept(1))
+            count(r.kept(1)),
+            plain_best.join(",")
         );
     }
     let means: Vec<String> = avg.iter().map(|a| cell(mean(a))).collect();
     let _ = writeln!(
         md,
-        "| **average** | | {} | | {} / {} |\n",
+        "| **average** | | {} | | {} / {} |",
         means.join(" | "),
         count(mean(&kept[0])),
         count(mean(&kept[1]))
+    );
+    let best: Vec<String> = avg_best.iter().map(|a| cell(mean(a))).collect();
+    let _ = writeln!(
+        md,
+        "| **average, the best {BEST} alone** | | {} | | |\n",
+        best.join(" | "),
     );
 }
 
@@ -481,7 +514,8 @@ fn methods_section(
         md,
         "{METHODS_HEADING}\n\nThe 100 best of {} candidates per view and task. All methods alike {}, drop grasps that hold no points or collide and keep the successful ones (evaluator S_C ≥ 0.5); the baselines rank those by S_C, ours by S_F = {}·S_C + {}·S_V, with S_V = exp(−d / {} mm) for the distance d from a grasp's middle point to the task's {} hottest points. \
 The last column, \"VAE + affordance\", is not in the paper: Baseline1's candidates ranked by S_F as ours are, which says whether the heatmap's re-ranking helps whichever generator proposes. \
-The column \"kept\" is how many grasps each generator's candidates leave per view: where the IEN's leave fewer than 100, Baseline2 and ours keep the same grasps and score the same.\n",
+The column \"kept\" is how many grasps each generator's candidates leave per view: where the IEN's leave fewer than 100, Baseline2 and ours keep the same grasps and score the same. \
+The last row of each table measures each method's {BEST} best grasps alone, the ones a robot would try first: there the rankings differ whatever the count.\n",
         cfg.candidates,
         depth_search_words(cfg.depth_search),
         cfg.fine.alpha_coarse,
@@ -1358,12 +1392,14 @@ mod tests {
                 category: Category::Mug,
                 task: Task::Grasp,
                 sums: [(0.3, 3), (0.24, 3), (0.21, 3), (0.27, 3)],
+                best: [0.24, 0.18, 0.12, 0.21],
                 kept: [90, 300, 300, 90],
             },
             MethodRow {
                 category: Category::Knife,
                 task: Task::Cut,
                 sums: [(0.1, 1), (0.0, 0), (0.0, 0), (0.09, 1)],
+                best: [0.12, 0.0, 0.0, 0.05],
                 kept: [12, 0, 0, 12],
             },
         ];
@@ -1386,6 +1422,20 @@ mod tests {
             "{md}"
         );
         assert!(lines[4].contains("| 21 / 100 |"), "{md}");
+        // The best ten's row: the means of the rows' best-ten ESMs (mug: 0.08 / 0.06 / 0.04 /
+        // 0.07 over its three views; knife: 0.12 and 0.05 for the VAE's two).
+        assert!(
+            lines[5].contains("the best 10 alone")
+                && lines[5].contains("| 0.100 | 0.060 | 0.040 | 0.060 |"),
+            "{md}"
+        );
+        assert_eq!(
+            csv.lines()
+                .next()
+                .map(|l| l.ends_with(",0.080,0.060,0.040,0.070")),
+            Some(true),
+            "{csv}"
+        );
         let header = METHODS_CSV_HEADER;
         for l in csv.lines() {
             assert_eq!(l.split(',').count(), header.split(',').count(), "{l}");
