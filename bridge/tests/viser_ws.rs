@@ -67,6 +67,20 @@ async fn until(ws: &mut Ws, what: &str, want: impl Fn(&Value) -> bool) -> Vec<Va
     }
 }
 
+/// Press the number input `id` with each of `bad`, each refused with a notice saying `refusal`,
+/// then with `good`, which every panel then shows.
+async fn refused_then_taken(ws: &mut Ws, id: &str, bad: &[Value], refusal: &str, good: u32) {
+    for v in bad {
+        press(ws, id, v.clone()).await;
+        until(ws, refusal, |m| notice_says(m, refusal)).await;
+    }
+    press(ws, id, Value::from(good)).await;
+    until(ws, "the value taken", |m| {
+        gui_update(m, id) && get(get(m, "updates"), "value").as_f64() == Some(f64::from(good))
+    })
+    .await;
+}
+
 fn types(ms: &[Value]) -> Vec<String> {
     ms.iter().map(|m| kind(m).to_string()).collect()
 }
@@ -294,19 +308,13 @@ async fn scenario() {
     let mut op = connect(&addr, "?token=s3cret", SUBPROTOCOL).await;
     until(&mut op, "replay end", |m| kind(m) == "ReplayDoneMessage").await;
     // Camera rolls: a fraction or 0 is refused; 1 (sent as the client's msgpack sends a whole
-    // number, an integer) is taken, and the detection says it used it.
-    for bad in [Value::F64(1.5), Value::from(0)] {
-        press(&mut op, ids::ROLLS, bad).await;
-        until(&mut op, "rolls refusal", |m| {
-            notice_says(m, "camera rolls must be")
-        })
-        .await;
-    }
-    press(&mut op, ids::ROLLS, Value::from(1)).await;
-    until(&mut op, "rolls taken", |m| {
-        gui_update(m, ids::ROLLS) && get(get(m, "updates"), "value").as_f64() == Some(1.0)
-    })
-    .await;
+    // number, an integer) is taken, and the detection says it used it. Draws likewise: over the
+    // detector's range or a fraction is refused; 16 is taken, and the detection then proposes
+    // its 64 candidates up to 16 times.
+    let rolls = [Value::F64(1.5), Value::from(0)];
+    refused_then_taken(&mut op, ids::ROLLS, &rolls, "camera rolls must be", 1).await;
+    let draws = [Value::from(17), Value::F64(2.5)];
+    refused_then_taken(&mut op, ids::DRAWS, &draws, "draws must be", 16).await;
     press(&mut op, ids::DETECT, true.into()).await;
     let seen = until(&mut op, "grasps", |m| {
         node(m, "LineSegmentsMessage", "/grasps")
@@ -322,6 +330,11 @@ async fn scenario() {
     assert!(
         seen.iter().any(|m| status_says(m, "1 camera roll,")),
         "the detection does not say it used 1 camera roll"
+    );
+    assert!(
+        seen.iter()
+            .any(|m| (1..=16).any(|k| status_says(m, &format!("of {} candidates,", 64 * k)))),
+        "the detection did not draw 1 to 16 rounds of 64"
     );
     let options: Vec<String> = get(get(seen.last().expect("update"), "updates"), "options")
         .as_array()

@@ -1,8 +1,8 @@
 //! What the bridge shows in the viser client, as viser 1.1.1 messages ([`super::wire`]): the
 //! camera cloud, the sampled points coloured by the task's heatmap, the ranked grasps as gripper
 //! wireframes (the selected one thicker and green), and a control panel with the task, the
-//! generator, the number of test-time camera rolls, a detect button, the grasp list, a send button and a status
-//! line.
+//! generator, the number of test-time camera rolls, the most rounds of candidates, a detect button, the
+//! grasp list, a send button and a status line.
 //!
 //! Everything here is plain data in, [`Batch`] out; the connection logic is in `super::server`.
 
@@ -23,6 +23,8 @@ pub mod ids {
     pub const GENERATOR: &str = "tograsp-generator";
     /// The number of test-time camera rolls.
     pub const ROLLS: &str = "tograsp-rolls";
+    /// The most rounds of candidates a detection draws while too few grasps pass.
+    pub const DRAWS: &str = "tograsp-draws";
     /// "Detect on the newest cloud".
     pub const DETECT: &str = "tograsp-detect";
     /// The grasp dropdown.
@@ -59,6 +61,8 @@ pub struct Panel {
     pub generators: Vec<Generator>,
     /// Test-time camera roll copies the next detection uses.
     pub rolls: usize,
+    /// The most rounds of candidates the next detection draws.
+    pub draws: usize,
     /// One label per ranked grasp, best first.
     pub grasps: Vec<String>,
     /// The selected grasp's index in `grasps`.
@@ -232,6 +236,14 @@ pub fn panel(p: &Panel) -> Batch {
         p.rolls,
         tograsp_core::preprocess::roll::MAX_ROLLS,
     ));
+    b.push(number(
+        ids::DRAWS,
+        1.6,
+        "Draws",
+        "while fewer grasps than asked for pass, propose as many candidates again, up to this many rounds (1: one)",
+        p.draws,
+        tograsp_core::pipeline::MAX_DRAWS,
+    ));
     b.push(button(
         ids::DETECT,
         2.0,
@@ -281,6 +293,10 @@ pub fn panel_update(p: &Panel) -> Batch {
     b.push(update(
         ids::ROLLS,
         vec![("value", Value::F64(p.rolls as f64))],
+    ));
+    b.push(update(
+        ids::DRAWS,
+        vec![("value", Value::F64(p.draws as f64))],
     ));
     b.push(update(
         ids::GRASP,
@@ -551,6 +567,7 @@ mod tests {
             generator: Generator::Ien,
             generators: vec![Generator::Ien, Generator::Vae],
             rolls: 2,
+            draws: 8,
             grasps: vec![],
             choice: 0,
             can_send: true,
@@ -564,17 +581,18 @@ mod tests {
         assert_eq!(p.grasps[0], "#1 · score 0.80 · 60 mm");
         p.can_send = false;
         assert!(send_disabled(&p));
-        assert_eq!(panel(&p).len(), 8);
-        assert_eq!(panel_update(&p).len(), 6);
+        assert_eq!(panel(&p).len(), 9);
+        assert_eq!(panel_update(&p).len(), 7);
     }
 
     #[test]
-    fn the_rolls_input_is_a_whole_number_within_the_detectors_range() {
+    fn the_rolls_and_draws_inputs_are_whole_numbers_within_the_detectors_range() {
         let p = Panel {
             task: Task::Pour,
             generator: Generator::Vae,
             generators: vec![Generator::Ien],
             rolls: 4,
+            draws: 3,
             grasps: vec![],
             choice: 0,
             can_send: false,
@@ -583,27 +601,31 @@ mod tests {
         };
         let (top, _) = decode_frame(&panel(&p).encode(0.0));
         let msgs = get(&top, "messages").as_array().unwrap();
-        let rolls = msgs
-            .iter()
-            .find(|m| kind(m) == "GuiNumberMessage" && get(m, "uuid").as_str() == Some(ids::ROLLS))
-            .expect("a rolls input");
-        assert_eq!(get(rolls, "value").as_f64(), Some(4.0));
-        let props = get(rolls, "props");
-        assert_eq!(get(props, "precision").as_i64(), Some(0));
-        assert_eq!(get(props, "min").as_f64(), Some(1.0));
-        assert_eq!(
-            get(props, "max").as_f64(),
-            Some(tograsp_core::preprocess::roll::MAX_ROLLS as f64)
-        );
         let (top, _) = decode_frame(&panel_update(&p).encode(0.0));
-        let update = get(&top, "messages")
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|m| kind(m) == "GuiUpdateMessage" && get(m, "uuid").as_str() == Some(ids::ROLLS))
-            .cloned()
-            .expect("a rolls update");
-        assert_eq!(get(get(&update, "updates"), "value").as_f64(), Some(4.0));
+        let updates = get(&top, "messages").as_array().unwrap();
+        for (id, value, max) in [
+            (ids::ROLLS, 4.0, tograsp_core::preprocess::roll::MAX_ROLLS),
+            (ids::DRAWS, 3.0, tograsp_core::pipeline::MAX_DRAWS),
+        ] {
+            let input = msgs
+                .iter()
+                .find(|m| kind(m) == "GuiNumberMessage" && get(m, "uuid").as_str() == Some(id))
+                .expect("a number input");
+            assert_eq!(get(input, "value").as_f64(), Some(value), "{id}");
+            let props = get(input, "props");
+            assert_eq!(get(props, "precision").as_i64(), Some(0), "{id}");
+            assert_eq!(get(props, "min").as_f64(), Some(1.0), "{id}");
+            assert_eq!(get(props, "max").as_f64(), Some(max as f64), "{id}");
+            let update = updates
+                .iter()
+                .find(|m| kind(m) == "GuiUpdateMessage" && get(m, "uuid").as_str() == Some(id))
+                .expect("an update");
+            assert_eq!(
+                get(get(update, "updates"), "value").as_f64(),
+                Some(value),
+                "{id}"
+            );
+        }
     }
 
     #[test]
@@ -613,6 +635,7 @@ mod tests {
             generator: Generator::Vae,
             generators: vec![Generator::Ien, Generator::Vae],
             rolls: 2,
+            draws: 8,
             grasps: vec![],
             choice: 0,
             can_send: false,

@@ -39,7 +39,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex, MutexGuard, Weak};
 use std::time::{Duration, Instant};
-use tograsp_core::api::{decimation_stride, DetectRequest, Detector, MAX_ROLLS};
+use tograsp_core::api::{decimation_stride, DetectRequest, Detector, MAX_DRAWS, MAX_ROLLS};
 use tograsp_core::grasp::json::GraspRecord;
 use tograsp_core::grasp::Task;
 use tograsp_core::pipeline::{heat_column, Generator};
@@ -122,6 +122,7 @@ struct HubState {
     task: Task,
     generator: Generator,
     rolls: usize,
+    draws: usize,
     shown: Option<Shown>,
     choice: usize,
     status: Status,
@@ -133,6 +134,7 @@ struct Ask {
     task: Task,
     generator: Generator,
     rolls: usize,
+    draws: usize,
 }
 
 /// What every viser viewer shares: the task, the newest detection, the selected grasp, and the
@@ -192,6 +194,7 @@ impl ViserHub {
                 task,
                 generator: cfg.generator,
                 rolls: cfg.rolls,
+                draws: cfg.draws,
             },
         )?;
         let models = cfg
@@ -220,6 +223,7 @@ impl ViserHub {
                 task,
                 generator: cfg.generator,
                 rolls: cfg.rolls,
+                draws: cfg.draws,
                 shown: None,
                 choice: 0,
                 status: Status {
@@ -294,6 +298,7 @@ impl ViserHub {
             generator: s.generator,
             generators: self.generators.clone(),
             rolls: s.rolls,
+            draws: s.draws,
             grasps,
             choice: s.choice,
             can_send: authorised && self.grasp_out.is_some(),
@@ -321,6 +326,7 @@ impl ViserHub {
                 task: s.task,
                 generator: s.generator,
                 rolls: s.rolls,
+                draws: s.draws,
             }
         };
         let task = ask.task;
@@ -388,16 +394,34 @@ impl ViserHub {
     /// Set the camera rolls of the next detections: a whole number in 1..=[`MAX_ROLLS`], as the
     /// detector checks it. A refused value leaves the old one (and puts it back in every panel).
     fn set_rolls(&self, value: f64) -> Result<(), String> {
-        let ok = value.fract() == 0.0 && (1.0..=MAX_ROLLS as f64).contains(&value);
+        self.set_count(value, MAX_ROLLS, "camera rolls", |s| &mut s.rolls)
+    }
+
+    /// Set the most rounds of candidates the next detections draw: a whole number in
+    /// 1..=[`MAX_DRAWS`], as the detector checks it; a refused value leaves the old one.
+    fn set_draws(&self, value: f64) -> Result<(), String> {
+        self.set_count(value, MAX_DRAWS, "draws", |s| &mut s.draws)
+    }
+
+    /// Set the count `field` picks to `value` when it is a whole number in 1..=`max`, and show
+    /// the panels what holds (a refused value leaves the old one).
+    fn set_count(
+        &self,
+        value: f64,
+        max: usize,
+        what: &str,
+        field: fn(&mut HubState) -> &mut usize,
+    ) -> Result<(), String> {
+        let ok = value.fract() == 0.0 && (1.0..=max as f64).contains(&value);
         if ok {
-            self.lock().rolls = value as usize;
+            *field(&mut self.lock()) = value as usize;
         }
         self.changed();
         if ok {
             Ok(())
         } else {
             Err(format!(
-                "camera rolls must be a whole number 1..={MAX_ROLLS}, not {value}"
+                "{what} must be a whole number 1..={max}, not {value}"
             ))
         }
     }
@@ -465,7 +489,7 @@ fn request(cfg: &ViserConfig, ask: Ask) -> Result<DetectRequest, HeadlessError> 
         fine: cfg.fine,
         rolls: ask.rolls,
         depth_search_mm: cfg.depth_search_mm,
-        draws: cfg.draws,
+        draws: ask.draws,
     })
 }
 
@@ -544,6 +568,7 @@ fn detect_and_show(hub: &ViserHub, detector: &Detector, f: &Frame, ask: Ask, seq
         task,
         generator,
         rolls,
+        ..
     } = ask;
     let xyz: Vec<f32> = f.cloud.cloud.points.iter().flatten().copied().collect();
     let result = request(&hub.cfg, ask)
@@ -806,6 +831,7 @@ fn act(
         (ids::TASK, GuiValue::Text(t)) => hub.set_task(&t).err(),
         (ids::GENERATOR, GuiValue::Text(g)) => hub.set_generator(&g).err(),
         (ids::ROLLS, GuiValue::Number(n)) => hub.set_rolls(n).err(),
+        (ids::DRAWS, GuiValue::Number(n)) => hub.set_draws(n).err(),
         (ids::GRASP, GuiValue::Text(label)) => hub.choose(&label).err(),
         (ids::DETECT, GuiValue::Bool(true)) => {
             hub.ask_detection();
@@ -835,9 +861,16 @@ fn act(
             });
             None
         }
-        (ids::TASK | ids::GENERATOR | ids::ROLLS | ids::GRASP | ids::DETECT | ids::SEND, v) => {
-            Some(format!("unexpected value {v:?} for {uuid}"))
-        }
+        (
+            ids::TASK
+            | ids::GENERATOR
+            | ids::ROLLS
+            | ids::DRAWS
+            | ids::GRASP
+            | ids::DETECT
+            | ids::SEND,
+            v,
+        ) => Some(format!("unexpected value {v:?} for {uuid}")),
         _ => None,
     }
 }
