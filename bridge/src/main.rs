@@ -96,6 +96,10 @@ enum Cmd {
         /// Camera roll copies per cloud (overrides the configuration's; default 2, 1: none).
         #[arg(long)]
         rolls: Option<usize>,
+        /// Most rounds of candidates per cloud while too few grasps pass (overrides the
+        /// configuration's; default 8, 1: one round).
+        #[arg(long)]
+        draws: Option<usize>,
         /// The proposing network, ien or vae (overrides the configuration's; default ien).
         #[arg(long)]
         generator: Option<tograsp_core::pipeline::Generator>,
@@ -187,6 +191,7 @@ fn main() -> Result<()> {
             task,
             models,
             rolls,
+            draws,
             generator,
             camera_topic,
             zenoh,
@@ -197,6 +202,9 @@ fn main() -> Result<()> {
             }
             if let Some(r) = rolls {
                 cfg.headless.rolls = r;
+            }
+            if let Some(d) = draws {
+                cfg.headless.draws = d;
             }
             if let Some(g) = generator {
                 cfg.headless.generator = g;
