@@ -2,6 +2,15 @@
 //! network or Baseline1's conditional VAE. Plain data, so that every build can name the choice
 //! (the bridge's viewer and its fuzz targets build without the networks); `pipeline` acts on it.
 
+/// The default of the most rounds of candidates a detection draws while fewer than `top_k`
+/// grasps pass (`pipeline::DetectOptions::draws`): a view on which the first `candidates`
+/// proposals give too few gets up to seven more rounds (2,048 candidates at the default 256).
+pub const DRAWS: usize = 8;
+
+/// The most rounds of candidates a detection draws, whatever it is asked (plain data, like the
+/// generator, so that every build can check a request's or a panel's value).
+pub const MAX_DRAWS: usize = 16;
+
 /// Which network proposes the coarse candidates.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]

@@ -313,12 +313,7 @@ pub struct DetectOptions {
     pub draws: usize,
 }
 
-/// [`DetectOptions::draws`]' default: a view on which the first `candidates` proposals give
-/// fewer than `top_k` grasps gets up to seven more rounds (2,048 candidates at the default 256).
-pub const DRAWS: usize = 8;
-
-/// The most rounds [`detect`] draws, whatever it is asked.
-pub const MAX_DRAWS: usize = 16;
+pub use crate::generator::{DRAWS, MAX_DRAWS};
 
 /// The seed of draw `draw` (0-based) of a detection with `seed`: the seed itself for the first,
 /// so one draw gives what the seed always gave, and a hash of both for the others (SplitMix64

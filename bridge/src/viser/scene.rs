@@ -242,7 +242,7 @@ pub fn panel(p: &Panel) -> Batch {
         "Draws",
         "while fewer grasps than asked for pass, propose as many candidates again, up to this many rounds (1: one)",
         p.draws,
-        tograsp_core::pipeline::MAX_DRAWS,
+        tograsp_core::generator::MAX_DRAWS,
     ));
     b.push(button(
         ids::DETECT,
@@ -605,7 +605,7 @@ mod tests {
         let updates = get(&top, "messages").as_array().unwrap();
         for (id, value, max) in [
             (ids::ROLLS, 4.0, tograsp_core::preprocess::roll::MAX_ROLLS),
-            (ids::DRAWS, 3.0, tograsp_core::pipeline::MAX_DRAWS),
+            (ids::DRAWS, 3.0, tograsp_core::generator::MAX_DRAWS),
         ] {
             let input = msgs
                 .iter()
