@@ -87,7 +87,9 @@ fn shipped_weights_grasp_the_demo_mug() {
 
 /// A detection that gets fewer than `top_k` grasps from its first `candidates` proposals draws
 /// more, up to `draws` rounds, and ranks them all together: on the demo mug, 64 candidates a
-/// round for 5 grasps.
+/// round for 5 grasps (measured with the shipped IEN: 1 grasp from one round, 5 after five; the
+/// IEN shipped before 2026-12-21 has its 5 in the first round, so with it this test has nothing
+/// to draw for and says so).
 #[test]
 fn detection_draws_more_candidates_until_enough_grasps_pass() {
     use tograsp_core::pipeline::MAX_DRAWS;
