@@ -10,14 +10,18 @@
 //! without it beside them.
 //!
 //! ```text
-//! cargo run --release -p tograsp-train --example demo_views -- [views] [models folder…] [--picture=PNG] [--rolls=N]
+//! cargo run --release -p tograsp-train --example demo_views -- [views] [models folder…] [--picture=PNG] [--rolls=N] [--detect] [--write-views=DIR]
 //! ```
 //! Defaults: 24 views, the shipped weights (`static/models`), detection's default test-time rolls
 //! (`--rolls`: the cloud proposed on N copies turned about the camera axis). `--picture` also draws
 //! each folder's `grasp` candidates on the bundled `static/demo/mug.pcd` (after the depth search),
 //! one row per folder, from the camera and from two sides: each candidate's middle point with a
 //! 3 cm line back along its approach, green where the checks keep it, red where it closes on
-//! nothing, blue where it collides.
+//! nothing, blue where it collides. `--detect` also runs the whole detection on each view
+//! (`tograsp_core::pipeline::detect`, its defaults: up to `DetectOptions::draws` rounds of
+//! candidates while fewer than `top_k` grasps pass) and prints, per folder and task, how many
+//! rounds each view took and how many views got their `top_k` grasps. `--write-views=DIR` writes
+//! each view to `DIR/view-<seed>.pcd`, for `tograsp-data detect` and the app.
 
 use anyhow::{Context, Result};
 use nalgebra::UnitQuaternion;
@@ -26,7 +30,8 @@ use tograsp_core::grasp::middle_point;
 use tograsp_core::io::{parse_cloud, ParseLimits};
 use tograsp_core::nets::block_on;
 use tograsp_core::pipeline::{
-    coarse_scores, propose, CandidateCounts, DetectOptions, Fit, Prepared, Proposals, DEPTH_SEARCH,
+    coarse_scores, detect, propose, CandidateCounts, DetectOptions, Fit, Prepared, Proposals,
+    DEPTH_SEARCH,
 };
 use tograsp_core::preprocess::KdTree;
 use tograsp_core::{PointCloud, Task};
@@ -54,13 +59,22 @@ fn main() -> Result<()> {
     let (options, folders): (Vec<String>, Vec<String>) = args.partition(|a| a.starts_with("--"));
     let mut picture = None;
     let mut rolls = DetectOptions::default().rolls;
+    let mut detections = false;
+    let mut write_views = None;
     for option in &options {
         if let Some(png) = option.strip_prefix("--picture=") {
             picture = Some(PathBuf::from(png));
         } else if let Some(n) = option.strip_prefix("--rolls=") {
             rolls = n.parse().context("--rolls=N takes a whole number")?;
+        } else if option == "--detect" {
+            detections = true;
+        } else if let Some(dir) = option.strip_prefix("--write-views=") {
+            write_views = Some(PathBuf::from(dir));
         } else {
-            anyhow::bail!("unknown option {option}: the options are --picture=PNG and --rolls=N");
+            anyhow::bail!(
+                "unknown option {option}: the options are --picture=PNG, --rolls=N, --detect and \
+                 --write-views=DIR"
+            );
         }
     }
     let mut folders: Vec<PathBuf> = folders.into_iter().map(PathBuf::from).collect();
@@ -75,6 +89,14 @@ fn main() -> Result<()> {
     let clouds = (0..views as u64)
         .map(|seed| renderer.random_view(&cfg, seed).map(|v| v.points))
         .collect::<Result<Vec<_>, _>>()?;
+    if let Some(dir) = &write_views {
+        std::fs::create_dir_all(dir)?;
+        for (seed, points) in clouds.iter().enumerate() {
+            let pcd = tograsp_core::io::pcd::write(&PointCloud::from_points(points.clone()), true);
+            std::fs::write(dir.join(format!("view-{seed}.pcd")), pcd)?;
+        }
+        println!("{} views written to {}", clouds.len(), dir.display());
+    }
     let device = burn::tensor::Device::flex();
     if let Some(png) = &picture {
         draw_demo_candidates(&folders, png, rolls, &device)?;
@@ -135,6 +157,51 @@ fn main() -> Result<()> {
                 opts.candidates * kept.len(),
                 1000.0 * gaps.get(gaps.len() / 2).copied().unwrap_or(f32::NAN),
                 100.0 * off as f64 / gaps.len().max(1) as f64
+            );
+        }
+    }
+    if detections {
+        detection_rounds(&folders, &clouds, rolls, &device)?;
+    }
+    Ok(())
+}
+
+/// `--detect`: the whole detection on each view, at its defaults but `rolls`, per folder and task:
+/// the rounds of candidates each view took ([`DetectOptions::draws`]), the views that got their
+/// `top_k` grasps, and the time.
+fn detection_rounds(
+    folders: &[PathBuf],
+    clouds: &[Vec<[f32; 3]>],
+    rolls: usize,
+    device: &burn::tensor::Device,
+) -> Result<()> {
+    let d = DetectOptions::default();
+    println!(
+        "\n| weights | task | rounds of {} per view (at most {}) | views with {} grasps | fewest grasps | rounds, mean | ms per detection, mean |",
+        d.candidates, d.draws, d.top_k
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for dir in folders {
+        let models = load_models(dir, device)?;
+        for task in TASKS {
+            let opts = DetectOptions { task, rolls, ..d };
+            let (mut rounds, mut full, mut fewest, mut ms) = (Vec::new(), 0, opts.top_k, 0.0);
+            for points in clouds {
+                let cloud = PointCloud::from_points(points.clone());
+                let found = block_on(detect(&models, &cloud, &opts))?;
+                rounds.push(found.candidates.proposed / opts.candidates.max(1));
+                full += usize::from(found.grasps.len() >= opts.top_k);
+                fewest = fewest.min(found.grasps.len());
+                ms += found.timings.total_ms();
+            }
+            let list: Vec<String> = rounds.iter().map(usize::to_string).collect();
+            println!(
+                "| {} | {task} | {} | {full} of {} | {fewest} | {:.2} | {:.0} |",
+                dir.display(),
+                list.join(" "),
+                clouds.len(),
+                rounds.iter().sum::<usize>() as f64 / rounds.len().max(1) as f64,
+                ms / clouds.len().max(1) as f64
             );
         }
     }
