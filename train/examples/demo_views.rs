@@ -30,8 +30,7 @@ use tograsp_core::grasp::middle_point;
 use tograsp_core::io::{parse_cloud, ParseLimits};
 use tograsp_core::nets::block_on;
 use tograsp_core::pipeline::{
-    coarse_scores, detect, propose, CandidateCounts, DetectOptions, Fit, Prepared, Proposals,
-    DEPTH_SEARCH,
+    detect, propose, CandidateCounts, DetectOptions, Fit, Prepared, Proposals, DEPTH_SEARCH,
 };
 use tograsp_core::preprocess::KdTree;
 use tograsp_core::{PointCloud, Task};
@@ -140,9 +139,7 @@ fn main() -> Result<()> {
                         let nearest = tree.nearest(&middle_point(p), 1);
                         nearest.first().map(|&(_, d2)| d2.sqrt())
                     }));
-                    Ok(block_on(coarse_scores(&models, prepared, &settled))
-                        .counts()
-                        .kept())
+                    Ok(CandidateCounts::of(&settled.fits).kept())
                 })
                 .collect::<Result<_>>()?;
             gaps.sort_by(f32::total_cmp);
