@@ -197,47 +197,103 @@ pub fn weights_by_step(dir: &Path) -> BTreeMap<u64, Weights> {
     out
 }
 
+/// One point from the fields of a `step,views,seed,ap,auc,aiou,mse` line, when they parse and
+/// were measured with `m`.
+fn parse_point(f: &[&str], m: Measure) -> Option<CurvePoint> {
+    let [step, views, seed, ap, auc, aiou, mse] = f else {
+        return None;
+    };
+    let (Ok(step), Ok(views), Ok(seed)) = (step.parse(), views.parse(), seed.parse()) else {
+        return None;
+    };
+    if (Measure { views, seed }) != m {
+        return None;
+    }
+    let (Ok(ap), Ok(auc), Ok(aiou), Ok(mse)) = (ap.parse(), auc.parse(), aiou.parse(), mse.parse())
+    else {
+        return None;
+    };
+    Some(CurvePoint {
+        step,
+        ap,
+        auc,
+        aiou,
+        mse,
+    })
+}
+
+/// `p` as a `step,views,seed,ap,auc,aiou,mse` line (shortest round-trip decimals: it reads back
+/// equal).
+fn point_line(p: &CurvePoint, m: Measure) -> String {
+    format!(
+        "{},{},{},{},{},{},{}\n",
+        p.step, m.views, m.seed, p.ap, p.auc, p.aiou, p.mse
+    )
+}
+
 /// Parse a run's `curve.csv`: the points measured with `m`. Lines that do not parse (or were
 /// measured otherwise) are left out, so a damaged cache costs a re-measurement, not an error.
 pub fn parse_curve(text: &str, m: Measure) -> Curve {
-    let mut out = BTreeMap::new();
+    text.lines()
+        .skip(1)
+        .filter_map(|l| parse_point(&l.split(',').collect::<Vec<_>>(), m))
+        .map(|p| (p.step, p))
+        .collect()
+}
+
+/// `points` as `curve.csv` text, measured with `m`.
+pub fn curve_csv(points: &Curve, m: Measure) -> String {
+    let mut s = format!("{CURVE_HEADER}\n");
+    for p in points.values() {
+        s += &point_line(p, m);
+    }
+    s
+}
+
+/// The first line of the page's record of every run's points (`results-ablation.csv`, which
+/// [`ablation_table`] writes).
+const RECORD_HEADER: &str = "network,step,views,seed,ap,auc,aiou,mse";
+
+/// Parse the page's record (`results-ablation.csv`): each variant's points measured with `m`, by
+/// run name. Lines of other measurements, of names not in [`ABLATION`] or that do not parse are
+/// left out.
+pub fn parse_record(text: &str, m: Measure) -> BTreeMap<&'static str, Curve> {
+    let mut out: BTreeMap<&'static str, Curve> = BTreeMap::new();
     for line in text.lines().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
-        if f.len() != 7 {
-            continue;
-        }
-        let (Ok(step), Ok(views), Ok(seed)) = (f[0].parse(), f[1].parse(), f[2].parse()) else {
+        let Some((name, rest)) = f.split_first() else {
             continue;
         };
-        let nums: Vec<f64> = f[3..].iter().filter_map(|v| v.parse().ok()).collect();
-        if nums.len() != 4 || (Measure { views, seed }) != m {
+        let (Some(v), Some(p)) = (
+            ABLATION.iter().find(|v| v.name == *name),
+            parse_point(rest, m),
+        ) else {
             continue;
-        }
-        out.insert(
-            step,
-            CurvePoint {
-                step,
-                ap: nums[0],
-                auc: nums[1],
-                aiou: nums[2],
-                mse: nums[3],
-            },
-        );
+        };
+        out.entry(v.name).or_default().insert(p.step, p);
     }
     out
 }
 
-/// `points` as `curve.csv` text, measured with `m` (shortest round-trip decimals: a cached
-/// point reads back equal).
-pub fn curve_csv(points: &Curve, m: Measure) -> String {
-    let mut s = format!("{CURVE_HEADER}\n");
-    for p in points.values() {
-        s += &format!(
-            "{},{},{},{},{},{},{}\n",
-            p.step, m.views, m.seed, p.ap, p.auc, p.aiou, p.mse
-        );
+/// Runs of `curves` ([`measure_runs`], in [`ABLATION`] order) with no point at all (their folder
+/// has neither weights nor a `curve.csv` here) take the points `record` ([`parse_record`]) holds
+/// for them: what the page measured, the same way, while their weights were at hand. A run with
+/// any point of its own, or one that failed, keeps what it has, so a run trained again is never
+/// mixed with its predecessor's figures. Returns the runs filled so.
+pub fn fill_from_record(
+    curves: &mut [Measured],
+    record: &BTreeMap<&'static str, Curve>,
+) -> Vec<&'static str> {
+    let mut filled = Vec::new();
+    for (v, c) in ABLATION.iter().zip(curves.iter_mut()) {
+        if let (Ok(c), Some(r)) = (c, record.get(v.name)) {
+            if c.is_empty() && !r.is_empty() {
+                *c = r.clone();
+                filled.push(v.name);
+            }
+        }
     }
-    s
+    filled
 }
 
 /// Every weights file of `variant`'s run folder `dir` measured on `test`, by step: stage copies
@@ -329,9 +385,10 @@ pub fn streams_cells(
 
 /// The ablation's Markdown table of `curves` ([`measure_runs`] of `runs`): a sentence on the step
 /// they are compared at, the header, and one row per variant at the last step all measured runs
-/// reached (each at its latest when they share none); and every measured point as CSV
-/// (`network,step,ap,auc,aiou,mse`). Rows can be added after it (the header has 10 columns).
-pub fn ablation_table(curves: &[Measured], runs: &Path) -> (String, String) {
+/// reached (each at its latest when they share none); and every measured point (measured with
+/// `m`) as the page's record (`network,step,views,seed,ap,auc,aiou,mse`, which [`parse_record`]
+/// reads back). Rows can be added after the table (its header has 10 columns).
+pub fn ablation_table(curves: &[Measured], runs: &Path, m: Measure) -> (String, String) {
     let measured: Vec<&Curve> = with_points(curves).into_iter().map(|(_, c)| c).collect();
     let at = common_step(&measured);
     let mut md = match at {
@@ -353,7 +410,7 @@ column).\n\n"
             .to_string(),
     };
     md += TABLE_HEAD;
-    let mut csv = String::from("network,step,ap,auc,aiou,mse\n");
+    let mut csv = format!("{RECORD_HEADER}\n");
     for (v, curve) in ABLATION.iter().zip(curves) {
         let row = v.row_cells();
         let curve = match curve {
@@ -376,10 +433,7 @@ column).\n\n"
             }
         }
         for p in curve.values() {
-            csv += &format!(
-                "{},{},{:.6},{:.6},{:.6},{:.6}\n",
-                v.name, p.step, p.ap, p.auc, p.aiou, p.mse
-            );
+            csv += &format!("{},{}", v.name, point_line(p, m));
         }
     }
     (md, csv)
@@ -603,7 +657,8 @@ mod tests {
             Ok(Curve::new()),
             Ok(two),
         ];
-        let (md, csv) = ablation_table(&curves, Path::new("runs"));
+        let m = Measure { views: 3, seed: 13 };
+        let (md, csv) = ablation_table(&curves, Path::new("runs"), m);
         assert!(md.contains("compared at step 250"), "{md}");
         let rows: Vec<&str> = md.lines().filter(|l| l.starts_with('|')).collect();
         assert_eq!(rows.len(), 2 + ABLATION.len(), "{md}");
@@ -616,11 +671,49 @@ mod tests {
         assert_eq!(csv.lines().count(), 1 + 2 + 1 + 2, "{csv}");
         // Nothing trained: said once, every row empty.
         let none = vec![Ok(Curve::new()); ABLATION.len()];
-        let (md, _) = ablation_table(&none, Path::new("runs"));
+        let (md, _) = ablation_table(&none, Path::new("runs"), m);
         assert!(
             md.starts_with("No run of the ablation has weights yet"),
             "{md}"
         );
+    }
+
+    #[test]
+    fn the_page_record_gives_back_its_points_to_runs_whose_folders_are_gone() {
+        let m = Measure { views: 3, seed: 13 };
+        let curve = |bump: f64| -> Curve {
+            [250, 500]
+                .map(|s| (s, point(s, 0.6 + bump + s as f64 / 1e4)))
+                .into()
+        };
+        let measured: Vec<Measured> = (0..ABLATION.len())
+            .map(|i| Ok(curve(0.01 * i as f64)))
+            .collect();
+        let (_, csv) = ablation_table(&measured, Path::new("runs"), m);
+        let record = parse_record(&csv, m);
+        // Every run's every point reads back equal.
+        for (v, c) in ABLATION.iter().zip(&measured) {
+            assert_eq!(Some(c.as_ref().unwrap()), record.get(v.name), "{}", v.name);
+        }
+        // Measured another way, or by a run the ablation does not have: not reused.
+        assert!(parse_record(&csv, Measure { views: 2, seed: 13 }).is_empty());
+        let foreign = format!("{csv}affordance-other,750,3,13,0.5,0.6,0.2,0.7\nbroken,line\n");
+        assert_eq!(parse_record(&foreign, m), record);
+        // This machine: run 1's folder gone, run 2 retrained to step 250 only, run 3 failing.
+        let mut here = measured.clone();
+        here[1] = Ok(Curve::new());
+        here[2] = Ok([(250, point(250, 0.4))].into());
+        here[3] = Err("does not load".into());
+        let filled = fill_from_record(&mut here, &record);
+        assert_eq!(filled, vec![ABLATION[1].name]);
+        assert_eq!(here[1], measured[1]);
+        // A run with a point of its own is never mixed with the record's older ones.
+        assert_eq!(here[2].as_ref().unwrap().len(), 1);
+        assert_eq!(here[2].as_ref().unwrap()[&250].auc, 0.4);
+        assert!(here[3].is_err());
+        // An empty record fills nothing.
+        let mut gone = vec![Ok(Curve::new()); ABLATION.len()];
+        assert!(fill_from_record(&mut gone, &BTreeMap::new()).is_empty());
     }
 
     #[test]

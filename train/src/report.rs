@@ -13,11 +13,12 @@
 //! - The latent-length sweep: ESM against latent length, drawn.
 //! - The grasp evaluator's accuracy and ROC-AUC.
 //!
-//! A section whose runs are missing says so instead of a number.
+//! A section whose runs are missing says so instead of a number; the ablation's runs whose folders
+//! are gone keep the points the page's `results-ablation.csv` recorded for them.
 
 use crate::ablation::{
-    ablation_table, draw_runs, measure_runs, stage_means, streams_cells, tick, CurvePoint, Measure,
-    ABLATION, MEAN_STAGES, PAPER_ABLATION,
+    ablation_table, draw_runs, fill_from_record, measure_runs, parse_record, stage_means,
+    streams_cells, tick, CurvePoint, Measure, ABLATION, MEAN_STAGES, PAPER_ABLATION,
 };
 use crate::draw::Canvas;
 use crate::eval_train::{evaluate_evaluator, EvalTrainConfig};
@@ -980,8 +981,15 @@ fn ablation_section(
 Tasks an object lacks have no positive point and drop out of the means.\n");
     let _ = writeln!(abl, "Descriptors: the lite network's rotation-invariant per-point shape descriptors beside the coordinates (`preprocess::descriptors`; the paper's network sees coordinates only).\n");
     let measure = Measure::test_split(cfg.views);
-    let curves = measure_runs(runs, test, measure, device);
-    let (table, ablation_csv) = ablation_table(&curves, runs);
+    let record_path = out_dir.join("results-ablation.csv");
+    // The page's own record of the runs' points: a run whose folder is gone from this machine
+    // keeps the figures measured while it was here, rather than leaving the page empty-handed.
+    let record = std::fs::read_to_string(&record_path)
+        .map(|t| parse_record(&t, measure))
+        .unwrap_or_default();
+    let mut curves = measure_runs(runs, test, measure, device);
+    let recorded = fill_from_record(&mut curves, &record);
+    let (table, ablation_csv) = ablation_table(&curves, runs, measure);
     abl += &table;
     let shipped_cfg = AffordanceNetConfig::lite();
     let row = streams_cells("shipped", true, true, true, true);
@@ -1008,11 +1016,24 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
             );
         }
     }
+    if !recorded.is_empty() {
+        let names: Vec<String> = recorded.iter().map(|n| format!("`{n}`")).collect();
+        let _ = writeln!(
+            abl,
+            "\nNo weights of {} are under `{}` on the machine that measured this section: their \
+points are the ones `results-ablation.csv` recorded when their weights were measured, the same \
+way ({} views of each test object, seed {}).",
+            names.join(", "),
+            runs.display(),
+            measure.views,
+            measure.seed
+        );
+    }
     let means = stage_means(&curves, MEAN_STAGES);
     if !means.is_empty() {
         let _ = write!(abl, "\n{means}");
     }
-    std::fs::write(out_dir.join("results-ablation.csv"), &ablation_csv)?;
+    std::fs::write(&record_path, &ablation_csv)?;
     if draw_runs(&curves, &out_dir.join("img/ablation-curves.png"))? {
         let _ = writeln!(
             abl,

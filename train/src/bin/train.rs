@@ -959,7 +959,7 @@ fn main() -> Result<()> {
             let split = DataRoot::discover()?.split()?;
             let test = load(&split.test, &[])?;
             let curves = measure_runs(&runs, &test, Measure::test_split(views), &device);
-            let (table, _) = ablation_table(&curves, &runs);
+            let (table, _) = ablation_table(&curves, &runs, Measure::test_split(views));
             println!("{table}");
             let means = stage_means(&curves, MEAN_STAGES);
             if !means.is_empty() {
