@@ -914,16 +914,34 @@ fn latent_section(
     device: &Device,
 ) -> Result<String> {
     let runs = &cfg.runs;
+    let measure = Measure {
+        views: cfg.views,
+        seed: LATENT_SEED,
+    };
+    let record_path = out_dir.join(LATENT_RECORD);
+    // The page's own record: a run whose folder is gone keeps the row measured while it was here.
+    let record = std::fs::read_to_string(&record_path)
+        .map(|t| parse_sweep_record(&t, measure))
+        .unwrap_or_default();
     let mut md = String::new();
     let _ = writeln!(md, "{LATENT_HEADING}\n");
     let mut sweep = Vec::new();
+    let mut recorded = Vec::new();
     for l in [1usize, 2, 4, 8] {
         let name = format!("ien-latent-{l}");
         let c = IenConfig {
             latent: l,
             ..IenConfig::lite()
         };
-        let Ok(net) = load_module(Ien::new(&c, device), &runs.join(&name).join("ien.bpk")) else {
+        let weights = runs.join(&name).join("ien.bpk");
+        if !weights.exists() {
+            if let Some(p) = record.iter().find(|p| p.0 == l) {
+                sweep.push(p.clone());
+                recorded.push(name);
+            }
+            continue;
+        }
+        let Ok(net) = load_module(Ien::new(&c, device), &weights) else {
             continue;
         };
         let rows = evaluate_esm(
@@ -932,7 +950,7 @@ fn latent_section(
             &ViewConfig::default(),
             test,
             cfg.views,
-            7,
+            measure.seed,
             device,
         )?;
         let avg = mean(&rows.iter().map(|r| r.esm).collect::<Vec<_>>());
@@ -954,11 +972,68 @@ fn latent_section(
         for (l, a, s) in &sweep {
             let _ = writeln!(md, "| {l} | {s} | {a:.4} |");
         }
+        if !recorded.is_empty() {
+            md += &recorded_note(&recorded, runs, LATENT_RECORD, measure);
+        }
         let png = out_dir.join("img/latent-sweep.png");
         draw_sweep(&sweep, &png)?;
         let _ = writeln!(md, "\n![ESM against latent length](img/latent-sweep.png)\n\nThe paper finds length 2 best (its Fig. 5).\n");
+        std::fs::write(&record_path, sweep_record(&sweep, measure))?;
     }
     Ok(md)
+}
+
+/// Seed of the latent sweep's test views.
+const LATENT_SEED: u64 = 7;
+
+/// The page's record of the latent sweep's rows, beside `results.md`.
+const LATENT_RECORD: &str = "results-latent.csv";
+
+/// The first line of [`LATENT_RECORD`].
+const LATENT_RECORD_HEADER: &str = "latent,steps,views,seed,esm";
+
+/// The latent sweep's rows (latent length, its run's steps, mean ESM), measured with `m`, as the
+/// page's record.
+fn sweep_record(points: &[(usize, f32, String)], m: Measure) -> String {
+    let mut s = format!("{LATENT_RECORD_HEADER}\n");
+    for (l, esm, steps) in points {
+        let _ = writeln!(s, "{l},{steps},{},{},{esm}", m.views, m.seed);
+    }
+    s
+}
+
+/// The rows of the latent sweep's record ([`sweep_record`]) measured with `m`; lines measured
+/// otherwise, or that do not parse, are left out.
+fn parse_sweep_record(text: &str, m: Measure) -> Vec<(usize, f32, String)> {
+    text.lines()
+        .skip(1)
+        .filter_map(|line| {
+            let [l, steps, views, seed, esm] = line.split(',').collect::<Vec<_>>()[..] else {
+                return None;
+            };
+            let m_line = Measure {
+                views: views.parse().ok()?,
+                seed: seed.parse().ok()?,
+            };
+            (m_line == m).then_some(())?;
+            Some((l.parse().ok()?, esm.parse().ok()?, steps.to_string()))
+        })
+        .collect()
+}
+
+/// The sentence a section adds when some of its runs' figures came from the page's record
+/// (`file`, beside the page) because their folders are not under `runs` here.
+fn recorded_note(names: &[String], runs: &Path, file: &str, m: Measure) -> String {
+    let names: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
+    format!(
+        "\nNo weights of {} are under `{}` on the machine that measured this section: their \
+figures are the ones `{file}` recorded when their weights were measured, the same way ({} views \
+of each test object, seed {}).\n",
+        names.join(", "),
+        runs.display(),
+        m.views,
+        m.seed
+    )
 }
 
 /// Title of the ablation's section in the page.
@@ -1017,17 +1092,8 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
         }
     }
     if !recorded.is_empty() {
-        let names: Vec<String> = recorded.iter().map(|n| format!("`{n}`")).collect();
-        let _ = writeln!(
-            abl,
-            "\nNo weights of {} are under `{}` on the machine that measured this section: their \
-points are the ones `results-ablation.csv` recorded when their weights were measured, the same \
-way ({} views of each test object, seed {}).",
-            names.join(", "),
-            runs.display(),
-            measure.views,
-            measure.seed
-        );
+        let names: Vec<String> = recorded.iter().map(|n| n.to_string()).collect();
+        abl += &recorded_note(&names, runs, "results-ablation.csv", measure);
     }
     let means = stage_means(&curves, MEAN_STAGES);
     if !means.is_empty() {
@@ -1241,6 +1307,30 @@ fn draw_sweep(points: &[(usize, f32, String)], png: &Path) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_latent_sweep_record_reads_back_only_what_was_measured_the_same_way() {
+        let m = Measure { views: 3, seed: 7 };
+        let rows = vec![
+            (1, 0.1262, "6000".to_string()),
+            (8, 0.13845, "–".to_string()),
+        ];
+        let text = sweep_record(&rows, m);
+        assert_eq!(parse_sweep_record(&text, m), rows);
+        assert!(parse_sweep_record(&text, Measure { views: 2, seed: 7 }).is_empty());
+        let damaged = format!("{text}4,6000,3,7\nx,6000,3,7,0.1\n");
+        assert_eq!(parse_sweep_record(&damaged, m), rows);
+        let note = recorded_note(
+            &["ien-latent-1".into()],
+            Path::new("runs"),
+            LATENT_RECORD,
+            m,
+        );
+        assert!(
+            note.contains("`ien-latent-1`") && note.contains("3 views"),
+            "{note}"
+        );
+    }
 
     #[test]
     fn a_section_is_replaced_up_to_the_next_heading_and_the_rest_kept() {
