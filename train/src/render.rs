@@ -77,8 +77,13 @@ pub struct View {
 impl View {
     /// The view's points in the mesh frame.
     pub fn points_in_mesh_frame(&self) -> Vec<[f32; 3]> {
+        self.to_mesh_frame(&self.points)
+    }
+
+    /// Camera-frame `points` (this view's, or some of them) in the mesh frame.
+    pub fn to_mesh_frame(&self, points: &[[f32; 3]]) -> Vec<[f32; 3]> {
         let inv = self.object_to_camera.inverse();
-        self.points
+        points
             .iter()
             .map(|p| {
                 let q = inv * Point3::from(*p);

@@ -39,8 +39,8 @@ use tograsp_core::nets::block_on;
 use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::ien::{Ien, IenConfig};
 use tograsp_core::pipeline::{
-    coarse_scores, rank_scored, view_heat, DetectOptions, Detection, FineRanking, ModelConfig,
-    Models, Prepared, Proposals, Weights, MAX_COLLISION_POINTS, MIN_HELD_POINTS,
+    coarse_scores, heat_points, rank_scored, view_heat, DetectOptions, Detection, FineRanking,
+    ModelConfig, Models, Prepared, Proposals, Weights, MAX_COLLISION_POINTS, MIN_HELD_POINTS,
 };
 use tograsp_core::PointCloud;
 
@@ -136,24 +136,30 @@ fn cell(v: Option<f32>) -> String {
 
 /// The columns of `results-methods.csv` (Tables III/IV's rows, beside the page).
 pub const METHODS_CSV_HEADER: &str =
-    "group,category,task,baseline1,baseline2,ours,vae_affordance,views,kept_vae,kept_ien,\
-baseline1_best10,baseline2_best10,ours_best10,vae_affordance_best10";
+    "group,category,task,baseline1,baseline2,ours,vae_affordance,ours_true_heat,views,kept_vae,\
+kept_ien,baseline1_best10,baseline2_best10,ours_best10,vae_affordance_best10,ours_true_heat_best10";
 
 /// How many of each method's best grasps the ranking-sensitive ESM takes ([`MethodRow::best`]).
 pub const BEST: usize = 10;
 
 /// The methods of Tables III/IV, in column order: the paper's three, then Baseline1's VAE
 /// re-ranked by the heatmap as ours is (whether the fine ranking helps whichever generator
-/// proposes).
-pub const METHODS: [&str; 4] = [
+/// proposes), then ours ranked with the ground-truth heatmap in place of the network's (what
+/// the fine ranking could give with a perfect heatmap; not a method a robot can run).
+pub const METHODS: [&str; 5] = [
     "Baseline1 (VAE)",
     "Baseline2 (IEN)",
     "Ours (IEN + affordance)",
     "VAE + affordance",
+    "Ours, true heatmap",
 ];
 
 /// How many methods Tables III/IV compare.
 pub const N_METHODS: usize = METHODS.len();
+
+/// The methods of [`METHODS`] a robot can run (the first ones): the tables mark the best of
+/// these; the last column, with the ground truth's heatmap, is a yardstick for them.
+pub const RUNNABLE_METHODS: usize = 4;
 
 /// One (category, task) cell of Tables III/IV: mean ESM per method over views.
 #[derive(Debug, Clone)]
@@ -291,9 +297,13 @@ pub fn compare_methods(
         for v in 0..views {
             bar.inc(1);
             let s = src.sample(&view_cfg, seed ^ ((k * 1000 + v) as u64))?;
-            let prepared = Prepared::new(&models.config, &PointCloud::from_points(s.view.points));
+            let prepared = Prepared::new(
+                &models.config,
+                &PointCloud::from_points(s.view.points.clone()),
+            );
             let cloud = prepared.ien_cloud().to_vec();
             let heat = block_on(view_heat(models, &prepared));
+            let true_heat = Some(src.heat_at(&s.view, heat_points(models, &prepared)));
             for tg in &s.grasps {
                 let opts = DetectOptions {
                     task: tg.task,
@@ -335,13 +345,15 @@ pub fn compare_methods(
                 let vae_sc = block_on(coarse_scores(models, &prepared, &vae));
                 let ien_sc = block_on(coarse_scores(models, &prepared, &ien));
                 let (vae_poses, ien_poses) = (&vae.poses[..], &ien.poses[..]);
-                let rank =
-                    |poses, sc, opts| rank_scored(models, &prepared, poses, sc, heat.clone(), opts);
+                let rank = |poses, sc, heat: &Option<Vec<f32>>, opts| {
+                    rank_scored(models, &prepared, poses, sc, heat.clone(), opts)
+                };
                 let picks: [Detection; N_METHODS] = [
-                    rank(vae_poses, &vae_sc, &coarse),
-                    rank(ien_poses, &ien_sc, &coarse),
-                    rank(ien_poses, &ien_sc, &fine),
-                    rank(vae_poses, &vae_sc, &fine),
+                    rank(vae_poses, &vae_sc, &heat, &coarse),
+                    rank(ien_poses, &ien_sc, &heat, &coarse),
+                    rank(ien_poses, &ien_sc, &heat, &fine),
+                    rank(vae_poses, &vae_sc, &heat, &fine),
+                    rank(ien_poses, &ien_sc, &true_heat, &fine),
                 ];
                 let row = match rows
                     .iter()
@@ -396,11 +408,16 @@ fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodR
             k.extend(r.kept(m));
         }
         let vals: Vec<Option<f32>> = (0..N_METHODS).map(|m| r.mean(m)).collect();
-        let best = vals.iter().flatten().copied().fold(f32::INFINITY, f32::min);
+        let best = vals[..RUNNABLE_METHODS]
+            .iter()
+            .flatten()
+            .copied()
+            .fold(f32::INFINITY, f32::min);
         let cells: Vec<String> = vals
             .iter()
-            .map(|v| match v {
-                Some(x) if *x == best => format!("**{x:.3}**"),
+            .enumerate()
+            .map(|(m, v)| match v {
+                Some(x) if *x == best && m < RUNNABLE_METHODS => format!("**{x:.3}**"),
                 _ => cell(*v),
             })
             .collect();
@@ -514,7 +531,8 @@ fn methods_section(
     let _ = writeln!(
         md,
         "{METHODS_HEADING}\n\nThe 100 best of {} candidates per view and task. All methods alike {}, drop grasps that hold no points or collide and keep the successful ones (evaluator S_C ≥ 0.5); the baselines rank those by S_C, ours by S_F = {}·S_C + {}·S_V, with S_V = exp(−d / {} mm) for the distance d from a grasp's middle point to the task's {} hottest points. \
-The last column, \"VAE + affordance\", is not in the paper: Baseline1's candidates ranked by S_F as ours are, which says whether the heatmap's re-ranking helps whichever generator proposes. \
+\"VAE + affordance\" is not in the paper: Baseline1's candidates ranked by S_F as ours are, which says whether the heatmap's re-ranking helps whichever generator proposes. \
+Nor is \"Ours, true heatmap\": our candidates ranked by S_F with the view's ground-truth heatmap (the surface the task's good grasps hold, as the affordance network is trained on) in place of the network's. No robot has that heatmap; the column is a yardstick for what the fine ranking could give with a perfect one, and the bold marks the best of the other four. \
 The column \"kept\" is how many grasps each generator's candidates leave per view: where the IEN's leave fewer than 100, Baseline2 and ours keep the same grasps and score the same. \
 The last row of each table measures each method's {BEST} best grasps alone, the ones a robot would try first: there the rankings differ whatever the count.\n",
         cfg.candidates,
@@ -1502,16 +1520,17 @@ mod tests {
             MethodRow {
                 category: Category::Mug,
                 task: Task::Grasp,
-                sums: [(0.3, 3), (0.24, 3), (0.21, 3), (0.27, 3)],
-                best: [0.24, 0.18, 0.12, 0.21],
-                kept: [90, 300, 300, 90],
+                // The true heatmap's column (the last) is the lowest and is not marked.
+                sums: [(0.3, 3), (0.24, 3), (0.21, 3), (0.27, 3), (0.15, 3)],
+                best: [0.24, 0.18, 0.12, 0.21, 0.09],
+                kept: [90, 300, 300, 90, 300],
             },
             MethodRow {
                 category: Category::Knife,
                 task: Task::Cut,
-                sums: [(0.1, 1), (0.0, 0), (0.0, 0), (0.09, 1)],
-                best: [0.12, 0.0, 0.0, 0.05],
-                kept: [12, 0, 0, 12],
+                sums: [(0.1, 1), (0.0, 0), (0.0, 0), (0.09, 1), (0.0, 0)],
+                best: [0.12, 0.0, 0.0, 0.05, 0.0],
+                kept: [12, 0, 0, 12, 0],
             },
         ];
         let (mut md, mut csv) = (String::new(), String::new());
@@ -1520,16 +1539,16 @@ mod tests {
         let cols = |l: &str| l.matches('|').count();
         assert!(lines.iter().all(|l| cols(l) == cols(lines[0])), "{md}");
         assert!(
-            lines[2].contains("**0.070**") && lines[2].contains("| 30 / 100 |"),
+            lines[2].contains("| **0.070** | 0.090 | 0.050 |") && lines[2].contains("| 30 / 100 |"),
             "{md}"
         );
         assert!(
-            lines[3].contains("| 0.100 | – | – | **0.090** |") && lines[3].contains("12 / –"),
+            lines[3].contains("| 0.100 | – | – | **0.090** | – |") && lines[3].contains("12 / –"),
             "{md}"
         );
         // The average row: each method's mean over its cells, and the mean of the kept counts.
         assert!(
-            lines[4].contains("| 0.100 | 0.080 | 0.070 | 0.090 |"),
+            lines[4].contains("| 0.100 | 0.080 | 0.070 | 0.090 | 0.050 |"),
             "{md}"
         );
         assert!(lines[4].contains("| 21 / 100 |"), "{md}");
@@ -1537,13 +1556,13 @@ mod tests {
         // 0.07 over its three views; knife: 0.12 and 0.05 for the VAE's two).
         assert!(
             lines[5].contains("the best 10 alone")
-                && lines[5].contains("| 0.100 | 0.060 | 0.040 | 0.060 |"),
+                && lines[5].contains("| 0.100 | 0.060 | 0.040 | 0.060 | 0.030 |"),
             "{md}"
         );
         assert_eq!(
             csv.lines()
                 .next()
-                .map(|l| l.ends_with(",0.080,0.060,0.040,0.070")),
+                .map(|l| l.ends_with(",0.080,0.060,0.040,0.070,0.030")),
             Some(true),
             "{csv}"
         );

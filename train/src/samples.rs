@@ -81,10 +81,16 @@ impl SampleSource {
         &self.unlabelled
     }
 
+    /// The ground-truth heatmap (row-major `points × 7`, as [`Sample::heat`]) at camera-frame
+    /// `points` of `view`.
+    pub fn heat_at(&self, view: &View, points: &[[f32; 3]]) -> Vec<f32> {
+        self.affordance.at(&view.to_mesh_frame(points))
+    }
+
     /// Render the sample for `seed` (the paper's random viewpoint, jitter and dropout).
     pub fn sample(&self, cfg: &ViewConfig, seed: u64) -> Result<Sample, RenderError> {
         let view = self.renderer.random_view(cfg, seed)?;
-        let heat = self.affordance.at(&view.points_in_mesh_frame());
+        let heat = self.heat_at(&view, &view.points);
         let grasps = self
             .grasps
             .iter()

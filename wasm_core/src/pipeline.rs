@@ -826,8 +826,14 @@ impl Prepared {
 /// The affordance network's input: the first of the prepared cloud's farthest-point samples
 /// (centred frame).
 fn heat_cloud<'a>(models: &Models, prepared: &'a Prepared) -> &'a [[f32; 3]] {
-    let n = models.config.affordance.points.min(prepared.centred.len());
-    &prepared.centred[..n]
+    &prepared.centred[..heat_points(models, prepared).len()]
+}
+
+/// The points a view's heatmap ([`view_heat`]) has one row for, in the input frame: for a
+/// heatmap from elsewhere (a ground truth, say) to rank with [`rank_scored`].
+pub fn heat_points<'a>(models: &Models, prepared: &'a Prepared) -> &'a [[f32; 3]] {
+    let n = models.config.affordance.points.min(prepared.sampled.len());
+    &prepared.sampled[..n]
 }
 
 /// The view's heatmap (row-major `points × 7` over the affordance network's prefix of the
