@@ -132,14 +132,14 @@ fn main() -> Result<()> {
                 .zip(&trees)
                 .map(|(prepared, tree)| {
                     let proposed = block_on(propose(&models, prepared, &opts))?;
-                    raw += CandidateCounts::of(&proposed.fits).kept();
+                    raw += proposed.counts().kept();
                     let settled =
                         Proposals::settled(prepared.ien_cloud(), proposed.poses, DEPTH_SEARCH);
                     gaps.extend(settled.poses.iter().filter_map(|p| {
                         let nearest = tree.nearest(&middle_point(p), 1);
                         nearest.first().map(|&(_, d2)| d2.sqrt())
                     }));
-                    Ok(CandidateCounts::of(&settled.fits).kept())
+                    Ok(settled.counts().kept())
                 })
                 .collect::<Result<_>>()?;
             gaps.sort_by(f32::total_cmp);

@@ -543,11 +543,11 @@ pub fn evaluate_real_mugs(
         let prepared = Prepared::new(&models.config, &cloud);
         let proposals = block_on(propose(models, &prepared, &fine))?;
         let sc = block_on(coarse_scores(models, &prepared, &proposals));
-        let poses = proposals.poses;
+        let poses = &proposals.poses;
         let heat = block_on(view_heat(models, &prepared));
         let probe = HandleProbe::new(&cloud.points, &handle);
         let score = |opts: &DetectOptions| {
-            let d = rank_scored(models, &prepared, &poses, &sc, heat.clone(), opts);
+            let d = rank_scored(models, &prepared, &proposals, &sc, heat.clone(), opts);
             score_handle(&probe, &d, Task::Grasp)
         };
         let in_cloud: Vec<_> = poses
@@ -559,7 +559,7 @@ pub fn evaluate_real_mugs(
                 &cloud.points,
                 &handle,
                 &in_cloud,
-                &sc.fits,
+                &proposals.fits,
                 &format!("{name}: the generator's {} proposals", poses.len()),
                 &dir.join(proposals_file(name)),
             )?;
@@ -567,7 +567,7 @@ pub fn evaluate_real_mugs(
         let on_handle = CandidateCounts::of(
             in_cloud
                 .iter()
-                .zip(&sc.fits)
+                .zip(&proposals.fits)
                 .filter_map(|(p, f)| probe.holds(&middle_point(p)).then_some(f)),
         );
         rows.push(RealMugRow {
@@ -577,7 +577,7 @@ pub fn evaluate_real_mugs(
             body: (handle.radius, handle.inliers),
             fine: score(&fine),
             coarse: score(&coarse),
-            candidates: sc.counts(),
+            candidates: proposals.counts(),
             on_handle,
         });
     }

@@ -344,16 +344,15 @@ pub fn compare_methods(
                 };
                 let vae_sc = block_on(coarse_scores(models, &prepared, &vae));
                 let ien_sc = block_on(coarse_scores(models, &prepared, &ien));
-                let (vae_poses, ien_poses) = (&vae.poses[..], &ien.poses[..]);
-                let rank = |poses, sc, heat: &Option<Vec<f32>>, opts| {
-                    rank_scored(models, &prepared, poses, sc, heat.clone(), opts)
+                let rank = |proposals, sc, heat: &Option<Vec<f32>>, opts| {
+                    rank_scored(models, &prepared, proposals, sc, heat.clone(), opts)
                 };
                 let picks: [Detection; N_METHODS] = [
-                    rank(vae_poses, &vae_sc, &heat, &coarse),
-                    rank(ien_poses, &ien_sc, &heat, &coarse),
-                    rank(ien_poses, &ien_sc, &heat, &fine),
-                    rank(vae_poses, &vae_sc, &heat, &fine),
-                    rank(ien_poses, &ien_sc, &true_heat, &fine),
+                    rank(&vae, &vae_sc, &heat, &coarse),
+                    rank(&ien, &ien_sc, &heat, &coarse),
+                    rank(&ien, &ien_sc, &heat, &fine),
+                    rank(&vae, &vae_sc, &heat, &fine),
+                    rank(&ien, &ien_sc, &true_heat, &fine),
                 ];
                 let row = match rows
                     .iter()

@@ -711,6 +711,11 @@ impl Proposals {
         self.poses.extend(more.poses);
         self.fits.extend(more.fits);
     }
+
+    /// What the checks made of the candidates, counted from [`Proposals::fits`].
+    pub fn counts(&self) -> CandidateCounts {
+        CandidateCounts::of(&self.fits)
+    }
 }
 
 /// Rank candidate `poses` (centred frame) by `scores`: drop those holding fewer than
@@ -918,33 +923,25 @@ impl CandidateCounts {
     }
 }
 
-/// The evaluator's `S_C` of a detection's coarse candidates.
+/// The evaluator's `S_C` of a detection's coarse candidates ([`coarse_scores`] of a
+/// [`Proposals`], which keeps the checks' verdicts that go with them).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct CoarseScores {
     /// Per candidate, its `S_C`; 0 for the ones the geometric checks drop, which the evaluator
     /// does not score and the ranking never keeps. Empty when the network's output could not
     /// be read.
     pub scores: Vec<f32>,
-    /// Per candidate, what [`fit`] on the IEN's cloud made of it: the ranking keeps only
-    /// [`Fit::Kept`] ones and does not check them again on that cloud.
-    pub fits: Vec<Fit>,
 }
 
 impl CoarseScores {
-    /// What the checks made of the candidates, counted from [`CoarseScores::fits`].
-    pub fn counts(&self) -> CandidateCounts {
-        CandidateCounts::of(&self.fits)
+    /// Whether every one of `proposals` has its score (the network's output was read).
+    pub fn is_complete_for(&self, proposals: &Proposals) -> bool {
+        self.scores.len() == proposals.poses.len()
     }
 
-    /// Whether every candidate has its score (the network's output was read).
-    pub fn is_complete(&self) -> bool {
-        self.scores.len() == self.fits.len()
-    }
-
-    /// Append `more` (another draw's candidates' scores).
+    /// Append `more` (another draw's candidates' scores, in step with [`Proposals::extend`]).
     pub fn extend(&mut self, more: CoarseScores) {
         self.scores.extend(more.scores);
-        self.fits.extend(more.fits);
     }
 }
 
@@ -957,11 +954,11 @@ pub async fn coarse_scores(
     prepared: &Prepared,
     proposals: &Proposals,
 ) -> CoarseScores {
-    let fits = proposals.fits.clone();
+    let fits = &proposals.fits;
     let checked: Vec<Isometry3<f32>> = proposals
         .poses
         .iter()
-        .zip(&fits)
+        .zip(fits)
         .filter(|(_, f)| f.is_kept())
         .map(|(p, _)| *p)
         .collect();
@@ -975,17 +972,14 @@ pub async fn coarse_scores(
         )
         .await;
     if scored.len() != checked.len() {
-        return CoarseScores {
-            scores: Vec::new(),
-            fits,
-        };
+        return CoarseScores::default();
     }
     let mut next = scored.into_iter();
     let scores = fits
         .iter()
         .map(|f| if f.is_kept() { next.next() } else { None }.unwrap_or(0.0))
         .collect();
-    CoarseScores { scores, fits }
+    CoarseScores { scores }
 }
 
 /// Score, re-rank and keep the best of candidate `proposals` (centred frame) on a prepared
@@ -1004,26 +998,28 @@ pub async fn rank_proposals(
     let t = Instant::now();
     let heat = view_heat(models, prepared).await;
     let affordance_ms = ms_since(t);
-    let mut d = rank_scored(models, prepared, &proposals.poses, &coarse, heat, opts);
+    let mut d = rank_scored(models, prepared, proposals, &coarse, heat, opts);
     d.timings.evaluator_ms = evaluator_ms;
     d.timings.affordance_ms = affordance_ms;
     d
 }
 
-/// [`rank_proposals`] from scores already computed: `coarse` is [`coarse_scores`] of `poses`,
-/// `heat` the view's [`view_heat`]. Ranking the same candidates several ways (the baselines'
-/// `S_C` and ours `S_F`) runs the networks once. Only `timings.ranking_ms` is set.
+/// [`rank_proposals`] from scores already computed: `coarse` is [`coarse_scores`] of
+/// `proposals`, `heat` the view's [`view_heat`] (or any heatmap with a row per [`heat_points`]).
+/// Ranking the same candidates several ways (the baselines' `S_C` and ours `S_F`) runs the
+/// networks once. The ranking keeps only the candidates [`Proposals::fits`] says the checks
+/// kept, and does not check them again on the IEN's cloud. Only `timings.ranking_ms` is set.
 pub fn rank_scored(
     models: &Models,
     prepared: &Prepared,
-    poses: &[Isometry3<f32>],
+    proposals: &Proposals,
     coarse: &CoarseScores,
     heat: Option<Vec<f32>>,
     opts: &DetectOptions,
 ) -> Detection {
     let t = Instant::now();
-    let counts = coarse.counts();
-    let fits = &coarse.fits[..];
+    let counts = proposals.counts();
+    let (poses, fits) = (&proposals.poses[..], &proposals.fits[..]);
     let coarse = &coarse.scores[..];
     let heat_cloud = heat_cloud(models, prepared);
     let visual = match (&heat, opts.fine) {
@@ -1184,26 +1180,19 @@ pub async fn detect(
     let heat = view_heat(models, &prepared).await;
     timings.affordance_ms = ms_since(t);
     let rank = |proposals: &Proposals, coarse: &CoarseScores, timings: &mut StageTimings| {
-        let d = rank_scored(
-            models,
-            &prepared,
-            &proposals.poses,
-            coarse,
-            heat.clone(),
-            opts,
-        );
+        let d = rank_scored(models, &prepared, proposals, coarse, heat.clone(), opts);
         timings.ranking_ms += d.timings.ranking_ms;
         d
     };
     let (mut proposals, mut coarse) = draw_scored(models, &prepared, opts, 0, &mut timings).await?;
     let mut d = rank(&proposals, &coarse, &mut timings);
     for draw in 1..opts.draws.min(MAX_DRAWS) {
-        if d.grasps.len() >= opts.top_k || !coarse.is_complete() {
+        if d.grasps.len() >= opts.top_k || !coarse.is_complete_for(&proposals) {
             break;
         }
         let (more, scored) = draw_scored(models, &prepared, opts, draw, &mut timings).await?;
         // A draw whose scores could not be read adds nothing.
-        if !scored.is_complete() {
+        if !scored.is_complete_for(&more) {
             break;
         }
         proposals.extend(more);
@@ -1517,7 +1506,7 @@ mod tests {
         };
         let coarse_only = DetectOptions { fine: None, ..opts };
         for o in [opts, coarse_only] {
-            let shared = rank_scored(&m, &prepared, &poses, &coarse, heat.clone(), &o);
+            let shared = rank_scored(&m, &prepared, &proposals, &coarse, heat.clone(), &o);
             let scratch = block_on(rank_proposals(&m, &prepared, &proposals, &o));
             assert_eq!(summary(&shared), summary(&scratch));
             assert_eq!(shared.heat, scratch.heat);
@@ -1537,10 +1526,11 @@ mod tests {
             }
         }
         // The checks' counts add up, and only the kept candidates carry a score.
-        let c = coarse.counts();
+        let c = proposals.counts();
         assert_eq!(c.proposed, poses.len());
+        assert!(coarse.is_complete_for(&proposals));
         let fits: Vec<Fit> = poses.iter().map(|p| fit(prepared.ien_cloud(), p)).collect();
-        assert_eq!(coarse.fits, fits);
+        assert_eq!(proposals.fits, fits);
         assert_eq!(
             c.kept(),
             fits.iter()
@@ -1557,28 +1547,36 @@ mod tests {
                 "{f:?} scored {s}"
             );
         }
-        // The ranking goes by the checks' verdicts in `coarse.fits`: none kept, none ranked.
-        let none_kept = CoarseScores {
+        // The ranking goes by the checks' verdicts in `proposals.fits`: none kept, none ranked.
+        let none_kept = Proposals {
             fits: vec![Fit::Empty; poses.len()],
-            ..coarse.clone()
+            ..proposals.clone()
         };
         let d = rank_scored(
             &m,
             &prepared,
-            &poses,
             &none_kept,
+            &coarse,
             heat.clone(),
             &coarse_only,
         );
         assert!(d.grasps.is_empty(), "{} ranked", d.grasps.len());
+        assert_eq!(d.candidates, none_kept.counts());
         // Scores for fewer poses than given (a failed read) rank what they cover, no panic.
         let short = CoarseScores {
             scores: coarse.scores[..3].to_vec(),
-            ..coarse
         };
-        let short = rank_scored(&m, &prepared, &poses, &short, heat, &opts);
+        assert!(!short.is_complete_for(&proposals));
+        let short = rank_scored(&m, &prepared, &proposals, &short, heat, &opts);
         assert!(short.grasps.len() <= 3);
-        let none = rank_scored(&m, &prepared, &poses, &CoarseScores::default(), None, &opts);
+        let none = rank_scored(
+            &m,
+            &prepared,
+            &proposals,
+            &CoarseScores::default(),
+            None,
+            &opts,
+        );
         assert!(none.grasps.is_empty());
     }
 
