@@ -1410,6 +1410,33 @@ mod tests {
         assert!(refreshed.contains("`report --section latent --views 2`"));
         assert!(refreshed.starts_with("# Results\n\nintro\n\n"));
         assert!(refreshed.ends_with("## Grasp evaluator (lite)\n\nkept\n"));
+        // With the page's record beside it, the runs gone from here keep their recorded rows
+        // (those measured on these views), and the section says where they came from.
+        let record = sweep_record(
+            &[(1, 0.1317, "1000".into()), (4, 0.125, "1000".into())],
+            Measure {
+                views: 2,
+                seed: LATENT_SEED,
+            },
+        );
+        let other_views = "8,1000,3,7,0.1\n";
+        std::fs::write(dir.join(LATENT_RECORD), format!("{record}{other_views}")).expect("record");
+        let refreshed = refresh_section(
+            &cfg,
+            PageSection::Latent,
+            &split,
+            &|_| Ok(Vec::new()),
+            &Device::flex(),
+        )
+        .expect("refreshed");
+        assert!(refreshed.contains("| 1 | 1000 | 0.1317 |\n| 4 | 1000 | 0.1250 |\n\nNo weights of `ien-latent-1`, `ien-latent-4` are under"), "{refreshed}");
+        assert!(!refreshed.contains("| 8 |"), "{refreshed}");
+        assert!(dir.join("img/latent-sweep.png").exists());
+        // The record is written again with what the section shows.
+        assert_eq!(
+            std::fs::read_to_string(dir.join(LATENT_RECORD)).expect("record"),
+            record
+        );
         // Tables III/IV are measured again with the shipped networks (no objects here, so only
         // their average rows), and their CSV is written again beside the page.
         let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../static/models");
