@@ -6,13 +6,16 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 T="cargo run --release -q -p tograsp-train --bin tograsp-train --"
 # The shipped networks (copy each run's .bpk to static/models/<name>-lite.bpk).
-# The shipped IEN (since 2026-12-21): 20,000 steps with a pool of 8 latent samples per ground
-# truth, 6,000 more with a fresh Adam, then 3,000 at a cosine-decaying rate. The IEN shipped before
-# it (static/models/previous-ien) was `ien --steps 20000`.
+# The shipped IEN (since 2026-12-21, 09:20): 20,000 steps with a pool of 8 latent samples per
+# ground truth, 6,000 more with a fresh Adam, 3,000 at a cosine-decaying rate (static/models/pooled-ien),
+# then 3,000 at a third of that rate on the ground truths each view can support. The IEN shipped
+# before both (static/models/previous-ien) was `ien --steps 20000`.
 $T ien --pool 8 --steps 20000 --seed 1 --out runs/ien-pool8
 $T ien --init runs/ien-pool8/ien.bpk --pool 8 --steps 6000 --out runs/ft-pool8-perview
 $T ien --init runs/ft-pool8-perview/ien.bpk --pool 8 --steps 3000 --lr 1e-3 --lr-schedule cosine \
-  --seed 5 --out runs/ien-pool8-cos                      # static/models/ien-lite.bpk
+  --seed 5 --out runs/ien-pool8-cos                      # static/models/pooled-ien/ien-lite.bpk
+$T ien --init runs/ien-pool8-cos/ien.bpk --pool 8 --steps 3000 --lr 3e-4 --lr-schedule cosine \
+  --visible-truths --seed 6 --out runs/ien-shipped-vis-lr3e4-s6   # static/models/ien-lite.bpk
 $T evaluator --steps 6000 --out runs/evaluator-lite      # static/models/evaluator-lite.bpk
 # The shipped affordance network: 4,250 steps, then 500 steps fine-tuned at half the rate, then 750
 # more at 2e-4 (its first 4,250 steps ran before the renderer drew the jitter per view, so a rerun

@@ -875,8 +875,12 @@ accuracy at 0.5 **{acc:.3}**, ROC-AUC **{auc:.3}**.\n");
             "loss-ien-pool8-perview.png".to_string(),
         ),
         (
-            "IEN (shipped: last 3,000 steps, cosine rate, seed 5)",
+            "IEN (shipped: 3,000 steps on, cosine rate, seed 5; `static/models/pooled-ien`)",
             "loss-ien-pool8-cos.png".to_string(),
+        ),
+        (
+            "IEN (shipped: last 3,000 steps, `--visible-truths` at lr 3e-4, cosine rate, seed 6)",
+            "loss-ien-vis-lr3e4.png".to_string(),
         ),
         (
             "IEN shipped until 2026-12-21 (`static/models/previous-ien`)",
@@ -1393,14 +1397,11 @@ mod tests {
             novel: Vec::new(),
             removed_from_train: Vec::new(),
         };
-        let refreshed = refresh_section(
-            &cfg,
-            PageSection::Latent,
-            &split,
-            &|_| Ok(Vec::new()),
-            &Device::flex(),
-        )
-        .expect("refreshed");
+        let refresh = |cfg: &ReportConfig, section| {
+            refresh_section(cfg, section, &split, &|_| Ok(Vec::new()), &Device::flex())
+                .expect("refreshed")
+        };
+        let refreshed = refresh(&cfg, PageSection::Latent);
         assert_eq!(std::fs::read_to_string(&out).expect("written"), refreshed);
         assert!(
             !refreshed.contains("0.1317"),
@@ -1421,14 +1422,7 @@ mod tests {
         );
         let other_views = "8,1000,3,7,0.1\n";
         std::fs::write(dir.join(LATENT_RECORD), format!("{record}{other_views}")).expect("record");
-        let refreshed = refresh_section(
-            &cfg,
-            PageSection::Latent,
-            &split,
-            &|_| Ok(Vec::new()),
-            &Device::flex(),
-        )
-        .expect("refreshed");
+        let refreshed = refresh(&cfg, PageSection::Latent);
         assert!(refreshed.contains("| 1 | 1000 | 0.1317 |\n| 4 | 1000 | 0.1250 |\n\nNo weights of `ien-latent-1`, `ien-latent-4` are under"), "{refreshed}");
         assert!(!refreshed.contains("| 8 |"), "{refreshed}");
         assert!(dir.join("img/latent-sweep.png").exists());
@@ -1449,14 +1443,7 @@ mod tests {
             models,
             ..cfg.clone()
         };
-        let refreshed = refresh_section(
-            &methods_cfg,
-            PageSection::Methods,
-            &split,
-            &|_| Ok(Vec::new()),
-            &Device::flex(),
-        )
-        .expect("refreshed");
+        let refreshed = refresh(&methods_cfg, PageSection::Methods);
         assert!(!refreshed.contains("0.0581"), "{refreshed}");
         for part in [
             "### Table III: existing objects",
@@ -1476,14 +1463,7 @@ mod tests {
             "# Results\n\n{GENERATORS_HEADING}\n\n| IEN (lite, ours) | 0.1093 |\n\n{ROLL_HEADING}\n\n| IEN | 1 | 0.1334 |\n\n{METHODS_HEADING}\n\nkept\n"
         );
         std::fs::write(&out, &page).expect("page");
-        let refreshed = refresh_section(
-            &methods_cfg,
-            PageSection::Generators,
-            &split,
-            &|_| Ok(Vec::new()),
-            &Device::flex(),
-        )
-        .expect("refreshed");
+        let refreshed = refresh(&methods_cfg, PageSection::Generators);
         assert!(!refreshed.contains("0.1093") && !refreshed.contains("0.1334"));
         for part in [
             "| IEN (lite, ours) |",

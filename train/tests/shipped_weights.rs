@@ -86,14 +86,14 @@ fn shipped_weights_grasp_the_demo_mug() {
 }
 
 /// A detection that gets fewer than `top_k` grasps from its first `candidates` proposals draws
-/// more, up to `draws` rounds, and ranks them all together: on the demo mug, 64 candidates a
-/// round for 5 grasps (measured with the shipped IEN: 1 grasp from one round, 5 after five; the
-/// IEN shipped before 2026-12-21 has its 5 in the first round, so with it this test has nothing
-/// to draw for and says so).
+/// more, up to `draws` rounds, and ranks them all together: on the demo mug, 192 candidates a
+/// round for 5 grasps (measured with the shipped IEN: 1 grasp from one round, 5 after four; at 64
+/// candidates its first round has none. The IEN shipped until 2026-12-21, `static/models/previous-ien`,
+/// has its 5 in the first round, so with it this test has nothing to draw for and says so).
 #[test]
 fn detection_draws_more_candidates_until_enough_grasps_pass() {
     use tograsp_core::pipeline::MAX_DRAWS;
-    const CANDIDATES: usize = 64;
+    const CANDIDATES: usize = 192;
     let device = Device::flex();
     let models = shipped_models(&device);
     let cloud = demo_cloud();
@@ -138,9 +138,10 @@ fn detection_draws_more_candidates_until_enough_grasps_pass() {
 
 /// The depth search turns proposals the checks would drop into grasps they keep, on the demo mug
 /// with the shipped IEN: each one moved only along its own approach axis, by no more than the
-/// reach, and the number kept well up over the two tasks (measured at seed 0: `grasp` 1 → 28 of
-/// 256, `pour` 3 → 105; with the IEN shipped before 2026-12-21, 83 → 167 and 62 → 169; the bound
-/// asks for half the shipped IEN's gain, and for half again as many).
+/// reach, and the number kept well up over the two tasks (measured at seed 0: `grasp` 0 → 34 of
+/// 256, `pour` 9 → 110; with the IEN before it, `static/models/pooled-ien`, 1 → 28 and 3 → 105;
+/// with the one shipped until 2026-12-21, `previous-ien`, 83 → 167 and 62 → 169; the bound asks
+/// for 1.5 times as many and 60 more).
 #[test]
 fn the_depth_search_saves_demo_mug_proposals_by_moving_them_along_their_approach() {
     use tograsp_core::pipeline::{fit, propose, settle_depth, Fit, Prepared, DEPTH_SEARCH};
