@@ -267,14 +267,22 @@ fn print_detect(cloud: &std::path::Path, r: &tograsp_train::detect::DetectReport
     );
     let c = d.candidates;
     println!(
-        "geometric checks: of {c}; {} left for the evaluator",
-        c.kept()
+        "geometric checks: of {} candidates, {} closed on nothing and {} collided; {} left for the evaluator{}",
+        c.proposed,
+        c.empty,
+        c.colliding,
+        c.kept(),
+        match c.below_threshold {
+            0 => String::new(),
+            n => format!(", {n} of them scored below the fine ranking's S_C threshold"),
+        }
     );
     println!(
         "ranking: {}",
-        match d.parts.first().and_then(|p| p.visual) {
-            Some(_) => "S_F = α₁·S_C + α₂·S_V (evaluator and affordance heatmap)",
-            None => "S_C (evaluator only; no affordance network loaded or --coarse-only)",
+        match d.parts.first().map(|p| p.visual) {
+            Some(Some(_)) => "S_F = α₁·S_C + α₂·S_V (evaluator and affordance heatmap)",
+            Some(None) => "S_C (evaluator only; no affordance network loaded or --coarse-only)",
+            None => "nothing ranked: no candidate passed the checks and the S_C threshold",
         }
     );
     for (i, (g, p)) in d.grasps.iter().zip(&d.parts).take(5).enumerate() {

@@ -857,8 +857,10 @@ pub async fn view_heat(models: &Models, prepared: &Prepared) -> Option<Vec<f32>>
 }
 
 /// What the geometric checks ([`fit`] on the IEN's cloud) made of a detection's coarse
-/// candidates. In JSON the counts come with their `Display` words as `text`
-/// (`{"proposed": 256, "empty": 104, "colliding": 90, "text": "256 candidates, …"}`).
+/// candidates, and how many of the ones they kept the fine ranking then left out for their
+/// evaluator score. In JSON the counts come with their `Display` words as `text`
+/// (`{"proposed": 256, "empty": 104, "colliding": 90, "below_threshold": 12, "text": "256
+/// candidates, …"}`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 #[serde(into = "CountsJson")]
 pub struct CandidateCounts {
@@ -868,16 +870,29 @@ pub struct CandidateCounts {
     pub empty: usize,
     /// Dropped for colliding with the cloud ([`Fit::Colliding`]).
     pub colliding: usize,
+    /// Kept by the checks, then left out of the fine ranking for scoring below its `S_C`
+    /// threshold ([`FineRanking::min_coarse`]); 0 for a ranking by `S_C` alone. A view whose
+    /// candidates all pass the checks and none ranks has its reason here.
+    pub below_threshold: usize,
 }
 
-/// "256 candidates, 104 closed on nothing and 90 collided": the words the status lines use.
+/// "256 candidates, 104 closed on nothing and 90 collided", and where the fine ranking left some
+/// out for their score, "; 12 scored below the S_C threshold": the words the status lines use.
 impl std::fmt::Display for CandidateCounts {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
             "{} candidates, {} closed on nothing and {} collided",
             self.proposed, self.empty, self.colliding
-        )
+        )?;
+        if self.below_threshold > 0 {
+            write!(
+                f,
+                "; {} scored below the S_C threshold",
+                self.below_threshold
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -887,6 +902,7 @@ struct CountsJson {
     proposed: usize,
     empty: usize,
     colliding: usize,
+    below_threshold: usize,
     text: String,
 }
 
@@ -896,6 +912,7 @@ impl From<CandidateCounts> for CountsJson {
             proposed: c.proposed,
             empty: c.empty,
             colliding: c.colliding,
+            below_threshold: c.below_threshold,
             text: c.to_string(),
         }
     }
@@ -1018,7 +1035,7 @@ pub fn rank_scored(
     opts: &DetectOptions,
 ) -> Detection {
     let t = Instant::now();
-    let counts = proposals.counts();
+    let mut counts = proposals.counts();
     let (poses, fits) = (&proposals.poses[..], &proposals.fits[..]);
     let coarse = &coarse.scores[..];
     let heat_cloud = heat_cloud(models, prepared);
@@ -1039,11 +1056,18 @@ pub fn rank_scored(
     };
     // The ranking takes the candidates that passed the geometric checks and have a score (all
     // of those unless a read failed); the fine ranking, the successful ones among them only.
-    let passed = (0..poses.len().min(coarse.len()).min(fits.len())).filter(|&i| fits[i].is_kept());
+    let passed: Vec<usize> = (0..poses.len().min(coarse.len()).min(fits.len()))
+        .filter(|&i| fits[i].is_kept())
+        .collect();
     let eligible: Vec<usize> = match opts.fine {
-        Some(f) if visual.is_some() => passed.filter(|&i| coarse[i] >= f.min_coarse).collect(),
-        _ => passed.collect(),
+        Some(f) if visual.is_some() => passed
+            .iter()
+            .copied()
+            .filter(|&i| coarse[i] >= f.min_coarse)
+            .collect(),
+        _ => passed.clone(),
     };
+    counts.below_threshold = passed.len() - eligible.len();
     let ranked = rank_checked(
         &prepared.dense,
         poses,
@@ -1230,6 +1254,7 @@ mod tests {
             proposed: 256,
             empty: 104,
             colliding: 90,
+            below_threshold: 0,
         };
         assert_eq!(
             serde_json::to_value(c).expect("json"),
@@ -1237,8 +1262,18 @@ mod tests {
                 "proposed": 256,
                 "empty": 104,
                 "colliding": 90,
+                "below_threshold": 0,
                 "text": "256 candidates, 104 closed on nothing and 90 collided",
             })
+        );
+        // The fine ranking's threshold is named only where it left candidates out.
+        let c = CandidateCounts {
+            below_threshold: 12,
+            ..c
+        };
+        assert_eq!(
+            c.to_string(),
+            "256 candidates, 104 closed on nothing and 90 collided; 12 scored below the S_C threshold"
         );
     }
 
@@ -1505,8 +1540,47 @@ mod tests {
                 .collect::<Vec<_>>()
         };
         let coarse_only = DetectOptions { fine: None, ..opts };
-        for o in [opts, coarse_only] {
+        // A threshold at the kept candidates' median score, so that the fine ranking leaves
+        // some out.
+        let mut kept_scores: Vec<f32> = proposals
+            .fits
+            .iter()
+            .zip(&coarse.scores)
+            .filter(|(f, _)| f.is_kept())
+            .map(|(_, s)| *s)
+            .collect();
+        kept_scores.sort_by(f32::total_cmp);
+        let strict = DetectOptions {
+            fine: Some(FineRanking {
+                min_coarse: kept_scores[kept_scores.len() / 2],
+                ..FineRanking::default()
+            }),
+            ..opts
+        };
+        for o in [opts, strict, coarse_only] {
             let shared = rank_scored(&m, &prepared, &proposals, &coarse, heat.clone(), &o);
+            // The fine ranking counts the kept candidates its threshold leaves out; by S_C alone
+            // none is left out.
+            let below = match o.fine {
+                Some(f) => proposals
+                    .fits
+                    .iter()
+                    .zip(&coarse.scores)
+                    .filter(|(fit, s)| fit.is_kept() && **s < f.min_coarse)
+                    .count(),
+                None => 0,
+            };
+            assert_eq!(shared.candidates.below_threshold, below);
+            if o.fine == strict.fine {
+                assert!(below > 0, "the median threshold leaves some out");
+            }
+            assert_eq!(
+                CandidateCounts {
+                    below_threshold: 0,
+                    ..shared.candidates
+                },
+                proposals.counts()
+            );
             let scratch = block_on(rank_proposals(&m, &prepared, &proposals, &o));
             assert_eq!(summary(&shared), summary(&scratch));
             assert_eq!(shared.heat, scratch.heat);

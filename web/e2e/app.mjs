@@ -54,8 +54,10 @@ try {
   const counts = /of (\d+) candidates, (\d+) closed on nothing and (\d+) collided/.exec(state.status);
   if (!counts) await fail(`the status does not say what the checks dropped: ${state.status}`);
   const [proposed, empty, colliding] = counts.slice(1).map(Number);
+  // Those the fine ranking left out for their evaluator score, where it left any out.
+  const below = Number(/; (\d+) scored below the S_C threshold/.exec(state.status)?.[1] ?? 0);
   const asked = Number(await page.inputValue("#candidates"));
-  if (proposed !== asked || empty + colliding + state.listed > proposed) await fail(`candidate counts do not add up (${asked} asked, ${state.listed} listed): ${state.status}`);
+  if (proposed !== asked || empty + colliding + below + state.listed > proposed) await fail(`candidate counts do not add up (${asked} asked, ${state.listed} listed): ${state.status}`);
   console.log(`ok: ${state.status}`);
   const flexBest = await page.evaluate(() => window.tograsp.grasps()[0]);
   await page.click("#grasps li:nth-child(2)");

@@ -240,7 +240,11 @@ async function run() {
     $("timings").textContent = `FPS ${t.fps_ms.toFixed(0)} · ${d.response.generator.toUpperCase()} ${t.ien_ms.toFixed(0)} · evaluator ${t.evaluator_ms.toFixed(0)} · affordance ${t.affordance_ms.toFixed(0)} · ranking ${t.ranking_ms.toFixed(0)} ms — ${d.ms.toFixed(0)} ms in all, ${d.response.backend}, ranking ${d.response.ranking}`;
     const checked = `of ${d.response.candidates.text}`;
     const by = d.response.generator === "ien" ? "" : `, proposed by the ${d.response.generator.toUpperCase()}`;
-    status(d.response.grasps.grasps.length ? `${d.response.grasps.grasps.length} grasps for ${task} (${checked}${by})` : `no grasp held the object for ${task} (${checked}): try more candidates or draws`);
+    const c = d.response.candidates;
+    const none = c.below_threshold > 0 && c.below_threshold === c.proposed - c.empty - c.colliding
+      ? `no grasp for ${task} scored high enough (${checked}): try another view of the object`
+      : `no grasp held the object for ${task} (${checked}): try more candidates or draws`;
+    status(d.response.grasps.grasps.length ? `${d.response.grasps.grasps.length} grasps for ${task} (${checked}${by})` : none);
   } catch (e) {
     status(`detection failed: ${(e as Error).message}`, "error");
   } finally {
