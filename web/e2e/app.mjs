@@ -64,6 +64,26 @@ try {
   const sel = await page.evaluate(() => window.tograsp.selected());
   if (sel !== 1) await fail(`clicking the second grasp selected ${sel}`);
   console.log("ok: selecting a grasp from the list");
+  // The evaluator's weight α₁: at 1 the heatmap no longer counts, so the re-ranking's best grasp
+  // is the one the evaluator alone ranks first (the re-ranking switched off).
+  const runAgain = async () => {
+    const before = await page.evaluate(() => window.tograsp.detections());
+    await page.click("#run");
+    await page.waitForFunction((n) => window.tograsp.detections() > n || document.getElementById("status").className === "error", before, { timeout: 120000 })
+      .catch(async () => fail(`no detection: ${await page.textContent("#status")}`));
+    if ((await page.getAttribute("#status", "class")) === "error") await fail(`detection failed: ${await page.textContent("#status")}`);
+    return page.evaluate(() => window.tograsp.grasps()[0]);
+  };
+  await page.fill("#alpha", "1");
+  const evaluatorWeighted = await runAgain();
+  await page.uncheck("#fine");
+  const evaluatorAlone = await runAgain();
+  await page.check("#fine");
+  await page.fill("#alpha", "0.5");
+  if (!evaluatorWeighted || JSON.stringify(evaluatorWeighted.position) !== JSON.stringify(evaluatorAlone?.position)) {
+    await fail(`with α₁ = 1 the best grasp should be the evaluator's own: ${JSON.stringify(evaluatorWeighted)} against ${JSON.stringify(evaluatorAlone)}`);
+  }
+  console.log(`ok: α₁ = 1 ranks as the evaluator alone (best grasp score ${evaluatorWeighted.score.toFixed(3)}; at 0.5 ${flexBest.score.toFixed(3)})`);
   // Baseline1's VAE as the generator: its own grasps, and the page says who proposed them.
   const generators = await page.$$eval("#generator option", (os) => os.map((o) => o.value));
   if (generators.join(",") !== "ien,vae") await fail(`the generator menu offers ${generators}`);

@@ -209,6 +209,13 @@ async function ensureGenerator(generator: string) {
   generators = r.generators;
 }
 
+/** The fine ranking's weights from the page's α₁ (the evaluator's): α₂ = 1 − α₁, both clamped
+ * to [0, 1]; an empty or unreadable field keeps the paper's 0.5 / 0.5. */
+function alphas(a: number): { alpha_coarse: number; alpha_visual: number } {
+  const c = Number.isFinite(a) ? Math.min(1, Math.max(0, a)) : 0.5;
+  return { alpha_coarse: c, alpha_visual: 1 - c };
+}
+
 async function run() {
   if (!cloud) return;
   const task = ($("task") as HTMLSelectElement).value;
@@ -222,6 +229,7 @@ async function run() {
     depth_search_mm: Number(($("depth") as HTMLInputElement).value),
     draws: Number(($("draws") as HTMLInputElement).value),
     fine: ($("fine") as HTMLInputElement).checked,
+    ...alphas(Number(($("alpha") as HTMLInputElement).value)),
   });
   const btn = $("run") as HTMLButtonElement;
   btn.disabled = true;
@@ -421,6 +429,7 @@ start();
   drawn: () => graspGroup.children.length,
   heatPoints: () => (result ? result.heat.length / Math.max(1, tasks.length) : 0),
   selected: () => selected,
+  detections: () => detections,
   status: () => $("status").textContent,
   timings: () => (result ? { ...result.response.timings, worker_ms: lastMs } : null),
   bridge: () => ({ connected: link?.connected ?? false, canSend: link?.canSend ?? false, cameraClouds }),
