@@ -114,6 +114,8 @@ pub struct RequestSettings<'a> {
     pub depth_search_mm: f32,
     /// The most rounds of proposals.
     pub draws: usize,
+    /// The fine ranking's evaluator weight α₁ (the heatmap's: 1 − α₁).
+    pub alpha_coarse: f32,
 }
 
 /// A checked detection request, as headless mode and the viser viewer build them from their
@@ -123,7 +125,8 @@ pub fn detect_request(s: &RequestSettings) -> Result<DetectRequest, HeadlessErro
         &serde_json::json!({
             "task": s.task, "generator": s.generator, "candidates": s.candidates,
             "top_k": s.top_k, "fine": s.fine, "rolls": s.rolls,
-            "depth_search_mm": s.depth_search_mm, "draws": s.draws
+            "depth_search_mm": s.depth_search_mm, "draws": s.draws,
+            "alpha_coarse": s.alpha_coarse, "alpha_visual": 1.0 - s.alpha_coarse
         })
         .to_string(),
     )?;
@@ -184,6 +187,7 @@ impl Headless {
             rolls: cfg.rolls,
             depth_search_mm: cfg.depth_search_mm,
             draws: cfg.draws,
+            alpha_coarse: tograsp_core::pipeline::FineRanking::default().alpha_coarse,
         })?;
         let detector = load_detector(&cfg.models, cfg.generator)?;
         let key = TopicKey::new(

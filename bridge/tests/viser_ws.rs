@@ -69,14 +69,14 @@ async fn until(ws: &mut Ws, what: &str, want: impl Fn(&Value) -> bool) -> Vec<Va
 
 /// Press the number input `id` with each of `bad`, each refused with a notice saying `refusal`,
 /// then with `good`, which every panel then shows.
-async fn refused_then_taken(ws: &mut Ws, id: &str, bad: &[Value], refusal: &str, good: u32) {
+async fn refused_then_taken(ws: &mut Ws, id: &str, bad: &[Value], refusal: &str, good: f64) {
     for v in bad {
         press(ws, id, v.clone()).await;
         until(ws, refusal, |m| notice_says(m, refusal)).await;
     }
-    press(ws, id, Value::from(good)).await;
+    press(ws, id, Value::F64(good)).await;
     until(ws, "the value taken", |m| {
-        gui_update(m, id) && get(get(m, "updates"), "value").as_f64() == Some(f64::from(good))
+        gui_update(m, id) && get(get(m, "updates"), "value").as_f64() == Some(good)
     })
     .await;
 }
@@ -312,9 +312,18 @@ async fn scenario() {
     // detector's range or a fraction is refused; 16 is taken, and the detection then proposes
     // its 64 candidates up to 16 times.
     let rolls = [Value::F64(1.5), Value::from(0)];
-    refused_then_taken(&mut op, ids::ROLLS, &rolls, "camera rolls must be", 1).await;
+    refused_then_taken(&mut op, ids::ROLLS, &rolls, "camera rolls must be", 1.0).await;
     let draws = [Value::from(17), Value::F64(2.5)];
-    refused_then_taken(&mut op, ids::DRAWS, &draws, "draws must be", 16).await;
+    refused_then_taken(&mut op, ids::DRAWS, &draws, "draws must be", 16.0).await;
+    let alphas = [Value::F64(1.5), Value::F64(-0.25), Value::F64(f64::NAN)];
+    refused_then_taken(
+        &mut op,
+        ids::ALPHA,
+        &alphas,
+        "the S_C weight α₁ must be",
+        0.75,
+    )
+    .await;
     press(&mut op, ids::DETECT, true.into()).await;
     let seen = until(&mut op, "grasps", |m| {
         node(m, "LineSegmentsMessage", "/grasps")

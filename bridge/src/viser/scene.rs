@@ -25,6 +25,8 @@ pub mod ids {
     pub const ROLLS: &str = "tograsp-rolls";
     /// The most rounds of candidates a detection draws while too few grasps pass.
     pub const DRAWS: &str = "tograsp-draws";
+    /// The fine ranking's evaluator weight α₁ (the heatmap's is 1 − α₁).
+    pub const ALPHA: &str = "tograsp-alpha";
     /// "Detect on the newest cloud".
     pub const DETECT: &str = "tograsp-detect";
     /// The grasp dropdown.
@@ -63,6 +65,8 @@ pub struct Panel {
     pub rolls: usize,
     /// The most rounds of candidates the next detection draws.
     pub draws: usize,
+    /// The fine ranking's evaluator weight α₁ for the next detection (the heatmap's: 1 − α₁).
+    pub alpha: f32,
     /// One label per ranked grasp, best first.
     pub grasps: Vec<String>,
     /// The selected grasp's index in `grasps`.
@@ -175,18 +179,49 @@ fn button(
 }
 
 fn number(uuid: &str, order: f64, label: &str, hint: &str, value: usize, max: usize) -> Value {
+    number_input(
+        uuid,
+        order,
+        label,
+        hint,
+        value as f64,
+        [0.0, 1.0, 1.0, max as f64],
+    )
+}
+
+/// A number input for a fraction in [0, 1], in steps of 0.05.
+fn fraction(uuid: &str, order: f64, label: &str, hint: &str, value: f32) -> Value {
+    number_input(
+        uuid,
+        order,
+        label,
+        hint,
+        f64::from(value),
+        [2.0, 0.05, 0.0, 1.0],
+    )
+}
+
+/// A number input with `[precision, step, min, max]`.
+fn number_input(
+    uuid: &str,
+    order: f64,
+    label: &str,
+    hint: &str,
+    value: f64,
+    [precision, step, min, max]: [f64; 4],
+) -> Value {
     let mut props = base_props(order, label, Some(hint), false);
     props.extend([
-        ("precision", Value::from(0)),
-        ("step", Value::F64(1.0)),
-        ("min", Value::F64(1.0)),
-        ("max", Value::F64(max as f64)),
+        ("precision", Value::from(precision as i64)),
+        ("step", Value::F64(step)),
+        ("min", Value::F64(min)),
+        ("max", Value::F64(max)),
     ]);
     message(
         "GuiNumberMessage",
         vec![
             ("uuid", uuid.into()),
-            ("value", Value::F64(value as f64)),
+            ("value", Value::F64(value)),
             ("container_uuid", "root".into()),
             ("props", map(props)),
         ],
@@ -244,6 +279,13 @@ pub fn panel(p: &Panel) -> Batch {
         p.draws,
         tograsp_core::generator::MAX_DRAWS,
     ));
+    b.push(fraction(
+        ids::ALPHA,
+        1.7,
+        "S_C weight α₁",
+        "the re-ranking's S_F = α₁·S_C + (1 − α₁)·S_V: the evaluator's weight against the heatmap's (the paper: 0.5; 1: the heatmap no longer counts)",
+        p.alpha,
+    ));
     b.push(button(
         ids::DETECT,
         2.0,
@@ -297,6 +339,10 @@ pub fn panel_update(p: &Panel) -> Batch {
     b.push(update(
         ids::DRAWS,
         vec![("value", Value::F64(p.draws as f64))],
+    ));
+    b.push(update(
+        ids::ALPHA,
+        vec![("value", Value::F64(f64::from(p.alpha)))],
     ));
     b.push(update(
         ids::GRASP,
@@ -568,6 +614,7 @@ mod tests {
             generators: vec![Generator::Ien, Generator::Vae],
             rolls: 2,
             draws: 8,
+            alpha: 0.5,
             grasps: vec![],
             choice: 0,
             can_send: true,
@@ -581,8 +628,8 @@ mod tests {
         assert_eq!(p.grasps[0], "#1 · score 0.80 · 60 mm");
         p.can_send = false;
         assert!(send_disabled(&p));
-        assert_eq!(panel(&p).len(), 9);
-        assert_eq!(panel_update(&p).len(), 7);
+        assert_eq!(panel(&p).len(), 10);
+        assert_eq!(panel_update(&p).len(), 8);
     }
 
     #[test]
@@ -593,6 +640,7 @@ mod tests {
             generators: vec![Generator::Ien],
             rolls: 4,
             draws: 3,
+            alpha: 0.7,
             grasps: vec![],
             choice: 0,
             can_send: false,
@@ -603,6 +651,21 @@ mod tests {
         let msgs = get(&top, "messages").as_array().unwrap();
         let (top, _) = decode_frame(&panel_update(&p).encode(0.0));
         let updates = get(&top, "messages").as_array().unwrap();
+        // The evaluator's weight: a fraction, in steps of 0.05.
+        let alpha = msgs
+            .iter()
+            .find(|m| kind(m) == "GuiNumberMessage" && get(m, "uuid").as_str() == Some(ids::ALPHA))
+            .expect("the weight's input");
+        assert_eq!(get(alpha, "value").as_f64(), Some(f64::from(0.7f32)));
+        let props = get(alpha, "props");
+        assert_eq!(get(props, "precision").as_i64(), Some(2));
+        assert_eq!(
+            (get(props, "min").as_f64(), get(props, "max").as_f64()),
+            (Some(0.0), Some(1.0))
+        );
+        assert!(updates.iter().any(|m| kind(m) == "GuiUpdateMessage"
+            && get(m, "uuid").as_str() == Some(ids::ALPHA)
+            && get(get(m, "updates"), "value").as_f64() == Some(f64::from(0.7f32))));
         for (id, value, max) in [
             (ids::ROLLS, 4.0, tograsp_core::preprocess::roll::MAX_ROLLS),
             (ids::DRAWS, 3.0, tograsp_core::generator::MAX_DRAWS),
@@ -636,6 +699,7 @@ mod tests {
             generators: vec![Generator::Ien, Generator::Vae],
             rolls: 2,
             draws: 8,
+            alpha: 0.5,
             grasps: vec![],
             choice: 0,
             can_send: false,

@@ -123,6 +123,7 @@ struct HubState {
     generator: Generator,
     rolls: usize,
     draws: usize,
+    alpha: f32,
     shown: Option<Shown>,
     choice: usize,
     status: Status,
@@ -135,6 +136,8 @@ struct Ask {
     generator: Generator,
     rolls: usize,
     draws: usize,
+    /// The fine ranking's evaluator weight α₁.
+    alpha: f32,
 }
 
 /// What every viser viewer shares: the task, the newest detection, the selected grasp, and the
@@ -195,6 +198,7 @@ impl ViserHub {
                 generator: cfg.generator,
                 rolls: cfg.rolls,
                 draws: cfg.draws,
+                alpha: tograsp_core::pipeline::FineRanking::default().alpha_coarse,
             },
         )?;
         let models = cfg
@@ -224,6 +228,7 @@ impl ViserHub {
                 generator: cfg.generator,
                 rolls: cfg.rolls,
                 draws: cfg.draws,
+                alpha: tograsp_core::pipeline::FineRanking::default().alpha_coarse,
                 shown: None,
                 choice: 0,
                 status: Status {
@@ -299,6 +304,7 @@ impl ViserHub {
             generators: self.generators.clone(),
             rolls: s.rolls,
             draws: s.draws,
+            alpha: s.alpha,
             grasps,
             choice: s.choice,
             can_send: authorised && self.grasp_out.is_some(),
@@ -327,6 +333,7 @@ impl ViserHub {
                 generator: s.generator,
                 rolls: s.rolls,
                 draws: s.draws,
+                alpha: s.alpha,
             }
         };
         let task = ask.task;
@@ -401,6 +408,21 @@ impl ViserHub {
     /// 1..=[`MAX_DRAWS`], as the detector checks it; a refused value leaves the old one.
     fn set_draws(&self, value: f64) -> Result<(), String> {
         self.set_count(value, MAX_DRAWS, "draws", |s| &mut s.draws)
+    }
+
+    /// Set the fine ranking's evaluator weight α₁ of the next detections (the heatmap's is
+    /// 1 − α₁): a number in [0, 1]; a refused value leaves the old one.
+    fn set_alpha(&self, value: f64) -> Result<(), String> {
+        let ok = (0.0..=1.0).contains(&value);
+        if ok {
+            self.lock().alpha = value as f32;
+        }
+        self.changed();
+        if ok {
+            Ok(())
+        } else {
+            Err(format!("the S_C weight α₁ must be in [0, 1], not {value}"))
+        }
     }
 
     /// Set the count `field` picks to `value` when it is a whole number in 1..=`max`, and show
@@ -490,6 +512,7 @@ fn request(cfg: &ViserConfig, ask: Ask) -> Result<DetectRequest, HeadlessError> 
         rolls: ask.rolls,
         depth_search_mm: cfg.depth_search_mm,
         draws: ask.draws,
+        alpha_coarse: ask.alpha,
     })
 }
 
@@ -832,6 +855,7 @@ fn act(
         (ids::GENERATOR, GuiValue::Text(g)) => hub.set_generator(&g).err(),
         (ids::ROLLS, GuiValue::Number(n)) => hub.set_rolls(n).err(),
         (ids::DRAWS, GuiValue::Number(n)) => hub.set_draws(n).err(),
+        (ids::ALPHA, GuiValue::Number(n)) => hub.set_alpha(n).err(),
         (ids::GRASP, GuiValue::Text(label)) => hub.choose(&label).err(),
         (ids::DETECT, GuiValue::Bool(true)) => {
             hub.ask_detection();
@@ -866,6 +890,7 @@ fn act(
             | ids::GENERATOR
             | ids::ROLLS
             | ids::DRAWS
+            | ids::ALPHA
             | ids::GRASP
             | ids::DETECT
             | ids::SEND,
