@@ -43,6 +43,9 @@ pub struct HeadlessConfig {
     /// The most rounds of `candidates` proposals per cloud while fewer than `top_k` grasps
     /// pass (1: one round; default 8: see `tograsp_core::pipeline::DetectOptions::draws`).
     pub draws: usize,
+    /// The fine ranking's evaluator weight α₁ in [0, 1] (the heatmap's is 1 − α₁; default the
+    /// paper's 0.5: see `tograsp_core::pipeline::FineRanking`).
+    pub alpha_coarse: f32,
     /// Folder with `ien-lite.bpk`, `evaluator-lite.bpk` and (optional) `affordance-lite.bpk` and
     /// `cvae-lite.bpk`.
     pub models: PathBuf,
@@ -63,6 +66,7 @@ impl Default for HeadlessConfig {
             rolls: tograsp_core::pipeline::DetectOptions::default().rolls,
             depth_search_mm: tograsp_core::api::default_depth_search_mm(),
             draws: tograsp_core::pipeline::DetectOptions::default().draws,
+            alpha_coarse: tograsp_core::pipeline::FineRanking::default().alpha_coarse,
             models: PathBuf::from("static/models"),
             topic: "/tograsp/grasps".into(),
             json_key: "tograsp/grasps/json".into(),
@@ -187,7 +191,7 @@ impl Headless {
             rolls: cfg.rolls,
             depth_search_mm: cfg.depth_search_mm,
             draws: cfg.draws,
-            alpha_coarse: tograsp_core::pipeline::FineRanking::default().alpha_coarse,
+            alpha_coarse: cfg.alpha_coarse,
         })?;
         let detector = load_detector(&cfg.models, cfg.generator)?;
         let key = TopicKey::new(
@@ -306,5 +310,33 @@ mod tests {
         let both = load_detector(&shipped, Generator::Vae).expect("the shipped VAE");
         assert_eq!(both.generators(), vec![Generator::Ien, Generator::Vae]);
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn the_evaluator_weight_reaches_the_request_and_bad_ones_stop_start_up() {
+        let settings = |alpha_coarse| RequestSettings {
+            task: "grasp",
+            generator: Generator::Ien,
+            candidates: 64,
+            top_k: 5,
+            fine: true,
+            rolls: 1,
+            depth_search_mm: 20.0,
+            draws: 1,
+            alpha_coarse,
+        };
+        let fine = detect_request(&settings(0.75))
+            .expect("a weight in [0, 1]")
+            .options()
+            .expect("options")
+            .fine
+            .expect("the fine ranking");
+        assert_eq!((fine.alpha_coarse, fine.alpha_visual), (0.75, 0.25));
+        for bad in [1.5, -0.25, f32::NAN] {
+            assert!(
+                matches!(detect_request(&settings(bad)), Err(HeadlessError::Api(_))),
+                "{bad} accepted"
+            );
+        }
     }
 }

@@ -73,6 +73,9 @@ pub struct ViserConfig {
     /// The most rounds of proposals per detection (see
     /// [`crate::headless::HeadlessConfig::draws`]).
     pub draws: usize,
+    /// The fine ranking's evaluator weight α₁ the viewers start from (see
+    /// [`crate::headless::HeadlessConfig::alpha_coarse`]); the panel changes it.
+    pub alpha_coarse: f32,
     /// The weights folder (default: `models/` of the served tree, the weights the app loads).
     pub models: Option<PathBuf>,
     /// Camera points shown (decimated to this).
@@ -92,6 +95,7 @@ impl Default for ViserConfig {
             rolls: tograsp_core::pipeline::DetectOptions::default().rolls,
             depth_search_mm: tograsp_core::api::default_depth_search_mm(),
             draws: tograsp_core::pipeline::DetectOptions::default().draws,
+            alpha_coarse: tograsp_core::pipeline::FineRanking::default().alpha_coarse,
             models: None,
             max_points: 50_000,
         }
@@ -198,7 +202,7 @@ impl ViserHub {
                 generator: cfg.generator,
                 rolls: cfg.rolls,
                 draws: cfg.draws,
-                alpha: tograsp_core::pipeline::FineRanking::default().alpha_coarse,
+                alpha: cfg.alpha_coarse,
             },
         )?;
         let models = cfg
@@ -228,7 +232,7 @@ impl ViserHub {
                 generator: cfg.generator,
                 rolls: cfg.rolls,
                 draws: cfg.draws,
-                alpha: tograsp_core::pipeline::FineRanking::default().alpha_coarse,
+                alpha: cfg.alpha_coarse,
                 shown: None,
                 choice: 0,
                 status: Status {
