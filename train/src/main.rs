@@ -266,11 +266,13 @@ fn print_detect(cloud: &std::path::Path, r: &tograsp_train::detect::DetectReport
         t.ranking_ms
     );
     let c = d.candidates;
+    // The checks' own words, then what the evaluator and the threshold made of the rest.
+    let checks = tograsp_core::pipeline::CandidateCounts {
+        below_threshold: 0,
+        ..c
+    };
     println!(
-        "geometric checks: of {} candidates, {} closed on nothing and {} collided; {} left for the evaluator{}",
-        c.proposed,
-        c.empty,
-        c.colliding,
+        "geometric checks: of {checks}; {} left for the evaluator{}",
         c.kept(),
         match c.below_threshold {
             0 => String::new(),

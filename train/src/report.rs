@@ -941,9 +941,7 @@ fn latent_section(
     };
     let record_path = out_dir.join(LATENT_RECORD);
     // The page's own record: a run whose folder is gone keeps the row measured while it was here.
-    let record = std::fs::read_to_string(&record_path)
-        .map(|t| parse_sweep_record(&t, measure))
-        .unwrap_or_default();
+    let record = read_record(&record_path, |t| parse_sweep_record(t, measure));
     let mut md = String::new();
     let _ = writeln!(md, "{LATENT_HEADING}\n");
     let mut sweep = Vec::new();
@@ -1042,10 +1040,21 @@ fn parse_sweep_record(text: &str, m: Measure) -> Vec<(usize, f32, String)> {
         .collect()
 }
 
+/// The page's record of a run section at `path`, parsed; nothing recorded where it is missing
+/// or unreadable.
+fn read_record<T: Default>(path: &Path, parse: impl Fn(&str) -> T) -> T {
+    std::fs::read_to_string(path)
+        .map(|t| parse(&t))
+        .unwrap_or_default()
+}
+
+/// The page's record of the ablation's points, beside `results.md`.
+const ABLATION_RECORD: &str = "results-ablation.csv";
+
 /// The sentence a section adds when some of its runs' figures came from the page's record
 /// (`file`, beside the page) because their folders are not under `runs` here.
-fn recorded_note(names: &[String], runs: &Path, file: &str, m: Measure) -> String {
-    let names: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
+fn recorded_note(names: &[impl AsRef<str>], runs: &Path, file: &str, m: Measure) -> String {
+    let names: Vec<String> = names.iter().map(|n| format!("`{}`", n.as_ref())).collect();
     format!(
         "\nNo weights of {} are under `{}` on the machine that measured this section: their \
 figures are the ones `{file}` recorded when their weights were measured, the same way ({} views \
@@ -1077,12 +1086,10 @@ fn ablation_section(
 Tasks an object lacks have no positive point and drop out of the means.\n");
     let _ = writeln!(abl, "Descriptors: the lite network's rotation-invariant per-point shape descriptors beside the coordinates (`preprocess::descriptors`; the paper's network sees coordinates only).\n");
     let measure = Measure::test_split(cfg.views);
-    let record_path = out_dir.join("results-ablation.csv");
+    let record_path = out_dir.join(ABLATION_RECORD);
     // The page's own record of the runs' points: a run whose folder is gone from this machine
     // keeps the figures measured while it was here, rather than leaving the page empty-handed.
-    let record = std::fs::read_to_string(&record_path)
-        .map(|t| parse_record(&t, measure))
-        .unwrap_or_default();
+    let record = read_record(&record_path, |t| parse_record(t, measure));
     let mut curves = measure_runs(runs, test, measure, device);
     let recorded = fill_from_record(&mut curves, &record);
     let (table, ablation_csv) = ablation_table(&curves, runs, measure);
@@ -1113,8 +1120,7 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
         }
     }
     if !recorded.is_empty() {
-        let names: Vec<String> = recorded.iter().map(|n| n.to_string()).collect();
-        abl += &recorded_note(&names, runs, "results-ablation.csv", measure);
+        abl += &recorded_note(&recorded, runs, ABLATION_RECORD, measure);
     }
     let means = stage_means(&curves, MEAN_STAGES);
     if !means.is_empty() {
@@ -1341,12 +1347,7 @@ mod tests {
         assert!(parse_sweep_record(&text, Measure { views: 2, seed: 7 }).is_empty());
         let damaged = format!("{text}4,6000,3,7\nx,6000,3,7,0.1\n");
         assert_eq!(parse_sweep_record(&damaged, m), rows);
-        let note = recorded_note(
-            &["ien-latent-1".into()],
-            Path::new("runs"),
-            LATENT_RECORD,
-            m,
-        );
+        let note = recorded_note(&["ien-latent-1"], Path::new("runs"), LATENT_RECORD, m);
         assert!(
             note.contains("`ien-latent-1`") && note.contains("3 views"),
             "{note}"

@@ -1059,15 +1059,15 @@ pub fn rank_scored(
     let passed: Vec<usize> = (0..poses.len().min(coarse.len()).min(fits.len()))
         .filter(|&i| fits[i].is_kept())
         .collect();
+    let passed_checks = passed.len();
     let eligible: Vec<usize> = match opts.fine {
         Some(f) if visual.is_some() => passed
-            .iter()
-            .copied()
+            .into_iter()
             .filter(|&i| coarse[i] >= f.min_coarse)
             .collect(),
-        _ => passed.clone(),
+        _ => passed,
     };
-    counts.below_threshold = passed.len() - eligible.len();
+    counts.below_threshold = passed_checks - eligible.len();
     let ranked = rank_checked(
         &prepared.dense,
         poses,

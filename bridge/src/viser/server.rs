@@ -417,16 +417,11 @@ impl ViserHub {
     /// Set the fine ranking's evaluator weight α₁ of the next detections (the heatmap's is
     /// 1 − α₁): a number in [0, 1]; a refused value leaves the old one.
     fn set_alpha(&self, value: f64) -> Result<(), String> {
-        let ok = (0.0..=1.0).contains(&value);
-        if ok {
-            self.lock().alpha = value as f32;
-        }
-        self.changed();
-        if ok {
-            Ok(())
-        } else {
-            Err(format!("the S_C weight α₁ must be in [0, 1], not {value}"))
-        }
+        self.set_if(
+            (0.0..=1.0).contains(&value),
+            |s| s.alpha = value as f32,
+            || format!("the S_C weight α₁ must be in [0, 1], not {value}"),
+        )
     }
 
     /// Set the count `field` picks to `value` when it is a whole number in 1..=`max`, and show
@@ -438,17 +433,30 @@ impl ViserHub {
         what: &str,
         field: fn(&mut HubState) -> &mut usize,
     ) -> Result<(), String> {
-        let ok = value.fract() == 0.0 && (1.0..=max as f64).contains(&value);
+        self.set_if(
+            value.fract() == 0.0 && (1.0..=max as f64).contains(&value),
+            |s| *field(s) = value as usize,
+            || format!("{what} must be a whole number 1..={max}, not {value}"),
+        )
+    }
+
+    /// Apply `set` to the shared settings when `ok`, and show the panels what holds either way
+    /// (a refused value leaves the old one, and every panel shows it again); the error is
+    /// `refusal`'s words.
+    fn set_if(
+        &self,
+        ok: bool,
+        set: impl FnOnce(&mut HubState),
+        refusal: impl FnOnce() -> String,
+    ) -> Result<(), String> {
         if ok {
-            *field(&mut self.lock()) = value as usize;
+            set(&mut self.lock());
         }
         self.changed();
         if ok {
             Ok(())
         } else {
-            Err(format!(
-                "{what} must be a whole number 1..={max}, not {value}"
-            ))
+            Err(refusal())
         }
     }
 
