@@ -1341,22 +1341,28 @@ mod tests {
         assert_eq!((g[0].0, g[0].1.score), (2, 0.7));
     }
 
+    /// `n` points scattered (normal, σ `sigma`) in the plane `z = centre[2]` about `centre`, from
+    /// `seed`.
+    fn flat_blob(n: usize, centre: [f32; 3], sigma: f32, seed: u64) -> PointCloud {
+        let mut r = crate::rng::SplitMix64::new(seed);
+        PointCloud::from_points(
+            (0..n)
+                .map(|_| {
+                    [
+                        centre[0] + r.normal() as f32 * sigma,
+                        centre[1] + r.normal() as f32 * sigma,
+                        centre[2],
+                    ]
+                })
+                .collect(),
+        )
+    }
+
     #[test]
     fn detect_runs_end_to_end_with_any_weights() {
         let device = Device::flex();
         let m = untrained(&device);
-        let mut r = crate::rng::SplitMix64::new(3);
-        let cloud = PointCloud::from_points(
-            (0..3000)
-                .map(|_| {
-                    [
-                        1.0 + r.normal() as f32 * 0.03,
-                        r.normal() as f32 * 0.03,
-                        0.5,
-                    ]
-                })
-                .collect(),
-        );
+        let cloud = flat_blob(3000, [1.0, 0.0, 0.5], 0.03, 3);
         let d = block_on(detect(
             &m,
             &cloud,
@@ -1408,12 +1414,7 @@ mod tests {
         let device = Device::flex();
         let m = untrained(&device);
         assert_eq!(m.generators(), vec![Generator::Ien, Generator::Vae]);
-        let mut r = crate::rng::SplitMix64::new(5);
-        let cloud = PointCloud::from_points(
-            (0..2000)
-                .map(|_| [r.normal() as f32 * 0.03, r.normal() as f32 * 0.03, 0.4])
-                .collect(),
-        );
+        let cloud = flat_blob(2000, [0.0, 0.0, 0.4], 0.03, 5);
         let prepared = Prepared::new(&m.config, &cloud);
         let opts = |generator| DetectOptions {
             generator,
@@ -1506,12 +1507,7 @@ mod tests {
     fn ranking_from_shared_scores_matches_ranking_from_scratch() {
         let device = Device::flex();
         let m = untrained(&device);
-        let mut r = crate::rng::SplitMix64::new(5);
-        let cloud = PointCloud::from_points(
-            (0..2500)
-                .map(|_| [r.normal() as f32 * 0.01, r.normal() as f32 * 0.01, 0.4])
-                .collect(),
-        );
+        let cloud = flat_blob(2500, [0.0, 0.0, 0.4], 0.01, 5);
         let prepared = Prepared::new(&m.config, &cloud);
         let opts = DetectOptions {
             candidates: 48,

@@ -606,9 +606,10 @@ mod tests {
         assert_eq!(xyz(up, "position"), vec![0.0, 0.0, 1.0]);
     }
 
-    #[test]
-    fn the_panel_disables_sending_without_token_or_grasps() {
-        let mut p = Panel {
+    /// A viewer's panel before any detection: both generators loaded, the bridge's defaults, no
+    /// grasps, sending not allowed.
+    fn fresh_panel() -> Panel {
+        Panel {
             task: Task::Grasp,
             generator: Generator::Ien,
             generators: vec![Generator::Ien, Generator::Vae],
@@ -617,9 +618,18 @@ mod tests {
             alpha: 0.5,
             grasps: vec![],
             choice: 0,
-            can_send: true,
+            can_send: false,
             send_hint: None,
+            status: String::new(),
+        }
+    }
+
+    #[test]
+    fn the_panel_disables_sending_without_token_or_grasps() {
+        let mut p = Panel {
+            can_send: true,
             status: "waiting".into(),
+            ..fresh_panel()
         };
         assert!(send_disabled(&p));
         assert_eq!(grasp_value(&p), "(no grasps yet)");
@@ -641,11 +651,7 @@ mod tests {
             rolls: 4,
             draws: 3,
             alpha: 0.7,
-            grasps: vec![],
-            choice: 0,
-            can_send: false,
-            send_hint: None,
-            status: String::new(),
+            ..fresh_panel()
         };
         let (top, _) = decode_frame(&panel(&p).encode(0.0));
         let msgs = get(&top, "messages").as_array().unwrap();
@@ -696,15 +702,7 @@ mod tests {
         let mut p = Panel {
             task: Task::Pour,
             generator: Generator::Vae,
-            generators: vec![Generator::Ien, Generator::Vae],
-            rolls: 2,
-            draws: 8,
-            alpha: 0.5,
-            grasps: vec![],
-            choice: 0,
-            can_send: false,
-            send_hint: None,
-            status: String::new(),
+            ..fresh_panel()
         };
         let dropdown_of = |p: &Panel| {
             let (top, _) = decode_frame(&panel(p).encode(0.0));

@@ -43,7 +43,7 @@ struct Cli {
     cmd: Cmd,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Debug, Clone, Copy, ValueEnum)]
 enum Size {
     /// Sized for a 2-core CPU.
     Lite,
@@ -367,16 +367,8 @@ enum Cmd {
     },
     /// Train the visual affordance network (resumes from the run folder's checkpoint).
     Affordance {
-        /// Network sizes.
-        #[arg(long, value_enum, default_value = "lite")]
-        config: Size,
-        /// Feature streams (the ablation): any of point, edge, mhsa.
-        #[arg(long, value_delimiter = ',', default_value = "point,edge,mhsa")]
-        streams: Vec<String>,
-        /// Feed the point and attention streams coordinates only, without the lite config's
-        /// shape descriptors (the paper's input; the ablation's coordinates-only row).
-        #[arg(long)]
-        coords_only: bool,
+        #[command(flatten)]
+        net: AffordanceNetArgs,
         /// Total optimiser steps.
         #[arg(long, default_value_t = 3000)]
         steps: usize,
@@ -423,16 +415,9 @@ enum Cmd {
     /// 3D AffordanceNet metrics (AP, ROC-AUC, aIOU, MSE) of a trained affordance network on the
     /// test split.
     EvalAffordance {
-        /// Network sizes (must match the run).
-        #[arg(long, value_enum, default_value = "lite")]
-        config: Size,
-        /// Feature streams (must match the run).
-        #[arg(long, value_delimiter = ',', default_value = "point,edge,mhsa")]
-        streams: Vec<String>,
-        /// Feed the point and attention streams coordinates only, without the lite config's
-        /// shape descriptors (the paper's input; the ablation's coordinates-only row).
-        #[arg(long)]
-        coords_only: bool,
+        /// The network (must match the run).
+        #[command(flatten)]
+        net: AffordanceNetArgs,
         /// Run folder.
         #[arg(long, default_value = "runs/affordance-lite")]
         out: PathBuf,
@@ -634,6 +619,29 @@ fn load_labelled(
     }
     pb.finish_and_clear();
     Ok(out)
+}
+
+/// The affordance network's architecture options of the commands that build one (`affordance`,
+/// `eval-affordance`).
+#[derive(Debug, Clone, clap::Args)]
+struct AffordanceNetArgs {
+    /// Network sizes.
+    #[arg(long, value_enum, default_value = "lite")]
+    config: Size,
+    /// Feature streams (the ablation): any of point, edge, mhsa.
+    #[arg(long, value_delimiter = ',', default_value = "point,edge,mhsa")]
+    streams: Vec<String>,
+    /// Feed the point and attention streams coordinates only, without the lite config's
+    /// shape descriptors (the paper's input; the ablation's coordinates-only row).
+    #[arg(long)]
+    coords_only: bool,
+}
+
+impl AffordanceNetArgs {
+    /// The network these options ask for.
+    fn config(&self) -> Result<AffordanceNetConfig> {
+        self.config.affordance(&self.streams, self.coords_only)
+    }
 }
 
 /// `--label-band-mm` of the commands that make affordance labels (`affordance`,
@@ -918,9 +926,7 @@ fn main() -> Result<()> {
             Ok(())
         }
         Cmd::Affordance {
-            config,
-            streams,
-            coords_only,
+            net,
             steps,
             batch,
             lr,
@@ -936,7 +942,7 @@ fn main() -> Result<()> {
             println!("training on {} objects", sources.len());
             let cfg = HeatTrainConfig {
                 init: init.init,
-                net: config.affordance(&streams, coords_only)?,
+                net: net.config()?,
                 steps,
                 batch,
                 lr: lr.rate(),
@@ -971,16 +977,14 @@ fn main() -> Result<()> {
             Ok(())
         }
         Cmd::EvalAffordance {
-            config,
-            streams,
-            coords_only,
+            net,
             out,
             views,
             train_objects,
             noise,
             labels,
         } => {
-            let cfg = noise.apply(config.affordance(&streams, coords_only)?);
+            let cfg = noise.apply(net.config()?);
             let net = load_module(
                 AffordanceNet::new(&cfg, &device),
                 &out.join("affordance.bpk"),

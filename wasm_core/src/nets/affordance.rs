@@ -652,6 +652,14 @@ mod tests {
     }
 
     /// A seeded `[B, M, C]` tensor.
+    /// The largest element-wise difference of two heats.
+    fn max_diff(a: &[f32], b: &[f32]) -> f32 {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f32::max)
+    }
+
     fn seeded(dims: [usize; 3], seed: u64, dev: &Device) -> Tensor<3> {
         let mut r = crate::rng::SplitMix64::new(seed);
         let v: Vec<f32> = (0..dims.iter().product::<usize>())
@@ -787,19 +795,11 @@ mod tests {
         let c = blob(200, 4);
         let big: Vec<[f32; 3]> = c.iter().map(|p| p.map(|v| v * 3.0)).collect();
         let h = block_on(net.heat(&cfg, &[c.clone(), big], &dev));
-        let d = h[0]
-            .iter()
-            .zip(&h[1])
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f32::max);
+        let d = max_diff(&h[0], &h[1]);
         assert!(d < 1e-4, "{d}");
         // Batched with another cloud or alone: the same heat.
         let alone = block_on(net.heat(&cfg, &[c], &dev));
-        let d = alone[0]
-            .iter()
-            .zip(&h[0])
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f32::max);
+        let d = max_diff(&alone[0], &h[0]);
         assert!(d < 1e-4, "{d}");
     }
 
