@@ -16,7 +16,7 @@ $T ien --init runs/ft-pool8-perview/ien.bpk --pool 8 --steps 3000 --lr 1e-3 --lr
   --seed 5 --out runs/ien-pool8-cos                      # static/models/pooled-ien/ien-lite.bpk
 $T ien --init runs/ien-pool8-cos/ien.bpk --pool 8 --steps 3000 --lr 3e-4 --lr-schedule cosine \
   --visible-truths --seed 6 --out runs/ien-shipped-vis-lr3e4-s6   # static/models/ien-lite.bpk
-$T evaluator --steps 6000 --out runs/evaluator-lite      # static/models/evaluator-lite.bpk
+$T evaluator --steps 20000 --lr 1e-3 --lr-schedule cosine --seed 9 --out runs/evaluator-lite      # static/models/evaluator-lite.bpk
 # The shipped affordance network: 4,250 steps, then 500 steps fine-tuned at half the rate, then 750
 # more at 2e-4 (its first 4,250 steps ran before the renderer drew the jitter per view, so a rerun
 # now differs; the rate is constant, so that run's 750th step is the copy that

@@ -798,7 +798,6 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
 
     // Networks.
     let (models, cvae) = load_networks(cfg, device)?;
-    let ien_cfg = models.config.ien.clone();
 
     // Table II and the camera roll: the paper's view protocol.
     let (table2, roll) = generator_sections(&models, cvae.as_ref(), &test, cfg.views, device)?;
@@ -821,23 +820,7 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
     md.push('\n');
     md.push_str(&latent_section(cfg, &test, &out_dir, device)?);
 
-    // Evaluator.
-    let ecfg = EvalTrainConfig {
-        net: models.config.evaluator.clone(),
-        points: ien_cfg.points,
-        steps: 0,
-        views: 1,
-        grasps: 32,
-        lr: crate::schedule::LearningRate::constant(0.0),
-        seed: 0,
-        checkpoint_every: 1,
-        out: dir("evaluator-lite"),
-        init: None,
-    };
-    let (acc, auc, n) =
-        evaluate_evaluator(models.evaluator(), &ecfg, &test, cfg.views, 11, device)?;
-    let _ = writeln!(md, "## Grasp evaluator (lite)\n\nTest split, {n} grasps (half the dataset's successes; half its failures and successes knocked 2–5 cm or 30–70° off): \
-accuracy at 0.5 **{acc:.3}**, ROC-AUC **{auc:.3}**.\n");
+    md.push_str(&evaluator_section(&models, &test, cfg.views, device)?);
 
     // Affordance ablation, measured last (its runs may still be training while the tables above
     // are measured) and put in its place in the page.
@@ -1149,6 +1132,40 @@ Every point: {} views of each test object (seed {}), as in the table; all points
     Ok(abl)
 }
 
+/// The evaluator's section's heading.
+pub const EVALUATOR_HEADING: &str = "## Grasp evaluator (lite)";
+
+/// The evaluator's section: the shipped evaluator's accuracy and ROC-AUC on `views` labelled
+/// views of each test object.
+fn evaluator_section(
+    models: &Models,
+    test: &[SampleSource],
+    views: usize,
+    device: &Device,
+) -> Result<String> {
+    // Only the sizes, the points and the grasps per view matter for measuring.
+    let ecfg = EvalTrainConfig {
+        net: models.config.evaluator.clone(),
+        points: models.config.ien.points,
+        steps: 0,
+        views: 1,
+        grasps: 32,
+        lr: crate::schedule::LearningRate::constant(0.0),
+        seed: 0,
+        checkpoint_every: 1,
+        out: PathBuf::new(),
+        init: None,
+    };
+    let (acc, auc, n) = evaluate_evaluator(models.evaluator(), &ecfg, test, views, 11, device)?;
+    if n == 0 {
+        return Ok(format!(
+            "{EVALUATOR_HEADING}\n\nNot measured: no labelled test views.\n\n"
+        ));
+    }
+    Ok(format!("{EVALUATOR_HEADING}\n\nTest split, {n} grasps (half the dataset's successes; half its failures and successes knocked 2–5 cm or 30–70° off): \
+accuracy at 0.5 **{acc:.3}**, ROC-AUC **{auc:.3}**.\n\n"))
+}
+
 /// A section of the results page that can be measured again on its own, in place of its old
 /// self (`report --section`): its runs go on training after the rest of the page is measured.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -1165,6 +1182,8 @@ pub enum PageSection {
     Generators,
     /// The real captures (handle counts and pictures).
     Real,
+    /// The grasp evaluator's accuracy and ROC-AUC.
+    Evaluator,
 }
 
 impl PageSection {
@@ -1176,6 +1195,7 @@ impl PageSection {
             PageSection::Methods => &[METHODS_HEADING],
             PageSection::Generators => &[GENERATORS_HEADING, ROLL_HEADING],
             PageSection::Real => &[REAL_HEADING],
+            PageSection::Evaluator => &[EVALUATOR_HEADING],
         }
     }
 
@@ -1250,6 +1270,15 @@ pub fn refresh_section(
             );
             let (models, _) = load_networks(cfg, device)?;
             vec![real_captures_section(cfg, &models, &out_dir)?]
+        }
+        PageSection::Evaluator => {
+            let (models, _) = load_networks(cfg, device)?;
+            vec![evaluator_section(
+                &models,
+                &load(&split.test)?,
+                cfg.views,
+                device,
+            )?]
         }
     };
     for (heading, mut md) in section.headings().iter().zip(parts) {
@@ -1486,6 +1515,17 @@ mod tests {
             .find(GENERATORS_HEADING)
             .is_some_and(|t| t < roll_at));
         assert!(refreshed.ends_with(&format!("{METHODS_HEADING}\n\nkept\n")));
+        // The evaluator's figures are measured again with the shipped evaluator (no objects
+        // here, so none to measure) and the sections around them kept.
+        let page = format!(
+            "# Results\n\n{EVALUATOR_HEADING}\n\nTest split: accuracy at 0.5 **0.738**.\n\n{REAL_HEADING}\n\nkept\n"
+        );
+        std::fs::write(&out, &page).expect("page");
+        let refreshed = refresh(&methods_cfg, PageSection::Evaluator);
+        assert!(!refreshed.contains("0.738"), "{refreshed}");
+        assert!(refreshed.contains(&format!(
+            "{EVALUATOR_HEADING}\n\nNot measured: no labelled test views.\n\n*This section was measured again on its own, after the rest of the page (`report --section evaluator --views 2`).*\n\n{REAL_HEADING}\n\nkept\n"
+        )), "{refreshed}");
         // Refused, the page left as it was: without the second of Table II's headings (before
         // anything is measured), without real captures, without the section at all.
         let refused = |cfg: &ReportConfig, section: PageSection, page: &str| {

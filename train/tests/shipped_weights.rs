@@ -87,8 +87,9 @@ fn shipped_weights_grasp_the_demo_mug() {
 
 /// A detection that gets fewer than `top_k` grasps from its first `candidates` proposals draws
 /// more, up to `draws` rounds, and ranks them all together: on the demo mug, 192 candidates a
-/// round for 5 grasps (measured with the shipped IEN: 1 grasp from one round, 5 after four; at 64
-/// candidates its first round has none. The IEN shipped until 2026-12-21, `static/models/previous-ien`,
+/// round for 5 grasps (measured with the shipped IEN: 1 grasp from one round, 5 after four; with
+/// the evaluator shipped since 2026-12-21, 12:00, 5 after five; at 64 candidates its first round
+/// has none. The IEN shipped until 2026-12-21, `static/models/previous-ien`,
 /// has its 5 in the first round, so with it this test has nothing to draw for and says so).
 #[test]
 fn detection_draws_more_candidates_until_enough_grasps_pass() {
