@@ -401,6 +401,7 @@ fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodR
     let mut avg: [Vec<f32>; N_METHODS] = Default::default();
     let mut avg_best: [Vec<f32>; N_METHODS] = Default::default();
     let mut kept: [Vec<f32>; 2] = Default::default();
+    let mut common = 0;
     let count = |v: Option<f32>| v.map_or("–".into(), |x| format!("{x:.0}"));
     for r in rows {
         for (m, k) in kept.iter_mut().enumerate() {
@@ -420,14 +421,14 @@ fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodR
                 _ => cell(*v),
             })
             .collect();
-        for (m, v) in vals.iter().enumerate() {
-            if let Some(x) = v {
-                avg[m].push(*x);
-            }
-        }
         let best: Vec<Option<f32>> = (0..N_METHODS).map(|m| r.mean_best(m)).collect();
-        for (m, v) in best.iter().enumerate() {
-            avg_best[m].extend(*v);
+        // The averages compare like with like: only the cells every method measured.
+        if vals.iter().chain(&best).all(Option::is_some) {
+            common += 1;
+            for m in 0..N_METHODS {
+                avg[m].extend(vals[m]);
+                avg_best[m].extend(best[m]);
+            }
         }
         let _ = writeln!(
             md,
@@ -456,7 +457,8 @@ fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodR
     let means: Vec<String> = avg.iter().map(|a| cell(mean(a))).collect();
     let _ = writeln!(
         md,
-        "| **average** | | {} | | {} / {} |",
+        "| **average** | {common} of {} | {} | | {} / {} |",
+        rows.len(),
         means.join(" | "),
         count(mean(&kept[0])),
         count(mean(&kept[1]))
@@ -532,6 +534,7 @@ fn methods_section(
         "{METHODS_HEADING}\n\nThe 100 best of {} candidates per view and task. All methods alike {}, drop grasps that hold no points or collide and keep the successful ones (evaluator S_C ≥ 0.5); the baselines rank those by S_C, ours by S_F = {}·S_C + {}·S_V, with S_V = exp(−d / {} mm) for the distance d from a grasp's middle point to the task's {} hottest points. \
 \"VAE + affordance\" is not in the paper: Baseline1's candidates ranked by S_F as ours are, which says whether the heatmap's re-ranking helps whichever generator proposes. \
 Nor is \"Ours, true heatmap\": our candidates ranked by S_F with the view's ground-truth heatmap (the surface the task's good grasps hold, as the affordance network is trained on) in place of the network's. No robot has that heatmap; the column is a yardstick for what the fine ranking could give with a perfect one, and the bold marks the best of the other four. \
+The average rows take the rows every method has a figure in (\"n of m\": a method that leaves no grasp on a task's views has none there), so that each compares the methods on the same cells; the kept counts average every row. \
 The column \"kept\" is how many grasps each generator's candidates leave per view: where the IEN's leave fewer than 100, Baseline2 and ours keep the same grasps and score the same. \
 The last row of each table measures each method's {BEST} best grasps alone, the ones a robot would try first: there the rankings differ whatever the count.\n",
         cfg.candidates,
@@ -1575,7 +1578,7 @@ mod tests {
             MethodRow {
                 category: Category::Knife,
                 task: Task::Cut,
-                sums: [(0.1, 1), (0.0, 0), (0.0, 0), (0.09, 1), (0.0, 0)],
+                sums: [(0.2, 1), (0.0, 0), (0.0, 0), (0.09, 1), (0.0, 0)],
                 best: [0.12, 0.0, 0.0, 0.05, 0.0],
                 kept: [12, 0, 0, 12, 0],
             },
@@ -1590,20 +1593,22 @@ mod tests {
             "{md}"
         );
         assert!(
-            lines[3].contains("| 0.100 | – | – | **0.090** | – |") && lines[3].contains("12 / –"),
+            lines[3].contains("| 0.200 | – | – | **0.090** | – |") && lines[3].contains("12 / –"),
             "{md}"
         );
-        // The average row: each method's mean over its cells, and the mean of the kept counts.
+        // The average row: each method's mean over the cells every method has (the mug's
+        // alone: the knife's Baseline1 0.2 would make its mean 0.15), and the mean of the kept
+        // counts over every row.
         assert!(
-            lines[4].contains("| 0.100 | 0.080 | 0.070 | 0.090 | 0.050 |"),
+            lines[4].contains("| 1 of 2 | 0.100 | 0.080 | 0.070 | 0.090 | 0.050 |"),
             "{md}"
         );
         assert!(lines[4].contains("| 21 / 100 |"), "{md}");
-        // The best ten's row: the means of the rows' best-ten ESMs (mug: 0.08 / 0.06 / 0.04 /
-        // 0.07 over its three views; knife: 0.12 and 0.05 for the VAE's two).
+        // The best ten's row: the means of the same rows' best-ten ESMs (mug: 0.08 / 0.06 /
+        // 0.04 / 0.07 / 0.03 over its three views; the knife's 0.12 and 0.05 left out).
         assert!(
             lines[5].contains("the best 10 alone")
-                && lines[5].contains("| 0.100 | 0.060 | 0.040 | 0.060 | 0.030 |"),
+                && lines[5].contains("| 0.080 | 0.060 | 0.040 | 0.070 | 0.030 |"),
             "{md}"
         );
         assert_eq!(
