@@ -45,6 +45,29 @@ pub struct EvalTrainConfig {
     pub init: Option<PathBuf>,
 }
 
+/// The seed of the labelled test views the evaluator is measured on (`eval-evaluator` and the
+/// results page draw the same views).
+pub const EVALUATOR_TEST_SEED: u64 = 11;
+
+impl EvalTrainConfig {
+    /// A config that only measures `net` on clouds of `points` (32 grasps a view, half
+    /// successes); its training fields are unused.
+    pub fn measuring(net: EvaluatorConfig, points: usize) -> Self {
+        EvalTrainConfig {
+            net,
+            points,
+            steps: 0,
+            views: 1,
+            grasps: 32,
+            lr: LearningRate::constant(0.0),
+            seed: 0,
+            checkpoint_every: 1,
+            out: PathBuf::new(),
+            init: None,
+        }
+    }
+}
+
 /// One view's labelled grasps, centred.
 pub struct Labelled {
     /// The centred cloud.

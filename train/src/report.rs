@@ -21,7 +21,7 @@ use crate::ablation::{
     streams_cells, tick, CurvePoint, Measure, ABLATION, MEAN_STAGES, PAPER_ABLATION,
 };
 use crate::draw::Canvas;
-use crate::eval_train::{evaluate_evaluator, EvalTrainConfig};
+use crate::eval_train::{evaluate_evaluator, EvalTrainConfig, EVALUATOR_TEST_SEED};
 use crate::heat_train::evaluate_heat;
 use crate::ien_train::{evaluate_esm, EsmRow, Generator};
 use crate::render::ViewConfig;
@@ -401,7 +401,6 @@ fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodR
     let mut avg: [Vec<f32>; N_METHODS] = Default::default();
     let mut avg_best: [Vec<f32>; N_METHODS] = Default::default();
     let mut kept: [Vec<f32>; 2] = Default::default();
-    let mut common = 0;
     let count = |v: Option<f32>| v.map_or("–".into(), |x| format!("{x:.0}"));
     for r in rows {
         for (m, k) in kept.iter_mut().enumerate() {
@@ -424,7 +423,6 @@ fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodR
         let best: Vec<Option<f32>> = (0..N_METHODS).map(|m| r.mean_best(m)).collect();
         // The averages compare like with like: only the cells every method measured.
         if vals.iter().chain(&best).all(Option::is_some) {
-            common += 1;
             for m in 0..N_METHODS {
                 avg[m].extend(vals[m]);
                 avg_best[m].extend(best[m]);
@@ -455,6 +453,8 @@ fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodR
         );
     }
     let means: Vec<String> = avg.iter().map(|a| cell(mean(a))).collect();
+    // Every method has a figure in each averaged row, so any method's count is theirs.
+    let common = avg[0].len();
     let _ = writeln!(
         md,
         "| **average** | {common} of {} | {} | | {} / {} |",
@@ -1146,20 +1146,16 @@ fn evaluator_section(
     views: usize,
     device: &Device,
 ) -> Result<String> {
-    // Only the sizes, the points and the grasps per view matter for measuring.
-    let ecfg = EvalTrainConfig {
-        net: models.config.evaluator.clone(),
-        points: models.config.ien.points,
-        steps: 0,
-        views: 1,
-        grasps: 32,
-        lr: crate::schedule::LearningRate::constant(0.0),
-        seed: 0,
-        checkpoint_every: 1,
-        out: PathBuf::new(),
-        init: None,
-    };
-    let (acc, auc, n) = evaluate_evaluator(models.evaluator(), &ecfg, test, views, 11, device)?;
+    let ecfg =
+        EvalTrainConfig::measuring(models.config.evaluator.clone(), models.config.ien.points);
+    let (acc, auc, n) = evaluate_evaluator(
+        models.evaluator(),
+        &ecfg,
+        test,
+        views,
+        EVALUATOR_TEST_SEED,
+        device,
+    )?;
     if n == 0 {
         return Ok(format!(
             "{EVALUATOR_HEADING}\n\nNot measured: no labelled test views.\n\n"

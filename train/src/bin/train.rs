@@ -16,7 +16,9 @@ use tograsp_train::affordance::AffordanceConfig;
 use tograsp_train::cvae_train::train_cvae;
 use tograsp_train::data::DataRoot;
 use tograsp_train::detect::{DepthSearchArgs, FineArgs, GeneratorArgs, RollsArgs, SensorNoiseArgs};
-use tograsp_train::eval_train::{evaluate_evaluator, train_evaluator, EvalTrainConfig};
+use tograsp_train::eval_train::{
+    evaluate_evaluator, train_evaluator, EvalTrainConfig, EVALUATOR_TEST_SEED,
+};
 use tograsp_train::frames::align_file;
 use tograsp_train::heat_train::{evaluate_heat, train_heat, HeatTrainConfig, TEST_VIEWS_SEED};
 use tograsp_train::ien_train::{evaluate_esm, train, Generator, TrainConfig};
@@ -91,6 +93,14 @@ impl Size {
         })
     }
 
+    /// The grasp evaluator on these sizes.
+    fn evaluator_net(self) -> EvaluatorConfig {
+        match self {
+            Size::Lite => EvaluatorConfig::lite(),
+            Size::Paper => EvaluatorConfig::paper(),
+        }
+    }
+
     fn evaluator(
         self,
         out: PathBuf,
@@ -101,10 +111,7 @@ impl Size {
         seed: u64,
     ) -> EvalTrainConfig {
         EvalTrainConfig {
-            net: match self {
-                Size::Lite => EvaluatorConfig::lite(),
-                Size::Paper => EvaluatorConfig::paper(),
-            },
+            net: self.evaluator_net(),
             points: self.config().points,
             steps,
             views,
@@ -1066,14 +1073,15 @@ fn main() -> Result<()> {
             Ok(())
         }
         Cmd::EvalEvaluator { config, out, views } => {
-            let cfg = config.evaluator(out.clone(), 0, 1, 32, LearningRate::constant(0.0), 0);
+            let cfg = EvalTrainConfig::measuring(config.evaluator_net(), config.config().points);
             let net = load_module(
                 tograsp_core::nets::evaluator::Evaluator::new(&cfg.net, &device),
                 &out.join("evaluator.bpk"),
             )?;
             let split = DataRoot::discover()?.split()?;
             let sources = load(&split.test, &[])?;
-            let (acc, auc, n) = evaluate_evaluator(&net, &cfg, &sources, views, 11, &device)?;
+            let (acc, auc, n) =
+                evaluate_evaluator(&net, &cfg, &sources, views, EVALUATOR_TEST_SEED, &device)?;
             println!(
                 "test split, {} objects, {n} grasps: accuracy {acc:.3}, ROC-AUC {auc:.3}",
                 sources.len()
