@@ -902,6 +902,8 @@ struct CountsJson {
     proposed: usize,
     empty: usize,
     colliding: usize,
+    /// Passed the checks ([`CandidateCounts::kept`]), so a client need not work it out.
+    kept: usize,
     below_threshold: usize,
     text: String,
 }
@@ -912,6 +914,7 @@ impl From<CandidateCounts> for CountsJson {
             proposed: c.proposed,
             empty: c.empty,
             colliding: c.colliding,
+            kept: c.kept(),
             below_threshold: c.below_threshold,
             text: c.to_string(),
         }
@@ -1262,6 +1265,7 @@ mod tests {
                 "proposed": 256,
                 "empty": 104,
                 "colliding": 90,
+                "kept": 62,
                 "below_threshold": 0,
                 "text": "256 candidates, 104 closed on nothing and 90 collided",
             })

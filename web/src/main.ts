@@ -249,7 +249,7 @@ async function run() {
     const checked = `of ${d.response.candidates.text}`;
     const by = d.response.generator === "ien" ? "" : `, proposed by the ${d.response.generator.toUpperCase()}`;
     const c = d.response.candidates;
-    const none = c.below_threshold > 0 && c.below_threshold === c.proposed - c.empty - c.colliding
+    const none = c.below_threshold > 0 && c.below_threshold === c.kept
       ? `no grasp for ${task} scored high enough (${checked}): try another view of the object`
       : `no grasp held the object for ${task} (${checked}): try more candidates or draws`;
     status(d.response.grasps.grasps.length ? `${d.response.grasps.grasps.length} grasps for ${task} (${checked}${by})` : none);
