@@ -192,9 +192,10 @@ pub struct DetectResponse {
     pub generator: Generator,
     /// Milliseconds per stage.
     pub timings: StageTimings,
-    /// The coarse candidates, and how many the geometric checks dropped as empty or colliding,
-    /// with the words every status line uses (`{"proposed": 1024, "empty": 385, "colliding":
-    /// 348, "text": "1024 candidates, 385 closed on nothing and 348 collided"}`).
+    /// The coarse candidates, how many the geometric checks dropped as empty or colliding and
+    /// kept, and how many of those the fine ranking left out, with the words every status line
+    /// uses (`{"proposed": 1024, "empty": 385, "colliding": 348, "kept": 291, "below_threshold":
+    /// 0, "text": "1024 candidates, 385 closed on nothing and 348 collided"}`).
     pub candidates: CandidateCounts,
     /// Finite points received.
     pub input_points: usize,
