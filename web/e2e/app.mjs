@@ -74,6 +74,14 @@ try {
     if ((await page.getAttribute("#status", "class")) === "error") await fail(`detection failed: ${await page.textContent("#status")}`);
     return page.evaluate(() => window.tograsp.grasps()[0]);
   };
+  // An α₁ outside [0, 1] is refused and named, and nothing is detected.
+  const detectionsBefore = await page.evaluate(() => window.tograsp.detections());
+  await page.fill("#alpha", "1.5");
+  await page.click("#run");
+  const refused = { text: await page.textContent("#status"), cls: await page.getAttribute("#status", "class") };
+  if (refused.cls !== "error" || !/α₁ must be within \[0, 1\], not 1\.5/.test(refused.text)) await fail(`α₁ = 1.5 was not refused: ${refused.text}`);
+  if ((await page.evaluate(() => window.tograsp.detections())) !== detectionsBefore) await fail("α₁ = 1.5 still ran a detection");
+  console.log(`ok: α₁ = 1.5 refused ("${refused.text}")`);
   await page.fill("#alpha", "1");
   const evaluatorWeighted = await runAgain();
   await page.uncheck("#fine");

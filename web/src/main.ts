@@ -209,15 +209,23 @@ async function ensureGenerator(generator: string) {
   generators = r.generators;
 }
 
-/** The fine ranking's weights from the page's α₁ (the evaluator's): α₂ = 1 − α₁, both clamped
- * to [0, 1]; an empty or unreadable field keeps the paper's 0.5 / 0.5. */
-function alphas(a: number): { alpha_coarse: number; alpha_visual: number } {
-  const c = Number.isFinite(a) ? Math.min(1, Math.max(0, a)) : 0.5;
+/** The fine ranking's weights from the page's α₁ (the evaluator's field, as typed): α₂ = 1 − α₁;
+ * an empty field keeps the paper's 0.5 / 0.5. A value outside [0, 1] is refused and named, as
+ * the viser panel refuses it, instead of being quietly moved to the nearest end. */
+function alphas(typed: string): { alpha_coarse: number; alpha_visual: number } | string {
+  if (typed.trim() === "") return { alpha_coarse: 0.5, alpha_visual: 0.5 };
+  const c = Number(typed);
+  if (!Number.isFinite(c) || c < 0 || c > 1) return `the S_C weight α₁ must be within [0, 1], not ${typed.trim()}`;
   return { alpha_coarse: c, alpha_visual: 1 - c };
 }
 
 async function run() {
   if (!cloud) return;
+  const weights = alphas(($("alpha") as HTMLInputElement).value);
+  if (typeof weights === "string") {
+    status(weights, "error");
+    return;
+  }
   const task = ($("task") as HTMLSelectElement).value;
   const generator = ($("generator") as HTMLSelectElement).value || "ien";
   const request = JSON.stringify({
@@ -229,7 +237,7 @@ async function run() {
     depth_search_mm: Number(($("depth") as HTMLInputElement).value),
     draws: Number(($("draws") as HTMLInputElement).value),
     fine: ($("fine") as HTMLInputElement).checked,
-    ...alphas(Number(($("alpha") as HTMLInputElement).value)),
+    ...weights,
   });
   const btn = $("run") as HTMLButtonElement;
   btn.disabled = true;
