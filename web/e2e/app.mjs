@@ -79,7 +79,7 @@ try {
   await page.fill("#alpha", "1.5");
   await page.click("#run");
   const refused = { text: await page.textContent("#status"), cls: await page.getAttribute("#status", "class") };
-  if (refused.cls !== "error" || !/α₁ must be within \[0, 1\], not 1\.5/.test(refused.text)) await fail(`α₁ = 1.5 was not refused: ${refused.text}`);
+  if (refused.cls !== "error" || !/α₁ must be in \[0, 1\], not 1\.5/.test(refused.text)) await fail(`α₁ = 1.5 was not refused: ${refused.text}`);
   if ((await page.evaluate(() => window.tograsp.detections())) !== detectionsBefore) await fail("α₁ = 1.5 still ran a detection");
   console.log(`ok: α₁ = 1.5 refused ("${refused.text}")`);
   await page.fill("#alpha", "1");

@@ -210,12 +210,13 @@ async function ensureGenerator(generator: string) {
 }
 
 /** The fine ranking's weights from the page's α₁ (the evaluator's field, as typed): α₂ = 1 − α₁;
- * an empty field keeps the paper's 0.5 / 0.5. A value outside [0, 1] is refused and named, as
- * the viser panel refuses it, instead of being quietly moved to the nearest end. */
+ * an empty field keeps the paper's 0.5 / 0.5. A value outside [0, 1] is refused and named in the
+ * viser panel's words (`set_alpha` in bridge/src/viser/server.rs), instead of being quietly
+ * moved to the nearest end. */
 function alphas(typed: string): { alpha_coarse: number; alpha_visual: number } | string {
   if (typed.trim() === "") return { alpha_coarse: 0.5, alpha_visual: 0.5 };
   const c = Number(typed);
-  if (!Number.isFinite(c) || c < 0 || c > 1) return `the S_C weight α₁ must be within [0, 1], not ${typed.trim()}`;
+  if (!Number.isFinite(c) || c < 0 || c > 1) return `the S_C weight α₁ must be in [0, 1], not ${typed.trim()}`;
   return { alpha_coarse: c, alpha_visual: 1 - c };
 }
 
