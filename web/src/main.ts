@@ -441,6 +441,7 @@ start();
   detections: () => detections,
   status: () => $("status").textContent,
   timings: () => (result ? { ...result.response.timings, worker_ms: lastMs } : null),
+  candidates: () => result?.response.candidates ?? null,
   bridge: () => ({ connected: link?.connected ?? false, canSend: link?.canSend ?? false, cameraClouds }),
   delivery: () => lastDelivery,
 };
