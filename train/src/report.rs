@@ -327,7 +327,7 @@ pub fn compare_methods(
                     device,
                 ))
                 .remove(0);
-                let vae = Proposals::settled(&cloud, vae_poses, depth_search);
+                let vae = Proposals::settled(&prepared.dense, vae_poses, depth_search);
                 // Every method ranks the same successful coarse candidates (S_C ≥ 0.5): the
                 // baselines by S_C alone (α₂ = 0), ours by S_F.
                 let coarse = DetectOptions {

@@ -6,14 +6,15 @@
 //! [`DetectOptions::generator`], Baseline1's conditional VAE) proposes `candidates`
 //! coarse grasps for the task, on [`DetectOptions::rolls`] copies of the cloud turned about the
 //! camera's axis → each candidate the geometric checks would drop slides along its approach axis
-//! to the nearest depth they keep, within [`DetectOptions::depth_search`] ([`settle_depth`]) →
-//! the grasp evaluation network scores them (`S_C`) → the visual
+//! to the nearest depth they keep, within [`DetectOptions::depth_search`] ([`settle_depth`]),
+//! the checks made on the whole input on a 3 mm voxel grid ([`Prepared::dense`]) → the grasp
+//! evaluation network scores those they keep (`S_C`) → the visual
 //! affordance network paints the heatmap and each grasp gets `S_V` from how close its middle
 //! control point is to the task's hottest points → ranked by `S_F = α₁·S_C + α₂·S_V` (the paper's
 //! fine ranking; by `S_C` alone, the paper's Baseline2, without an affordance network or with
-//! [`DetectOptions::fine`] off) → the best that close on the cloud without the hand or fingers in it,
-//! checked on the samples and then on the whole input on a 3 mm voxel grid ([`rank`]) → finger
-//! opening measured from the points between the pads → poses back in the input frame.
+//! [`DetectOptions::fine`] off) → the best that close on the cloud without the hand or fingers in
+//! it ([`rank_checked`]) → finger opening measured from the points between the pads → poses back
+//! in the input frame.
 
 use crate::cloud::PointCloud;
 use crate::grasp::{panda, Grasp, Task};
@@ -680,14 +681,15 @@ pub fn settle_depths(cloud: &[[f32; 3]], poses: &mut [Isometry3<f32>], reach: f3
         .collect()
 }
 
-/// Coarse candidates (centred frame) with what the geometric checks ([`fit`] on the IEN's cloud)
-/// made of each: what [`propose`] returns and [`coarse_scores`] takes, so that the checks the
-/// depth search ends with are the ones the evaluator and the ranking go by.
+/// Coarse candidates (centred frame) with what the geometric checks ([`fit`]) made of each: what
+/// [`propose`] returns and [`coarse_scores`] takes, so that the checks the depth search ends with
+/// are the ones the evaluator and the ranking go by. [`propose`] checks them on
+/// [`Prepared::dense`], the whole input on a 3 mm grid.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Proposals {
     /// The candidates' poses.
     pub poses: Vec<Isometry3<f32>>,
-    /// Per pose, [`fit`] of it on the IEN's cloud.
+    /// Per pose, [`fit`] of it on the cloud it was checked on.
     pub fits: Vec<Fit>,
 }
 
@@ -738,10 +740,11 @@ pub fn rank(
 }
 
 /// Rank the candidates `passed` (indices into `poses` and `scores`, poses in the centred frame)
-/// that have already passed [`fit`] on the networks' cloud: keep the best `opts.top_k` that pass
-/// the same checks on `dense` too (the finer cloud, [`Prepared::dense`]: checked for the best
-/// only, in score order), set each opening from the points of `dense` held, and move them back
-/// to the input frame with `norm`. Each grasp comes with its index into `poses`.
+/// that have already passed [`fit`] on some cloud: keep the best `opts.top_k` that pass the same
+/// checks on `dense` (the finer cloud, [`Prepared::dense`]: checked for the best only, in score
+/// order; [`propose`]'s candidates were checked on it already, so none of theirs is dropped
+/// here), set each opening from the points of `dense` held, and move them back to the input frame
+/// with `norm`. Each grasp comes with its index into `poses`.
 pub fn rank_checked(
     dense: &[[f32; 3]],
     poses: &[Isometry3<f32>],
@@ -790,8 +793,9 @@ pub struct Prepared {
     pub normalization: Normalization,
     /// Points the IEN and the evaluator take (a prefix of `centred`).
     pub ien_points: usize,
-    /// The whole input on a [`COLLISION_VOXEL`] grid, centred: what the final check of the best
-    /// grasps sees, finer than the networks' samples (a finger can pass between those).
+    /// The whole input on a [`COLLISION_VOXEL`] grid, centred: what the geometric checks and the
+    /// depth search see, finer than the networks' samples (a finger can pass between those, and a
+    /// depth that clears them can put a finger in a thin wall).
     pub dense: Vec<[f32; 3]>,
 }
 
@@ -966,8 +970,8 @@ impl CoarseScores {
 }
 
 /// The evaluator's `S_C` of each of `proposals` (centred frame) on a prepared cloud. Only the
-/// poses that passed the geometric checks ([`Proposals::fits`], [`fit`] on the IEN's cloud, the
-/// same checks [`rank`] makes) are scored: a grasp that closes on nothing or collides is dropped
+/// poses that passed the geometric checks ([`Proposals::fits`]: [`fit`] on the whole input on a
+/// 3 mm grid, for [`propose`]'s) are scored: a grasp that closes on nothing or collides is dropped
 /// whatever its score, and on real captures that is often more than half the candidates.
 pub async fn coarse_scores(
     models: &Models,
@@ -1103,8 +1107,9 @@ pub fn rank_scored(
 
 /// Propose `opts.candidates` coarse grasps with `opts.generator` on a prepared cloud (centred
 /// frame), over `opts.rolls` rolled copies of it, each settled to a depth the checks keep within
-/// `opts.depth_search` ([`settle_depths`]), with the checks' verdicts. An error when that
-/// generator has no weights.
+/// `opts.depth_search` ([`settle_depths`]), with the checks' verdicts. The generator sees the
+/// IEN's samples; the checks see [`Prepared::dense`], so that a grasp the ranking's final check
+/// would drop is settled to a depth that passes it. An error when that generator has no weights.
 pub async fn propose(
     models: &Models,
     prepared: &Prepared,
@@ -1156,7 +1161,7 @@ pub async fn propose(
     )
     .await;
     Ok(Proposals::settled(
-        prepared.ien_cloud(),
+        &prepared.dense,
         poses,
         opts.depth_search,
     ))
