@@ -850,7 +850,18 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
     if !cfg.real_captures.is_empty() {
         md.push_str(&real_captures_section(cfg, &models, &out_dir)?);
     }
-    let _ = writeln!(md, "## Training curves\n");
+    md.push_str(&training_curves(&out_dir, &copied));
+    std::fs::write(&cfg.out, &md)?;
+    Ok(md)
+}
+
+/// The heading of the page's training curves.
+const CURVES_HEADING: &str = "## Training curves";
+
+/// The page's training curves: the shipped networks' (drawn when they were trained, kept in
+/// `out_dir/img`) and those of the ablation runs in `measured`, each where its picture exists.
+fn training_curves(out_dir: &Path, measured: &[&str]) -> String {
+    let mut md = format!("{CURVES_HEADING}\n\n");
     let curves = [
         (
             "IEN (shipped: first 20,000 steps, `--pool 8`)",
@@ -865,8 +876,12 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
             "loss-ien-pool8-cos.png".to_string(),
         ),
         (
-            "IEN (shipped: last 3,000 steps, `--visible-truths` at lr 3e-4, cosine rate, seed 6)",
+            "IEN (shipped: 3,000 steps on, `--visible-truths` at lr 3e-4, cosine rate, seed 6)",
             "loss-ien-vis-lr3e4.png".to_string(),
+        ),
+        (
+            "IEN (shipped: last 10,000 steps, `--visible-truths` at lr 5e-4, cosine rate, seed 14)",
+            "loss-ien-ft10k-vis.png".to_string(),
         ),
         (
             "IEN shipped until 2026-12-21 (`static/models/previous-ien`)",
@@ -897,7 +912,7 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
     .chain(
         ABLATION
             .iter()
-            .filter(|a| copied.contains(&a.name))
+            .filter(|a| measured.contains(&a.name))
             .map(|a| (a.name, format!("loss-{}.png", a.name))),
     );
     for (label, file) in curves {
@@ -905,8 +920,7 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
             let _ = writeln!(md, "![{label}](img/{file})");
         }
     }
-    std::fs::write(&cfg.out, &md)?;
-    Ok(md)
+    md
 }
 
 /// The heading of the latent sweep's section of the page.
@@ -1293,6 +1307,15 @@ pub fn refresh_section(
         page = splice_section(&page, heading, &md)
             .ok_or_else(|| anyhow::anyhow!("{} has no section \"{heading}\"", cfg.out.display()))?;
     }
+    // The curves follow the shipped networks' list; the ablation runs' stay as the page had them.
+    let listed: Vec<&str> = ABLATION
+        .iter()
+        .map(|a| a.name)
+        .filter(|n| page.contains(&format!("](img/loss-{n}.png)")))
+        .collect();
+    if let Some(p) = splice_section(&page, CURVES_HEADING, &training_curves(&out_dir, &listed)) {
+        page = p;
+    }
     std::fs::write(&cfg.out, &page)?;
     Ok(page)
 }
@@ -1399,15 +1422,9 @@ mod tests {
         assert_eq!(splice_section("## AB\n", "## A", "x"), None);
     }
 
-    #[test]
-    fn a_section_measured_again_replaces_its_old_self_and_says_so() {
-        let dir = std::env::temp_dir().join(format!("tograsp-refresh-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).expect("dir");
-        let out = dir.join("results.md");
-        let page = format!(
-            "# Results\n\nintro\n\n{LATENT_HEADING}\n\n| 1 | 1000 | 0.1317 |\n\n## Grasp evaluator (lite)\n\nkept\n"
-        );
-        std::fs::write(&out, &page).expect("page");
+    /// A report writing `out` from a folder with no networks, runs or data: what the sections
+    /// that need none can be refreshed with.
+    fn page_without_data(dir: &Path, out: &Path) -> (ReportConfig, crate::data::Split) {
         let cfg = ReportConfig {
             models: dir.join("models"),
             vae: dir.join("cvae.bpk"),
@@ -1415,7 +1432,7 @@ mod tests {
             views: 2,
             train_views: 1,
             candidates: 100,
-            out: out.clone(),
+            out: out.to_path_buf(),
             real_captures: Vec::new(),
             fine: FineRanking::default(),
             depth_search: tograsp_core::pipeline::DEPTH_SEARCH,
@@ -1426,6 +1443,57 @@ mod tests {
             novel: Vec::new(),
             removed_from_train: Vec::new(),
         };
+        (cfg, split)
+    }
+
+    #[test]
+    fn a_refresh_brings_the_training_curves_up_to_the_shipped_list() {
+        let dir = std::env::temp_dir().join(format!("tograsp-curves-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("img")).expect("dir");
+        for f in [
+            "loss-ien-ft10k-vis.png",
+            "loss-affordance-all.png",
+            "loss-affordance-coords.png",
+        ] {
+            std::fs::write(dir.join("img").join(f), b"png").expect("picture");
+        }
+        let out = dir.join("results.md");
+        // The page lists one ablation run's curve and a curve no longer shipped.
+        let page = format!(
+            "# Results\n\n{LATENT_HEADING}\n\nold\n\n{CURVES_HEADING}\n\n![gone](img/gone.png)\n![all](img/loss-affordance-all.png)\n"
+        );
+        std::fs::write(&out, &page).expect("page");
+        let (cfg, split) = page_without_data(&dir, &out);
+        let refreshed = refresh_section(
+            &cfg,
+            PageSection::Latent,
+            &split,
+            &|_| Ok(Vec::new()),
+            &Device::flex(),
+        )
+        .expect("refreshed");
+        let curves = &refreshed[refreshed.find(CURVES_HEADING).expect("curves kept")..];
+        assert!(curves.contains("](img/loss-ien-ft10k-vis.png)"), "{curves}");
+        assert!(
+            curves.contains("](img/loss-affordance-all.png)"),
+            "{curves}"
+        );
+        assert!(!curves.contains("gone.png"), "{curves}");
+        // An ablation run's picture on disk that the page did not list stays out.
+        assert!(!curves.contains("loss-affordance-coords.png"), "{curves}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_section_measured_again_replaces_its_old_self_and_says_so() {
+        let dir = std::env::temp_dir().join(format!("tograsp-refresh-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let out = dir.join("results.md");
+        let page = format!(
+            "# Results\n\nintro\n\n{LATENT_HEADING}\n\n| 1 | 1000 | 0.1317 |\n\n## Grasp evaluator (lite)\n\nkept\n"
+        );
+        std::fs::write(&out, &page).expect("page");
+        let (cfg, split) = page_without_data(&dir, &out);
         let refresh = |cfg: &ReportConfig, section| {
             refresh_section(cfg, section, &split, &|_| Ok(Vec::new()), &Device::flex())
                 .expect("refreshed")

@@ -87,8 +87,9 @@ fn shipped_weights_grasp_the_demo_mug() {
 
 /// A detection that gets fewer than `top_k` grasps from its first `candidates` proposals draws
 /// more, up to `draws` rounds, and ranks them all together: on the demo mug, 192 candidates a
-/// round for 5 grasps (measured with the shipped networks: 3 grasps from one round, 5 after two;
-/// before the depth search checked the dense cloud, 1 from one round and 5 after five. The IEN
+/// round for 5 grasps (measured with the shipped networks: 2 grasps from one round, 5 after three;
+/// with the IEN shipped before, 3 and 5 after two, and before the depth search checked the dense
+/// cloud, 1 from one round and 5 after five. The IEN
 /// shipped until 2026-12-21, `static/models/previous-ien`, has its 5 in the first round, so with
 /// it this test has nothing to draw for and says so).
 #[test]
@@ -140,8 +141,9 @@ fn detection_draws_more_candidates_until_enough_grasps_pass() {
 /// The depth search turns proposals the checks would drop into grasps they keep, on the demo mug
 /// with the shipped IEN, the checks made on the whole input on a 3 mm grid: each one moved only
 /// along its own approach axis, by no more than the reach, and the number kept well up over the
-/// two tasks (measured at seed 0: `grasp` 0 → 33 of 256, `pour` 5 → 99; when the search checked
-/// the networks' 1,024 samples, 0 → 34 and 9 → 110, with the IEN before it,
+/// two tasks (measured at seed 0: `grasp` 5 → 31 of 256, `pour` 1 → 84; with the IEN shipped
+/// before, 0 → 33 and 5 → 99, and when the search checked the networks' 1,024 samples, 0 → 34
+/// and 9 → 110, with the IEN before that,
 /// `static/models/pooled-ien`, 1 → 28 and 3 → 105, with the one shipped until 2026-12-21,
 /// `previous-ien`, 83 → 167 and 62 → 169; the bound asks for 1.5 times as many and 60 more).
 #[test]
