@@ -133,7 +133,7 @@ fn main() -> Result<()> {
                 .map(|(prepared, tree)| {
                     let proposed = block_on(propose(&models, prepared, &opts))?;
                     raw += proposed.counts().kept();
-                    let settled = Proposals::settled(&prepared.dense, proposed.poses, DEPTH_SEARCH);
+                    let settled = prepared.settle(proposed.poses, DEPTH_SEARCH);
                     gaps.extend(settled.poses.iter().filter_map(|p| {
                         let nearest = tree.nearest(&middle_point(p), 1);
                         nearest.first().map(|&(_, d2)| d2.sqrt())

@@ -40,7 +40,7 @@ use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::ien::{Ien, IenConfig};
 use tograsp_core::pipeline::{
     coarse_scores, heat_points, rank_scored, view_heat, DetectOptions, Detection, FineRanking,
-    ModelConfig, Models, Prepared, Proposals, Weights, MAX_COLLISION_POINTS, MIN_HELD_POINTS,
+    ModelConfig, Models, Prepared, Weights, MAX_COLLISION_POINTS, MIN_HELD_POINTS,
 };
 use tograsp_core::PointCloud;
 
@@ -327,7 +327,7 @@ pub fn compare_methods(
                     device,
                 ))
                 .remove(0);
-                let vae = Proposals::settled(&prepared.dense, vae_poses, depth_search);
+                let vae = prepared.settle(vae_poses, depth_search);
                 // Every method ranks the same successful coarse candidates (S_C ≥ 0.5): the
                 // baselines by S_C alone (α₂ = 0), ours by S_F.
                 let coarse = DetectOptions {

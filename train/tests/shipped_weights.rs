@@ -89,9 +89,9 @@ fn shipped_weights_grasp_the_demo_mug() {
 /// more, up to `draws` rounds, and ranks them all together: on the demo mug, 192 candidates a
 /// round for 5 grasps (measured with the shipped networks: 2 grasps from one round, 5 after three;
 /// with the IEN shipped before, 3 and 5 after two, and before the depth search checked the dense
-/// cloud, 1 from one round and 5 after five. The IEN
-/// shipped until 2026-12-21, `static/models/previous-ien`, has its 5 in the first round, so with
-/// it this test has nothing to draw for and says so).
+/// cloud, 1 from one round and 5 after five. The IEN shipped until 2026-12-21,
+/// `static/models/previous-ien`, has its 5 in the first round, so with it this test has nothing
+/// to draw for and says so).
 #[test]
 fn detection_draws_more_candidates_until_enough_grasps_pass() {
     use tograsp_core::pipeline::MAX_DRAWS;
@@ -143,9 +143,9 @@ fn detection_draws_more_candidates_until_enough_grasps_pass() {
 /// along its own approach axis, by no more than the reach, and the number kept well up over the
 /// two tasks (measured at seed 0: `grasp` 5 → 31 of 256, `pour` 1 → 84; with the IEN shipped
 /// before, 0 → 33 and 5 → 99, and when the search checked the networks' 1,024 samples, 0 → 34
-/// and 9 → 110, with the IEN before that,
-/// `static/models/pooled-ien`, 1 → 28 and 3 → 105, with the one shipped until 2026-12-21,
-/// `previous-ien`, 83 → 167 and 62 → 169; the bound asks for 1.5 times as many and 60 more).
+/// and 9 → 110, with the IEN before that, `static/models/pooled-ien`, 1 → 28 and 3 → 105, with
+/// the one shipped until 2026-12-21, `previous-ien`, 83 → 167 and 62 → 169; the bound asks for
+/// 1.5 times as many and 60 more).
 #[test]
 fn the_depth_search_saves_demo_mug_proposals_by_moving_them_along_their_approach() {
     use tograsp_core::pipeline::{fit, propose, settle_depth, Fit, Prepared, DEPTH_SEARCH};
@@ -292,9 +292,10 @@ fn shipped_affordance_network_reads_real_mugs_as_mugs() {
 /// best there by `S_F` than by `S_C` in all, and on each capture at least as many, or at least 24
 /// of the 30 where `S_C` has more. (Since the depth search checks the dense cloud, `S_C` alone
 /// puts all 30 of mug1's on its handle and `S_F` 28: a heatmap can only lose where the evaluator
-/// is perfect, and this allows it to lose a little there, not to undo it.) (p3 needs the default test-time roll:
-/// proposing on the cloud as it is, none of the ten best reach its handle.) The candidates
-/// counted on the handle agree with the ranking, and both pictures of each capture are drawn.
+/// is perfect, and this allows it to lose a little there, not to undo it.) (p3 needs the default
+/// test-time roll: proposing on the cloud as it is, none of the ten best reach its handle.) The
+/// candidates counted on the handle agree with the ranking, and both pictures of each capture are
+/// drawn.
 #[test]
 fn the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles() {
     let Some(data) =

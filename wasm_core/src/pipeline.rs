@@ -830,6 +830,13 @@ impl Prepared {
     pub fn ien_cloud(&self) -> &[[f32; 3]] {
         &self.centred[..self.ien_points]
     }
+
+    /// `poses` (centred frame, from any generator) settled within `reach` and checked as
+    /// detection settles and checks its own candidates: on [`Prepared::dense`]
+    /// ([`Proposals::settled`]).
+    pub fn settle(&self, poses: Vec<Isometry3<f32>>, reach: f32) -> Proposals {
+        Proposals::settled(&self.dense, poses, reach)
+    }
 }
 
 /// The affordance network's input: the first of the prepared cloud's farthest-point samples
@@ -1160,11 +1167,7 @@ pub async fn propose(
         },
     )
     .await;
-    Ok(Proposals::settled(
-        &prepared.dense,
-        poses,
-        opts.depth_search,
-    ))
+    Ok(prepared.settle(poses, opts.depth_search))
 }
 
 /// Draw `draw` of a detection ([`draw_seed`]): its proposals and their `S_C`, the time taken
