@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tograsp_core::grasp::json::GraspSet;
 use tograsp_core::grasp::{panda, transform_points, Task};
-use tograsp_core::io::{parse_cloud, ParseLimits};
+use tograsp_core::io::{parse_cloud, ParseLimits, ParsedCloud};
 use tograsp_core::nets::affordance::AffordanceNetConfig;
 use tograsp_core::pipeline::{
     depth_search_from_mm, detect, heat_column, DetectOptions, Detection, FineRanking, ModelConfig,
@@ -149,6 +149,15 @@ pub struct DetectReport {
     pub picture: PathBuf,
 }
 
+/// The cloud file at `path`, read and parsed in any format `detect` takes (the file's name breaks
+/// ties between formats), with the default limits.
+pub fn read_cloud(path: &Path) -> Result<ParsedCloud> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let name = path.file_name().and_then(|n| n.to_str());
+    parse_cloud(&bytes, name, &ParseLimits::default())
+        .with_context(|| format!("parsing {}", path.display()))
+}
+
 /// Run detection on the cloud file at `cloud` and write `grasps.json` and `detect.png` to `out`.
 pub fn run_detect(
     cloud: &Path,
@@ -156,9 +165,8 @@ pub fn run_detect(
     models: &Models,
     out: &Path,
 ) -> Result<DetectReport> {
-    let bytes = std::fs::read(cloud).with_context(|| format!("reading {}", cloud.display()))?;
+    let parsed = read_cloud(cloud)?;
     let name = cloud.file_name().and_then(|n| n.to_str());
-    let parsed = parse_cloud(&bytes, name, &ParseLimits::default())?;
     let t = Instant::now();
     let detection = tograsp_core::nets::block_on(detect(models, &parsed.cloud, opts))?;
     let seconds = t.elapsed().as_secs_f64();

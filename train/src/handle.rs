@@ -512,14 +512,8 @@ pub fn evaluate_real_mugs(
 ) -> anyhow::Result<Vec<RealMugRow>> {
     let mut rows = Vec::new();
     for path in clouds {
-        let bytes = std::fs::read(path)?;
+        let cloud = crate::detect::read_cloud(path)?.cloud;
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("cloud");
-        let cloud = tograsp_core::io::parse_cloud(
-            &bytes,
-            Some(name),
-            &tograsp_core::io::ParseLimits::default(),
-        )?
-        .cloud;
         let Some(handle) = find_handle(&cloud.points) else {
             continue;
         };

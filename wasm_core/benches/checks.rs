@@ -1,7 +1,10 @@
 //! The geometric checks on coarse candidates, per candidate, on the bundled demo mug: `fit` alone
 //! (points between the pads, none in the hand), the depth search with its verdicts
 //! (`settle_depths`, what `propose` runs), and the search followed by `fit` of every candidate
-//! again (what detection did before the search's verdicts were kept, 2026-12-21).
+//! again (what detection did before the search's verdicts were kept, 2026-12-21). Then the same
+//! mug on a table top 60 cm square (a scene wider than the gripper's reach), each check pose by
+//! pose over the whole cloud (`fit`, `settle_depth`) against the batch forms, which index the
+//! cloud once (`fits`, `settle_depths`, [`tograsp_core::checks::ReachIndex`]).
 //! Run: `cargo bench -p tograsp-core --bench checks`.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
@@ -9,22 +12,35 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use std::hint::black_box;
 use tograsp_core::grasp::panda;
 use tograsp_core::io::{parse_cloud, ParseLimits};
-use tograsp_core::pipeline::{fit, settle_depths, ModelConfig, Prepared, DEPTH_SEARCH};
+use tograsp_core::pipeline::{
+    fit, fits, settle_depth, settle_depths, ModelConfig, Prepared, DEPTH_SEARCH,
+};
 use tograsp_core::rng::SplitMix64;
 
 /// Candidates per measurement: the paper's count of coarse grasps at detection.
 const CANDIDATES: usize = 3000;
 
-/// The demo mug as the networks see it (lite config, centred).
-fn demo_cloud() -> Vec<[f32; 3]> {
+/// The demo mug, prepared for detection (lite config).
+fn demo_prepared() -> Prepared {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../static/demo/mug.pcd");
     let bytes = std::fs::read(path).expect("static/demo/mug.pcd is in the repository");
     let cloud = parse_cloud(&bytes, Some("mug.pcd"), &ParseLimits::default())
         .expect("the demo cloud parses")
         .cloud;
     Prepared::new(&ModelConfig::lite(), &cloud)
-        .ien_cloud()
-        .to_vec()
+}
+
+/// The demo mug's whole input on the checks' grid (centred) standing on a table top 60 cm
+/// square, also on a 3 mm grid, level with the mug's lowest point.
+fn mug_on_a_table() -> Vec<[f32; 3]> {
+    let mut cloud = demo_prepared().dense;
+    let floor = cloud.iter().map(|p| p[2]).fold(f32::INFINITY, f32::min);
+    for i in 0..200 {
+        for j in 0..200 {
+            cloud.push([-0.3 + 0.003 * i as f32, -0.3 + 0.003 * j as f32, floor]);
+        }
+    }
+    cloud
 }
 
 /// Candidates like a generator's: each grasp's middle point within 2 cm of a cloud point, any
@@ -47,7 +63,7 @@ fn candidates(cloud: &[[f32; 3]], n: usize) -> Vec<Isometry3<f32>> {
 }
 
 fn bench(c: &mut Criterion) {
-    let cloud = demo_cloud();
+    let cloud = demo_prepared().ien_cloud().to_vec();
     let poses = candidates(&cloud, CANDIDATES);
     let mut g = c.benchmark_group("checks_demo_mug_3000_candidates");
     g.sample_size(20);
@@ -74,6 +90,39 @@ fn bench(c: &mut Criterion) {
                 settle_depths(&cloud, &mut p, DEPTH_SEARCH);
                 p.iter().filter(|q| fit(&cloud, q).is_kept()).count()
             },
+            BatchSize::LargeInput,
+        )
+    });
+    g.finish();
+
+    let scene = mug_on_a_table();
+    let poses = candidates(&scene, CANDIDATES);
+    let mut g = c.benchmark_group("checks_mug_on_a_table_3000_candidates");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(CANDIDATES as u64));
+    g.bench_function("fit_pose_by_pose", |b| {
+        b.iter(|| {
+            black_box(&poses)
+                .iter()
+                .filter(|p| fit(&scene, p).is_kept())
+                .count()
+        })
+    });
+    g.bench_function("fits_indexed", |b| {
+        b.iter(|| fits(&scene, black_box(&poses)))
+    });
+    g.bench_function("settle_depth_pose_by_pose", |b| {
+        b.iter(|| {
+            black_box(&poses)
+                .iter()
+                .filter_map(|p| settle_depth(&scene, p, DEPTH_SEARCH))
+                .count()
+        })
+    });
+    g.bench_function("settle_depths_indexed", |b| {
+        b.iter_batched(
+            || poses.clone(),
+            |mut p| settle_depths(&scene, &mut p, DEPTH_SEARCH),
             BatchSize::LargeInput,
         )
     });

@@ -9,6 +9,8 @@
 //!   centre + unit-scale normalisation with its inverse.
 //! - [`grasp`]: the grasp model (SE(3) pose, width, score, task), Franka Panda geometry in the
 //!   ACRONYM / 6-DOF GraspNet frame, control points, gripper clouds and wireframes, and the JSON schema.
+//! - [`checks`]: the geometric checks on a candidate grasp against the cloud (held points,
+//!   collisions) and the depth search, indexed for scene-sized clouds.
 //! - `pipeline` (feature `nets`): the whole detection, cloud + task → ranked grasps, from weights
 //!   given as bytes.
 //! - `api` (feature `nets`): the app-facing calls in plain data (JSON requests, flat arrays), and
@@ -21,6 +23,7 @@
 
 #[cfg(feature = "nets")]
 pub mod api;
+pub mod checks;
 pub mod cloud;
 pub mod colormap;
 pub mod generator;

@@ -527,6 +527,9 @@ enum Cmd {
     /// every candidate, kept or not (what it costs without the checks, and the paper evaluator's
     /// cost, whose fresh IEN's proposals the checks all drop).
     BenchPipeline {
+        /// The cloud timed (any format `detect` reads).
+        #[arg(long, default_value = "static/demo/mug.pcd")]
+        cloud: PathBuf,
         /// Candidate counts.
         #[arg(long, value_delimiter = ',', default_value = "64,256,1024,3000")]
         candidates: Vec<usize>,
@@ -704,6 +707,7 @@ fn save_average<M: burn::module::Module + Clone>(
 }
 
 fn bench_pipeline(
+    path: &std::path::Path,
     candidates: &[usize],
     paper_max: usize,
     rolls: usize,
@@ -716,11 +720,11 @@ fn bench_pipeline(
     use tograsp_core::pipeline::{
         detect, propose, DetectOptions, ModelConfig, Models, Prepared, Weights,
     };
-    let bytes = std::fs::read("static/demo/mug.pcd")?;
-    let cloud = tograsp_core::io::parse_cloud(&bytes, Some("mug.pcd"), &Default::default())?.cloud;
+    let cloud = tograsp_train::detect::read_cloud(path)?.cloud;
     println!(
-        "pipeline stages on static/demo/mug.pcd ({} points), flex backend, {} rayon threads, task grasp, \
+        "pipeline stages on {} ({} points), flex backend, {} rayon threads, task grasp, \
          fine ranking on, {rolls} camera roll(s), the {} proposing; ms, the faster of 2 runs",
+        path.display(),
         cloud.len(),
         std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| "all".into()),
         generator.name().to_uppercase()
@@ -1089,12 +1093,14 @@ fn main() -> Result<()> {
             Ok(())
         }
         Cmd::BenchPipeline {
+            cloud,
             candidates,
             paper_max,
             rolls,
             generator,
             depth,
         } => bench_pipeline(
+            &cloud,
             &candidates,
             paper_max,
             rolls.get(),

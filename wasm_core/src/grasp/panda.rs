@@ -78,15 +78,23 @@ pub fn within_reach(p: &[f32; 3]) -> bool {
 /// Whether `p` (gripper frame) is [`within_reach`] of the gripper moved along its approach axis
 /// by up to `slack` metres either way: the points that matter to a search over depths.
 pub fn within_reach_along(p: &[f32; 3], slack: f32) -> bool {
+    let (lo, hi) = reach_box(slack);
+    (0..3).all(|k| p[k] >= lo[k] && p[k] <= hi[k])
+}
+
+/// The box (min, max corners, gripper frame) of [`within_reach_along`] with `slack`: the hand,
+/// the fingers at full opening and the closing region between them, stretched by `slack` either
+/// way along the approach axis.
+pub fn reach_box(slack: f32) -> ([f32; 3], [f32; 3]) {
     let (lo, hi) = HAND_BOX;
     let x = (MAX_WIDTH * 0.5 + FINGER_THICKNESS_X)
         .max(-lo[0])
         .max(hi[0]);
     let y = FINGER_HALF_Y.max(-lo[1]).max(hi[1]);
-    p[0].abs() <= x
-        && p[1].abs() <= y
-        && p[2] >= lo[2].min(HAND_TOP_Z) - slack
-        && p[2] <= FINGER_TIP_Z.max(hi[2]) + slack
+    (
+        [-x, -y, lo[2].min(HAND_TOP_Z) - slack],
+        [x, y, FINGER_TIP_Z.max(hi[2]) + slack],
+    )
 }
 
 /// The boxes (min, max) that make up the gripper at opening `width`: hand, +x finger, −x finger.
