@@ -1,10 +1,13 @@
-//! The geometric checks on coarse candidates, per candidate, on the bundled demo mug: `fit` alone
+//! The geometric checks on coarse candidates, per candidate, on the bundled demo mug's 3 mm grid
+//! (`Prepared::dense`, what detection checks on): `fit` alone
 //! (points between the pads, none in the hand), the depth search with its verdicts
 //! (`settle_depths`, what `propose` runs), and the search followed by `fit` of every candidate
 //! again (what detection did before the search's verdicts were kept, 2026-12-21). Then the same
 //! mug on a table top 60 cm square (a scene wider than the gripper's reach), each check pose by
 //! pose over the whole cloud (`fit`, `settle_depth`) against the batch forms, which index the
-//! cloud once (`fits`, `settle_depths`, [`tograsp_core::checks::ReachIndex`]).
+//! cloud once (`fits`, `settle_depths`, [`tograsp_core::checks::ReachIndex`]), and the same on
+//! the real captures wider than that reach (a knife among clutter, a wide object), where the
+//! dataset is at hand (`TOGRASP_DATA`, else `../shared/data`).
 //! Run: `cargo bench -p tograsp-core --bench checks`.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
@@ -63,7 +66,8 @@ fn candidates(cloud: &[[f32; 3]], n: usize) -> Vec<Isometry3<f32>> {
 }
 
 fn bench(c: &mut Criterion) {
-    let cloud = demo_prepared().ien_cloud().to_vec();
+    // What detection checks on: the whole input on the 3 mm grid (3,529 points).
+    let cloud = demo_prepared().dense;
     let poses = candidates(&cloud, CANDIDATES);
     let mut g = c.benchmark_group("checks_demo_mug_3000_candidates");
     g.sample_size(20);
@@ -95,34 +99,59 @@ fn bench(c: &mut Criterion) {
     });
     g.finish();
 
-    let scene = mug_on_a_table();
-    let poses = candidates(&scene, CANDIDATES);
-    let mut g = c.benchmark_group("checks_mug_on_a_table_3000_candidates");
+    bench_scene(c, "mug_on_a_table", &mug_on_a_table());
+    // Real captures wider than the gripper's reach, where the dataset is at hand.
+    let data = std::env::var_os("TOGRASP_DATA")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/data").into());
+    for name in ["mechmind2/knife2.xyz", "mechmind/p2.xyz"] {
+        let path = data.join("real_captures").join(name);
+        match std::fs::read(&path) {
+            Ok(bytes) => {
+                let cloud = parse_cloud(&bytes, Some(name), &ParseLimits::default())
+                    .expect("the capture parses")
+                    .cloud;
+                let dense = Prepared::new(&ModelConfig::lite(), &cloud).dense;
+                bench_scene(c, &name.replace(['/', '.'], "_"), &dense);
+            }
+            Err(e) => eprintln!("skipping {}: {e} (set TOGRASP_DATA)", path.display()),
+        }
+    }
+}
+
+/// The checks on a cloud wider than the gripper's reach: pose by pose over the whole cloud
+/// against the batch forms, which index it.
+fn bench_scene(c: &mut Criterion, name: &str, scene: &[[f32; 3]]) {
+    let poses = candidates(scene, CANDIDATES);
+    let mut g = c.benchmark_group(format!(
+        "checks_{name}_{}_points_3000_candidates",
+        scene.len()
+    ));
     g.sample_size(10);
     g.throughput(Throughput::Elements(CANDIDATES as u64));
     g.bench_function("fit_pose_by_pose", |b| {
         b.iter(|| {
             black_box(&poses)
                 .iter()
-                .filter(|p| fit(&scene, p).is_kept())
+                .filter(|p| fit(scene, p).is_kept())
                 .count()
         })
     });
     g.bench_function("fits_indexed", |b| {
-        b.iter(|| fits(&scene, black_box(&poses)))
+        b.iter(|| fits(scene, black_box(&poses)))
     });
     g.bench_function("settle_depth_pose_by_pose", |b| {
         b.iter(|| {
             black_box(&poses)
                 .iter()
-                .filter_map(|p| settle_depth(&scene, p, DEPTH_SEARCH))
+                .filter_map(|p| settle_depth(scene, p, DEPTH_SEARCH))
                 .count()
         })
     });
     g.bench_function("settle_depths_indexed", |b| {
         b.iter_batched(
             || poses.clone(),
-            |mut p| settle_depths(&scene, &mut p, DEPTH_SEARCH),
+            |mut p| settle_depths(scene, &mut p, DEPTH_SEARCH),
             BatchSize::LargeInput,
         )
     });

@@ -103,7 +103,7 @@ pub fn fits(cloud: &[[f32; 3]], poses: &[Isometry3<f32>]) -> Vec<Fit> {
 /// Step (metres) of the depth search ([`settle_depth`]).
 pub const DEPTH_STEP: f32 = 0.002;
 
-/// The depth search's default reach (metres): [`DetectOptions::depth_search`].
+/// The depth search's default reach (metres): [`crate::pipeline::DetectOptions::depth_search`].
 pub const DEPTH_SEARCH: f32 = 0.02;
 
 /// The depth search's longest reach (metres): [`settle_depth`] searches no further, whatever it
@@ -270,12 +270,19 @@ pub fn settle_depths(cloud: &[[f32; 3]], poses: &mut [Isometry3<f32>], reach: f3
         .collect()
 }
 
+/// The fewest points a [`ReachIndex`] builds a tree for. On the real captures of 565 and 3,255
+/// points on the checks' grid (a knife among clutter, a wide object), the tree's walk cost as
+/// much as a scan or more; on a table top of 43,529 it saves most of the scan.
+pub const MIN_INDEXED_POINTS: usize = 4096;
+
 /// A cloud's points, indexed for the checks of many poses. A pose's checks see only the points
 /// in its gripper's reach box ([`panda::reach_box`]); the index hands each pose the points
 /// within that box's bounding sphere, from a k-d tree, instead of every point of the cloud. Only
-/// a cloud wider than the sphere gets the tree: on an object-sized cloud the sphere holds it all
-/// wherever a candidate sits, and each pose scans every point, as without an index. Either way
-/// a pose gets the same points ([`ReachIndex::in_reach`]), so the verdicts are the same.
+/// a cloud wider than the sphere and of at least [`MIN_INDEXED_POINTS`] gets the tree: on an
+/// object-sized cloud the sphere holds it all wherever a candidate sits, and on a sparse one a
+/// scan is as quick as the tree's walk (`cargo bench -p tograsp-core --bench checks`), so each
+/// pose scans every point, as without an index. Either way a pose gets the same points
+/// ([`ReachIndex::in_reach`]), so the verdicts are the same.
 pub struct ReachIndex<'a> {
     points: &'a [[f32; 3]],
     /// How far (metres) the gripper may move along its approach axis: the depth search's reach.
@@ -291,11 +298,12 @@ pub struct ReachIndex<'a> {
 
 impl<'a> ReachIndex<'a> {
     /// The index of `points` for poses moved up to `slack` metres either way along their
-    /// approach axis (0 for [`fit`]): a tree when the cloud's bounding box is wider than the
-    /// reach sphere and every point is finite, a plain scan otherwise.
+    /// approach axis (0 for [`fit`]): a tree when there are at least [`MIN_INDEXED_POINTS`],
+    /// every one finite, and their bounding box is wider than the reach sphere; a plain scan
+    /// otherwise.
     pub fn new(points: &'a [[f32; 3]], slack: f32) -> Self {
         let mut index = Self::scan(points, slack);
-        if wider_than(points, index.radius) {
+        if points.len() >= MIN_INDEXED_POINTS && wider_than(points, index.radius) {
             index.tree = Some(KdTree::new(points));
         }
         index
@@ -646,7 +654,15 @@ mod tests {
         // An object-sized cloud is scanned: a sphere about any pose would hold all of it.
         let shell: Vec<[f32; 3]> = table.iter().filter(|p| p[2] > 0.0).copied().collect();
         assert!(!ReachIndex::new(&shell, DEPTH_SEARCH).is_tree());
-        // So are an empty cloud and one with a point that is not finite.
+        // So is a sparse cloud, however wide: every tenth point of the table.
+        let sparse: Vec<[f32; 3]> = table
+            .iter()
+            .step_by(10)
+            .take(MIN_INDEXED_POINTS - 1)
+            .copied()
+            .collect();
+        assert!(!ReachIndex::new(&sparse, DEPTH_SEARCH).is_tree());
+        // And an empty cloud and one with a point that is not finite.
         assert!(!ReachIndex::new(&[], 0.0).is_tree());
         let mut bad = table.clone();
         bad.push([f32::NAN, 0.0, 0.0]);

@@ -169,7 +169,7 @@ impl Evaluator {
     ///
     /// For the lite input (local points, a backbone without grouped levels) the gripper's
     /// points are the same for every grasp, so their part of the max-pool is computed once and
-    /// only the object points run per grasp: the same function as [`Self::logits_joint`], a
+    /// only the object points run per grasp: the same function as `logits_joint`, a
     /// third of the work.
     pub fn logits(
         &self,
