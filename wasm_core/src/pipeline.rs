@@ -28,6 +28,9 @@ use crate::preprocess::{
 };
 use burn::module::Module;
 use burn::store::ModuleRecord;
+use burn::tensor::{Bytes, Device};
+use nalgebra::{Isometry3, Point3};
+use web_time::Instant;
 
 /// The geometric checks and the depth search, where detection uses them ([`crate::checks`]).
 pub use crate::checks::{
@@ -35,9 +38,6 @@ pub use crate::checks::{
     DepthSearchError, Fit, ReachIndex, DEPTH_SEARCH, DEPTH_STEP, MAX_COLLISION_POINTS,
     MAX_DEPTH_SEARCH, MIN_HELD_POINTS,
 };
-use burn::tensor::{Bytes, Device};
-use nalgebra::{Isometry3, Point3};
-use web_time::Instant;
 
 /// Which sizes the networks have.
 #[derive(Debug, Clone, PartialEq)]
