@@ -8,6 +8,7 @@
 //! [`ReachIndex`], which, on a cloud wider than the gripper's reach (a table top, a bin), hands
 //! each pose only the points near it, so that a scene costs about what the object in it would.
 
+use crate::cloud::bounds_of;
 use crate::grasp::panda;
 use crate::preprocess::KdTree;
 use nalgebra::{Isometry3, Point3};
@@ -351,19 +352,13 @@ impl<'a> ReachIndex<'a> {
 /// Whether `points` are all finite and their bounding box's half-diagonal is longer than
 /// `radius`, so that a sphere of that radius leaves some of them out wherever it sits.
 fn wider_than(points: &[[f32; 3]], radius: f32) -> bool {
-    let mut lo = [f32::INFINITY; 3];
-    let mut hi = [f32::NEG_INFINITY; 3];
-    for p in points {
-        if !p.iter().all(|v| v.is_finite()) {
-            return false;
-        }
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
+    if !points.iter().flatten().all(|v| v.is_finite()) {
+        return false;
     }
-    let half2: f32 = (0..3).map(|k| (0.5 * (hi[k] - lo[k])).powi(2)).sum();
-    !points.is_empty() && half2 > radius * radius
+    bounds_of(points).is_some_and(|(lo, hi)| {
+        let half2: f32 = (0..3).map(|k| (0.5 * (hi[k] - lo[k])).powi(2)).sum();
+        half2 > radius * radius
+    })
 }
 
 #[cfg(test)]

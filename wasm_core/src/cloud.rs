@@ -46,18 +46,7 @@ impl PointCloud {
 
     /// Axis-aligned bounds `(min, max)`, or `None` for an empty cloud.
     pub fn bounds(&self) -> Option<([f32; 3], [f32; 3])> {
-        let first = *self.points.first()?;
-        Some(
-            self.points
-                .iter()
-                .fold((first, first), |(mut lo, mut hi), p| {
-                    for k in 0..3 {
-                        lo[k] = lo[k].min(p[k]);
-                        hi[k] = hi[k].max(p[k]);
-                    }
-                    (lo, hi)
-                }),
-        )
+        bounds_of(&self.points)
     }
 
     /// Mean of the points, or `None` for an empty cloud.
@@ -83,6 +72,18 @@ pub fn dist2(a: &[f32; 3], b: &[f32; 3]) -> f32 {
     let dy = a[1] - b[1];
     let dz = a[2] - b[2];
     dx * dx + dy * dy + dz * dz
+}
+
+/// Axis-aligned bounds `(min, max)` of `points`, or `None` when there are none.
+pub fn bounds_of(points: &[[f32; 3]]) -> Option<([f32; 3], [f32; 3])> {
+    let first = *points.first()?;
+    Some(points.iter().fold((first, first), |(mut lo, mut hi), p| {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+        (lo, hi)
+    }))
 }
 
 #[cfg(test)]
