@@ -7,14 +7,17 @@ use burn::tensor::Device;
 use nalgebra::UnitQuaternion;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use tograsp_core::api::{isolate_points, BoxRequest, IsolateRequest, IsolationReport};
 use tograsp_core::grasp::json::GraspSet;
 use tograsp_core::grasp::{panda, transform_points, Task};
 use tograsp_core::io::{parse_cloud, ParseLimits, ParsedCloud};
 use tograsp_core::nets::affordance::AffordanceNetConfig;
 use tograsp_core::pipeline::{
-    depth_search_from_mm, detect, heat_column, DetectOptions, Detection, FineRanking, ModelConfig,
-    Models, Weights,
+    depth_search_from_mm, detect_among, heat_column, DetectOptions, Detection, FineRanking,
+    ModelConfig, Models, Weights,
 };
+use tograsp_core::preprocess::Isolation;
+use tograsp_core::PointCloud;
 
 /// Where the shipped weights are, relative to the repository root.
 pub const MODELS_DIR: &str = "static/models";
@@ -126,6 +129,57 @@ impl RollsArgs {
     }
 }
 
+/// `--isolate` and its options, of `detect`: the object isolated in a scene first
+/// ([`tograsp_core::preprocess::isolate`]), as a request's `"isolate"` asks.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct IsolateArgs {
+    /// The cloud is a scene, not one object: take the table top away and keep the largest
+    /// cluster of what is left before detecting.
+    #[arg(long)]
+    pub isolate: bool,
+    /// Planes to take away, most populous first (2: a wall behind the table too) [default: 1].
+    #[arg(long, requires = "isolate")]
+    pub planes: Option<usize>,
+    /// Keep the cluster nearest this point instead of the largest: "x,y,z" in the cloud's frame,
+    /// metres ("0,0,0" in a camera's frame: the object nearest the camera).
+    #[arg(long, requires = "isolate", value_parser = parse_floats::<3>, allow_hyphen_values = true)]
+    pub near: Option<[f32; 3]>,
+    /// Keep only the points inside this box first: "x0,y0,z0,x1,y1,z1" (its low and high
+    /// corners, metres).
+    #[arg(long, requires = "isolate", value_parser = parse_floats::<6>, allow_hyphen_values = true)]
+    pub within: Option<[f32; 6]>,
+}
+
+/// `N` comma-separated numbers.
+fn parse_floats<const N: usize>(text: &str) -> Result<[f32; N], String> {
+    let v: Vec<f32> = text
+        .split(',')
+        .map(|t| t.trim().parse::<f32>().map_err(|e| format!("{t:?}: {e}")))
+        .collect::<Result<_, _>>()?;
+    v.try_into()
+        .map_err(|v: Vec<f32>| format!("{N} comma-separated numbers, not {}", v.len()))
+}
+
+impl IsolateArgs {
+    /// The isolation asked for (`None` without `--isolate`), checked as a request's is.
+    pub fn get(&self) -> Result<Option<Isolation>> {
+        if !self.isolate {
+            return Ok(None);
+        }
+        let defaults = IsolateRequest::default();
+        let request = IsolateRequest {
+            planes: self.planes.unwrap_or(defaults.planes),
+            near: self.near,
+            within: self.within.map(|b| BoxRequest {
+                min: [b[0], b[1], b[2]],
+                max: [b[3], b[4], b[5]],
+            }),
+            ..defaults
+        };
+        Ok(Some(request.isolation()?))
+    }
+}
+
 /// `--generator` of the commands that detect (`detect`, `eval-real`).
 #[derive(Debug, Clone, Copy, clap::Args)]
 pub struct GeneratorArgs {
@@ -147,6 +201,8 @@ pub struct DetectReport {
     pub json: PathBuf,
     /// The picture written.
     pub picture: PathBuf,
+    /// What isolating the object did, when asked.
+    pub isolation: Option<IsolationReport>,
 }
 
 /// The cloud file at `path`, read and parsed in any format `detect` takes (the file's name breaks
@@ -158,17 +214,27 @@ pub fn read_cloud(path: &Path) -> Result<ParsedCloud> {
         .with_context(|| format!("parsing {}", path.display()))
 }
 
-/// Run detection on the cloud file at `cloud` and write `grasps.json` and `detect.png` to `out`.
+/// Run detection on the cloud file at `cloud` (on the object `isolation` isolates in it, when
+/// given) and write `grasps.json` and `detect.png` to `out`.
 pub fn run_detect(
     cloud: &Path,
     opts: &DetectOptions,
+    isolation: Option<&Isolation>,
     models: &Models,
     out: &Path,
 ) -> Result<DetectReport> {
     let parsed = read_cloud(cloud)?;
     let name = cloud.file_name().and_then(|n| n.to_str());
     let t = Instant::now();
-    let detection = tograsp_core::nets::block_on(detect(models, &parsed.cloud, opts))?;
+    let (object, obstacles, isolation) = match isolation {
+        Some(iso) => {
+            let scene = isolate_points(&parsed.cloud.points, iso)?;
+            let object = PointCloud::from_points(scene.object);
+            (object, scene.obstacles, Some(scene.report))
+        }
+        None => (parsed.cloud.clone(), Vec::new(), None),
+    };
+    let detection = tograsp_core::nets::block_on(detect_among(models, &object, &obstacles, opts))?;
     let seconds = t.elapsed().as_secs_f64();
     std::fs::create_dir_all(out)?;
     let json = out.join("grasps.json");
@@ -190,6 +256,7 @@ pub fn run_detect(
         seconds,
         json,
         picture,
+        isolation,
     })
 }
 

@@ -71,6 +71,8 @@ enum Cmd {
         draws: usize,
         #[command(flatten)]
         generator: tograsp_train::detect::GeneratorArgs,
+        #[command(flatten)]
+        isolate: tograsp_train::detect::IsolateArgs,
         /// Folder with the weights.
         #[arg(long, default_value = "static/models")]
         models: PathBuf,
@@ -82,6 +84,13 @@ enum Cmd {
     MakeDemoCloud {
         /// Where to write it.
         #[arg(long, default_value = "static/demo/mug.pcd")]
+        out: PathBuf,
+    },
+    /// Write the bundled demo scene (the demo mug on a table top with a box beside it, every
+    /// ray's hit from the demo cloud's camera) to a PCD file: detect on it with `--isolate`.
+    MakeDemoScene {
+        /// Where to write it.
+        #[arg(long, default_value = "static/demo/mug-on-table.pcd")]
         out: PathBuf,
     },
     /// Draw objects with a partial view, their grasps by task and each task's heatmap.
@@ -253,6 +262,9 @@ fn inspect(objects: Vec<String>, out: PathBuf, seed: u64) -> Result<()> {
 
 fn print_detect(cloud: &std::path::Path, r: &tograsp_train::detect::DetectReport) {
     println!("cloud: {} ({} points)", cloud.display(), r.read);
+    if let Some(iso) = &r.isolation {
+        println!("isolated the object in {:.0} ms: {}", iso.ms, iso.text);
+    }
     let d = &r.detection;
     let t = d.timings;
     println!(
@@ -318,8 +330,13 @@ fn main() -> Result<()> {
                     task,
                     ..Default::default()
                 };
-                let r =
-                    tograsp_train::detect::run_detect(&cloud, &opts, &m, &out.join(task.name()))?;
+                let r = tograsp_train::detect::run_detect(
+                    &cloud,
+                    &opts,
+                    None,
+                    &m,
+                    &out.join(task.name()),
+                )?;
                 println!(
                     "\n== task {task} (lite weights from {})",
                     tograsp_train::detect::MODELS_DIR
@@ -340,6 +357,7 @@ fn main() -> Result<()> {
             rolls,
             draws,
             generator,
+            isolate,
             models,
             out,
         } => {
@@ -361,7 +379,13 @@ fn main() -> Result<()> {
                 depth_search: depth.get()?,
                 draws,
             };
-            let r = tograsp_train::detect::run_detect(&cloud, &opts, &m, &out)?;
+            let r = tograsp_train::detect::run_detect(
+                &cloud,
+                &opts,
+                isolate.get()?.as_ref(),
+                &m,
+                &out,
+            )?;
             print_detect(&cloud, &r);
             Ok(())
         }
@@ -370,6 +394,14 @@ fn main() -> Result<()> {
                 std::fs::create_dir_all(d)?;
             }
             std::fs::write(&out, tograsp_train::demo::demo_cloud()?)?;
+            println!("wrote {}", out.display());
+            Ok(())
+        }
+        Cmd::MakeDemoScene { out } => {
+            if let Some(d) = out.parent() {
+                std::fs::create_dir_all(d)?;
+            }
+            std::fs::write(&out, tograsp_train::demo::demo_scene()?)?;
             println!("wrote {}", out.display());
             Ok(())
         }

@@ -145,6 +145,35 @@ impl Mesh {
             .collect()
     }
 
+    /// Add `other`'s triangles to this mesh: one mesh of both, as a scene of several objects.
+    pub fn append(&mut self, other: &Mesh) {
+        let base = self.vertices.len() as u32;
+        self.vertices.extend_from_slice(&other.vertices);
+        self.triangles
+            .extend(other.triangles.iter().map(|t| t.map(|i| i + base)));
+    }
+
+    /// The closed axis-aligned box from `lo` to `hi`: 8 vertices, 12 triangles.
+    pub fn cuboid(lo: [f32; 3], hi: [f32; 3]) -> Self {
+        // Vertex `i` takes axis k's high side where bit k of i is set.
+        let vertices = (0..8u32)
+            .map(|i| std::array::from_fn(|k| if i >> k & 1 == 1 { hi[k] } else { lo[k] }))
+            .collect();
+        let mut triangles = Vec::with_capacity(12);
+        for k in 0..3 {
+            let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+            for side in 0..2u32 {
+                let corner = |u: u32, v: u32| side << k | u << a | v << b;
+                triangles.push([corner(0, 0), corner(1, 0), corner(1, 1)]);
+                triangles.push([corner(0, 0), corner(1, 1), corner(0, 1)]);
+            }
+        }
+        Self {
+            vertices,
+            triangles,
+        }
+    }
+
     /// Axis-aligned bounds `(min, max)`.
     pub fn bounds(&self) -> ([f32; 3], [f32; 3]) {
         let mut lo = [f32::INFINITY; 3];

@@ -35,7 +35,8 @@ pub struct ViewConfig {
     pub jitter_clip: f32,
     /// Largest share of points dropped (each view draws a share in [0, this)).
     pub dropout_max: f32,
-    /// Points per view after farthest point sampling.
+    /// Points per view after farthest point sampling (0: every hit as it is, a depth camera's
+    /// whole frame).
     pub points: usize,
     /// Also roll the camera about its optical axis by a uniform angle. The paper's protocol
     /// (Euler x ∈ [0, 2π), y ∈ [−π/2, π/2], z = 0) reaches every viewing direction, but each with one
@@ -112,9 +113,15 @@ pub struct Renderer {
 }
 
 impl Renderer {
-    /// Build the BVH of `mesh`.
+    /// Build the BVH of `mesh`; views are framed on its bounding sphere.
     pub fn new(mesh: &Mesh) -> Result<Self, RenderError> {
         let (centre, radius) = mesh.bounding_sphere();
+        Self::framed(mesh, centre, radius)
+    }
+
+    /// Build the BVH of `mesh`, with views framed on the sphere at `centre` of `radius` (mesh
+    /// frame, metres): a camera aimed at one object of a scene, the rest in the background.
+    pub fn framed(mesh: &Mesh, centre: [f32; 3], radius: f32) -> Result<Self, RenderError> {
         let verts: Vec<Point3<f32>> = mesh.vertices.iter().map(|v| Point3::from(*v)).collect();
         let shape = TriMesh::new(verts, mesh.triangles.clone())
             .map_err(|e| RenderError::BadMesh(format!("{e:?}")))?;
@@ -186,9 +193,12 @@ impl Renderer {
         } else {
             kept
         };
-        let idx = sample_exactly(&kept, cfg.points);
+        let points = match cfg.points {
+            0 => kept,
+            k => sample_exactly(&kept, k).iter().map(|&i| kept[i]).collect(),
+        };
         Ok(View {
-            points: idx.iter().map(|&i| kept[i]).collect(),
+            points,
             object_to_camera: pose,
             hits: total,
             euler,

@@ -27,10 +27,103 @@ fn shipped_models(device: &Device) -> tograsp_core::pipeline::Models {
 
 /// The bundled demo cloud (`static/demo/mug.pcd`).
 fn demo_cloud() -> tograsp_core::PointCloud {
-    let bytes = std::fs::read(root().join("static/demo/mug.pcd")).expect("demo cloud");
-    parse_cloud(&bytes, Some("mug.pcd"), &ParseLimits::default())
+    bundled("mug.pcd")
+}
+
+/// A bundled cloud of `static/demo`.
+fn bundled(name: &str) -> tograsp_core::PointCloud {
+    let bytes = std::fs::read(root().join("static/demo").join(name)).expect("bundled cloud");
+    parse_cloud(&bytes, Some(name), &ParseLimits::default())
         .expect("parse")
         .cloud
+}
+
+/// On the bundled demo scene (the demo mug on a table top, a box beside it: a depth camera's
+/// whole frame), detection with the object isolated puts all ten grasps on the mug, and no grasp
+/// the checks keep has its hand or fingers in the table top, though the networks never saw the
+/// table. Checked on the object alone, some of the same candidates would reach into it.
+#[test]
+fn on_the_demo_scene_the_isolated_mugs_grasps_clear_the_table() {
+    use tograsp_core::api::isolate_points;
+    use tograsp_core::pipeline::detect_among;
+    use tograsp_core::preprocess::Isolation;
+    use tograsp_train::demo::{demo_scene_view, TABLE_TOP};
+    let device = Device::flex();
+    let models = shipped_models(&device);
+    let cloud = bundled("mug-on-table.pcd");
+    let view = demo_scene_view().expect("the scene renders");
+    let scene = isolate_points(&cloud.points, &Isolation::default()).expect("isolate");
+    assert!(
+        scene.obstacles.len() > scene.object.len(),
+        "{}",
+        scene.report.text
+    );
+    let object = tograsp_core::PointCloud::from_points(scene.object);
+    let run = |obstacles: &[[f32; 3]], opts: &DetectOptions| {
+        tograsp_core::nets::block_on(detect_among(&models, &object, obstacles, opts))
+            .expect("detect")
+    };
+    // The table top itself, 40 cm square about the mug on a 2 mm grid, in the camera frame:
+    // where the hand and fingers must not be, seen by the camera or not.
+    let table: Vec<Point3<f32>> = (0..200)
+        .flat_map(|i| (0..200).map(move |j| (i, j)))
+        .map(|(i, j)| {
+            let p = [-0.2 + 0.002 * i as f32, TABLE_TOP, -0.2 + 0.002 * j as f32];
+            view.object_to_camera * Point3::from(p)
+        })
+        .collect();
+    let in_table = |g: &tograsp_core::grasp::Grasp| {
+        let inv = g.pose.inverse();
+        table
+            .iter()
+            .filter(|p| panda::in_gripper_body(&(inv * *p).coords.into(), g.width))
+            .count()
+    };
+    for task in [Task::Grasp, Task::Pour] {
+        let d = run(
+            &scene.obstacles,
+            &DetectOptions {
+                task,
+                ..Default::default()
+            },
+        );
+        assert_eq!(d.grasps.len(), 10, "{task}: {}", d.candidates);
+        for (k, g) in d.grasps.iter().enumerate() {
+            let middle = g.pose * Point3::from(panda::MIDDLE_POINT);
+            let m = view.to_mesh_frame(&[[middle.x, middle.y, middle.z]])[0];
+            // The mug: 4 cm in radius about the y axis, its handle out to x = 7 cm, 10 cm tall.
+            assert!(
+                m[0].hypot(m[2]) < 0.08 && (0.0..0.12).contains(&m[1]),
+                "{task} #{k}: its middle at {m:?} (mesh frame) is off the mug"
+            );
+        }
+    }
+    // Every candidate the checks keep, ranked by S_C alone.
+    let every = DetectOptions {
+        fine: None,
+        top_k: 256,
+        draws: 1,
+        ..Default::default()
+    };
+    let among = run(&scene.obstacles, &every);
+    let alone = run(&[], &every);
+    assert!(among.grasps.len() > 20, "{}", among.candidates);
+    let hits =
+        |d: &tograsp_core::pipeline::Detection| d.grasps.iter().filter(|g| in_table(g) > 0).count();
+    assert_eq!(
+        hits(&among),
+        0,
+        "of {} kept grasps, some have the table top in the hand or fingers",
+        among.grasps.len()
+    );
+    assert!(
+        hits(&alone) > 0 && alone.candidates.colliding < among.candidates.colliding,
+        "on the object alone {} of {} kept grasps reach into the table ({} against {})",
+        hits(&alone),
+        alone.grasps.len(),
+        alone.candidates,
+        among.candidates
+    );
 }
 
 #[test]

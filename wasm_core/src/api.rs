@@ -11,9 +11,11 @@ use crate::grasp::json::GraspSet;
 use crate::grasp::Task;
 pub use crate::pipeline::MAX_DRAWS;
 use crate::pipeline::{
-    depth_search_from_mm, detect, CandidateCounts, DetectError, DetectOptions, FineRanking,
+    depth_search_from_mm, detect_among, CandidateCounts, DetectError, DetectOptions, FineRanking,
     Generator, ModelConfig, Models, ScoreParts, StageTimings, Weights, DEPTH_SEARCH,
 };
+pub use crate::preprocess::isolate::MAX_PLANES;
+use crate::preprocess::isolate::{isolate, IsolateError, Isolated, Isolation, Pick, Plane};
 pub use crate::preprocess::roll::MAX_ROLLS;
 use burn::tensor::Device;
 use serde::{Deserialize, Serialize};
@@ -40,6 +42,9 @@ pub enum ApiError {
     /// Detection failed (weights, too few points).
     #[error(transparent)]
     Detect(#[from] DetectError),
+    /// The request asked to isolate the object and there was none to isolate.
+    #[error("isolating the object: {0}")]
+    Isolate(#[from] IsolateError),
 }
 
 fn default_candidates() -> usize {
@@ -66,10 +71,157 @@ pub fn default_depth_search_mm() -> f32 {
     DEPTH_SEARCH * 1000.0
 }
 
+/// A box in a request: `{"min": [x, y, z], "max": [x, y, z]}` (input frame, metres).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxRequest {
+    /// The low corner.
+    pub min: [f32; 3],
+    /// The high corner.
+    pub max: [f32; 3],
+}
+
+fn default_planes() -> usize {
+    Isolation::default().planes
+}
+fn default_plane_mm() -> f32 {
+    Isolation::default().plane_distance * 1000.0
+}
+fn default_gap_mm() -> f32 {
+    Isolation::default().gap * 1000.0
+}
+fn default_min_points() -> usize {
+    Isolation::default().min_points
+}
+
+/// Isolate the object in a scene before detecting ([`crate::preprocess::isolate`]), as JSON:
+/// `{"within": {"min": [..], "max": [..]}, "planes": 1, "plane_mm": 8, "gap_mm": 10,
+/// "min_points": 50, "near": [x, y, z]}`, everything optional (`{}`: take the largest plane
+/// away and keep the largest cluster). The same table is the bridge's `[headless.isolate]` and
+/// `[viser.isolate]`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct IsolateRequest {
+    /// Keep only the points in this box first (input frame, metres), e.g. the workspace.
+    #[serde(default)]
+    pub within: Option<BoxRequest>,
+    /// Planes to take away (0..=[`MAX_PLANES`]; 1: the table top, 2: a wall behind it too).
+    #[serde(default = "default_planes")]
+    pub planes: usize,
+    /// Points this close to a plane are the plane's (mm).
+    #[serde(default = "default_plane_mm")]
+    pub plane_mm: f32,
+    /// Points this close to each other are one object (mm).
+    #[serde(default = "default_gap_mm")]
+    pub gap_mm: f32,
+    /// Smaller clusters are strays.
+    #[serde(default = "default_min_points")]
+    pub min_points: usize,
+    /// Keep the cluster nearest this point (input frame, metres; `[0, 0, 0]` in a camera's
+    /// frame: the object nearest the camera) instead of the largest.
+    #[serde(default)]
+    pub near: Option<[f32; 3]>,
+}
+
+impl Default for IsolateRequest {
+    fn default() -> Self {
+        Self {
+            within: None,
+            planes: default_planes(),
+            plane_mm: default_plane_mm(),
+            gap_mm: default_gap_mm(),
+            min_points: default_min_points(),
+            near: None,
+        }
+    }
+}
+
+impl IsolateRequest {
+    /// The checked isolation this asks for.
+    pub fn isolation(&self) -> Result<Isolation, ApiError> {
+        let iso = Isolation {
+            within: self.within.map(|b| (b.min, b.max)),
+            planes: self.planes,
+            plane_distance: self.plane_mm / 1000.0,
+            gap: self.gap_mm / 1000.0,
+            min_points: self.min_points,
+            pick: self.near.map_or(Pick::Largest, Pick::Nearest),
+            seed: 0,
+        };
+        iso.check()
+            .map_err(|e| ApiError::BadRequest(format!("isolate: {e}")))?;
+        Ok(iso)
+    }
+}
+
+/// What isolating the object did, JSON-ready.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct IsolationReport {
+    /// Points kept: the object's.
+    pub kept: usize,
+    /// Points before.
+    pub input: usize,
+    /// Points outside the box.
+    pub outside: usize,
+    /// The planes taken away.
+    pub planes: Vec<Plane>,
+    /// Clusters left after them.
+    pub clusters: usize,
+    /// Points in clusters too small to count.
+    pub stray: usize,
+    /// Milliseconds it took.
+    pub ms: f64,
+    /// The account in words, e.g. "kept 3,412 of 48,210 points: 1 plane (41,002 points) taken
+    /// away, 2 clusters".
+    pub text: String,
+}
+
+impl IsolationReport {
+    /// The report of `isolated`, which took `ms`.
+    pub fn new(isolated: &Isolated, ms: f64) -> Self {
+        Self {
+            kept: isolated.indices.len(),
+            input: isolated.input,
+            outside: isolated.outside,
+            planes: isolated.planes.clone(),
+            clusters: isolated.clusters,
+            stray: isolated.stray,
+            ms,
+            text: isolated.text(),
+        }
+    }
+}
+
+/// A scene split for detection: the object, what is around it, and how it was found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IsolatedScene {
+    /// The object's points: what the networks see.
+    pub object: Vec<[f32; 3]>,
+    /// The rest of the scene inside the box: what the gripper must clear
+    /// ([`crate::pipeline::detect_among`]).
+    pub obstacles: Vec<[f32; 3]>,
+    /// The account of it.
+    pub report: IsolationReport,
+}
+
+/// `points` split as `iso` isolates the object in them.
+pub fn isolate_points(points: &[[f32; 3]], iso: &Isolation) -> Result<IsolatedScene, ApiError> {
+    let t = web_time::Instant::now();
+    let got = isolate(points, iso)?;
+    let gather = |idx: &[usize]| idx.iter().map(|&i| points[i]).collect();
+    let (object, obstacles) = (gather(&got.indices), gather(&got.obstacles));
+    let ms = t.elapsed().as_secs_f64() * 1000.0;
+    Ok(IsolatedScene {
+        object,
+        obstacles,
+        report: IsolationReport::new(&got, ms),
+    })
+}
+
 /// A detection request, as JSON: `{"task": "grasp", "generator": "ien", "candidates": 256,
 /// "top_k": 10, "seed": 0, "fine": true, "alpha_coarse": 0.5, "alpha_visual": 0.5,
-/// "min_coarse": 0.5, "rolls": 2, "depth_search_mm": 20, "draws": 8}`; everything but `task`
-/// optional.
+/// "min_coarse": 0.5, "rolls": 2, "depth_search_mm": 20, "draws": 8, "isolate": {}}`;
+/// everything but `task` optional.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DetectRequest {
@@ -113,6 +265,10 @@ pub struct DetectRequest {
     /// [`DetectOptions::draws`].
     #[serde(default = "default_draws")]
     pub draws: usize,
+    /// Isolate the object in a scene first ([`IsolateRequest`]); absent: the cloud is one
+    /// object already, as the networks expect.
+    #[serde(default)]
+    pub isolate: Option<IsolateRequest>,
 }
 
 impl DetectRequest {
@@ -120,8 +276,23 @@ impl DetectRequest {
     pub fn from_json(text: &str) -> Result<Self, ApiError> {
         let r: Self =
             serde_json::from_str(text).map_err(|e| ApiError::BadRequest(e.to_string()))?;
-        r.options()?;
+        r.check()?;
         Ok(r)
+    }
+
+    /// Check every part of the request.
+    pub fn check(&self) -> Result<(), ApiError> {
+        self.options()?;
+        self.isolation()?;
+        Ok(())
+    }
+
+    /// The isolation this request asks for, checked (`None`: none).
+    pub fn isolation(&self) -> Result<Option<Isolation>, ApiError> {
+        self.isolate
+            .as_ref()
+            .map(IsolateRequest::isolation)
+            .transpose()
     }
 
     /// The pipeline options this request asks for.
@@ -203,6 +374,9 @@ pub struct DetectResponse {
     pub dropped_points: usize,
     /// Whether the input was decimated to [`MAX_INPUT_POINTS`] first.
     pub decimated: bool,
+    /// What isolating the object did, when the request asked for it (after decimation; the
+    /// networks saw only the kept points).
+    pub isolation: Option<IsolationReport>,
     /// The backend that ran the networks.
     pub backend: &'static str,
 }
@@ -310,10 +484,19 @@ impl Detector {
         request: &DetectRequest,
     ) -> Result<DetectResult, ApiError> {
         let opts = request.options()?;
+        let iso = request.isolation()?;
         let (pts, dropped) = points_of(xyz)?;
         let (pts, decimated) = decimate(pts, MAX_INPUT_POINTS);
         let input_points = pts.len();
-        let d = detect(&self.models, &PointCloud::from_points(pts), &opts).await?;
+        let (pts, obstacles, isolation) = match iso {
+            Some(iso) => {
+                let scene = isolate_points(&pts, &iso)?;
+                (scene.object, scene.obstacles, Some(scene.report))
+            }
+            None => (pts, Vec::new(), None),
+        };
+        let cloud = PointCloud::from_points(pts);
+        let d = detect_among(&self.models, &cloud, &obstacles, &opts).await?;
         let fine = d.parts.first().is_some_and(|p| p.visual.is_some());
         Ok(DetectResult {
             response: DetectResponse {
@@ -326,6 +509,7 @@ impl Detector {
                 input_points,
                 dropped_points: dropped,
                 decimated,
+                isolation,
                 backend: self.backend,
             },
             sampled: d.sampled.iter().flatten().copied().collect(),
@@ -358,6 +542,24 @@ mod tests {
         assert_eq!(r.options().unwrap().draws, DetectOptions::default().draws);
         let once = DetectRequest::from_json(r#"{"task": "grasp", "draws": 1}"#).unwrap();
         assert_eq!(once.options().unwrap().draws, 1);
+        assert_eq!(r.isolation().unwrap(), None);
+        let scene = DetectRequest::from_json(r#"{"task": "grasp", "isolate": {}}"#).unwrap();
+        assert_eq!(scene.isolation().unwrap(), Some(Isolation::default()));
+        let picked = DetectRequest::from_json(
+            r#"{"task": "grasp", "isolate": {"planes": 2, "gap_mm": 15, "near": [0, 0, 0],
+                "within": {"min": [-1, -1, 0], "max": [1, 1, 2]}}}"#,
+        )
+        .unwrap();
+        assert_eq!(
+            picked.isolation().unwrap(),
+            Some(Isolation {
+                within: Some(([-1.0, -1.0, 0.0], [1.0, 1.0, 2.0])),
+                planes: 2,
+                gap: 0.015,
+                pick: Pick::Nearest([0.0; 3]),
+                ..Isolation::default()
+            })
+        );
         for bad in [
             r#"{"task": "grasp", "draws": 0}"#,
             r#"{"task": "grasp", "draws": 17}"#,
@@ -374,6 +576,16 @@ mod tests {
             r#"{"task": "grasp", "alpha_visual": -1}"#,
             r#"{"task": "grasp", "min_coarse": 2}"#,
             r#"{"task": "grasp", "colour": "red"}"#,
+            r#"{"task": "grasp", "isolate": true}"#,
+            r#"{"task": "grasp", "isolate": {"planes": 5}}"#,
+            r#"{"task": "grasp", "isolate": {"gap_mm": 0}}"#,
+            r#"{"task": "grasp", "isolate": {"plane_mm": -3}}"#,
+            r#"{"task": "grasp", "isolate": {"min_points": 0}}"#,
+            r#"{"task": "grasp", "isolate": {"near": [1, 2]}}"#,
+            r#"{"task": "grasp", "isolate": {"near": [1e40, 0, 0]}}"#,
+            r#"{"task": "grasp", "isolate": {"within": {"min": [1, 1, 1], "max": [0, 0, 0]}}}"#,
+            r#"{"task": "grasp", "isolate": {"within": {"min": [0, 0, 0]}}}"#,
+            r#"{"task": "grasp", "isolate": {"table": 1}}"#,
             r#"{"candidates": 5}"#,
             "not json",
         ] {

@@ -7,6 +7,11 @@
 //! The batch forms ([`fits`], [`settle_depths`]) check many poses on one cloud through a
 //! [`ReachIndex`], which, on a cloud wider than the gripper's reach (a table top, a bin), hands
 //! each pose only the points near it, so that a scene costs about what the object in it would.
+//!
+//! The `_among` forms ([`fit_among`], [`fits_among`], [`settle_depths_among`]) also take the
+//! obstacles around the object: the rest of a scene the object was isolated from
+//! ([`crate::preprocess::isolate`]), a table top, a wall, the objects beside it. A grasp must
+//! hold the object's points, and its hand and fingers must clear both.
 
 use crate::cloud::bounds_of;
 use crate::grasp::panda;
@@ -88,13 +93,29 @@ impl Fit {
 /// ([`panda::within_reach`]) are kept for the two checks, and the collision count stops once
 /// it is over [`MAX_COLLISION_POINTS`].
 pub fn fit(cloud: &[[f32; 3]], pose: &Isometry3<f32>) -> Fit {
-    DepthProbe::new(&ReachIndex::scan(cloud, 0.0), pose).fit_at(0.0)
+    fit_among(cloud, &[], pose)
+}
+
+/// [`fit`] of `pose` on `object` among `obstacles` (same frame): it must hold `object`'s points,
+/// and more than [`MAX_COLLISION_POINTS`] of both clouds' points inside its hand or fingers make
+/// it [`Fit::Colliding`].
+pub fn fit_among(object: &[[f32; 3]], obstacles: &[[f32; 3]], pose: &Isometry3<f32>) -> Fit {
+    DepthProbe::new(&CheckIndex::scan(object, obstacles, 0.0), pose).fit_at(0.0)
 }
 
 /// [`fit`] of each of `poses` on `cloud`, the same verdicts, with the cloud indexed once for all
 /// of them ([`ReachIndex`]).
 pub fn fits(cloud: &[[f32; 3]], poses: &[Isometry3<f32>]) -> Vec<Fit> {
-    let index = ReachIndex::new(cloud, 0.0);
+    fits_among(cloud, &[], poses)
+}
+
+/// [`fit_among`] of each of `poses`, both clouds indexed once for all of them.
+pub fn fits_among(
+    object: &[[f32; 3]],
+    obstacles: &[[f32; 3]],
+    poses: &[Isometry3<f32>],
+) -> Vec<Fit> {
+    let index = CheckIndex::new(object, obstacles, 0.0);
     poses
         .iter()
         .map(|pose| DepthProbe::new(&index, pose).fit_at(0.0))
@@ -148,7 +169,7 @@ pub fn settle_depth(
     pose: &Isometry3<f32>,
     reach: f32,
 ) -> Option<(Isometry3<f32>, f32)> {
-    search_depth(&ReachIndex::scan(cloud, searched_reach(reach)), pose)
+    search_depth(&CheckIndex::scan(cloud, &[], searched_reach(reach)), pose)
         .0
         .map(|advance| (advanced(pose, advance), advance))
 }
@@ -167,8 +188,8 @@ fn searched_reach(reach: f32) -> f32 {
 /// [`searched_reach`]): the move [`settle_depth`] makes (`None` when no depth in reach passes), and
 /// what [`fit`] makes of the pose after it, or at its own depth when nothing in reach passes. The
 /// verdict at depth 0 is [`fit`]'s own: the same points, the same checks.
-fn search_depth(index: &ReachIndex, pose: &Isometry3<f32>) -> (Option<f32>, Fit) {
-    let reach = index.slack;
+fn search_depth(index: &CheckIndex, pose: &Isometry3<f32>) -> (Option<f32>, Fit) {
+    let reach = index.object.slack;
     let probe = DepthProbe::new(index, pose);
     let as_proposed = probe.fit_at(0.0);
     if as_proposed.is_kept() {
@@ -191,35 +212,44 @@ fn search_depth(index: &ReachIndex, pose: &Isometry3<f32>) -> (Option<f32>, Fit)
 /// only at the points level with the parts that can hold or hit them; for one depth they are
 /// scanned as they are (sorting would cost more than it saves).
 struct DepthProbe {
-    /// The cloud's points within reach of the gripper moved up to the search's reach either way
-    /// ([`panda::within_reach_along`]).
+    /// The object's points within reach of the gripper moved up to the search's reach either
+    /// way ([`panda::within_reach_along`]).
     near: Vec<[f32; 3]>,
-    /// Whether `near` is sorted by z.
+    /// The obstacles' points within the same reach.
+    blocking: Vec<[f32; 3]>,
+    /// Whether `near` and `blocking` are sorted by z.
     sorted: bool,
 }
 
 impl DepthProbe {
-    /// The probe of `pose` over `index`'s cloud, for depths up to its [`ReachIndex::slack`].
-    fn new(index: &ReachIndex, pose: &Isometry3<f32>) -> Self {
-        let mut near = index.in_reach(pose);
-        let sorted = index.slack > 0.0;
+    /// The probe of `pose` over `index`'s clouds, for depths up to its slack.
+    fn new(index: &CheckIndex, pose: &Isometry3<f32>) -> Self {
+        let mut near = index.object.in_reach(pose);
+        let mut blocking = index.obstacles.in_reach(pose);
+        let sorted = index.object.slack > 0.0;
         if sorted {
             near.sort_unstable_by(|a, b| a[2].total_cmp(&b[2]));
+            blocking.sort_unstable_by(|a, b| a[2].total_cmp(&b[2]));
         }
-        Self { near, sorted }
+        Self {
+            near,
+            blocking,
+            sorted,
+        }
     }
 
-    /// The points whose z, less `advance`, lies in `lo..=hi`, or some more (every point,
-    /// unsorted): moving the gripper forward by `advance` moves the points back by as much in
-    /// its frame. The shifted z is monotone in z, so these are one run of the sorted points. The
-    /// checks test z themselves, so the extra points change nothing.
-    fn level(&self, advance: f32, lo: f32, hi: f32) -> &[[f32; 3]] {
+    /// The points of `points` (`near` or `blocking`) whose z, less `advance`, lies in
+    /// `lo..=hi`, or some more (every point, unsorted): moving the gripper forward by `advance`
+    /// moves the points back by as much in its frame. The shifted z is monotone in z, so these
+    /// are one run of the sorted points. The checks test z themselves, so the extra points
+    /// change nothing.
+    fn level<'p>(&self, points: &'p [[f32; 3]], advance: f32, lo: f32, hi: f32) -> &'p [[f32; 3]] {
         if !self.sorted {
-            return &self.near;
+            return points;
         }
-        let start = self.near.partition_point(|q| q[2] - advance < lo);
-        let end = self.near.partition_point(|q| q[2] - advance <= hi);
-        &self.near[start..end.max(start)]
+        let start = points.partition_point(|q| q[2] - advance < lo);
+        let end = points.partition_point(|q| q[2] - advance <= hi);
+        &points[start..end.max(start)]
     }
 
     /// [`fit`] of the pose moved forward by `advance`. Only the points level with the closing
@@ -227,19 +257,17 @@ impl DepthProbe {
     /// those lie within reach wherever they are, so the verdict is [`fit`]'s exactly.
     fn fit_at(&self, advance: f32) -> Fit {
         let moved = |q: &[f32; 3]| [q[0], q[1], q[2] - advance];
-        let between = self.level(advance, panda::HAND_TOP_Z, panda::FINGER_TIP_Z);
+        let between = self.level(&self.near, advance, panda::HAND_TOP_Z, panda::FINGER_TIP_Z);
         let (n, width) = held_of(between.iter().map(moved));
         if n < MIN_HELD_POINTS {
             return Fit::Empty;
         }
         let (lo, hi) = panda::HAND_BOX;
-        let body = self.level(
-            advance,
-            lo[2].min(panda::HAND_TOP_Z),
-            hi[2].max(panda::FINGER_TIP_Z),
-        );
-        let inside = body
+        let (lo, hi) = (lo[2].min(panda::HAND_TOP_Z), hi[2].max(panda::FINGER_TIP_Z));
+        let inside = self
+            .level(&self.near, advance, lo, hi)
             .iter()
+            .chain(self.level(&self.blocking, advance, lo, hi))
             .map(moved)
             .filter(|q| panda::in_gripper_body(q, width))
             .take(MAX_COLLISION_POINTS + 1)
@@ -258,7 +286,17 @@ impl DepthProbe {
 /// less, or NaN) moves none and is [`fit`] of each. The cloud is indexed once for all the poses
 /// ([`ReachIndex`]).
 pub fn settle_depths(cloud: &[[f32; 3]], poses: &mut [Isometry3<f32>], reach: f32) -> Vec<Fit> {
-    let index = ReachIndex::new(cloud, searched_reach(reach));
+    settle_depths_among(cloud, &[], poses, reach)
+}
+
+/// [`settle_depths`] on `object` among `obstacles` ([`fit_among`]'s checks at every depth).
+pub fn settle_depths_among(
+    object: &[[f32; 3]],
+    obstacles: &[[f32; 3]],
+    poses: &mut [Isometry3<f32>],
+    reach: f32,
+) -> Vec<Fit> {
+    let index = CheckIndex::new(object, obstacles, searched_reach(reach));
     poses
         .iter_mut()
         .map(|pose| {
@@ -349,6 +387,30 @@ impl<'a> ReachIndex<'a> {
     }
 }
 
+/// The object's and the obstacles' [`ReachIndex`]es, for the same slack.
+struct CheckIndex<'a> {
+    object: ReachIndex<'a>,
+    obstacles: ReachIndex<'a>,
+}
+
+impl<'a> CheckIndex<'a> {
+    /// Both clouds indexed ([`ReachIndex::new`]).
+    fn new(object: &'a [[f32; 3]], obstacles: &'a [[f32; 3]], slack: f32) -> Self {
+        Self {
+            object: ReachIndex::new(object, slack),
+            obstacles: ReachIndex::new(obstacles, slack),
+        }
+    }
+
+    /// Both clouds scanned ([`ReachIndex::scan`]).
+    fn scan(object: &'a [[f32; 3]], obstacles: &'a [[f32; 3]], slack: f32) -> Self {
+        Self {
+            object: ReachIndex::scan(object, slack),
+            obstacles: ReachIndex::scan(obstacles, slack),
+        }
+    }
+}
+
 /// Whether `points` are all finite and their bounding box's half-diagonal is longer than
 /// `radius`, so that a sphere of that radius leaves some of them out wherever it sits.
 fn wider_than(points: &[[f32; 3]], radius: f32) -> bool {
@@ -406,8 +468,15 @@ mod tests {
             "the slab must lie in the hand"
         );
         let mut through = bar;
-        through.extend(slab);
+        through.extend(slab.iter().copied());
         assert_eq!(fit(&through, &id), Fit::Colliding);
+        // The slab as an obstacle beside the object: the bar is held and the hand hits the slab.
+        let bar = bar_between_the_pads();
+        assert_eq!(fit_among(&bar, &slab, &id), Fit::Colliding);
+        assert!(fit_among(&bar, &[], &id).is_kept());
+        // An obstacle between the pads is not held: with no object there, the grasp is empty.
+        assert_eq!(fit_among(&[], &bar, &id), Fit::Empty);
+        assert_eq!(fits_among(&bar, &slab, &[id, id]), vec![Fit::Colliding; 2]);
     }
 
     #[test]
@@ -524,7 +593,7 @@ mod tests {
         for i in 0..400 {
             let pose = aimed_pose(&cloud, &mut r, (-0.01, 0.06));
             for reach in [0.0, DEPTH_SEARCH, MAX_DEPTH_SEARCH] {
-                let (advance, verdict) = search_depth(&ReachIndex::scan(&cloud, reach), &pose);
+                let (advance, verdict) = search_depth(&CheckIndex::scan(&cloud, &[], reach), &pose);
                 assert_eq!((advance, verdict), plain(&cloud, &pose, reach), "pose {i}");
                 seen.insert((std::mem::discriminant(&verdict), advance.map(|a| a != 0.0)));
             }
@@ -677,7 +746,7 @@ mod tests {
         // The search through the index, against the search of each pose on a scan of the cloud.
         let mut settled = poses.clone();
         let verdicts = settle_depths(&table, &mut settled, DEPTH_SEARCH);
-        let scan = ReachIndex::scan(&table, DEPTH_SEARCH);
+        let scan = CheckIndex::scan(&table, &[], DEPTH_SEARCH);
         let mut moved = 0;
         for ((pose, after), verdict) in poses.iter().zip(&settled).zip(&verdicts) {
             let (advance, want) = search_depth(&scan, pose);
@@ -686,5 +755,39 @@ mod tests {
             moved += usize::from(advance.is_some_and(|a| a != 0.0));
         }
         assert!(moved > 0, "the search moved some");
+    }
+
+    #[test]
+    fn among_obstacles_the_batch_checks_and_search_match_them_pose_by_pose() {
+        let scene = table_and_shell();
+        let (object, table): (Vec<[f32; 3]>, Vec<[f32; 3]>) =
+            scene.iter().copied().partition(|p| p[2] > 0.0);
+        let poses = aimed(&scene, 300, 4);
+        let one_by_one: Vec<Fit> = poses
+            .iter()
+            .map(|p| fit_among(&object, &table, p))
+            .collect();
+        assert_eq!(fits_among(&object, &table, &poses), one_by_one);
+        // The table never adds a held point, and only ever takes grasps away.
+        let alone = fits(&object, &poses);
+        let mut blocked = 0;
+        for (with, without) in one_by_one.iter().zip(&alone) {
+            match (with, without) {
+                (Fit::Colliding, Fit::Kept { .. }) => blocked += 1,
+                (a, b) => assert_eq!(a, b),
+            }
+        }
+        assert!(
+            blocked > 0,
+            "the table blocks some grasps the object alone allows"
+        );
+        let mut settled = poses.clone();
+        let verdicts = settle_depths_among(&object, &table, &mut settled, DEPTH_SEARCH);
+        let scan = CheckIndex::scan(&object, &table, DEPTH_SEARCH);
+        for ((pose, after), verdict) in poses.iter().zip(&settled).zip(&verdicts) {
+            let (advance, want) = search_depth(&scan, pose);
+            assert_eq!(*verdict, want);
+            assert_eq!(*after, advanced(pose, advance.unwrap_or(0.0)));
+        }
     }
 }

@@ -34,9 +34,9 @@ use web_time::Instant;
 
 /// The geometric checks and the depth search, where detection uses them ([`crate::checks`]).
 pub use crate::checks::{
-    advanced, collisions, depth_search_from_mm, fit, fits, held, settle_depth, settle_depths,
-    DepthSearchError, Fit, ReachIndex, DEPTH_SEARCH, DEPTH_STEP, MAX_COLLISION_POINTS,
-    MAX_DEPTH_SEARCH, MIN_HELD_POINTS,
+    advanced, collisions, depth_search_from_mm, fit, fit_among, fits, fits_among, held,
+    settle_depth, settle_depths, settle_depths_among, DepthSearchError, Fit, ReachIndex,
+    DEPTH_SEARCH, DEPTH_STEP, MAX_COLLISION_POINTS, MAX_DEPTH_SEARCH, MIN_HELD_POINTS,
 };
 
 /// Which sizes the networks have.
@@ -470,8 +470,18 @@ impl Proposals {
 
     /// `poses` settled to a depth the checks keep within `reach` ([`settle_depths`]), with the
     /// checks' verdicts.
-    pub fn settled(cloud: &[[f32; 3]], mut poses: Vec<Isometry3<f32>>, reach: f32) -> Self {
-        let fits = settle_depths(cloud, &mut poses, reach);
+    pub fn settled(cloud: &[[f32; 3]], poses: Vec<Isometry3<f32>>, reach: f32) -> Self {
+        Self::settled_among(cloud, &[], poses, reach)
+    }
+
+    /// [`Proposals::settled`] on `object` among `obstacles` ([`settle_depths_among`]).
+    pub fn settled_among(
+        object: &[[f32; 3]],
+        obstacles: &[[f32; 3]],
+        mut poses: Vec<Isometry3<f32>>,
+        reach: f32,
+    ) -> Self {
+        let fits = settle_depths_among(object, obstacles, &mut poses, reach);
         Self { poses, fits }
     }
 
@@ -503,7 +513,7 @@ pub fn rank(
     let passed: Vec<usize> = (0..poses.len().min(scores.len()))
         .filter(|&i| fit(centred, &poses[i]).is_kept())
         .collect();
-    rank_checked(dense, poses, scores, &passed, norm, opts)
+    rank_checked(dense, &[], poses, scores, &passed, norm, opts)
 }
 
 /// Rank the candidates `passed` (indices into `poses` and `scores`, poses in the centred frame)
@@ -514,6 +524,7 @@ pub fn rank(
 /// with `norm`. Each grasp comes with its index into `poses`.
 pub fn rank_checked(
     dense: &[[f32; 3]],
+    obstacles: &[[f32; 3]],
     poses: &[Isometry3<f32>],
     scores: &[f32],
     passed: &[usize],
@@ -528,7 +539,7 @@ pub fn rank_checked(
     ranked.sort_by(|a, b| b.0.total_cmp(&a.0));
     ranked
         .iter()
-        .filter_map(|&(score, i)| match fit(dense, &poses[i]) {
+        .filter_map(|&(score, i)| match fit_among(dense, obstacles, &poses[i]) {
             Fit::Kept { width } => Some((
                 i,
                 Grasp {
@@ -564,6 +575,10 @@ pub struct Prepared {
     /// depth search see, finer than the networks' samples (a finger can pass between those, and a
     /// depth that clears them can put a finger in a thin wall).
     pub dense: Vec<[f32; 3]>,
+    /// The obstacles around the object on the same grid, centred: the rest of the scene it was
+    /// isolated from (a table top, a wall), which the gripper must clear and may not hold
+    /// ([`fit_among`]). Empty when the input is the object alone.
+    pub obstacles: Vec<[f32; 3]>,
 }
 
 /// Edge (metres) of the voxel grid of [`Prepared::dense`]: one point per 3 mm cube, so that
@@ -573,23 +588,32 @@ pub const COLLISION_VOXEL: f32 = 0.003;
 impl Prepared {
     /// Sample and centre `cloud` for `config`.
     pub fn new(config: &ModelConfig, cloud: &PointCloud) -> Self {
+        Self::among(config, cloud, &[])
+    }
+
+    /// Sample and centre `cloud`, the object, for `config`, and put `obstacles` (same frame) on
+    /// the checks' grid in the same centred frame ([`Prepared::obstacles`]).
+    pub fn among(config: &ModelConfig, cloud: &PointCloud, obstacles: &[[f32; 3]]) -> Self {
         let n = config.ien.points.max(config.affordance.points);
         let idx = sample_exactly(&cloud.points, n);
         let sampled: Vec<[f32; 3]> = idx.iter().map(|&i| cloud.points[i]).collect();
         let ien_points = config.ien.points.min(sampled.len());
         let normalization = Normalization::centre_only(&sampled[..ien_points]);
         let centred = normalization.apply_all(&sampled);
-        let voxels: Vec<[f32; 3]> = voxel_downsample(&cloud.points, COLLISION_VOXEL)
-            .into_iter()
-            .map(|i| cloud.points[i])
-            .collect();
-        let dense = normalization.apply_all(&voxels);
+        let on_grid = |points: &[[f32; 3]]| {
+            let voxels: Vec<[f32; 3]> = voxel_downsample(points, COLLISION_VOXEL)
+                .into_iter()
+                .map(|i| points[i])
+                .collect();
+            normalization.apply_all(&voxels)
+        };
         Self {
             sampled,
             centred,
             normalization,
             ien_points,
-            dense,
+            dense: on_grid(&cloud.points),
+            obstacles: on_grid(obstacles),
         }
     }
 
@@ -599,10 +623,10 @@ impl Prepared {
     }
 
     /// `poses` (centred frame, from any generator) settled within `reach` and checked as
-    /// detection settles and checks its own candidates: on [`Prepared::dense`]
-    /// ([`Proposals::settled`]).
+    /// detection settles and checks its own candidates: on [`Prepared::dense`] among
+    /// [`Prepared::obstacles`] ([`Proposals::settled_among`]).
     pub fn settle(&self, poses: Vec<Isometry3<f32>>, reach: f32) -> Proposals {
-        Proposals::settled(&self.dense, poses, reach)
+        Proposals::settled_among(&self.dense, &self.obstacles, poses, reach)
     }
 }
 
@@ -851,6 +875,7 @@ pub fn rank_scored(
     counts.below_threshold = passed_checks - eligible.len();
     let ranked = rank_checked(
         &prepared.dense,
+        &prepared.obstacles,
         poses,
         &fine,
         &eligible,
@@ -969,11 +994,24 @@ pub async fn detect(
     cloud: &PointCloud,
     opts: &DetectOptions,
 ) -> Result<Detection, DetectError> {
+    detect_among(models, cloud, &[], opts).await
+}
+
+/// [`detect`] on `cloud`, one object, among `obstacles` (same frame): the rest of the scene it
+/// was isolated from ([`crate::preprocess::isolate`]). The networks see the object only; every
+/// geometric check and the depth search also keep the gripper clear of the obstacles
+/// ([`fit_among`]), so no grasp reaches through the table the object stands on.
+pub async fn detect_among(
+    models: &Models,
+    cloud: &PointCloud,
+    obstacles: &[[f32; 3]],
+    opts: &DetectOptions,
+) -> Result<Detection, DetectError> {
     if cloud.len() < 32 {
         return Err(DetectError::TooFewPoints(cloud.len()));
     }
     let t = Instant::now();
-    let prepared = Prepared::new(&models.config, cloud);
+    let prepared = Prepared::among(&models.config, cloud, obstacles);
     let mut timings = StageTimings {
         fps_ms: ms_since(t),
         ..StageTimings::default()

@@ -9,11 +9,14 @@
 //! - [`normalize::Normalization`]: centre on the mean, scale to unit radius, and back again
 //! - [`voxel::voxel_downsample`]: one point per occupied voxel, whatever the capture's density
 //! - [`roll::propose_rolled`]: test-time camera roll, proposals pooled over turned copies of a view
+//! - [`isolate::isolate`]: the object in a scene, its table top and walls taken away (RANSAC
+//!   planes, then Euclidean clusters)
 //!
 //! All of them work on `&[[f32; 3]]` and return indices, so colours, labels and heatmaps can follow
 //! the points with [`crate::PointCloud::select`] or a plain gather.
 
 pub mod descriptors;
+pub mod isolate;
 pub mod neighbors;
 pub mod normalize;
 pub mod outlier;
@@ -21,6 +24,7 @@ pub mod roll;
 pub mod sampling;
 pub mod voxel;
 
+pub use isolate::{isolate, IsolateError, Isolated, Isolation, Pick};
 pub use neighbors::{ball_query, knn, KdTree};
 pub use normalize::Normalization;
 pub use outlier::{crop_box, statistical_outlier_removal};
