@@ -41,6 +41,10 @@
 //! models = "static/models"
 //! topic = "/tograsp/grasps"      # PoseArray; JSON on tograsp/grasps/json
 //!
+//! [headless.isolate]            # the camera sees a scene: isolate the object first (README)
+//! planes = 2                    # the table top and a wall behind it (default 1)
+//! within = { min = [-0.4, -0.3, 0.2], max = [0.4, 0.3, 1.2] }  # the workspace, camera frame
+//!
 //! [viser]                       # the viser 1.1.1 endpoint of `serve`, at /viser
 //! enabled = true
 //! client = "/root/.cache/tograsp/viser-1.1.1/index.html"  # viser's client page, from its wheel
@@ -214,6 +218,17 @@ mod tests {
         assert_eq!(c.camera.distro, Distro::Jazzy);
         #[cfg(feature = "headless")]
         assert_eq!((c.headless.rolls, c.viser.rolls), (4, 2));
+        #[cfg(feature = "headless")]
+        {
+            let iso = c.headless.isolate.expect("[headless.isolate]");
+            assert_eq!(iso.planes, 2);
+            assert_eq!(iso.within.map(|b| b.max), Some([0.4, 0.3, 1.2]));
+            assert_eq!(
+                iso.gap_mm,
+                tograsp_core::api::IsolateRequest::default().gap_mm
+            );
+            assert_eq!(c.viser.isolate, None);
+        }
         #[cfg(feature = "headless")]
         assert_eq!((c.headless.draws, c.viser.draws), (2, 8));
         #[cfg(feature = "headless")]

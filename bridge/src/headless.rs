@@ -14,7 +14,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use tograsp_core::api::{ApiError, DetectRequest, Detector};
+use tograsp_core::api::{ApiError, DetectRequest, Detector, IsolateRequest};
 use tograsp_core::pipeline::{DetectError, Generator, Weights};
 use zenoh::Wait;
 
@@ -46,6 +46,9 @@ pub struct HeadlessConfig {
     /// The fine ranking's evaluator weight α₁ in [0, 1] (the heatmap's is 1 − α₁; default the
     /// paper's 0.5: see `tograsp_core::pipeline::FineRanking`).
     pub alpha_coarse: f32,
+    /// Isolate the object in each cloud first (`[headless.isolate]`, the request's `"isolate"`:
+    /// the camera sees a scene, a table top, a wall); absent: each cloud is one object.
+    pub isolate: Option<IsolateRequest>,
     /// Folder with `ien-lite.bpk`, `evaluator-lite.bpk` and (optional) `affordance-lite.bpk` and
     /// `cvae-lite.bpk`.
     pub models: PathBuf,
@@ -67,6 +70,7 @@ impl Default for HeadlessConfig {
             depth_search_mm: tograsp_core::api::default_depth_search_mm(),
             draws: tograsp_core::pipeline::DetectOptions::default().draws,
             alpha_coarse: tograsp_core::pipeline::FineRanking::default().alpha_coarse,
+            isolate: None,
             models: PathBuf::from("static/models"),
             topic: "/tograsp/grasps".into(),
             json_key: "tograsp/grasps/json".into(),
@@ -120,6 +124,8 @@ pub struct RequestSettings<'a> {
     pub draws: usize,
     /// The fine ranking's evaluator weight α₁ (the heatmap's: 1 − α₁).
     pub alpha_coarse: f32,
+    /// Isolate the object in the scene first.
+    pub isolate: Option<IsolateRequest>,
 }
 
 /// A checked detection request, as headless mode and the viser viewer build them from their
@@ -130,11 +136,12 @@ pub fn detect_request(s: &RequestSettings) -> Result<DetectRequest, HeadlessErro
             "task": s.task, "generator": s.generator, "candidates": s.candidates,
             "top_k": s.top_k, "fine": s.fine, "rolls": s.rolls,
             "depth_search_mm": s.depth_search_mm, "draws": s.draws,
-            "alpha_coarse": s.alpha_coarse, "alpha_visual": 1.0 - s.alpha_coarse
+            "alpha_coarse": s.alpha_coarse, "alpha_visual": 1.0 - s.alpha_coarse,
+            "isolate": s.isolate,
         })
         .to_string(),
     )?;
-    request.options()?;
+    request.check()?;
     Ok(request)
 }
 
@@ -192,6 +199,7 @@ impl Headless {
             depth_search_mm: cfg.depth_search_mm,
             draws: cfg.draws,
             alpha_coarse: cfg.alpha_coarse,
+            isolate: cfg.isolate,
         })?;
         let detector = load_detector(&cfg.models, cfg.generator)?;
         let key = TopicKey::new(
@@ -291,6 +299,7 @@ impl Drop for Headless {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tograsp_core::preprocess::Pick;
 
     #[test]
     fn a_generator_without_weights_stops_start_up_with_a_typed_error() {
@@ -324,6 +333,7 @@ mod tests {
             depth_search_mm: 20.0,
             draws: 1,
             alpha_coarse,
+            isolate: None,
         };
         let fine = detect_request(&settings(0.75))
             .expect("a weight in [0, 1]")
@@ -336,6 +346,52 @@ mod tests {
             assert!(
                 matches!(detect_request(&settings(bad)), Err(HeadlessError::Api(_))),
                 "{bad} accepted"
+            );
+        }
+    }
+
+    #[test]
+    fn the_isolation_reaches_the_request_and_bad_ones_stop_start_up() {
+        let settings = |isolate| RequestSettings {
+            task: "grasp",
+            generator: Generator::Ien,
+            candidates: 64,
+            top_k: 5,
+            fine: true,
+            rolls: 1,
+            depth_search_mm: 20.0,
+            draws: 1,
+            alpha_coarse: 0.5,
+            isolate,
+        };
+        let two = IsolateRequest {
+            planes: 2,
+            near: Some([0.0; 3]),
+            ..IsolateRequest::default()
+        };
+        let request = detect_request(&settings(Some(two))).expect("two planes");
+        let iso = request.isolation().expect("checked").expect("asked for");
+        assert_eq!((iso.planes, iso.pick), (2, Pick::Nearest([0.0; 3])));
+        assert_eq!(
+            detect_request(&settings(None)).expect("none").isolation(),
+            Ok(None)
+        );
+        for bad in [
+            IsolateRequest {
+                planes: 9,
+                ..IsolateRequest::default()
+            },
+            IsolateRequest {
+                gap_mm: 0.0,
+                ..IsolateRequest::default()
+            },
+        ] {
+            assert!(
+                matches!(
+                    detect_request(&settings(Some(bad))),
+                    Err(HeadlessError::Api(ApiError::BadRequest(_)))
+                ),
+                "{bad:?} accepted"
             );
         }
     }

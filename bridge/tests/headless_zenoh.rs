@@ -1,6 +1,7 @@
 //! Headless mode over real Zenoh with the shipped weights: a camera cloud in, the ranked grasps
 //! out as PoseArray (rmw_zenoh key, attachment, the cloud's frame and stamp) and as JSON, in the
-//! same order; a cloud too small to detect on is counted as failed and the mode keeps going.
+//! same order; a cloud too small to detect on is counted as failed and the mode keeps going. With
+//! `[headless.isolate]`, a scene's object is isolated and grasped.
 
 mod common;
 
@@ -24,12 +25,35 @@ fn headless_mode_publishes_ranked_grasps_for_each_cloud() {
     common::within(300, publishes);
 }
 
-fn publishes() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let bytes = std::fs::read(root.join("static/demo/mug.pcd")).expect("demo cloud");
-    let cloud = tograsp_core::io::parse_cloud(&bytes, Some("mug.pcd"), &Default::default())
+fn root() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// A bundled cloud of `static/demo`.
+fn bundled(name: &str) -> PointCloud {
+    let bytes = std::fs::read(root().join("static/demo").join(name)).expect("bundled cloud");
+    tograsp_core::io::parse_cloud(&bytes, Some(name), &Default::default())
         .expect("parse")
-        .cloud;
+        .cloud
+}
+
+/// Publish `cloud` once on `topic` from `robot`'s session, as a ROS 2 camera would.
+fn play(robot: &zenoh::Session, topic: &str, cloud: &PointCloud) {
+    DemoCamera {
+        domain: 0,
+        topic: topic.into(),
+        distro: Distro::Jazzy,
+        frame_id: "camera_depth_optical_frame".into(),
+        rate_hz: 10.0,
+        count: Some(1),
+    }
+    .run(robot, cloud, |_| {})
+    .expect("camera");
+}
+
+fn publishes() {
+    let root = root();
+    let cloud = bundled("mug.pcd");
     let (bridge, robot, _) = common::sessions();
     let cfg = HeadlessConfig {
         task: "pour".into(),
@@ -68,18 +92,7 @@ fn publishes() {
         .wait()
         .expect("subscriber");
     std::thread::sleep(Duration::from_millis(500));
-    let play = |cloud: &PointCloud| {
-        DemoCamera {
-            domain: 0,
-            topic: camera.topic.clone(),
-            distro: Distro::Jazzy,
-            frame_id: "camera_depth_optical_frame".into(),
-            rate_hz: 10.0,
-            count: Some(1),
-        }
-        .run(&robot, cloud, |_| {})
-        .expect("camera");
-    };
+    let play = |cloud: &PointCloud| play(&robot, &camera.topic, cloud);
     // Two points: nothing to detect on; counted, and the mode goes on.
     play(&PointCloud::from_points(vec![
         [0.0, 0.0, 0.5],
@@ -111,4 +124,49 @@ fn publishes() {
         scores.windows(2).all(|w| w[0] >= w[1]),
         "best first: {scores:?}"
     );
+}
+
+#[test]
+fn headless_mode_isolates_the_object_in_a_scene() {
+    common::within(300, isolates);
+}
+
+fn isolates() {
+    let scene = bundled("mug-on-table.pcd");
+    let (bridge, robot, _) = common::sessions();
+    let cfg = HeadlessConfig {
+        task: "grasp".into(),
+        candidates: 128,
+        top_k: 5,
+        isolate: Some(tograsp_core::api::IsolateRequest::default()),
+        models: root().join("static/models"),
+        ..HeadlessConfig::default()
+    };
+    let camera = CameraSettings::default();
+    let h = Headless::start(&bridge, &camera, &cfg).expect("headless");
+    let sets: Arc<Mutex<Vec<GraspSet>>> = Arc::default();
+    let j = Arc::clone(&sets);
+    let _json = robot
+        .declare_subscriber(cfg.json_key.clone())
+        .callback(move |s| {
+            let set: GraspSet = serde_json::from_slice(&s.payload().to_bytes()).expect("grasp set");
+            j.lock().expect("lock").push(set);
+        })
+        .wait()
+        .expect("subscriber");
+    std::thread::sleep(Duration::from_millis(500));
+    play(&robot, &camera.topic, &scene);
+    let s = common::wait_until(|| h.stats(), |s| s.published + s.failed >= 1);
+    assert_eq!((s.published, s.failed), (1, 0), "{s:?}");
+    let sets = common::wait_until(|| sets.lock().expect("lock").clone(), |s| !s.is_empty());
+    assert_eq!(sets[0].grasps.len(), 5);
+    // Every gripper's base is within a hand's length (the Panda's is 10 cm to the fingertips)
+    // and the mug's size of the mug's middle, none out on the table.
+    let iso = tograsp_core::api::isolate_points(&scene.points, &Default::default()).expect("mug");
+    let mug = PointCloud::from_points(iso.object);
+    let middle = mug.centroid().expect("points");
+    for g in &sets[0].grasps {
+        let d: f32 = (0..3).map(|k| (g.position[k] - middle[k]).powi(2)).sum();
+        assert!(d.sqrt() < 0.18, "{:?} from {middle:?}", g.position);
+    }
 }

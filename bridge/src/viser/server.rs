@@ -76,6 +76,9 @@ pub struct ViserConfig {
     /// The fine ranking's evaluator weight α₁ the viewers start from (see
     /// [`crate::headless::HeadlessConfig::alpha_coarse`]); the panel changes it.
     pub alpha_coarse: f32,
+    /// Isolate the object in each camera cloud first (`[viser.isolate]`; see
+    /// [`crate::headless::HeadlessConfig::isolate`]).
+    pub isolate: Option<tograsp_core::api::IsolateRequest>,
     /// The weights folder (default: `models/` of the served tree, the weights the app loads).
     pub models: Option<PathBuf>,
     /// Camera points shown (decimated to this).
@@ -96,6 +99,7 @@ impl Default for ViserConfig {
             depth_search_mm: tograsp_core::api::default_depth_search_mm(),
             draws: tograsp_core::pipeline::DetectOptions::default().draws,
             alpha_coarse: tograsp_core::pipeline::FineRanking::default().alpha_coarse,
+            isolate: None,
             models: None,
             max_points: 50_000,
         }
@@ -525,6 +529,7 @@ fn request(cfg: &ViserConfig, ask: Ask) -> Result<DetectRequest, HeadlessError> 
         depth_search_mm: cfg.depth_search_mm,
         draws: ask.draws,
         alpha_coarse: ask.alpha,
+        isolate: cfg.isolate,
     })
 }
 
