@@ -1,8 +1,8 @@
 // End-to-end test of the served app in Debian's Chromium (playwright-core, no downloaded browser):
 // serve static/ with a real HTTP server, open the page, load a real capture through the file
 // input, run a task, check grasps are listed and drawn and the heatmap painted, select one, run
-// it again with Baseline1's VAE as the generator, and
-// save a screenshot; then a non-cloud file and a 10-million-point file must give clear messages
+// it again with Baseline1's VAE as the generator, pick the bundled scene (a mug on a table) from
+// the demo menu and detect on it with and without isolating the object, and save a screenshot; then a non-cloud file and a 10-million-point file must give clear messages
 // without freezing the page or losing the grasps on screen. All of that on flex (?backend=flex);
 // then the page opened without a choice must pick WebGPU (SwiftShader's adapter, through
 // --enable-unsafe-webgpu), say so, and list grasps that agree with flex's best one.
@@ -107,13 +107,32 @@ try {
   if (vaeFetches !== 1) await fail(`the VAE's weights were fetched ${vaeFetches} times for one VAE detection`);
   console.log(`ok: ${vae.status} (its weights fetched once, when first asked for)`);
   await page.selectOption("#generator", "ien");
+  // The bundled scene from the demo menu, which ticks "isolate the object" for it. Without the
+  // isolation the networks find no object on the table and the page says what to tick; with it,
+  // the mug's grasps, and the status says what was taken away.
+  await page.selectOption("#demo", "demo/mug-on-table.pcd");
+  await page.waitForFunction(() => /mug-on-table\.pcd: \d+ points/.test(document.getElementById("status").textContent), null, { timeout: 60000 })
+    .catch(async () => fail(`the demo scene did not load: ${await page.textContent("#status")}`));
+  if (!(await page.isChecked("#isolate"))) await fail("picking the demo scene did not tick the isolation");
+  await page.uncheck("#isolate");
+  await runAgain();
+  const raw = await page.evaluate(() => ({ listed: window.tograsp.listed(), status: window.tograsp.status() }));
+  if (raw.listed !== 0 || !/tick “isolate the object”/.test(raw.status)) await fail(`the scene without isolation: ${raw.listed} grasps, "${raw.status}"`);
+  console.log(`ok: the scene as it is: ${raw.status}`);
+  await page.check("#isolate");
+  await runAgain();
+  const scene = await page.evaluate(() => ({ listed: window.tograsp.listed(), status: window.tograsp.status() }));
+  if (scene.listed === 0 || !/isolated the object: kept [\d,]+ of [\d,]+ points: 1 plane \([\d,]+ points\) taken away/.test(scene.status)) await fail(`the isolated scene: ${scene.listed} grasps, "${scene.status}"`);
+  if (!/^isolation \d+ · FPS/.test(await page.textContent("#timings"))) await fail(`the timings do not show the isolation: ${await page.textContent("#timings")}`);
+  console.log(`ok: ${scene.status}; ${await page.textContent("#timings")}`);
+  await page.uncheck("#isolate");
   // A file that is not a cloud: a clear message, the grasps on screen stay.
   const junk = resolve(tmpdir(), `tograsp-e2e-junk-${process.pid}.ply`);
   writeFileSync(junk, "this is not a point cloud\n");
   await page.setInputFiles("#file", junk);
   await page.waitForFunction(() => document.getElementById("status").className === "error", null, { timeout: 30000 })
     .catch(async () => fail(`no error for a non-cloud file: ${await page.textContent("#status")}`));
-  if ((await page.evaluate(() => window.tograsp.listed())) !== vae.listed) await fail("a bad file swept the grasps away");
+  if ((await page.evaluate(() => window.tograsp.listed())) !== scene.listed) await fail("a bad file swept the grasps away");
   console.log(`ok: non-cloud file: ${await page.textContent("#status")}`);
   // Ten million points (binary PLY, 120 MB): parsed in the worker while the page keeps drawing,
   // decimated with a message.

@@ -239,6 +239,7 @@ async function run() {
     draws: Number(($("draws") as HTMLInputElement).value),
     fine: ($("fine") as HTMLInputElement).checked,
     ...weights,
+    ...(($("isolate") as HTMLInputElement).checked ? { isolate: { planes: Number(($("planes") as HTMLInputElement).value) } } : {}),
   });
   const btn = $("run") as HTMLButtonElement;
   btn.disabled = true;
@@ -255,12 +256,15 @@ async function run() {
     select(selected);
     const t = d.response.timings;
     $("timings").textContent = `FPS ${t.fps_ms.toFixed(0)} · ${d.response.generator.toUpperCase()} ${t.ien_ms.toFixed(0)} · evaluator ${t.evaluator_ms.toFixed(0)} · affordance ${t.affordance_ms.toFixed(0)} · ranking ${t.ranking_ms.toFixed(0)} ms — ${d.ms.toFixed(0)} ms in all, ${d.response.backend}, ranking ${d.response.ranking}`;
-    const checked = `of ${d.response.candidates.text}`;
+    const iso = d.response.isolation;
+    if (iso) $("timings").textContent = `isolation ${iso.ms.toFixed(0)} · ` + $("timings").textContent;
+    const checked = (iso ? `isolated the object: ${iso.text}; ` : "") + `of ${d.response.candidates.text}`;
     const by = d.response.generator === "ien" ? "" : `, proposed by the ${d.response.generator.toUpperCase()}`;
     const c = d.response.candidates;
-    const none = c.below_threshold > 0 && c.below_threshold === c.kept
+    const scene = iso ? "" : `; if the cloud is a scene (a table top, a wall), tick “isolate the object”`;
+    const none = (c.below_threshold > 0 && c.below_threshold === c.kept
       ? `no grasp for ${task} scored high enough (${checked}): try another view of the object`
-      : `no grasp held the object for ${task} (${checked}): try more candidates or draws`;
+      : `no grasp held the object for ${task} (${checked}): try more candidates or draws`) + scene;
     status(d.response.grasps.grasps.length ? `${d.response.grasps.grasps.length} grasps for ${task} (${checked}${by})` : none);
   } catch (e) {
     status(`detection failed: ${(e as Error).message}`, "error");
@@ -333,12 +337,14 @@ async function start() {
     .map((g) => `<option value="${g}">${GENERATOR_NAMES[g] ?? g}</option>`)
     .join("");
   if (!cloud) status("ready: drop a cloud (PLY, PCD, XYZ, NPY) or pick a demo");
-  const demos = await fetch("demo/index.json").then((r) => (r.ok ? r.json() : [])).catch(() => []) as { name: string; url: string }[];
+  const demos = await fetch("demo/index.json").then((r) => (r.ok ? r.json() : [])).catch(() => []) as { name: string; url: string; scene?: boolean }[];
   const ds = $("demo") as HTMLSelectElement;
   ds.innerHTML = `<option value="">— demo clouds —</option>` + demos.map((d) => `<option value="${d.url}">${d.name}</option>`).join("");
   ds.onchange = async () => {
     if (!ds.value) return;
     const b = await fetchBytes(ds.value);
+    // A scene among the demos comes with the isolation ticked; one object, without.
+    ($("isolate") as HTMLInputElement).checked = demos.find((d) => d.url === ds.value)?.scene === true;
     if (b) await loadBytes(b, ds.value.split("/").pop() ?? ds.value);
     else status(`could not fetch ${ds.value}`, "error");
   };

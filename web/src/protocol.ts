@@ -17,6 +17,18 @@ export interface DetectResponse {
   input_points: number;
   dropped_points: number;
   decimated: boolean;
+  /** What isolating the object did, when the request asked for it ("isolate"): the points kept
+   * (the networks saw only these), the planes taken away, the clusters, and it all in words. */
+  isolation: {
+    kept: number;
+    input: number;
+    outside: number;
+    planes: { normal: [number, number, number]; offset: number; points: number }[];
+    clusters: number;
+    stray: number;
+    ms: number;
+    text: string;
+  } | null;
   backend: string;
 }
 

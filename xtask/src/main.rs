@@ -248,20 +248,27 @@ fn web_demos() -> std::io::Result<()> {
     let out = root().join("static/app/demo");
     std::fs::create_dir_all(&out)?;
     let mut list = vec![];
-    let mut add = |src: PathBuf, name: String| -> std::io::Result<()> {
+    // `scene`: the cloud is a scene, and the app ticks "isolate the object" for it.
+    let mut add = |src: PathBuf, name: String, scene: bool| -> std::io::Result<()> {
         let file = src
             .file_name()
             .map(|f| f.to_string_lossy().into_owned())
             .unwrap_or_default();
         std::fs::copy(&src, out.join(&file))?;
         list.push(format!(
-            "{{\"name\": \"{name}\", \"url\": \"demo/{file}\"}}"
+            "{{\"name\": \"{name}\", \"url\": \"demo/{file}\", \"scene\": {scene}}}"
         ));
         Ok(())
     };
     add(
         root().join("static/demo/mug.pcd"),
         "procedural mug (bundled)".into(),
+        false,
+    )?;
+    add(
+        root().join("static/demo/mug-on-table.pcd"),
+        "procedural mug on a table, a box beside it (bundled scene: isolate)".into(),
+        true,
     )?;
     let shared = shared_data().join("real_captures");
     for rel in [
@@ -271,7 +278,7 @@ fn web_demos() -> std::io::Result<()> {
     ] {
         let p = shared.join(rel);
         if p.exists() {
-            add(p, format!("real capture: {rel}"))?;
+            add(p, format!("real capture: {rel}"), false)?;
         }
     }
     std::fs::write(out.join("index.json"), format!("[{}]\n", list.join(", ")))
