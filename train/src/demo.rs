@@ -103,9 +103,9 @@ pub fn demo_cloud() -> anyhow::Result<Vec<u8>> {
 pub const TABLE_TOP: f32 = -0.0005;
 
 /// Where the box of [`demo_scene_mesh`] stands: its low and high corners.
-pub const SCENE_BOX: ([f32; 3], [f32; 3]) = ([-0.089, TABLE_TOP, -0.095], [-0.039, 0.05, -0.045]);
+pub const SCENE_BOX: ([f32; 3], [f32; 3]) = ([-0.102, TABLE_TOP, -0.110], [-0.052, 0.05, -0.060]);
 
-/// The demo mug on a table top, a 5 cm box standing beside it ([`TABLE_TOP`], [`SCENE_BOX`]).
+/// The demo mug on a table top, a 5 cm box standing 4 cm from it ([`TABLE_TOP`], [`SCENE_BOX`]).
 pub fn demo_scene_mesh() -> Mesh {
     let mut m = synthetic_mug();
     m.append(&Mesh::cuboid(

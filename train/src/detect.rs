@@ -140,6 +140,9 @@ pub struct IsolateArgs {
     /// Planes to take away, most populous first (2: a wall behind the table too) [default: 1].
     #[arg(long, requires = "isolate")]
     pub planes: Option<usize>,
+    /// Points this close to each other (mm) are one object [default: 15].
+    #[arg(long, requires = "isolate")]
+    pub gap_mm: Option<f32>,
     /// Keep the cluster nearest this point instead of the largest: "x,y,z" in the cloud's frame,
     /// metres ("0,0,0" in a camera's frame: the object nearest the camera).
     #[arg(long, requires = "isolate", value_parser = parse_floats::<3>, allow_hyphen_values = true)]
@@ -169,6 +172,7 @@ impl IsolateArgs {
         let defaults = IsolateRequest::default();
         let request = IsolateRequest {
             planes: self.planes.unwrap_or(defaults.planes),
+            gap_mm: self.gap_mm.unwrap_or(defaults.gap_mm),
             near: self.near,
             within: self.within.map(|b| BoxRequest {
                 min: [b[0], b[1], b[2]],

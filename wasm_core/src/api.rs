@@ -95,7 +95,7 @@ fn default_min_points() -> usize {
 }
 
 /// Isolate the object in a scene before detecting ([`crate::preprocess::isolate`]), as JSON:
-/// `{"within": {"min": [..], "max": [..]}, "planes": 1, "plane_mm": 8, "gap_mm": 10,
+/// `{"within": {"min": [..], "max": [..]}, "planes": 1, "plane_mm": 8, "gap_mm": 15,
 /// "min_points": 50, "near": [x, y, z]}`, everything optional (`{}`: take the largest plane
 /// away and keep the largest cluster). The same table is the bridge's `[headless.isolate]` and
 /// `[viser.isolate]`.
@@ -546,7 +546,7 @@ mod tests {
         let scene = DetectRequest::from_json(r#"{"task": "grasp", "isolate": {}}"#).unwrap();
         assert_eq!(scene.isolation().unwrap(), Some(Isolation::default()));
         let picked = DetectRequest::from_json(
-            r#"{"task": "grasp", "isolate": {"planes": 2, "gap_mm": 15, "near": [0, 0, 0],
+            r#"{"task": "grasp", "isolate": {"planes": 2, "gap_mm": 25, "near": [0, 0, 0],
                 "within": {"min": [-1, -1, 0], "max": [1, 1, 2]}}}"#,
         )
         .unwrap();
@@ -555,7 +555,7 @@ mod tests {
             Some(Isolation {
                 within: Some(([-1.0, -1.0, 0.0], [1.0, 1.0, 2.0])),
                 planes: 2,
-                gap: 0.015,
+                gap: 0.025,
                 pick: Pick::Nearest([0.0; 3]),
                 ..Isolation::default()
             })

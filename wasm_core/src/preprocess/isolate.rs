@@ -56,7 +56,9 @@ pub struct Isolation {
     pub planes: usize,
     /// Points this close to a plane are the plane's (metres).
     pub plane_distance: f32,
-    /// Points this close to each other belong to one object (metres).
+    /// Points this close to each other belong to one object (metres). The default, 15 mm, keeps
+    /// each of the shared data's real captures whole where 10 mm split a mug at the holes of
+    /// its depth shadow.
     pub gap: f32,
     /// Clusters with fewer points are strays (sensor noise, a plane's ragged edge).
     pub min_points: usize,
@@ -72,7 +74,7 @@ impl Default for Isolation {
             within: None,
             planes: 1,
             plane_distance: 0.008,
-            gap: 0.01,
+            gap: 0.015,
             min_points: 50,
             pick: Pick::Largest,
             seed: 0,
