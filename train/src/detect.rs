@@ -140,7 +140,7 @@ pub struct IsolateArgs {
     /// Planes to take away, most populous first (2: a wall behind the table too) [default: 1].
     #[arg(long, requires = "isolate")]
     pub planes: Option<usize>,
-    /// Points this close to each other (mm) are one object [default: 15].
+    /// Points this close to each other (mm) are one object [default: 20].
     #[arg(long, requires = "isolate")]
     pub gap_mm: Option<f32>,
     /// Keep the cluster nearest this point instead of the largest: "x,y,z" in the cloud's frame,

@@ -10,6 +10,7 @@
 
 use super::descriptors::principal_axes;
 use super::neighbors::KdTree;
+use super::voxel::VoxelGrid;
 use crate::cloud::dist2;
 use crate::rng::SplitMix64;
 use nalgebra::Vector3;
@@ -56,7 +57,7 @@ pub struct Isolation {
     pub planes: usize,
     /// Points this close to a plane are the plane's (metres).
     pub plane_distance: f32,
-    /// Points this close to each other belong to one object (metres). The default, 15 mm, keeps
+    /// Points this close to each other belong to one object (metres). The default, 20 mm, keeps
     /// each of the shared data's real captures whole where 10 mm split a mug at the holes of
     /// its depth shadow.
     pub gap: f32,
@@ -74,7 +75,7 @@ impl Default for Isolation {
             within: None,
             planes: 1,
             plane_distance: 0.008,
-            gap: 0.015,
+            gap: 0.02,
             min_points: 50,
             pick: Pick::Largest,
             seed: 0,
@@ -380,16 +381,20 @@ fn support_plane(
     (share >= MIN_PLANE_SHARE && width >= MIN_PLANE_WIDTH).then_some(plane)
 }
 
-/// Euclidean clusters of `points`: points within `gap` of each other are in one. The cluster of
-/// each point (numbered in the order their first point appears) and each cluster's size.
+/// Euclidean clusters of `points`: points within about `gap` of each other are in one. The gap
+/// is measured between the centroids of voxels of edge `gap / 4`, so that the cost follows the
+/// surface the cloud covers, not its density (a capture ten times denser is not a hundred times
+/// slower). The cluster of each point (numbered in the order their first point appears) and each
+/// cluster's size in points.
 fn clusters(points: &[[f32; 3]], gap: f32) -> (Vec<usize>, Vec<usize>) {
     const NONE: usize = usize::MAX;
-    let tree = KdTree::new(points);
-    let mut label = vec![NONE; points.len()];
+    let grid = VoxelGrid::new(points, gap / 4.0);
+    let tree = KdTree::new(&grid.centroids);
+    let mut label = vec![NONE; grid.centroids.len()];
     let mut sizes = Vec::new();
     let mut queue = Vec::new();
     let mut near = Vec::new();
-    for seed in 0..points.len() {
+    for seed in 0..grid.centroids.len() {
         if label[seed] != NONE {
             continue;
         }
@@ -397,19 +402,19 @@ fn clusters(points: &[[f32; 3]], gap: f32) -> (Vec<usize>, Vec<usize>) {
         label[seed] = c;
         queue.push(seed);
         let mut size = 0;
-        while let Some(i) = queue.pop() {
-            size += 1;
-            tree.within(&points[i], gap, &mut near);
-            for &j in &near {
-                if label[j] == NONE {
-                    label[j] = c;
-                    queue.push(j);
+        while let Some(v) = queue.pop() {
+            size += grid.counts[v];
+            tree.within(&grid.centroids[v], gap, &mut near);
+            for &w in &near {
+                if label[w] == NONE {
+                    label[w] = c;
+                    queue.push(w);
                 }
             }
         }
         sizes.push(size);
     }
-    (label, sizes)
+    (grid.voxel_of.iter().map(|&v| label[v]).collect(), sizes)
 }
 
 #[cfg(test)]
@@ -635,6 +640,24 @@ mod tests {
                 matches!(isolate(&[[0.0; 3]], &bad), Err(IsolateError::BadOptions(_))),
                 "{bad:?}"
             );
+        }
+    }
+
+    #[test]
+    fn clusters_part_at_the_gap_whatever_the_density() {
+        // Two 10 cm bars, `apart` metres apart, with points every `step`.
+        let bars = |apart: f32, step: f32| -> Vec<[f32; 3]> {
+            let n = (0.1 / step) as usize;
+            (0..n)
+                .flat_map(|i| [[i as f32 * step, 0.0, 0.0], [i as f32 * step, apart, 0.0]])
+                .collect()
+        };
+        for step in [0.0005, 0.002, 0.005] {
+            let (_, far) = clusters(&bars(0.03, step), 0.015);
+            assert_eq!(far.len(), 2, "3 cm apart, every {step} m");
+            let (_, near) = clusters(&bars(0.008, step), 0.015);
+            assert_eq!(near.len(), 1, "8 mm apart, every {step} m");
+            assert_eq!(near[0], bars(0.008, step).len());
         }
     }
 
