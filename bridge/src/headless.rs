@@ -321,9 +321,12 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 
-    #[test]
-    fn the_evaluator_weight_reaches_the_request_and_bad_ones_stop_start_up() {
-        let settings = |alpha_coarse| RequestSettings {
+    /// Small request settings with `alpha_coarse` and `isolate`.
+    fn settings_with(
+        alpha_coarse: f32,
+        isolate: Option<IsolateRequest>,
+    ) -> RequestSettings<'static> {
+        RequestSettings {
             task: "grasp",
             generator: Generator::Ien,
             candidates: 64,
@@ -333,8 +336,13 @@ mod tests {
             depth_search_mm: 20.0,
             draws: 1,
             alpha_coarse,
-            isolate: None,
-        };
+            isolate,
+        }
+    }
+
+    #[test]
+    fn the_evaluator_weight_reaches_the_request_and_bad_ones_stop_start_up() {
+        let settings = |alpha_coarse| settings_with(alpha_coarse, None);
         let fine = detect_request(&settings(0.75))
             .expect("a weight in [0, 1]")
             .options()
@@ -352,18 +360,7 @@ mod tests {
 
     #[test]
     fn the_isolation_reaches_the_request_and_bad_ones_stop_start_up() {
-        let settings = |isolate| RequestSettings {
-            task: "grasp",
-            generator: Generator::Ien,
-            candidates: 64,
-            top_k: 5,
-            fine: true,
-            rolls: 1,
-            depth_search_mm: 20.0,
-            draws: 1,
-            alpha_coarse: 0.5,
-            isolate,
-        };
+        let settings = |isolate| settings_with(0.5, isolate);
         let two = IsolateRequest {
             planes: 2,
             near: Some([0.0; 3]),

@@ -37,6 +37,25 @@ fn bundled(name: &str) -> PointCloud {
         .cloud
 }
 
+/// The grasp sets published as JSON on `key`, as `robot` receives them, and the subscriber that
+/// collects them (they stop with it).
+fn grasp_sets(
+    robot: &zenoh::Session,
+    key: &str,
+) -> (Arc<Mutex<Vec<GraspSet>>>, zenoh::pubsub::Subscriber<()>) {
+    let sets: Arc<Mutex<Vec<GraspSet>>> = Arc::default();
+    let j = Arc::clone(&sets);
+    let subscriber = robot
+        .declare_subscriber(key.to_string())
+        .callback(move |s| {
+            let set: GraspSet = serde_json::from_slice(&s.payload().to_bytes()).expect("grasp set");
+            j.lock().expect("lock").push(set);
+        })
+        .wait()
+        .expect("subscriber");
+    (sets, subscriber)
+}
+
 /// Publish `cloud` once on `topic` from `robot`'s session, as a ROS 2 camera would.
 fn play(robot: &zenoh::Session, topic: &str, cloud: &PointCloud) {
     DemoCamera {
@@ -81,16 +100,7 @@ fn publishes() {
         })
         .wait()
         .expect("subscriber");
-    let sets: Arc<Mutex<Vec<GraspSet>>> = Arc::default();
-    let j = Arc::clone(&sets);
-    let _json = robot
-        .declare_subscriber(cfg.json_key.clone())
-        .callback(move |s| {
-            let set: GraspSet = serde_json::from_slice(&s.payload().to_bytes()).expect("grasp set");
-            j.lock().expect("lock").push(set);
-        })
-        .wait()
-        .expect("subscriber");
+    let (sets, _json) = grasp_sets(&robot, &cfg.json_key);
     std::thread::sleep(Duration::from_millis(500));
     let play = |cloud: &PointCloud| play(&robot, &camera.topic, cloud);
     // Two points: nothing to detect on; counted, and the mode goes on.
@@ -144,16 +154,7 @@ fn isolates() {
     };
     let camera = CameraSettings::default();
     let h = Headless::start(&bridge, &camera, &cfg).expect("headless");
-    let sets: Arc<Mutex<Vec<GraspSet>>> = Arc::default();
-    let j = Arc::clone(&sets);
-    let _json = robot
-        .declare_subscriber(cfg.json_key.clone())
-        .callback(move |s| {
-            let set: GraspSet = serde_json::from_slice(&s.payload().to_bytes()).expect("grasp set");
-            j.lock().expect("lock").push(set);
-        })
-        .wait()
-        .expect("subscriber");
+    let (sets, _json) = grasp_sets(&robot, &cfg.json_key);
     std::thread::sleep(Duration::from_millis(500));
     play(&robot, &camera.topic, &scene);
     let s = common::wait_until(|| h.stats(), |s| s.published + s.failed >= 1);

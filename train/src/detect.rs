@@ -130,7 +130,7 @@ impl RollsArgs {
 }
 
 /// `--isolate` and its options, of `detect`: the object isolated in a scene first
-/// ([`tograsp_core::preprocess::isolate`]), as a request's `"isolate"` asks.
+/// ([`tograsp_core::preprocess::isolate`](mod@tograsp_core::preprocess::isolate)), as a request's `"isolate"` asks.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct IsolateArgs {
     /// The cloud is a scene, not one object: take the table top away and keep the largest
@@ -247,10 +247,17 @@ pub fn run_detect(
         GraspSet::from_grasps(&detection.grasps, None, None).to_json(),
     )?;
     let picture = out.join("detect.png");
+    // A scene as its camera saw it (the table below, the object in front); one object from a
+    // little above and to the side of the camera, where its shape shows better.
+    let look = if isolation.is_some() {
+        UnitQuaternion::identity()
+    } else {
+        UnitQuaternion::from_euler_angles(-0.5, 0.45, 0.0)
+    };
     draw(
         &parsed.cloud.points,
         &detection,
-        opts.task,
+        (opts.task, look),
         name.unwrap_or("cloud"),
         &picture,
     )?;
@@ -264,7 +271,15 @@ pub fn run_detect(
     })
 }
 
-fn draw(points: &[[f32; 3]], d: &Detection, task: Task, name: &str, png: &Path) -> Result<()> {
+/// Draw `points` and `d`'s grasps for `task`, seen from the camera turned by `look`, framed on
+/// the networks' points.
+fn draw(
+    points: &[[f32; 3]],
+    d: &Detection,
+    (task, look): (Task, UnitQuaternion<f32>),
+    name: &str,
+    png: &Path,
+) -> Result<()> {
     let size = 560u32;
     let segs: Vec<Vec<[[f32; 3]; 2]>> = d
         .grasps
@@ -276,12 +291,7 @@ fn draw(points: &[[f32; 3]], d: &Detection, task: Task, name: &str, png: &Path) 
                 .collect()
         })
         .collect();
-    // Seen from a little above and to the side of the camera, framed on the object.
-    let cam = Camera::framing(
-        &d.sampled,
-        UnitQuaternion::from_euler_angles(-0.5, 0.45, 0.0),
-        size,
-    );
+    let cam = Camera::framing(&d.sampled, look, size);
     let mut c =
         Canvas::new(size, size + 40, [250, 250, 252]).ok_or_else(|| anyhow::anyhow!("canvas"))?;
     let step = (points.len() / 20_000).max(1);

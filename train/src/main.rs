@@ -389,21 +389,17 @@ fn main() -> Result<()> {
             print_detect(&cloud, &r);
             Ok(())
         }
-        Cmd::MakeDemoCloud { out } => {
-            if let Some(d) = out.parent() {
-                std::fs::create_dir_all(d)?;
-            }
-            std::fs::write(&out, tograsp_train::demo::demo_cloud()?)?;
-            println!("wrote {}", out.display());
-            Ok(())
-        }
-        Cmd::MakeDemoScene { out } => {
-            if let Some(d) = out.parent() {
-                std::fs::create_dir_all(d)?;
-            }
-            std::fs::write(&out, tograsp_train::demo::demo_scene()?)?;
-            println!("wrote {}", out.display());
-            Ok(())
-        }
+        Cmd::MakeDemoCloud { out } => write_new(&out, &tograsp_train::demo::demo_cloud()?),
+        Cmd::MakeDemoScene { out } => write_new(&out, &tograsp_train::demo::demo_scene()?),
     }
+}
+
+/// Write `bytes` to `out`, its folder made first, and say so.
+fn write_new(out: &std::path::Path, bytes: &[u8]) -> Result<()> {
+    if let Some(d) = out.parent() {
+        std::fs::create_dir_all(d)?;
+    }
+    std::fs::write(out, bytes)?;
+    println!("wrote {}", out.display());
+    Ok(())
 }

@@ -1,4 +1,4 @@
-//! Isolating the object in a scene ([`tograsp_core::preprocess::isolate`]): the bundled demo
+//! Isolating the object in a scene ([`tograsp_core::preprocess::isolate()`]): the bundled demo
 //! scene (the demo mug on a table top with a box beside it, 46,891 points), and the same scene
 //! made denser, 4× and 10× (each point with jittered copies, ±1 mm: up to 468,910 points, near
 //! the API's `MAX_INPUT_POINTS`), with the default options (one plane, the largest cluster).

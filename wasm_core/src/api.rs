@@ -94,7 +94,7 @@ fn default_min_points() -> usize {
     Isolation::default().min_points
 }
 
-/// Isolate the object in a scene before detecting ([`crate::preprocess::isolate`]), as JSON:
+/// Isolate the object in a scene before detecting ([`crate::preprocess::isolate`](mod@crate::preprocess::isolate)), as JSON:
 /// `{"within": {"min": [..], "max": [..]}, "planes": 1, "plane_mm": 8, "gap_mm": 20,
 /// "min_points": 50, "near": [x, y, z]}`, everything optional (`{}`: take the largest plane
 /// away and keep the largest cluster). The same table is the bridge's `[headless.isolate]` and

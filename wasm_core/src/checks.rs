@@ -10,7 +10,7 @@
 //!
 //! The `_among` forms ([`fit_among`], [`fits_among`], [`settle_depths_among`]) also take the
 //! obstacles around the object: the rest of a scene the object was isolated from
-//! ([`crate::preprocess::isolate`]), a table top, a wall, the objects beside it. A grasp must
+//! ([`crate::preprocess::isolate`](mod@crate::preprocess::isolate)), a table top, a wall, the objects beside it. A grasp must
 //! hold the object's points, and its hand and fingers must clear both.
 
 use crate::cloud::bounds_of;

@@ -998,7 +998,7 @@ pub async fn detect(
 }
 
 /// [`detect`] on `cloud`, one object, among `obstacles` (same frame): the rest of the scene it
-/// was isolated from ([`crate::preprocess::isolate`]). The networks see the object only; every
+/// was isolated from ([`crate::preprocess::isolate`](mod@crate::preprocess::isolate)). The networks see the object only; every
 /// geometric check and the depth search also keep the gripper clear of the obstacles
 /// ([`fit_among`]), so no grasp reaches through the table the object stands on.
 pub async fn detect_among(

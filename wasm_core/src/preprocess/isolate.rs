@@ -58,8 +58,7 @@ pub struct Isolation {
     /// Points this close to a plane are the plane's (metres).
     pub plane_distance: f32,
     /// Points this close to each other belong to one object (metres). The default, 20 mm, keeps
-    /// each of the shared data's real captures whole where 10 mm split a mug at the holes of
-    /// its depth shadow.
+    /// each of the shared data's real mugs in one piece, where 10 mm split two of them in two.
     pub gap: f32,
     /// Clusters with fewer points are strays (sensor noise, a plane's ragged edge).
     pub min_points: usize,
