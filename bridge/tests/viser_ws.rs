@@ -244,6 +244,7 @@ async fn scenario() {
         "GuiMarkdownMessage",
         "GuiDropdownMessage",
         "GuiButtonMessage",
+        "GuiCheckboxMessage",
         "SetSceneNodeVisibilityMessage",
     ] {
         assert!(
@@ -380,6 +381,14 @@ async fn scenario() {
     .await;
     tokio::time::sleep(Duration::from_millis(500)).await;
     assert_eq!(received.lock().expect("log").len(), 1);
+
+    // Ticking "Isolate the object" with grasps on screen detects again, and the detection says
+    // what the isolation kept (the camera's mug alone: all of it, no plane).
+    press(&mut op, ids::ISOLATE, true.into()).await;
+    until(&mut op, "isolated detection", |m| {
+        status_says(m, "isolated the object: kept")
+    })
+    .await;
 
     // The client page is not configured here: /viser/ says where to get it.
     let page = common::http_get(&addr, "/viser/").await;

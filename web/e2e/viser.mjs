@@ -3,7 +3,8 @@
 // must connect with its subprotocol, draw the camera cloud, show tograsp's control panel, take its
 // camera-rolls setting, draw the heatmap and the grasps after "Detect", and "Send to robot" must reach the independent Python
 // controller (eclipse-zenoh + rosbags) once, in the camera's frame, and its answer must show; then
-// choosing Baseline1's VAE in the generator dropdown must detect again with it.
+// choosing Baseline1's VAE in the generator dropdown must detect again with it, and ticking
+// "Isolate the object" must detect again and report what the isolation kept.
 // Usage: node e2e/viser.mjs <tograsp-bridge> <python> <viser index.html> <cloud> <task> <screenshot.png>
 
 import { mkdirSync } from "node:fs";
@@ -115,6 +116,11 @@ try {
   await page.waitForFunction(() => /detection \d+ for \w+: \d+ grasps \(\w+ ranking, proposed by the VAE\)/.test(document.body.innerText), null, { timeout: 180000 })
     .catch(async () => fail(`no VAE detection after choosing it: ${await status()}`));
   console.log(`ok: ${(await status()).match(/detection \d+ for \w+: [^;]*proposed by the VAE[^;]*/)?.[0]}`);
+  // "Isolate the object" (a Mantine checkbox): with grasps on screen, ticking it detects again.
+  await page.getByLabel("Isolate the object").check();
+  await page.waitForFunction(() => /isolated the object: kept [\d,]+ of [\d,]+ points/.test(document.body.innerText), null, { timeout: 180000 })
+    .catch(async () => fail(`no isolated detection after ticking the box: ${await status()}`));
+  console.log(`ok: ${(await status()).match(/isolated the object: [^;]*/)?.[0]}`);
   mkdirSync(dirname(resolve(shot)), { recursive: true });
   await page.screenshot({ path: shot });
   console.log(`ok: screenshot ${shot}`);

@@ -27,6 +27,8 @@ pub mod ids {
     pub const DRAWS: &str = "tograsp-draws";
     /// The fine ranking's evaluator weight α₁ (the heatmap's is 1 − α₁).
     pub const ALPHA: &str = "tograsp-alpha";
+    /// "Isolate the object": the camera sees a scene (see `tograsp_core::preprocess::isolate`).
+    pub const ISOLATE: &str = "tograsp-isolate";
     /// "Detect on the newest cloud".
     pub const DETECT: &str = "tograsp-detect";
     /// The grasp dropdown.
@@ -67,6 +69,8 @@ pub struct Panel {
     pub draws: usize,
     /// The fine ranking's evaluator weight α₁ for the next detection (the heatmap's: 1 − α₁).
     pub alpha: f32,
+    /// Whether the next detection isolates the object in the camera's scene first.
+    pub isolate: bool,
     /// One label per ranked grasp, best first.
     pub grasps: Vec<String>,
     /// The selected grasp's index in `grasps`.
@@ -174,6 +178,18 @@ fn button(
             ("value", false.into()),
             ("container_uuid", "root".into()),
             ("props", map(props)),
+        ],
+    )
+}
+
+fn checkbox(uuid: &str, order: f64, label: &str, hint: &str, value: bool) -> Value {
+    message(
+        "GuiCheckboxMessage",
+        vec![
+            ("uuid", uuid.into()),
+            ("value", value.into()),
+            ("container_uuid", "root".into()),
+            ("props", map(base_props(order, label, Some(hint), false))),
         ],
     )
 }
@@ -286,6 +302,13 @@ pub fn panel(p: &Panel) -> Batch {
         "the re-ranking's S_F = α₁·S_C + (1 − α₁)·S_V: the evaluator's weight against the heatmap's (the paper: 0.5; 1: the heatmap no longer counts)",
         p.alpha,
     ));
+    b.push(checkbox(
+        ids::ISOLATE,
+        1.8,
+        "Isolate the object",
+        "the camera sees a scene (a table top, a wall): take the supporting plane away and detect on the largest cluster left; the grasps also clear the rest",
+        p.isolate,
+    ));
     b.push(button(
         ids::DETECT,
         2.0,
@@ -344,6 +367,7 @@ pub fn panel_update(p: &Panel) -> Batch {
         ids::ALPHA,
         vec![("value", Value::F64(f64::from(p.alpha)))],
     ));
+    b.push(update(ids::ISOLATE, vec![("value", p.isolate.into())]));
     b.push(update(
         ids::GRASP,
         vec![
@@ -616,6 +640,7 @@ mod tests {
             rolls: 2,
             draws: 8,
             alpha: 0.5,
+            isolate: false,
             grasps: vec![],
             choice: 0,
             can_send: false,
@@ -638,8 +663,35 @@ mod tests {
         assert_eq!(p.grasps[0], "#1 · score 0.80 · 60 mm");
         p.can_send = false;
         assert!(send_disabled(&p));
-        assert_eq!(panel(&p).len(), 10);
-        assert_eq!(panel_update(&p).len(), 8);
+        assert_eq!(panel(&p).len(), 11);
+        assert_eq!(panel_update(&p).len(), 9);
+    }
+
+    #[test]
+    fn the_isolation_is_a_checkbox_that_shows_the_shared_setting() {
+        let checkbox_of = |batch: Batch, kind_of: &str| {
+            let (top, _) = decode_frame(&batch.encode(0.0));
+            get(&top, "messages")
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|m| kind(m) == kind_of && get(m, "uuid").as_str() == Some(ids::ISOLATE))
+                .cloned()
+                .expect("the isolation's checkbox")
+        };
+        let p = fresh_panel();
+        let created = checkbox_of(panel(&p), "GuiCheckboxMessage");
+        assert_eq!(get(&created, "value").as_bool(), Some(false));
+        assert_eq!(
+            get(get(&created, "props"), "label").as_str(),
+            Some("Isolate the object")
+        );
+        let on = Panel {
+            isolate: true,
+            ..fresh_panel()
+        };
+        let update = checkbox_of(panel_update(&on), "GuiUpdateMessage");
+        assert_eq!(get(get(&update, "updates"), "value").as_bool(), Some(true));
     }
 
     #[test]

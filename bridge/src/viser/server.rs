@@ -76,8 +76,9 @@ pub struct ViserConfig {
     /// The fine ranking's evaluator weight α₁ the viewers start from (see
     /// [`crate::headless::HeadlessConfig::alpha_coarse`]); the panel changes it.
     pub alpha_coarse: f32,
-    /// Isolate the object in each camera cloud first (`[viser.isolate]`; see
-    /// [`crate::headless::HeadlessConfig::isolate`]).
+    /// How to isolate the object in the camera's scene while the panel's "Isolate the object" box
+    /// is ticked (`[viser.isolate]`; see [`crate::headless::HeadlessConfig::isolate`]): set, the
+    /// box starts ticked; absent, it starts clear and ticking it uses the defaults.
     pub isolate: Option<tograsp_core::api::IsolateRequest>,
     /// The weights folder (default: `models/` of the served tree, the weights the app loads).
     pub models: Option<PathBuf>,
@@ -132,6 +133,7 @@ struct HubState {
     rolls: usize,
     draws: usize,
     alpha: f32,
+    isolate: bool,
     shown: Option<Shown>,
     choice: usize,
     status: Status,
@@ -146,6 +148,8 @@ struct Ask {
     draws: usize,
     /// The fine ranking's evaluator weight α₁.
     alpha: f32,
+    /// Isolate the object in the scene first.
+    isolate: bool,
 }
 
 /// What every viser viewer shares: the task, the newest detection, the selected grasp, and the
@@ -207,6 +211,7 @@ impl ViserHub {
                 rolls: cfg.rolls,
                 draws: cfg.draws,
                 alpha: cfg.alpha_coarse,
+                isolate: cfg.isolate.is_some(),
             },
         )?;
         let models = cfg
@@ -237,6 +242,7 @@ impl ViserHub {
                 rolls: cfg.rolls,
                 draws: cfg.draws,
                 alpha: cfg.alpha_coarse,
+                isolate: cfg.isolate.is_some(),
                 shown: None,
                 choice: 0,
                 status: Status {
@@ -313,6 +319,7 @@ impl ViserHub {
             rolls: s.rolls,
             draws: s.draws,
             alpha: s.alpha,
+            isolate: s.isolate,
             grasps,
             choice: s.choice,
             can_send: authorised && self.grasp_out.is_some(),
@@ -342,6 +349,7 @@ impl ViserHub {
                 rolls: s.rolls,
                 draws: s.draws,
                 alpha: s.alpha,
+                isolate: s.isolate,
             }
         };
         let task = ask.task;
@@ -404,6 +412,22 @@ impl ViserHub {
             self.changed();
         }
         chosen.map(|_| ())
+    }
+
+    /// Isolate the object in the camera's scene for the next detections, or not; when grasps
+    /// are on screen, detect again, as a new task does.
+    fn set_isolate(&self, on: bool) {
+        let again = {
+            let mut s = self.lock();
+            let again = s.isolate != on && s.shown.is_some();
+            s.isolate = on;
+            again
+        };
+        if again {
+            self.ask_detection();
+        } else {
+            self.changed();
+        }
     }
 
     /// Set the camera rolls of the next detections: a whole number in 1..=[`MAX_ROLLS`], as the
@@ -529,7 +553,8 @@ fn request(cfg: &ViserConfig, ask: Ask) -> Result<DetectRequest, HeadlessError> 
         depth_search_mm: cfg.depth_search_mm,
         draws: ask.draws,
         alpha_coarse: ask.alpha,
-        isolate: cfg.isolate,
+        // The panel's box turns it on; `[viser.isolate]` sets how (and ticks the box at start).
+        isolate: ask.isolate.then(|| cfg.isolate.unwrap_or_default()),
     })
 }
 
@@ -651,8 +676,11 @@ fn detect_and_show(hub: &ViserHub, detector: &Detector, f: &Frame, ask: Ask, seq
             },
         );
         let c = r.response.candidates;
+        let isolated = r.response.isolation.as_ref().map_or_else(String::new, |i| {
+            format!("; isolated the object: {}", i.text)
+        });
         s.status.detection = format!(
-            "detection {seq} for **{}**: {} grasps ({} ranking, proposed by the {}) on {} points, {rolls} camera {}, in {total:.0} ms; of {c}; {heat}",
+            "detection {seq} for **{}**: {} grasps ({} ranking, proposed by the {}) on {} points{isolated}, {rolls} camera {}, in {total:.0} ms; of {c}; {heat}",
             task.name(),
             grasps.len(),
             r.response.ranking,
@@ -873,6 +901,10 @@ fn act(
         (ids::ROLLS, GuiValue::Number(n)) => hub.set_rolls(n).err(),
         (ids::DRAWS, GuiValue::Number(n)) => hub.set_draws(n).err(),
         (ids::ALPHA, GuiValue::Number(n)) => hub.set_alpha(n).err(),
+        (ids::ISOLATE, GuiValue::Bool(on)) => {
+            hub.set_isolate(on);
+            None
+        }
         (ids::GRASP, GuiValue::Text(label)) => hub.choose(&label).err(),
         (ids::DETECT, GuiValue::Bool(true)) => {
             hub.ask_detection();
@@ -908,6 +940,7 @@ fn act(
             | ids::ROLLS
             | ids::DRAWS
             | ids::ALPHA
+            | ids::ISOLATE
             | ids::GRASP
             | ids::DETECT
             | ids::SEND,
