@@ -28,6 +28,10 @@ pub const MIN_PLANE_SHARE: f32 = 0.1;
 /// object leaves it whole.
 pub const MIN_PLANE_WIDTH: f32 = 0.15;
 
+/// Largest coordinate (metres) a point may have: far beyond any camera's range, and small
+/// enough that the planes' and clusters' sums of squares stay finite in `f32`.
+pub const MAX_COORDINATE: f32 = 1e5;
+
 /// RANSAC hypotheses per plane.
 const RANSAC_ITERATIONS: usize = 300;
 
@@ -220,6 +224,9 @@ pub enum IsolateError {
     /// A point is NaN or infinite.
     #[error("point {0} is not finite")]
     NonFinite(usize),
+    /// A point lies further out than [`MAX_COORDINATE`] on some axis.
+    #[error("point {0} lies further than {MAX_COORDINATE} m out: is the cloud in metres?")]
+    TooFar(usize),
     /// No point lies inside the box.
     #[error("none of the {0} points is inside the box")]
     NothingInside(usize),
@@ -248,6 +255,12 @@ pub fn isolate(points: &[[f32; 3]], opts: &Isolation) -> Result<Isolated, Isolat
     }
     if let Some(i) = points.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
         return Err(IsolateError::NonFinite(i));
+    }
+    if let Some(i) = points
+        .iter()
+        .position(|p| p.iter().any(|v| v.abs() > MAX_COORDINATE))
+    {
+        return Err(IsolateError::TooFar(i));
     }
     let mut left: Vec<usize> = match opts.within {
         Some((lo, hi)) => super::crop_box(points, lo, hi),
@@ -584,6 +597,10 @@ mod tests {
             isolate(&[[0.0; 3], [f32::NAN, 0.0, 0.0]], &opts),
             Err(IsolateError::NonFinite(1))
         );
+        assert_eq!(
+            isolate(&[[0.0; 3], [0.0, 0.0, 3e20]], &opts),
+            Err(IsolateError::TooFar(1))
+        );
         let boxed = Isolation {
             within: Some(([1.0; 3], [2.0; 3])),
             ..opts
@@ -657,6 +674,68 @@ mod tests {
             let (_, near) = clusters(&bars(0.008, step), 0.015);
             assert_eq!(near.len(), 1, "8 mm apart, every {step} m");
             assert_eq!(near[0], bars(0.008, step).len());
+        }
+    }
+
+    proptest::proptest! {
+        /// Whatever the cloud (a blob, a flat sheet, one repeated point, a line) and whatever
+        /// valid options: a typed error or a split of the points into the object, its obstacles
+        /// and the points outside the box, each point once.
+        #[test]
+        fn isolation_splits_any_cloud_or_says_why_not(
+            n in 0usize..600,
+            shape in 0u8..4,
+            scale in 0.001f32..1000.0,
+            planes in 0usize..=MAX_PLANES,
+            gap in 0.001f32..0.2,
+            min_points in 1usize..100,
+            seed in proptest::prelude::any::<u64>(),
+            boxed in proptest::prelude::any::<bool>(),
+        ) {
+            let mut r = SplitMix64::new(seed);
+            let pts: Vec<[f32; 3]> = (0..n)
+                .map(|_| {
+                    let p = [0; 3].map(|_| r.normal() as f32 * scale);
+                    match shape {
+                        0 => p,
+                        1 => [p[0], p[1], 0.0],
+                        2 => [1.0, 2.0, 3.0],
+                        _ => [p[0], 0.0, 0.0],
+                    }
+                })
+                .collect();
+            let opts = Isolation {
+                within: boxed.then_some(([-scale; 3], [scale; 3])),
+                planes,
+                gap,
+                min_points,
+                seed,
+                ..Isolation::default()
+            };
+            match isolate(&pts, &opts) {
+                Ok(got) => {
+                    proptest::prop_assert!(!got.indices.is_empty());
+                    proptest::prop_assert_eq!(
+                        got.indices.len() + got.obstacles.len() + got.outside,
+                        pts.len()
+                    );
+                    let mut seen = vec![false; pts.len()];
+                    for &i in got.indices.iter().chain(&got.obstacles) {
+                        proptest::prop_assert!(!seen[i]);
+                        seen[i] = true;
+                    }
+                    proptest::prop_assert!(got.indices.len() >= min_points);
+                }
+                Err(e) => {
+                    let expected = matches!(
+                        e,
+                        IsolateError::Empty
+                            | IsolateError::NothingInside(_)
+                            | IsolateError::NoObject { .. }
+                    );
+                    proptest::prop_assert!(expected, "{}", e);
+                }
+            }
         }
     }
 
