@@ -125,6 +125,22 @@ try {
   if (scene.listed === 0 || !/isolated the object: kept [\d,]+ of [\d,]+ points: 1 plane \([\d,]+ points\) taken away/.test(scene.status)) await fail(`the isolated scene: ${scene.listed} grasps, "${scene.status}"`);
   if (!/^isolation \d+ · FPS/.test(await page.textContent("#timings"))) await fail(`the timings do not show the isolation: ${await page.textContent("#timings")}`);
   console.log(`ok: ${scene.status}; ${await page.textContent("#timings")}`);
+  // Shift-click on the scene's point nearest the box beside the mug (the top of
+  // train/src/demo.rs's SCENE_BOX, in the scene camera's frame, which sees part of the box):
+  // the isolation then keeps the box, not the largest object.
+  const boxTop = [-0.1058, -0.0666, 0.2365];
+  const aim = await page.evaluate((p) => window.tograsp.nearestPoint(p), boxTop);
+  const at = await page.evaluate((p) => window.tograsp.screenOf(p), aim);
+  await page.keyboard.down("Shift");
+  await page.mouse.click(at.x, at.y);
+  await page.keyboard.up("Shift");
+  const picked = await page.evaluate(() => window.tograsp.picked());
+  if (!picked || !/^picked the point/.test(await page.textContent("#status"))) await fail(`shift-click picked nothing: ${await page.textContent("#status")}`);
+  await runAgain();
+  const box = await page.evaluate(() => window.tograsp.status());
+  const kept = Number(/kept ([\d,]+) of/.exec(box)?.[1].replace(/,/g, "") ?? NaN);
+  if (!(kept > 1000 && kept < 5000)) await fail(`the picked object is not the box: ${box}`);
+  console.log(`ok: shift-click at (${picked.map((v) => v.toFixed(3))}) keeps the box: ${box}`);
   await page.uncheck("#isolate");
   // A file that is not a cloud: a clear message, the grasps on screen stay.
   const junk = resolve(tmpdir(), `tograsp-e2e-junk-${process.pid}.ply`);

@@ -51,7 +51,10 @@ camera.up.set(0, -1, 0); // camera clouds: y down
 const controls = new OrbitControls(camera, canvas);
 const cloudGroup = new THREE.Group();
 const graspGroup = new THREE.Group();
-scene.add(cloudGroup, graspGroup);
+/** Where the operator shift-clicked to pick the object the isolation keeps. */
+const pickMarker = new THREE.Mesh(new THREE.SphereGeometry(0.004, 12, 8), new THREE.MeshBasicMaterial({ color: 0xd0208f }));
+pickMarker.visible = false;
+scene.add(cloudGroup, graspGroup, pickMarker);
 function resize() {
   const r = canvas.parentElement!.getBoundingClientRect();
   renderer.setSize(r.width, r.height, false);
@@ -72,6 +75,8 @@ let cloud: { points: Float32Array; name: string; frame?: { frame_id: string; sta
 let result: { response: DetectResponse; sampled: Float32Array; heat: Float32Array; task: string; tag: string } | null = null;
 let detections = 0;
 let selected = -1;
+/** The point the isolation keeps the cluster nearest to (shift-click); none: the largest. */
+let picked: [number, number, number] | null = null;
 let lastMs = 0;
 
 function heatColor(v: number): [number, number, number] {
@@ -165,6 +170,8 @@ function showCloud(c: NonNullable<typeof cloud>) {
   cloud = c;
   result = null;
   selected = -1;
+  picked = null;
+  pickMarker.visible = false;
   drawCloud();
   drawGrasps();
   renderList();
@@ -239,7 +246,9 @@ async function run() {
     draws: Number(($("draws") as HTMLInputElement).value),
     fine: ($("fine") as HTMLInputElement).checked,
     ...weights,
-    ...(($("isolate") as HTMLInputElement).checked ? { isolate: { planes: Number(($("planes") as HTMLInputElement).value) } } : {}),
+    ...(($("isolate") as HTMLInputElement).checked
+      ? { isolate: { planes: Number(($("planes") as HTMLInputElement).value), ...(picked ? { near: picked } : {}) } }
+      : {}),
   });
   const btn = $("run") as HTMLButtonElement;
   btn.disabled = true;
@@ -283,11 +292,51 @@ function exportJson() {
   URL.revokeObjectURL(a.href);
 }
 
-// Click in 3D: the grasp whose middle (between the pads) projects nearest the pointer.
-canvas.addEventListener("click", (ev) => {
-  if (!result) return;
+/** Where a click falls, in the view's normalised device coordinates. */
+function pointerNdc(ev: MouseEvent) {
   const r = canvas.getBoundingClientRect();
-  const px = new THREE.Vector2(((ev.clientX - r.left) / r.width) * 2 - 1, -((ev.clientY - r.top) / r.height) * 2 + 1);
+  return new THREE.Vector2(((ev.clientX - r.left) / r.width) * 2 - 1, -((ev.clientY - r.top) / r.height) * 2 + 1);
+}
+
+/** The cloud point that projects nearest `px` (within 2% of the view), the nearer to the
+ * camera where several are as near. */
+function cloudPointAt(px: THREE.Vector2): [number, number, number] | null {
+  if (!cloud) return null;
+  const p = cloud.points;
+  const v = new THREE.Vector3();
+  let best: [number, number, number] | null = null;
+  let bestD = 0.02, bestZ = Infinity;
+  for (let i = 0; i + 2 < p.length; i += 3) {
+    v.set(p[i], p[i + 1], p[i + 2]).project(camera);
+    if (v.z < -1 || v.z > 1) continue;
+    const d = Math.hypot(v.x - px.x, v.y - px.y);
+    if (d < bestD - 1e-4 || (Math.abs(d - bestD) <= 1e-4 && v.z < bestZ)) {
+      bestD = d; bestZ = v.z; best = [p[i], p[i + 1], p[i + 2]];
+    }
+  }
+  return best;
+}
+
+/** Shift-click: pick the object the isolation keeps (and tick the isolation), or, off the cloud,
+ * go back to the largest cluster. */
+function pick(px: THREE.Vector2) {
+  picked = cloudPointAt(px);
+  pickMarker.visible = picked !== null;
+  if (picked) {
+    pickMarker.position.set(...picked);
+    ($("isolate") as HTMLInputElement).checked = true;
+    status(`picked the point (${picked.map((v) => v.toFixed(3)).join(", ")}) m: the isolation keeps the object nearest it; press Run`);
+  } else {
+    status("no cloud point under the pointer: the isolation keeps the largest object");
+  }
+}
+
+// Click in 3D: the grasp whose middle (between the pads) projects nearest the pointer; with
+// shift, pick the object to isolate.
+canvas.addEventListener("click", (ev) => {
+  if (ev.shiftKey) return pick(pointerNdc(ev));
+  if (!result) return;
+  const px = pointerNdc(ev);
   let best = -1, bestD = 0.05;
   result.response.grasps.grasps.forEach((g, i) => {
     const m = new THREE.Vector3(0, 0, 0.09).applyMatrix4(graspMatrix(g)).project(camera);
@@ -450,4 +499,21 @@ start();
   candidates: () => result?.response.candidates ?? null,
   bridge: () => ({ connected: link?.connected ?? false, canSend: link?.canSend ?? false, cameraClouds }),
   delivery: () => lastDelivery,
+  picked: () => picked,
+  /** The cloud's point nearest `xyz` (its frame), for a test to aim at. */
+  nearestPoint: (xyz: [number, number, number]) => {
+    const p = cloud?.points ?? new Float32Array();
+    let best: number[] | null = null, bestD = Infinity;
+    for (let i = 0; i + 2 < p.length; i += 3) {
+      const d = Math.hypot(p[i] - xyz[0], p[i + 1] - xyz[1], p[i + 2] - xyz[2]);
+      if (d < bestD) { bestD = d; best = [p[i], p[i + 1], p[i + 2]]; }
+    }
+    return best;
+  },
+  /** Where `xyz` (the cloud's frame) shows in the page, in client pixels: for a test to click it. */
+  screenOf: (xyz: [number, number, number]) => {
+    const v = new THREE.Vector3(...xyz).project(camera);
+    const r = canvas.getBoundingClientRect();
+    return { x: r.left + ((v.x + 1) / 2) * r.width, y: r.top + ((1 - v.y) / 2) * r.height };
+  },
 };
