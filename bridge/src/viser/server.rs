@@ -370,18 +370,22 @@ impl ViserHub {
         let task: Task = name
             .parse()
             .map_err(|e: tograsp_core::grasp::UnknownName| e.to_string())?;
+        self.set_and_redetect(|s| std::mem::replace(&mut s.task, task) != task);
+        Ok(())
+    }
+
+    /// Apply `set` to the shared settings (it says whether it changed them) and, when it did
+    /// with grasps on screen, detect again; else show the panels what holds.
+    fn set_and_redetect(&self, set: impl FnOnce(&mut HubState) -> bool) {
         let again = {
             let mut s = self.lock();
-            let again = s.task != task && s.shown.is_some();
-            s.task = task;
-            again
+            set(&mut s) && s.shown.is_some()
         };
         if again {
             self.ask_detection();
         } else {
             self.changed();
         }
-        Ok(())
     }
 
     /// Choose the generator of the next detections, one the loaded weights offer; detects again
@@ -397,19 +401,9 @@ impl ViserHub {
                     Err(format!("no weights are loaded for the {g} generator"))
                 }
             });
-        let again = match chosen {
-            Ok(g) => {
-                let mut s = self.lock();
-                let again = s.generator != g && s.shown.is_some();
-                s.generator = g;
-                again
-            }
-            Err(_) => false,
-        };
-        if again {
-            self.ask_detection();
-        } else {
-            self.changed();
+        match chosen {
+            Ok(g) => self.set_and_redetect(|s| std::mem::replace(&mut s.generator, g) != g),
+            Err(_) => self.changed(),
         }
         chosen.map(|_| ())
     }
@@ -417,17 +411,7 @@ impl ViserHub {
     /// Isolate the object in the camera's scene for the next detections, or not; when grasps
     /// are on screen, detect again, as a new task does.
     fn set_isolate(&self, on: bool) {
-        let again = {
-            let mut s = self.lock();
-            let again = s.isolate != on && s.shown.is_some();
-            s.isolate = on;
-            again
-        };
-        if again {
-            self.ask_detection();
-        } else {
-            self.changed();
-        }
+        self.set_and_redetect(|s| std::mem::replace(&mut s.isolate, on) != on);
     }
 
     /// Set the camera rolls of the next detections: a whole number in 1..=[`MAX_ROLLS`], as the
