@@ -129,9 +129,9 @@ pub struct RequestSettings<'a> {
 }
 
 /// A checked detection request, as headless mode and the viser viewer build them from their
-/// settings.
+/// settings ([`DetectRequest::from_json`] checks every part of it).
 pub fn detect_request(s: &RequestSettings) -> Result<DetectRequest, HeadlessError> {
-    let request = DetectRequest::from_json(
+    Ok(DetectRequest::from_json(
         &serde_json::json!({
             "task": s.task, "generator": s.generator, "candidates": s.candidates,
             "top_k": s.top_k, "fine": s.fine, "rolls": s.rolls,
@@ -140,9 +140,7 @@ pub fn detect_request(s: &RequestSettings) -> Result<DetectRequest, HeadlessErro
             "isolate": s.isolate,
         })
         .to_string(),
-    )?;
-    request.check()?;
-    Ok(request)
+    )?)
 }
 
 /// The detector from the weights in `models` (`ien-lite.bpk`, `evaluator-lite.bpk`, optional

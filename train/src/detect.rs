@@ -230,15 +230,17 @@ pub fn run_detect(
     let parsed = read_cloud(cloud)?;
     let name = cloud.file_name().and_then(|n| n.to_str());
     let t = Instant::now();
-    let (object, obstacles, isolation) = match isolation {
+    // Isolated, the object is a new cloud; otherwise the networks take the parsed one as it is.
+    let (isolated, obstacles, isolation) = match isolation {
         Some(iso) => {
             let scene = isolate_points(&parsed.cloud.points, iso)?;
             let object = PointCloud::from_points(scene.object);
-            (object, scene.obstacles, Some(scene.report))
+            (Some(object), scene.obstacles, Some(scene.report))
         }
-        None => (parsed.cloud.clone(), Vec::new(), None),
+        None => (None, Vec::new(), None),
     };
-    let detection = tograsp_core::nets::block_on(detect_among(models, &object, &obstacles, opts))?;
+    let object = isolated.as_ref().unwrap_or(&parsed.cloud);
+    let detection = tograsp_core::nets::block_on(detect_among(models, object, &obstacles, opts))?;
     let seconds = t.elapsed().as_secs_f64();
     std::fs::create_dir_all(out)?;
     let json = out.join("grasps.json");
@@ -257,7 +259,8 @@ pub fn run_detect(
     draw(
         &parsed.cloud.points,
         &detection,
-        (opts.task, look),
+        opts.task,
+        look,
         name.unwrap_or("cloud"),
         &picture,
     )?;
@@ -276,7 +279,8 @@ pub fn run_detect(
 fn draw(
     points: &[[f32; 3]],
     d: &Detection,
-    (task, look): (Task, UnitQuaternion<f32>),
+    task: Task,
+    look: UnitQuaternion<f32>,
     name: &str,
     png: &Path,
 ) -> Result<()> {

@@ -210,7 +210,7 @@ pub fn isolate_points(points: &[[f32; 3]], iso: &Isolation) -> Result<IsolatedSc
     let got = isolate(points, iso)?;
     let gather = |idx: &[usize]| idx.iter().map(|&i| points[i]).collect();
     let (object, obstacles) = (gather(&got.indices), gather(&got.obstacles));
-    let ms = t.elapsed().as_secs_f64() * 1000.0;
+    let ms = crate::pipeline::ms_since(t);
     Ok(IsolatedScene {
         object,
         obstacles,

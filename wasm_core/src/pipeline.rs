@@ -555,7 +555,8 @@ pub fn rank_checked(
         .collect()
 }
 
-fn ms_since(t: Instant) -> f64 {
+/// Milliseconds since `t`, as every stage's timing is given.
+pub(crate) fn ms_since(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
