@@ -154,6 +154,13 @@ struct LatentArgs {
     /// samples, through its own MLP (`BackboneSpec::with_msg`; default: single-scale).
     #[arg(long)]
     msg: bool,
+    /// Widen the backbone: every PointNet++ level's MLP and the global abstraction's hidden
+    /// layers this many times as wide (the feature the streams read keeps its length).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=8))]
+    backbone_width: u16,
+    /// This many times as many centres in every PointNet++ level.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=8))]
+    backbone_centres: u16,
     /// Latent vector length (the paper: 2).
     #[arg(long, default_value_t = 2)]
     latent: usize,
@@ -174,6 +181,10 @@ impl LatentArgs {
         if self.msg {
             base.backbone = base.backbone.with_msg();
         }
+        base.backbone = base.backbone.widened(
+            usize::from(self.backbone_width),
+            usize::from(self.backbone_centres),
+        );
         IenConfig {
             latent: self.latent,
             entry: match self.latent_entry {

@@ -172,6 +172,43 @@ impl BackboneSpec {
         }
     }
 
+    /// The same levels `width` times as wide (every grouped level's MLP and the global
+    /// abstraction's hidden layers; the global feature keeps its length, so what reads it is
+    /// unchanged) and with `centres` times as many centres per level. `widened(1, 1)` is `self`.
+    pub fn widened(self, width: usize, centres: usize) -> Self {
+        let scale = |w: &[usize]| w.iter().map(|&c| c * width).collect::<Vec<_>>();
+        let last = self.global.len().saturating_sub(1);
+        Self {
+            levels: self
+                .levels
+                .iter()
+                .map(|l| LevelSpec {
+                    centres: l.centres * centres,
+                    ..*l
+                })
+                .collect(),
+            widths: self.widths.iter().map(|w| scale(w)).collect(),
+            global: self
+                .global
+                .iter()
+                .enumerate()
+                .map(|(i, &c)| if i < last { c * width } else { c })
+                .collect(),
+            extra_scales: self
+                .extra_scales
+                .iter()
+                .map(|s| {
+                    s.iter()
+                        .map(|e| ScaleSpec {
+                            widths: scale(&e.widths),
+                            ..e.clone()
+                        })
+                        .collect()
+                })
+                .collect(),
+        }
+    }
+
     /// Whether any level groups at more than one scale.
     pub fn is_msg(&self) -> bool {
         self.extra_scales.iter().any(|s| !s.is_empty())
@@ -293,10 +330,8 @@ mod tests {
         Tensor::from_data(TensorData::new(v, [n, 3]), device)
     }
 
-    #[test]
-    fn multi_scale_grouping_adds_a_ball_per_level_and_keeps_the_feature_size() {
-        let device = Device::flex();
-        let ssg = BackboneSpec {
+    fn small() -> BackboneSpec {
+        BackboneSpec {
             levels: vec![
                 LevelSpec {
                     centres: 16,
@@ -312,7 +347,41 @@ mod tests {
             widths: vec![vec![8, 16], vec![24]],
             global: vec![32],
             extra_scales: Vec::new(),
-        };
+        }
+    }
+
+    #[test]
+    fn a_widened_backbone_keeps_its_feature_length_and_runs() {
+        let device = Device::flex();
+        let base = BackboneSpec {
+            global: vec![12, 32],
+            ..small()
+        }
+        .with_msg();
+        assert_eq!(base.clone().widened(1, 1), base);
+        let wide = base.clone().widened(2, 2);
+        assert_eq!(wide.widths, vec![vec![16, 32], vec![48]]);
+        assert_eq!(wide.global, vec![24, 32]);
+        assert_eq!(wide.extra_scales[0][0].widths, vec![16, 32]);
+        assert_eq!(
+            wide.extra_scales[1][0].radius,
+            base.extra_scales[1][0].radius
+        );
+        assert_eq!(
+            wide.levels.iter().map(|l| l.centres).collect::<Vec<_>>(),
+            vec![32, 8]
+        );
+        assert_eq!(wide.out_features(), base.out_features());
+        let c = clouds(2, 96);
+        let net = Backbone::new(&wide, 0, &device);
+        let out = net.forward(flat(&c, &device), None, &wide.plan(&c));
+        assert_eq!(out.dims(), [2, 32]);
+    }
+
+    #[test]
+    fn multi_scale_grouping_adds_a_ball_per_level_and_keeps_the_feature_size() {
+        let device = Device::flex();
+        let ssg = small();
         let msg = ssg.clone().with_msg();
         assert!(!ssg.is_msg() && msg.is_msg());
         assert_eq!(msg.extra_scales[0][0].radius, 0.04);
