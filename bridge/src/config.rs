@@ -40,6 +40,7 @@
 //! generator = "vae"             # Baseline1's VAE proposes (default "ien")
 //! models = "static/models"
 //! topic = "/tograsp/grasps"      # PoseArray; JSON on tograsp/grasps/json
+//! heatmap_topic = "/tograsp/heatmap"  # PointCloud2, the task's heat as intensity ("": none)
 //!
 //! [headless.isolate]            # the camera sees a scene: isolate the object first (README)
 //! planes = 2                    # the table top and a wall behind it (default 1)

@@ -3,10 +3,14 @@
 //! skipped, never queued) for one configured task, and the ranked grasps are published as
 //! `geometry_msgs/PoseArray` on the rmw_zenoh key of [`HeadlessConfig::topic`] (frame and stamp of
 //! the cloud, rmw_zenoh attachment) and as a `tograsp.grasps/v1` JSON document on
-//! [`HeadlessConfig::json_key`] (same order: best first; ids `g0`, `g1`, …).
+//! [`HeadlessConfig::json_key`] (same order: best first; ids `g0`, `g1`, …). With an affordance
+//! network, the points the networks saw go out too, as `sensor_msgs/PointCloud2` with the task's
+//! heat in an `intensity` field, on [`HeadlessConfig::heatmap_topic`] (RViz colours a cloud by
+//! it), in the same frame and stamp.
 
 use crate::camera::{CameraError, CameraIn};
 use crate::config::CameraSettings;
+use crate::ros2::pointcloud2::{self, encode_with_intensity};
 use crate::ros2::pose::{encode_pose_array, Pose, POSE_ARRAY_HASH, POSE_ARRAY_TYPE};
 use crate::ros2::rmw::{Attachment, RmwError, TopicKey};
 use serde::Deserialize;
@@ -15,7 +19,9 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use tograsp_core::api::{ApiError, DetectRequest, Detector, IsolateRequest};
-use tograsp_core::pipeline::{DetectError, Generator, Weights};
+use tograsp_core::grasp::Task;
+use tograsp_core::pipeline::{heat_column, DetectError, Generator, Weights};
+use tograsp_core::PointCloud;
 use zenoh::Wait;
 
 /// What headless mode detects and where it publishes.
@@ -56,6 +62,8 @@ pub struct HeadlessConfig {
     pub topic: String,
     /// Key of the JSON grasp set.
     pub json_key: String,
+    /// The heatmap's PointCloud2 topic (`""`: not published).
+    pub heatmap_topic: String,
 }
 
 impl Default for HeadlessConfig {
@@ -74,6 +82,7 @@ impl Default for HeadlessConfig {
             models: PathBuf::from("static/models"),
             topic: "/tograsp/grasps".into(),
             json_key: "tograsp/grasps/json".into(),
+            heatmap_topic: "/tograsp/heatmap".into(),
         }
     }
 }
@@ -178,6 +187,24 @@ pub struct Headless {
     failed: Arc<AtomicU64>,
     /// The rmw_zenoh key poses go to.
     pub pose_key: String,
+    /// The rmw_zenoh key the heatmap cloud goes to (`None`: not published).
+    pub heatmap_key: Option<String>,
+}
+
+/// The networks' points with the task's heat as their intensity: as many points as the heatmap
+/// covers (`None` without a heatmap).
+fn heat_cloud(sampled: &[f32], heat: &[f32], task: Task) -> Option<(PointCloud, Vec<f32>)> {
+    if heat.is_empty() {
+        return None;
+    }
+    let mut column = heat_column(heat, task);
+    let points: Vec<[f32; 3]> = sampled
+        .chunks_exact(3)
+        .take(column.len())
+        .map(|c| [c[0], c[1], c[2]])
+        .collect();
+    column.truncate(points.len());
+    Some((PointCloud::from_points(points), column))
 }
 
 impl Headless {
@@ -199,6 +226,10 @@ impl Headless {
             alpha_coarse: cfg.alpha_coarse,
             isolate: cfg.isolate,
         })?;
+        let task: Task = request
+            .task
+            .parse()
+            .map_err(|e| ApiError::BadRequest(format!("{e}")))?;
         let detector = load_detector(&cfg.models, cfg.generator)?;
         let key = TopicKey::new(
             camera.domain,
@@ -212,6 +243,21 @@ impl Headless {
             .declare_publisher(cfg.json_key.clone())
             .wait()
             .map_err(zerr)?;
+        let heat_key = (!cfg.heatmap_topic.is_empty())
+            .then(|| {
+                TopicKey::new(
+                    camera.domain,
+                    &cfg.heatmap_topic,
+                    pointcloud2::TYPE_NAME,
+                    camera.distro.hash(pointcloud2::TYPE_HASH),
+                )
+            })
+            .transpose()?
+            .map(|k| k.expr());
+        let heat = heat_key
+            .as_ref()
+            .map(|k| session.declare_publisher(k.clone()).wait().map_err(zerr))
+            .transpose()?;
         let cam = CameraIn::start(session, &camera.subscription())?;
         let stop = Arc::new(AtomicBool::new(false));
         let (published, failed) = (Arc::new(AtomicU64::new(0)), Arc::new(AtomicU64::new(0)));
@@ -221,6 +267,7 @@ impl Headless {
             Arc::clone(&failed),
         );
         let gid = crate::session::publisher_gid(session, 2);
+        let heat_gid = crate::session::publisher_gid(session, 3);
         let worker = std::thread::spawn(move || {
             let mut sequence = 0i64;
             while !s.load(Ordering::Relaxed) {
@@ -260,6 +307,23 @@ impl Headless {
                         json.put(serde_json::to_string(&set).unwrap_or_default())
                             .encoding(zenoh::bytes::Encoding::APPLICATION_JSON)
                             .wait()
+                    })
+                    .and_then(|()| {
+                        let (Some(publisher), Some((cloud, column))) =
+                            (&heat, heat_cloud(&result.sampled, &result.heat, task))
+                        else {
+                            return Ok(());
+                        };
+                        publisher
+                            .put(encode_with_intensity(&cloud, Some(&column), &header, false))
+                            .attachment(
+                                Attachment {
+                                    gid: heat_gid,
+                                    ..attachment
+                                }
+                                .encode(),
+                            )
+                            .wait()
                     });
                 match sent {
                     Ok(()) => p.fetch_add(1, Ordering::Relaxed),
@@ -273,6 +337,7 @@ impl Headless {
             published,
             failed,
             pose_key: key.expr(),
+            heatmap_key: heat_key,
         })
     }
 

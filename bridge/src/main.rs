@@ -216,12 +216,15 @@ fn main() -> Result<()> {
             let h =
                 tograsp_bridge::headless::Headless::start(&session, &cfg.camera, &cfg.headless)?;
             println!(
-                "headless: task {} ({} proposing) on {}, grasps out on {} and {}",
+                "headless: task {} ({} proposing) on {}, grasps out on {} and {}{}",
                 cfg.headless.task,
                 cfg.headless.generator,
                 cfg.camera.topic,
                 h.pose_key,
-                cfg.headless.json_key
+                cfg.headless.json_key,
+                h.heatmap_key
+                    .as_ref()
+                    .map_or_else(String::new, |k| format!(", the heatmap on {k}"))
             );
             let mut last = h.stats();
             loop {

@@ -1,7 +1,8 @@
 //! Headless mode over real Zenoh with the shipped weights: a camera cloud in, the ranked grasps
 //! out as PoseArray (rmw_zenoh key, attachment, the cloud's frame and stamp) and as JSON, in the
-//! same order; a cloud too small to detect on is counted as failed and the mode keeps going. With
-//! `[headless.isolate]`, a scene's object is isolated and grasped.
+//! same order, and the networks' points with the task's heat as a PointCloud2 `intensity`; a cloud
+//! too small to detect on is counted as failed and the mode keeps going. With
+//! `[headless.isolate]`, a scene's object is isolated and grasped, and the heatmap holds only it.
 
 mod common;
 
@@ -10,6 +11,7 @@ use std::time::Duration;
 use tograsp_bridge::config::CameraSettings;
 use tograsp_bridge::demo_camera::DemoCamera;
 use tograsp_bridge::headless::{Headless, HeadlessConfig};
+use tograsp_bridge::ros2::pointcloud2::{decode, DecodeLimits, DecodedCloud};
 use tograsp_bridge::ros2::pose::decode_pose_array;
 use tograsp_bridge::ros2::rmw::Attachment;
 use tograsp_bridge::session::Distro;
@@ -17,8 +19,38 @@ use tograsp_core::grasp::json::GraspSet;
 use tograsp_core::PointCloud;
 use zenoh::Wait;
 
-/// A PoseArray payload and its attachment, as the robot received them.
+/// A payload and its attachment, as the robot received them.
 type Received = (Vec<u8>, Option<Attachment>);
+
+/// Every sample `robot` receives on `key`, with its rmw_zenoh attachment, and the subscriber
+/// that collects them (they stop with it).
+fn raw_samples(
+    robot: &zenoh::Session,
+    key: &str,
+) -> (Arc<Mutex<Vec<Received>>>, zenoh::pubsub::Subscriber<()>) {
+    let got: Arc<Mutex<Vec<Received>>> = Arc::default();
+    let g = Arc::clone(&got);
+    let subscriber = robot
+        .declare_subscriber(key.to_string())
+        .callback(move |s| {
+            let a = s
+                .attachment()
+                .and_then(|a| Attachment::decode(&a.to_bytes()).ok());
+            g.lock()
+                .expect("lock")
+                .push((s.payload().to_bytes().to_vec(), a));
+        })
+        .wait()
+        .expect("subscriber");
+    (got, subscriber)
+}
+
+/// The first heatmap cloud `got` receives, decoded, with its attachment.
+fn first_heatmap(got: &Arc<Mutex<Vec<Received>>>) -> (DecodedCloud, Attachment) {
+    let got = common::wait_until(|| got.lock().expect("lock").clone(), |g| !g.is_empty());
+    let d = decode(&got[0].0, &DecodeLimits::default()).expect("PointCloud2");
+    (d, got[0].1.expect("rmw_zenoh attachment"))
+}
 
 #[test]
 fn headless_mode_publishes_ranked_grasps_for_each_cloud() {
@@ -86,20 +118,12 @@ fn publishes() {
     assert!(h
         .pose_key
         .starts_with("0/tograsp/grasps/geometry_msgs::msg::dds_::PoseArray_/RIHS01_af0c"));
-    let got: Arc<Mutex<Vec<Received>>> = Arc::default();
-    let g = Arc::clone(&got);
-    let _poses = robot
-        .declare_subscriber(h.pose_key.clone())
-        .callback(move |s| {
-            let a = s
-                .attachment()
-                .and_then(|a| Attachment::decode(&a.to_bytes()).ok());
-            g.lock()
-                .expect("lock")
-                .push((s.payload().to_bytes().to_vec(), a));
-        })
-        .wait()
-        .expect("subscriber");
+    let heat_key = h.heatmap_key.clone().expect("a heatmap topic by default");
+    assert!(
+        heat_key.starts_with("0/tograsp/heatmap/sensor_msgs::msg::dds_::PointCloud2_/RIHS01_9198")
+    );
+    let (got, _poses) = raw_samples(&robot, &h.pose_key);
+    let (heat, _heat) = raw_samples(&robot, &heat_key);
     let (sets, _json) = grasp_sets(&robot, &cfg.json_key);
     std::thread::sleep(Duration::from_millis(500));
     let play = |cloud: &PointCloud| play(&robot, &camera.topic, cloud);
@@ -134,6 +158,31 @@ fn publishes() {
         scores.windows(2).all(|w| w[0] >= w[1]),
         "best first: {scores:?}"
     );
+    // The heatmap: the cloud's frame and stamp, an attachment of its own publisher, one `pour`
+    // heat in [0, 1] per point (the network's own values: RViz sets its colour range from them),
+    // not the same everywhere, every point on the mug.
+    let (d, a) = first_heatmap(&heat);
+    assert_eq!(d.header, header);
+    assert_ne!(a.gid, got[0].1.expect("attachment").gid);
+    let values = d.intensity.expect("an intensity field");
+    assert_eq!(values.len(), d.cloud.len());
+    assert!(d.cloud.len() >= 512, "{} points", d.cloud.len());
+    assert!(values.iter().all(|v| (0.0..=1.0).contains(v)));
+    let (lo, hi) = values
+        .iter()
+        .fold((1.0f32, 0.0f32), |(l, h), &v| (l.min(v), h.max(v)));
+    assert!(hi - lo > 0.05, "heat {lo}–{hi}");
+    let (min, max) = cloud.bounds().expect("points");
+    for p in &d.cloud.points {
+        assert!((0..3).all(|k| p[k] >= min[k] - 1e-4 && p[k] <= max[k] + 1e-4));
+    }
+    drop(h);
+    let none = HeadlessConfig {
+        heatmap_topic: String::new(),
+        ..cfg
+    };
+    let h = Headless::start(&bridge, &camera, &none).expect("headless without a heatmap");
+    assert_eq!(h.heatmap_key, None);
 }
 
 #[test]
@@ -155,6 +204,7 @@ fn isolates() {
     let camera = CameraSettings::default();
     let h = Headless::start(&bridge, &camera, &cfg).expect("headless");
     let (sets, _json) = grasp_sets(&robot, &cfg.json_key);
+    let (heat, _heat) = raw_samples(&robot, h.heatmap_key.as_deref().expect("heatmap"));
     std::thread::sleep(Duration::from_millis(500));
     play(&robot, &camera.topic, &scene);
     let s = common::wait_until(|| h.stats(), |s| s.published + s.failed >= 1);
@@ -169,5 +219,16 @@ fn isolates() {
     for g in &sets[0].grasps {
         let d: f32 = (0..3).map(|k| (g.position[k] - middle[k]).powi(2)).sum();
         assert!(d.sqrt() < 0.18, "{:?} from {middle:?}", g.position);
+    }
+    // The heatmap holds the points the networks saw: the mug's, none of the table's.
+    let (d, _) = first_heatmap(&heat);
+    assert!(!d.cloud.is_empty());
+    for p in &d.cloud.points {
+        let nearest = mug
+            .points
+            .iter()
+            .map(|q| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f32>())
+            .fold(f32::INFINITY, f32::min);
+        assert!(nearest.sqrt() < 1e-4, "{p:?} is not a mug point");
     }
 }

@@ -141,6 +141,35 @@ def pointcloud2(d):
               open(os.path.join(d, "expected.json"), "w"))
 
 
+def read_clouds(d):
+    """Deserialise the bridge's PointCloud2 files with rosbags and read their fields with numpy:
+    the header, the field names, x y z and, where present, rgb (unpacked) and intensity."""
+    import os
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    out = {}
+    for f in sorted(os.listdir(d)):
+        m = ts.deserialize_cdr(open(os.path.join(d, f), "rb").read(), "sensor_msgs/msg/PointCloud2")
+        order = ">" if m.is_bigendian else "<"
+        kinds = {7: "f4", 6: "u4", 8: "f8"}
+        dtype = np.dtype({"names": [x.name for x in m.fields],
+                          "formats": [order + kinds[x.datatype] for x in m.fields],
+                          "offsets": [x.offset for x in m.fields], "itemsize": m.point_step})
+        rec = np.frombuffer(bytes(m.data), dtype=dtype, count=m.height * m.width)
+        names = [x.name for x in m.fields]
+        entry = {"frame_id": m.header.frame_id, "sec": m.header.stamp.sec, "nanosec": m.header.stamp.nanosec,
+                 "fields": names, "height": m.height, "width": m.width,
+                 "points": np.stack([rec["x"], rec["y"], rec["z"]], axis=1).astype(float).tolist()}
+        if "rgb" in names:
+            packed = rec["rgb"].view(order + "u4")
+            entry["colors"] = np.stack([(packed >> 16) & 255, (packed >> 8) & 255, packed & 255], axis=1).tolist()
+        if "intensity" in names:
+            entry["intensity"] = rec["intensity"].astype(float).tolist()
+        out[f] = entry
+    json.dump(out, sys.stdout)
+
+
 def _pose_types():
     from rosbags.typesys import Stores, get_typestore
     ts = get_typestore(Stores.ROS2_JAZZY)
@@ -199,6 +228,8 @@ if __name__ == "__main__":
         load(sys.argv[2])
     elif cmd == "pointcloud2":
         pointcloud2(sys.argv[2])
+    elif cmd == "read-clouds":
+        read_clouds(sys.argv[2])
     elif cmd == "poses":
         poses(sys.argv[2])
     elif cmd == "read-poses":

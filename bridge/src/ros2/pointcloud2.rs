@@ -146,6 +146,8 @@ pub struct DecodedCloud {
     pub header: Header,
     /// The finite points, with colours when the message has `rgb`/`rgba`.
     pub cloud: PointCloud,
+    /// Per kept point, its `intensity` field (any numeric type) when the message has one.
+    pub intensity: Option<Vec<f32>>,
     /// Points dropped for NaN/Inf coordinates.
     pub dropped_non_finite: usize,
     /// Organised height (1 for unorganised clouds).
@@ -216,6 +218,8 @@ pub fn decode(buf: &[u8], limits: &DecodeLimits) -> Result<DecodedCloud, Pc2Erro
         .or_else(|_| field("rgba"))
         .ok()
         .filter(|(_, s)| s.size() == 4);
+    // Optional, as colours are: a camera whose intensity field is unusable still gives points.
+    let intensity_field = field("intensity").ok();
     if count > 0 {
         if row_step < (width as usize).saturating_mul(point_step) {
             return Err(Pc2Error::Layout(format!(
@@ -234,6 +238,7 @@ pub fn decode(buf: &[u8], limits: &DecodeLimits) -> Result<DecodedCloud, Pc2Erro
     }
     let mut points = Vec::with_capacity(count);
     let mut colors = rgb.map(|_| Vec::with_capacity(count));
+    let mut intensity = intensity_field.map(|_| Vec::with_capacity(count));
     let mut dropped = 0;
     for row in 0..height as usize {
         for col in 0..width as usize {
@@ -253,6 +258,9 @@ pub fn decode(buf: &[u8], limits: &DecodeLimits) -> Result<DecodedCloud, Pc2Erro
                 };
                 c.push([(packed >> 16) as u8, (packed >> 8) as u8, packed as u8]);
             }
+            if let (Some(v), Some((o, s))) = (intensity.as_mut(), intensity_field) {
+                v.push(s.read(&p[o..], big) as f32);
+            }
         }
     }
     if points.is_empty() {
@@ -261,6 +269,7 @@ pub fn decode(buf: &[u8], limits: &DecodeLimits) -> Result<DecodedCloud, Pc2Erro
     Ok(DecodedCloud {
         header,
         cloud: PointCloud { points, colors },
+        intensity,
         dropped_non_finite: dropped,
         height,
         width,
@@ -270,17 +279,32 @@ pub fn decode(buf: &[u8], limits: &DecodeLimits) -> Result<DecodedCloud, Pc2Erro
 /// Encode an unorganised cloud: `x y z` float32 (+ packed `rgb` float32 with colours), CDR in the
 /// given byte order, point data in the same order. This is what the bridge's demo camera sends.
 pub fn encode(cloud: &PointCloud, header: &Header, big_endian: bool) -> Vec<u8> {
+    encode_with_intensity(cloud, None, header, big_endian)
+}
+
+/// [`encode`] with a float32 `intensity` field after the others, one value per point (what RViz
+/// colours a cloud by: headless mode's heatmap). `None`, or a slice whose length is not the
+/// cloud's, writes no such field.
+pub fn encode_with_intensity(
+    cloud: &PointCloud,
+    intensity: Option<&[f32]>,
+    header: &Header,
+    big_endian: bool,
+) -> Vec<u8> {
     let with_rgb = cloud.colors.is_some();
-    let point_step = if with_rgb { 16 } else { 12 };
+    let intensity = intensity.filter(|v| v.len() == cloud.len());
+    let mut names = vec!["x", "y", "z"];
+    if with_rgb {
+        names.push("rgb");
+    }
+    if intensity.is_some() {
+        names.push("intensity");
+    }
+    let point_step = 4 * names.len() as u32;
     let mut w = Writer::new(big_endian);
     header.write(&mut w);
     w.u32(1);
     w.u32(cloud.len() as u32);
-    let names: &[&str] = if with_rgb {
-        &["x", "y", "z", "rgb"]
-    } else {
-        &["x", "y", "z"]
-    };
     w.u32(names.len() as u32);
     for (i, n) in names.iter().enumerate() {
         w.string(n);
@@ -309,6 +333,9 @@ pub fn encode(cloud: &PointCloud, header: &Header, big_endian: bool) -> Vec<u8> 
                 &mut data,
                 u32::from(r) << 16 | u32::from(g) << 8 | u32::from(b),
             );
+        }
+        if let Some(v) = intensity {
+            put(&mut data, v[i].to_bits());
         }
     }
     w.bytes(&data);
@@ -399,6 +426,31 @@ mod tests {
     }
 
     #[test]
+    fn intensity_round_trips_beside_colours_and_a_wrong_length_writes_none() {
+        let heat = [0.25, 1.0, 0.0];
+        for be in [false, true] {
+            let bytes = encode_with_intensity(&cloud(), Some(&heat), &header(), be);
+            let d = decode(&bytes, &DecodeLimits::default()).unwrap();
+            assert_eq!(d.cloud, cloud(), "big endian {be}");
+            assert_eq!(d.intensity.as_deref(), Some(&heat[..]));
+        }
+        let plain = PointCloud::from_points(cloud().points);
+        let d = decode(
+            &encode_with_intensity(&plain, Some(&heat), &header(), false),
+            &DecodeLimits::default(),
+        )
+        .unwrap();
+        assert_eq!(
+            (d.cloud.colors, d.intensity.as_deref()),
+            (None, Some(&heat[..]))
+        );
+        let short = encode_with_intensity(&plain, Some(&heat[..2]), &header(), false);
+        assert_eq!(short, encode(&plain, &header(), false));
+        let d = decode(&short, &DecodeLimits::default()).unwrap();
+        assert_eq!(d.intensity, None);
+    }
+
+    #[test]
     fn organised_padded_double_clouds_with_nans() {
         for big in [false, true] {
             let d = decode(&organised(big), &DecodeLimits::default()).unwrap();
@@ -409,6 +461,8 @@ mod tests {
             assert_eq!(d.dropped_non_finite, 1);
             assert_eq!((d.height, d.width), (2, 2));
             assert_eq!(d.cloud.colors, None);
+            // The u8 intensity of the kept points (all 0 here), aligned with them.
+            assert_eq!(d.intensity, Some(vec![0.0; 3]));
         }
     }
 
