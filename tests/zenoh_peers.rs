@@ -1,11 +1,14 @@
 //! The bridge against independent Zenoh peers (eclipse-zenoh 1.10.2 in Python, rosbags CDR): a
 //! camera publishes real PointCloud2 bytes that the bridge decodes, and a robot controller
-//! deserialises the bridge's PoseStamped, checks the rmw_zenoh attachment and acknowledges.
+//! deserialises the bridge's PoseStamped, checks the rmw_zenoh attachment and acknowledges; a
+//! robot beside headless mode deserialises its PoseArray and its heatmap PointCloud2.
 
 use std::time::{Duration, Instant};
 use tograsp_bridge::camera::CameraIn;
 use tograsp_bridge::config::CameraSettings;
+use tograsp_bridge::demo_camera::DemoCamera;
 use tograsp_bridge::grasp_out::{AckStatus, Delivery, GraspOut, GraspOutConfig, SelectedGrasp};
+use tograsp_bridge::headless::{Headless, HeadlessConfig};
 use tograsp_bridge::session::{free_local_endpoint, SessionConfig};
 use tograsp_core::grasp::json::GraspRecord;
 use tograsp_core::grasp::Task;
@@ -113,6 +116,117 @@ fn clients_of_a_router_reach_each_other_through_it() {
 /// A Python camera publishes four rosbags-serialised clouds; the bridge keeps the newest. Peer to
 /// peer, or (`router`) both as clients of a Python router, as a multi-site deployment through
 /// zenohd would be.
+/// Headless mode on the demo mug, seen by a Python robot (eclipse-zenoh + rosbags): the node's
+/// and both publishers' liveliness tokens, the ranked poses and the heatmap cloud, each with its
+/// own publisher's attachment, in the camera's frame and stamp.
+#[test]
+fn a_python_robot_reads_headless_modes_poses_and_heatmap() {
+    let Some(py) = python("a_python_robot_reads_headless_modes_poses_and_heatmap") else {
+        return;
+    };
+    let root = tograsp_tests::workspace_root();
+    let ep = free_local_endpoint().expect("port");
+    let bridge = SessionConfig::peer(std::slice::from_ref(&ep), &[])
+        .open()
+        .expect("bridge session");
+    let cfg = HeadlessConfig {
+        task: "pour".into(),
+        candidates: 64,
+        top_k: 5,
+        models: root.join("static/models"),
+        ..HeadlessConfig::default()
+    };
+    let camera = CameraSettings::default();
+    let h = Headless::start(&bridge, &camera, &cfg).expect("headless");
+    let peer = LivePeer::start(&py, "zenoh_peer.py", &["robot", &ep]);
+    let (_, before) = peer.until_event("ready", 30);
+    let tokens: Vec<String> = before
+        .iter()
+        .find(|e| e["event"] == "liveliness")
+        .and_then(|e| serde_json::from_value(e["tokens"].clone()).ok())
+        .unwrap_or_default();
+    for want in [
+        "/NN/%/%/tograsp_headless",
+        "/MP/%/%/tograsp_headless/%tograsp%grasps/geometry_msgs::msg::dds_::PoseArray_/RIHS01_",
+        "/MP/%/%/tograsp_headless/%tograsp%heatmap/sensor_msgs::msg::dds_::PointCloud2_/RIHS01_",
+    ] {
+        assert!(
+            tokens.iter().any(|t| t.contains(want)),
+            "the robot sees {want}: {tokens:?}"
+        );
+    }
+    let bytes = std::fs::read(root.join("static/demo/mug.pcd")).expect("demo mug");
+    let mug = tograsp_core::io::parse_cloud(&bytes, Some("mug.pcd"), &Default::default())
+        .expect("parse")
+        .cloud;
+    let cam = SessionConfig::peer(&[], std::slice::from_ref(&ep))
+        .open()
+        .expect("camera session");
+    DemoCamera {
+        domain: 0,
+        topic: camera.topic.clone(),
+        distro: camera.distro,
+        frame_id: "camera_depth_optical_frame".into(),
+        rate_hz: 10.0,
+        count: Some(1),
+    }
+    .run(&cam, &mug, |_| {})
+    .expect("camera");
+    let mut events: Vec<serde_json::Value> = Vec::new();
+    let t = Instant::now();
+    while t.elapsed() < Duration::from_secs(120)
+        && !["poses", "heatmap"]
+            .iter()
+            .all(|k| events.iter().any(|e| e["event"] == *k))
+    {
+        events.extend(
+            peer.drain(1)
+                .iter()
+                .map(|l| serde_json::from_str::<serde_json::Value>(l).expect("JSON")),
+        );
+    }
+    let event = |k: &str| {
+        events
+            .iter()
+            .find(|e| e["event"] == k)
+            .unwrap_or_else(|| panic!("no {k} event in {events:?} ({:?})", h.stats()))
+    };
+    let (poses, heat) = (event("poses"), event("heatmap"));
+    for e in [poses, heat] {
+        assert_eq!(e["attachment_ok"], true, "{e}");
+        assert_eq!(e["frame_id"], "camera_depth_optical_frame", "{e}");
+        assert_eq!(
+            (e["sec"].as_i64(), e["nanosec"].as_i64()),
+            (poses["sec"].as_i64(), poses["nanosec"].as_i64())
+        );
+    }
+    assert_ne!(poses["gid"], heat["gid"], "each publisher its own gid");
+    let n = poses["positions"].as_array().map_or(0, Vec::len);
+    assert!((1..=5).contains(&n), "{poses}");
+    assert_eq!(
+        heat["fields"],
+        serde_json::json!(["x", "y", "z", "intensity"])
+    );
+    assert!(heat["points"].as_u64().unwrap_or(0) >= 512, "{heat}");
+    let (lo, hi) = (
+        heat["heat_min"].as_f64().expect("heat"),
+        heat["heat_max"].as_f64().expect("heat"),
+    );
+    assert!(
+        (0.0..=1.0).contains(&lo) && (0.0..=1.0).contains(&hi) && hi - lo > 0.05,
+        "{heat}"
+    );
+    let (min, max) = mug.bounds().expect("points");
+    let (z0, z1) = (
+        heat["z_min"].as_f64().expect("z") as f32,
+        heat["z_max"].as_f64().expect("z") as f32,
+    );
+    assert!(
+        z0 >= min[2] - 1e-4 && z1 <= max[2] + 1e-4,
+        "{heat} outside the mug's depth {min:?}–{max:?}"
+    );
+}
+
 fn camera_to_bridge(test: &str, router: bool) {
     let Some(py) = python(test) else {
         return;

@@ -12,7 +12,9 @@ use crate::camera::{CameraError, CameraIn};
 use crate::config::CameraSettings;
 use crate::ros2::pointcloud2::{self, encode_with_intensity};
 use crate::ros2::pose::{encode_pose_array, Pose, POSE_ARRAY_HASH, POSE_ARRAY_TYPE};
-use crate::ros2::rmw::{Attachment, RmwError, TopicKey};
+use crate::ros2::rmw::{
+    default_qos_token, endpoint_token, node_token, Attachment, Entity, RmwError, TopicKey,
+};
 use serde::Deserialize;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -64,6 +66,9 @@ pub struct HeadlessConfig {
     pub json_key: String,
     /// The heatmap's PointCloud2 topic (`""`: not published).
     pub heatmap_topic: String,
+    /// ROS node name in the liveliness tokens of the PoseArray and heatmap publishers (what
+    /// `ros2 node list` and `ros2 topic list` show through rmw_zenoh).
+    pub node: String,
 }
 
 impl Default for HeadlessConfig {
@@ -83,6 +88,7 @@ impl Default for HeadlessConfig {
             topic: "/tograsp/grasps".into(),
             json_key: "tograsp/grasps/json".into(),
             heatmap_topic: "/tograsp/heatmap".into(),
+            node: "tograsp_headless".into(),
         }
     }
 }
@@ -189,7 +195,13 @@ pub struct Headless {
     pub pose_key: String,
     /// The rmw_zenoh key the heatmap cloud goes to (`None`: not published).
     pub heatmap_key: Option<String>,
+    _tokens: Vec<zenoh::liveliness::LivelinessToken>,
 }
+
+/// rmw_zenoh's entity id of headless mode's node in its session; its two publishers take the
+/// next two. rmw_zenoh numbers nodes and endpoints from one counter per session, and the grasp
+/// publisher's node and endpoint are 0 and 1, so these stay clear of them.
+const NODE_ID: u32 = 10;
 
 /// The networks' points with the task's heat as their intensity: as many points as the heatmap
 /// covers (`None` without a heatmap).
@@ -243,7 +255,7 @@ impl Headless {
             .declare_publisher(cfg.json_key.clone())
             .wait()
             .map_err(zerr)?;
-        let heat_key = (!cfg.heatmap_topic.is_empty())
+        let heat_topic = (!cfg.heatmap_topic.is_empty())
             .then(|| {
                 TopicKey::new(
                     camera.domain,
@@ -252,12 +264,34 @@ impl Headless {
                     camera.distro.hash(pointcloud2::TYPE_HASH),
                 )
             })
-            .transpose()?
-            .map(|k| k.expr());
+            .transpose()?;
+        let heat_key = heat_topic.as_ref().map(TopicKey::expr);
         let heat = heat_key
             .as_ref()
             .map(|k| session.declare_publisher(k.clone()).wait().map_err(zerr))
             .transpose()?;
+        let zid = session.zid().to_string();
+        let mut names = vec![node_token(camera.domain, &zid, NODE_ID, &cfg.node)?];
+        for (entity, topic) in [
+            (NODE_ID + 1, Some(&key)),
+            (NODE_ID + 2, heat_topic.as_ref()),
+        ] {
+            if let Some(topic) = topic {
+                names.push(endpoint_token(
+                    topic,
+                    &zid,
+                    NODE_ID,
+                    entity,
+                    &cfg.node,
+                    Entity::Publisher,
+                    &default_qos_token(10),
+                )?);
+            }
+        }
+        let tokens = names
+            .into_iter()
+            .map(|t| session.liveliness().declare_token(t).wait().map_err(zerr))
+            .collect::<Result<Vec<_>, _>>()?;
         let cam = CameraIn::start(session, &camera.subscription())?;
         let stop = Arc::new(AtomicBool::new(false));
         let (published, failed) = (Arc::new(AtomicU64::new(0)), Arc::new(AtomicU64::new(0)));
@@ -338,6 +372,7 @@ impl Headless {
             failed,
             pose_key: key.expr(),
             heatmap_key: heat_key,
+            _tokens: tokens,
         })
     }
 

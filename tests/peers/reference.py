@@ -141,6 +141,16 @@ def pointcloud2(d):
               open(os.path.join(d, "expected.json"), "w"))
 
 
+def pointcloud2_records(m):
+    """A deserialised PointCloud2's points as a NumPy record array, one field per PointField."""
+    order = ">" if m.is_bigendian else "<"
+    kinds = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 8: "f8"}
+    dtype = np.dtype({"names": [x.name for x in m.fields],
+                      "formats": [order + kinds[x.datatype] for x in m.fields],
+                      "offsets": [x.offset for x in m.fields], "itemsize": m.point_step})
+    return np.frombuffer(bytes(m.data), dtype=dtype, count=m.height * m.width)
+
+
 def read_clouds(d):
     """Deserialise the bridge's PointCloud2 files with rosbags and read their fields with numpy:
     the header, the field names, x y z and, where present, rgb (unpacked) and intensity."""
@@ -152,11 +162,7 @@ def read_clouds(d):
     for f in sorted(os.listdir(d)):
         m = ts.deserialize_cdr(open(os.path.join(d, f), "rb").read(), "sensor_msgs/msg/PointCloud2")
         order = ">" if m.is_bigendian else "<"
-        kinds = {7: "f4", 6: "u4", 8: "f8"}
-        dtype = np.dtype({"names": [x.name for x in m.fields],
-                          "formats": [order + kinds[x.datatype] for x in m.fields],
-                          "offsets": [x.offset for x in m.fields], "itemsize": m.point_step})
-        rec = np.frombuffer(bytes(m.data), dtype=dtype, count=m.height * m.width)
+        rec = pointcloud2_records(m)
         names = [x.name for x in m.fields]
         entry = {"frame_id": m.header.frame_id, "sec": m.header.stamp.sec, "nanosec": m.header.stamp.nanosec,
                  "fields": names, "height": m.height, "width": m.width,

@@ -9,6 +9,11 @@
       attachment, and acknowledges each detail on tograsp/grasp/ack (with --late: only from an id's
       second attempt on). Prints one JSON line per event: ready, liveliness (the @ros2_lv tokens it
       sees), pose, detail, ack. Reads stdin; exits when stdin closes.
+  zenoh_peer.py robot EP
+      A robot beside headless mode: connects to EP, subscribes to the PoseArray rmw_zenoh key of
+      /tograsp/grasps and the PointCloud2 key of /tograsp/heatmap, deserialises both with rosbags
+      (the heatmap's fields read with NumPy) and checks their attachments. Prints one JSON line
+      per event: liveliness, ready, poses, heatmap. Reads stdin; exits when stdin closes.
   zenoh_peer.py router EP
       A zenohd-style router listening on EP (the Python binding in router mode); prints "ready",
       runs until stdin closes.
@@ -26,6 +31,8 @@ import threading
 import time
 
 import zenoh
+
+from reference import pointcloud2_records
 
 PC2_KEY = "0/camera/depth/points/sensor_msgs::msg::dds_::PointCloud2_/RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5"
 
@@ -53,6 +60,19 @@ def say(**event):
 
 def attachment(seq, gid=b"\x07" * 16):
     return struct.pack("<qqB", seq, time.time_ns(), 16) + gid
+
+
+def listen_until_stdin_closes(s, subs):
+    """Say which ROS graph tokens the session sees, then "ready"; serve the subscribers `subs`
+    until stdin closes."""
+    time.sleep(0.5)
+    tokens = [str(r.ok.key_expr) for r in s.liveliness().get("@ros2_lv/**", timeout=2.0) if r.ok is not None]
+    say(event="liveliness", tokens=tokens)
+    say(event="ready")
+    sys.stdin.read()
+    for x in subs:
+        x.undeclare()
+    s.close()
 
 
 def controller(ep, late, listen, client=False):
@@ -92,14 +112,41 @@ def controller(ep, late, listen, client=False):
 
     subs = [s.declare_subscriber("0/tograsp/grasp/geometry_msgs::msg::dds_::PoseStamped_/*", on_pose),
             s.declare_subscriber("tograsp/grasp/detail", on_detail)]
-    time.sleep(0.5)
-    tokens = [str(r.ok.key_expr) for r in s.liveliness().get("@ros2_lv/**", timeout=2.0) if r.ok is not None]
-    say(event="liveliness", tokens=tokens)
-    say(event="ready")
-    sys.stdin.read()
-    for x in subs:
-        x.undeclare()
-    s.close()
+    listen_until_stdin_closes(s, subs)
+
+
+def robot(ep):
+    import numpy as np
+    from rosbags.typesys import Stores, get_typestore
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    s = session(ep)
+
+    def att_ok(sample):
+        att = sample.attachment.to_bytes() if sample.attachment is not None else b""
+        return len(att) == 33 and att[16] == 16, att[17:] if len(att) == 33 else b""
+
+    def on_poses(sample):
+        ok, gid = att_ok(sample)
+        m = ts.deserialize_cdr(sample.payload.to_bytes(), "geometry_msgs/msg/PoseArray")
+        say(event="poses", attachment_ok=ok, gid=gid.hex(), frame_id=m.header.frame_id,
+            sec=m.header.stamp.sec, nanosec=m.header.stamp.nanosec,
+            positions=[[p.position.x, p.position.y, p.position.z] for p in m.poses])
+
+    def on_heatmap(sample):
+        ok, gid = att_ok(sample)
+        m = ts.deserialize_cdr(sample.payload.to_bytes(), "sensor_msgs/msg/PointCloud2")
+        rec = pointcloud2_records(m)
+        heat = rec["intensity"].astype(float) if "intensity" in rec.dtype.names else np.zeros(0)
+        say(event="heatmap", attachment_ok=ok, gid=gid.hex(), frame_id=m.header.frame_id,
+            sec=m.header.stamp.sec, nanosec=m.header.stamp.nanosec,
+            fields=[f.name for f in m.fields], points=int(m.height * m.width),
+            heat_min=float(heat.min()) if heat.size else None,
+            heat_max=float(heat.max()) if heat.size else None,
+            z_min=float(rec["z"].min()), z_max=float(rec["z"].max()))
+
+    subs = [s.declare_subscriber("0/tograsp/grasps/geometry_msgs::msg::dds_::PoseArray_/*", on_poses),
+            s.declare_subscriber("0/tograsp/heatmap/sensor_msgs::msg::dds_::PointCloud2_/*", on_heatmap)]
+    listen_until_stdin_closes(s, subs)
 
 
 def router(ep):
@@ -128,6 +175,8 @@ if __name__ == "__main__":
         controller(sys.argv[2], "--late" in sys.argv, "--listen" in sys.argv, "--client" in sys.argv)
     elif cmd == "camera":
         camera(sys.argv[2], sys.argv[3], int(sys.argv[4]), "--client" in sys.argv)
+    elif cmd == "robot":
+        robot(sys.argv[2])
     elif cmd == "router":
         router(sys.argv[2])
     else:
