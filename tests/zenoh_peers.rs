@@ -117,8 +117,8 @@ fn clients_of_a_router_reach_each_other_through_it() {
 /// peer, or (`router`) both as clients of a Python router, as a multi-site deployment through
 /// zenohd would be.
 /// Headless mode on the demo mug, seen by a Python robot (eclipse-zenoh + rosbags): the node's
-/// and both publishers' liveliness tokens, the ranked poses and the heatmap cloud, each with its
-/// own publisher's attachment, in the camera's frame and stamp.
+/// and its publishers' liveliness tokens, the ranked poses, the heatmap cloud and the gripper
+/// markers, each with its own publisher's attachment, in the camera's frame and stamp.
 #[test]
 fn a_python_robot_reads_headless_modes_poses_and_heatmap() {
     let Some(py) = python("a_python_robot_reads_headless_modes_poses_and_heatmap") else {
@@ -149,6 +149,7 @@ fn a_python_robot_reads_headless_modes_poses_and_heatmap() {
         "/NN/%/%/tograsp_headless",
         "/MP/%/%/tograsp_headless/%tograsp%grasps/geometry_msgs::msg::dds_::PoseArray_/RIHS01_",
         "/MP/%/%/tograsp_headless/%tograsp%heatmap/sensor_msgs::msg::dds_::PointCloud2_/RIHS01_",
+        "/MP/%/%/tograsp_headless/%tograsp%markers/visualization_msgs::msg::dds_::MarkerArray_/RIHS01_",
     ] {
         assert!(
             tokens.iter().any(|t| t.contains(want)),
@@ -175,7 +176,7 @@ fn a_python_robot_reads_headless_modes_poses_and_heatmap() {
     let mut events: Vec<serde_json::Value> = Vec::new();
     let t = Instant::now();
     while t.elapsed() < Duration::from_secs(120)
-        && !["poses", "heatmap"]
+        && !["poses", "heatmap", "markers"]
             .iter()
             .all(|k| events.iter().any(|e| e["event"] == *k))
     {
@@ -191,18 +192,37 @@ fn a_python_robot_reads_headless_modes_poses_and_heatmap() {
             .find(|e| e["event"] == k)
             .unwrap_or_else(|| panic!("no {k} event in {events:?} ({:?})", h.stats()))
     };
-    let (poses, heat) = (event("poses"), event("heatmap"));
-    for e in [poses, heat] {
-        assert_eq!(e["attachment_ok"], true, "{e}");
+    let (poses, heat, markers) = (event("poses"), event("heatmap"), event("markers"));
+    let stamp = |e: &serde_json::Value| (e["sec"].as_i64(), e["nanosec"].as_i64());
+    let list = markers["markers"].as_array().expect("markers");
+    for e in [poses, heat].into_iter().chain(list) {
         assert_eq!(e["frame_id"], "camera_depth_optical_frame", "{e}");
-        assert_eq!(
-            (e["sec"].as_i64(), e["nanosec"].as_i64()),
-            (poses["sec"].as_i64(), poses["nanosec"].as_i64())
-        );
+        assert_eq!(stamp(e), stamp(poses), "{e}");
     }
-    assert_ne!(poses["gid"], heat["gid"], "each publisher its own gid");
-    let n = poses["positions"].as_array().map_or(0, Vec::len);
-    assert!((1..=5).contains(&n), "{poses}");
+    for e in [poses, heat, markers] {
+        assert_eq!(e["attachment_ok"], true, "{e}");
+    }
+    assert!(
+        poses["gid"] != heat["gid"]
+            && heat["gid"] != markers["gid"]
+            && poses["gid"] != markers["gid"],
+        "each publisher its own gid"
+    );
+    let positions = poses["positions"].as_array().expect("positions");
+    assert!((1..=5).contains(&positions.len()), "{poses}");
+    // The markers: a DELETEALL, then one gripper per pose, in the same order and place.
+    assert_eq!(list.len(), positions.len() + 1, "{markers}");
+    assert_eq!(list[0]["action"], 3);
+    for (m, p) in list[1..].iter().zip(positions) {
+        assert_eq!(
+            (m["type"].as_i64(), m["action"].as_i64()),
+            (Some(5), Some(0))
+        );
+        let at: Vec<f64> = serde_json::from_value(m["pose"].clone()).expect("pose");
+        let want: Vec<f64> = serde_json::from_value(p.clone()).expect("position");
+        assert_eq!(&at[..3], &want[..], "{m}");
+        assert_eq!(m["points"].as_array().map_or(0, Vec::len), 8, "{m}");
+    }
     assert_eq!(
         heat["fields"],
         serde_json::json!(["x", "y", "z", "intensity"])

@@ -41,6 +41,7 @@
 //! models = "static/models"
 //! topic = "/tograsp/grasps"      # PoseArray; JSON on tograsp/grasps/json
 //! heatmap_topic = "/tograsp/heatmap"  # PointCloud2, the task's heat as intensity ("": none)
+//! markers_topic = "/tograsp/markers"  # MarkerArray, the grasps as gripper wireframes ("": none)
 //! node = "tograsp_headless"     # the ROS node name its publishers' liveliness tokens carry
 //!
 //! [headless.isolate]            # the camera sees a scene: isolate the object first (README)

@@ -6,10 +6,12 @@
 //! [`HeadlessConfig::json_key`] (same order: best first; ids `g0`, `g1`, …). With an affordance
 //! network, the points the networks saw go out too, as `sensor_msgs/PointCloud2` with the task's
 //! heat in an `intensity` field, on [`HeadlessConfig::heatmap_topic`] (RViz colours a cloud by
-//! it), in the same frame and stamp.
+//! it), and the ranked grasps as gripper wireframes, `visualization_msgs/MarkerArray`, on
+//! [`HeadlessConfig::markers_topic`], in the same frame and stamp.
 
 use crate::camera::{CameraError, CameraIn};
 use crate::config::CameraSettings;
+use crate::ros2::marker::{encode_marker_array, MARKER_ARRAY_HASH, MARKER_ARRAY_TYPE};
 use crate::ros2::pointcloud2::{self, encode_with_intensity};
 use crate::ros2::pose::{encode_pose_array, Pose, POSE_ARRAY_HASH, POSE_ARRAY_TYPE};
 use crate::ros2::rmw::{
@@ -21,7 +23,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use tograsp_core::api::{ApiError, DetectRequest, Detector, IsolateRequest};
-use tograsp_core::grasp::Task;
+use tograsp_core::grasp::{Grasp, Task};
 use tograsp_core::pipeline::{heat_column, DetectError, Generator, Weights};
 use tograsp_core::PointCloud;
 use zenoh::Wait;
@@ -66,6 +68,9 @@ pub struct HeadlessConfig {
     pub json_key: String,
     /// The heatmap's PointCloud2 topic (`""`: not published).
     pub heatmap_topic: String,
+    /// The ranked grasps as gripper wireframes, a `visualization_msgs/MarkerArray` for RViz
+    /// (`""`: not published).
+    pub markers_topic: String,
     /// ROS node name in the liveliness tokens of the PoseArray and heatmap publishers (what
     /// `ros2 node list` and `ros2 topic list` show through rmw_zenoh).
     pub node: String,
@@ -88,6 +93,7 @@ impl Default for HeadlessConfig {
             topic: "/tograsp/grasps".into(),
             json_key: "tograsp/grasps/json".into(),
             heatmap_topic: "/tograsp/heatmap".into(),
+            markers_topic: "/tograsp/markers".into(),
             node: "tograsp_headless".into(),
         }
     }
@@ -195,6 +201,8 @@ pub struct Headless {
     pub pose_key: String,
     /// The rmw_zenoh key the heatmap cloud goes to (`None`: not published).
     pub heatmap_key: Option<String>,
+    /// The rmw_zenoh key the gripper markers go to (`None`: not published).
+    pub markers_key: Option<String>,
     _tokens: Vec<zenoh::liveliness::LivelinessToken>,
 }
 
@@ -255,26 +263,31 @@ impl Headless {
             .declare_publisher(cfg.json_key.clone())
             .wait()
             .map_err(zerr)?;
-        let heat_topic = (!cfg.heatmap_topic.is_empty())
-            .then(|| {
-                TopicKey::new(
-                    camera.domain,
-                    &cfg.heatmap_topic,
-                    pointcloud2::TYPE_NAME,
-                    camera.distro.hash(pointcloud2::TYPE_HASH),
-                )
-            })
-            .transpose()?;
-        let heat_key = heat_topic.as_ref().map(TopicKey::expr);
-        let heat = heat_key
-            .as_ref()
-            .map(|k| session.declare_publisher(k.clone()).wait().map_err(zerr))
-            .transpose()?;
+        // The optional topics: none where the setting is "".
+        let optional = |topic: &str, type_name, hash| {
+            (!topic.is_empty())
+                .then(|| TopicKey::new(camera.domain, topic, type_name, camera.distro.hash(hash)))
+                .transpose()
+        };
+        let heat_topic = optional(
+            &cfg.heatmap_topic,
+            pointcloud2::TYPE_NAME,
+            pointcloud2::TYPE_HASH,
+        )?;
+        let marker_topic = optional(&cfg.markers_topic, MARKER_ARRAY_TYPE, MARKER_ARRAY_HASH)?;
+        let publisher = |topic: &Option<TopicKey>| {
+            topic
+                .as_ref()
+                .map(|k| session.declare_publisher(k.expr()).wait().map_err(zerr))
+                .transpose()
+        };
+        let (heat, markers) = (publisher(&heat_topic)?, publisher(&marker_topic)?);
         let zid = session.zid().to_string();
         let mut names = vec![node_token(camera.domain, &zid, NODE_ID, &cfg.node)?];
         for (entity, topic) in [
             (NODE_ID + 1, Some(&key)),
             (NODE_ID + 2, heat_topic.as_ref()),
+            (NODE_ID + 3, marker_topic.as_ref()),
         ] {
             if let Some(topic) = topic {
                 names.push(endpoint_token(
@@ -302,6 +315,7 @@ impl Headless {
         );
         let gid = crate::session::publisher_gid(session, 2);
         let heat_gid = crate::session::publisher_gid(session, 3);
+        let marker_gid = crate::session::publisher_gid(session, 4);
         let worker = std::thread::spawn(move || {
             let mut sequence = 0i64;
             while !s.load(Ordering::Relaxed) {
@@ -321,12 +335,12 @@ impl Headless {
                 let mut set = result.response.grasps;
                 set.frame_id = Some(header.frame_id.clone());
                 set.stamp_ns = Some(header.stamp_ns());
-                let list: Vec<Pose> = set
+                let grasps: Vec<Grasp> = set
                     .grasps
                     .iter()
                     .filter_map(|g| g.to_grasp().ok())
-                    .map(|g| Pose::of_grasp(&g))
                     .collect();
+                let list: Vec<Pose> = grasps.iter().map(Pose::of_grasp).collect();
                 sequence += 1;
                 let attachment = Attachment {
                     sequence,
@@ -358,6 +372,21 @@ impl Headless {
                                 .encode(),
                             )
                             .wait()
+                    })
+                    .and_then(|()| {
+                        let Some(publisher) = &markers else {
+                            return Ok(());
+                        };
+                        publisher
+                            .put(encode_marker_array(&header, &grasps, false))
+                            .attachment(
+                                Attachment {
+                                    gid: marker_gid,
+                                    ..attachment
+                                }
+                                .encode(),
+                            )
+                            .wait()
                     });
                 match sent {
                     Ok(()) => p.fetch_add(1, Ordering::Relaxed),
@@ -371,7 +400,8 @@ impl Headless {
             published,
             failed,
             pose_key: key.expr(),
-            heatmap_key: heat_key,
+            heatmap_key: heat_topic.as_ref().map(TopicKey::expr),
+            markers_key: marker_topic.as_ref().map(TopicKey::expr),
             _tokens: tokens,
         })
     }

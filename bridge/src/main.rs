@@ -216,7 +216,7 @@ fn main() -> Result<()> {
             let h =
                 tograsp_bridge::headless::Headless::start(&session, &cfg.camera, &cfg.headless)?;
             println!(
-                "headless: task {} ({} proposing) on {}, grasps out on {} and {}{}",
+                "headless: task {} ({} proposing) on {}, grasps out on {} and {}{}{}",
                 cfg.headless.task,
                 cfg.headless.generator,
                 cfg.camera.topic,
@@ -224,7 +224,10 @@ fn main() -> Result<()> {
                 cfg.headless.json_key,
                 h.heatmap_key
                     .as_ref()
-                    .map_or_else(String::new, |k| format!(", the heatmap on {k}"))
+                    .map_or_else(String::new, |k| format!(", the heatmap on {k}")),
+                h.markers_key
+                    .as_ref()
+                    .map_or_else(String::new, |k| format!(", gripper markers on {k}"))
             );
             let mut last = h.stats();
             loop {

@@ -119,6 +119,8 @@ fn publishes() {
         .pose_key
         .starts_with("0/tograsp/grasps/geometry_msgs::msg::dds_::PoseArray_/RIHS01_af0c"));
     let heat_key = h.heatmap_key.clone().expect("a heatmap topic by default");
+    assert!(h.markers_key.as_deref().is_some_and(|k| k
+        .starts_with("0/tograsp/markers/visualization_msgs::msg::dds_::MarkerArray_/RIHS01_86cb")));
     assert!(
         heat_key.starts_with("0/tograsp/heatmap/sensor_msgs::msg::dds_::PointCloud2_/RIHS01_9198")
     );
@@ -179,10 +181,11 @@ fn publishes() {
     drop(h);
     let none = HeadlessConfig {
         heatmap_topic: String::new(),
+        markers_topic: String::new(),
         ..cfg
     };
     let h = Headless::start(&bridge, &camera, &none).expect("headless without a heatmap");
-    assert_eq!(h.heatmap_key, None);
+    assert_eq!((&h.heatmap_key, &h.markers_key), (&None, &None));
 }
 
 #[test]

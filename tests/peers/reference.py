@@ -176,6 +176,31 @@ def read_clouds(d):
     json.dump(out, sys.stdout)
 
 
+def marker_summary(m):
+    """What a test checks of a deserialised MarkerArray: each marker's fields, points flattened."""
+    return [{"ns": k.ns, "id": k.id, "type": k.type, "action": k.action, "frame_id": k.header.frame_id,
+             "sec": k.header.stamp.sec, "nanosec": k.header.stamp.nanosec,
+             "pose": [k.pose.position.x, k.pose.position.y, k.pose.position.z, k.pose.orientation.x,
+                      k.pose.orientation.y, k.pose.orientation.z, k.pose.orientation.w],
+             "scale": [k.scale.x, k.scale.y, k.scale.z], "color": [k.color.r, k.color.g, k.color.b, k.color.a],
+             "points": [[p.x, p.y, p.z] for p in k.points], "text": k.text} for k in m.markers]
+
+
+def read_markers(d):
+    """Deserialise the bridge's MarkerArray files with rosbags (`humble_*` with the Humble types,
+    the rest with Jazzy's) and print their markers, and the Jazzy RIHS01 hash rosbags computes."""
+    import os
+    from rosbags.typesys import Stores, get_typestore
+
+    stores = {"humble": get_typestore(Stores.ROS2_HUMBLE), "jazzy": get_typestore(Stores.ROS2_JAZZY)}
+    out = {"hash": stores["jazzy"].hash_rihs01("visualization_msgs/msg/MarkerArray")}
+    for f in sorted(os.listdir(d)):
+        ts = stores["humble" if f.startswith("humble_") else "jazzy"]
+        m = ts.deserialize_cdr(open(os.path.join(d, f), "rb").read(), "visualization_msgs/msg/MarkerArray")
+        out[f] = marker_summary(m)
+    json.dump(out, sys.stdout)
+
+
 def _pose_types():
     from rosbags.typesys import Stores, get_typestore
     ts = get_typestore(Stores.ROS2_JAZZY)
@@ -236,6 +261,8 @@ if __name__ == "__main__":
         pointcloud2(sys.argv[2])
     elif cmd == "read-clouds":
         read_clouds(sys.argv[2])
+    elif cmd == "read-markers":
+        read_markers(sys.argv[2])
     elif cmd == "poses":
         poses(sys.argv[2])
     elif cmd == "read-poses":

@@ -10,10 +10,11 @@
       second attempt on). Prints one JSON line per event: ready, liveliness (the @ros2_lv tokens it
       sees), pose, detail, ack. Reads stdin; exits when stdin closes.
   zenoh_peer.py robot EP
-      A robot beside headless mode: connects to EP, subscribes to the PoseArray rmw_zenoh key of
-      /tograsp/grasps and the PointCloud2 key of /tograsp/heatmap, deserialises both with rosbags
-      (the heatmap's fields read with NumPy) and checks their attachments. Prints one JSON line
-      per event: liveliness, ready, poses, heatmap. Reads stdin; exits when stdin closes.
+      A robot beside headless mode: connects to EP, subscribes to the rmw_zenoh keys of the
+      PoseArray /tograsp/grasps, the PointCloud2 /tograsp/heatmap and the MarkerArray
+      /tograsp/markers, deserialises them with rosbags (the heatmap's fields read with NumPy) and
+      checks their attachments. Prints one JSON line per event: liveliness, ready, poses, heatmap,
+      markers. Reads stdin; exits when stdin closes.
   zenoh_peer.py router EP
       A zenohd-style router listening on EP (the Python binding in router mode); prints "ready",
       runs until stdin closes.
@@ -32,7 +33,7 @@ import time
 
 import zenoh
 
-from reference import pointcloud2_records
+from reference import marker_summary, pointcloud2_records
 
 PC2_KEY = "0/camera/depth/points/sensor_msgs::msg::dds_::PointCloud2_/RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5"
 
@@ -144,8 +145,14 @@ def robot(ep):
             heat_max=float(heat.max()) if heat.size else None,
             z_min=float(rec["z"].min()), z_max=float(rec["z"].max()))
 
+    def on_markers(sample):
+        ok, gid = att_ok(sample)
+        m = ts.deserialize_cdr(sample.payload.to_bytes(), "visualization_msgs/msg/MarkerArray")
+        say(event="markers", attachment_ok=ok, gid=gid.hex(), markers=marker_summary(m))
+
     subs = [s.declare_subscriber("0/tograsp/grasps/geometry_msgs::msg::dds_::PoseArray_/*", on_poses),
-            s.declare_subscriber("0/tograsp/heatmap/sensor_msgs::msg::dds_::PointCloud2_/*", on_heatmap)]
+            s.declare_subscriber("0/tograsp/heatmap/sensor_msgs::msg::dds_::PointCloud2_/*", on_heatmap),
+            s.declare_subscriber("0/tograsp/markers/visualization_msgs::msg::dds_::MarkerArray_/*", on_markers)]
     listen_until_stdin_closes(s, subs)
 
 

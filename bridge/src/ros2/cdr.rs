@@ -218,6 +218,11 @@ impl Writer {
         self.u32(v as u32);
     }
 
+    /// Write an aligned `f32`.
+    pub fn f32(&mut self, v: f32) {
+        self.u32(v.to_bits());
+    }
+
     /// Write an 8-byte-aligned `f64`.
     pub fn f64(&mut self, v: f64) {
         self.align(8);

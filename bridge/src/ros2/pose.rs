@@ -47,7 +47,7 @@ impl Pose {
         })
     }
 
-    fn write(&self, w: &mut Writer) {
+    pub(crate) fn write(&self, w: &mut Writer) {
         for v in self.position.iter().chain(&self.orientation_xyzw) {
             w.f64(*v);
         }
