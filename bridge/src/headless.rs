@@ -71,8 +71,8 @@ pub struct HeadlessConfig {
     /// The ranked grasps as gripper wireframes, a `visualization_msgs/MarkerArray` for RViz
     /// (`""`: not published).
     pub markers_topic: String,
-    /// ROS node name in the liveliness tokens of the PoseArray and heatmap publishers (what
-    /// `ros2 node list` and `ros2 topic list` show through rmw_zenoh).
+    /// ROS node name in the liveliness tokens of the PoseArray, heatmap and marker publishers
+    /// (what `ros2 node list` and `ros2 topic list` show through rmw_zenoh).
     pub node: String,
 }
 
@@ -206,8 +206,8 @@ pub struct Headless {
     _tokens: Vec<zenoh::liveliness::LivelinessToken>,
 }
 
-/// rmw_zenoh's entity id of headless mode's node in its session; its two publishers take the
-/// next two. rmw_zenoh numbers nodes and endpoints from one counter per session, and the grasp
+/// rmw_zenoh's entity id of headless mode's node in its session; its three publishers take the
+/// next three. rmw_zenoh numbers nodes and endpoints from one counter per session, and the grasp
 /// publisher's node and endpoint are 0 and 1, so these stay clear of them.
 const NODE_ID: u32 = 10;
 
@@ -347,46 +347,36 @@ impl Headless {
                     timestamp_ns: header.stamp_ns(),
                     gid,
                 };
-                let sent = poses
-                    .put(encode_pose_array(&header, &list, false))
-                    .attachment(attachment.encode())
-                    .wait()
+                // Each ROS publisher's sample carries its own gid, one sequence for all three.
+                let put = |publisher: &zenoh::pubsub::Publisher<'_>, bytes: Vec<u8>, gid| {
+                    publisher
+                        .put(bytes)
+                        .attachment(Attachment { gid, ..attachment }.encode())
+                        .wait()
+                };
+                let sent = put(&poses, encode_pose_array(&header, &list, false), gid)
                     .and_then(|()| {
                         json.put(serde_json::to_string(&set).unwrap_or_default())
                             .encoding(zenoh::bytes::Encoding::APPLICATION_JSON)
                             .wait()
                     })
-                    .and_then(|()| {
-                        let (Some(publisher), Some((cloud, column))) =
-                            (&heat, heat_cloud(&result.sampled, &result.heat, task))
-                        else {
-                            return Ok(());
-                        };
-                        publisher
-                            .put(encode_with_intensity(&cloud, Some(&column), &header, false))
-                            .attachment(
-                                Attachment {
-                                    gid: heat_gid,
-                                    ..attachment
-                                }
-                                .encode(),
-                            )
-                            .wait()
-                    })
-                    .and_then(|()| {
-                        let Some(publisher) = &markers else {
-                            return Ok(());
-                        };
-                        publisher
-                            .put(encode_marker_array(&header, &grasps, false))
-                            .attachment(
-                                Attachment {
-                                    gid: marker_gid,
-                                    ..attachment
-                                }
-                                .encode(),
-                            )
-                            .wait()
+                    .and_then(
+                        |()| match (&heat, heat_cloud(&result.sampled, &result.heat, task)) {
+                            (Some(publisher), Some((cloud, column))) => put(
+                                publisher,
+                                encode_with_intensity(&cloud, Some(&column), &header, false),
+                                heat_gid,
+                            ),
+                            _ => Ok(()),
+                        },
+                    )
+                    .and_then(|()| match &markers {
+                        Some(publisher) => put(
+                            publisher,
+                            encode_marker_array(&header, &grasps, false),
+                            marker_gid,
+                        ),
+                        None => Ok(()),
                     });
                 match sent {
                     Ok(()) => p.fetch_add(1, Ordering::Relaxed),
