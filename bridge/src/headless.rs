@@ -24,7 +24,7 @@ use std::sync::Arc;
 use std::time::Duration;
 use tograsp_core::api::{ApiError, DetectRequest, Detector, IsolateRequest};
 use tograsp_core::grasp::{Grasp, Task};
-use tograsp_core::pipeline::{heat_column, DetectError, Generator, Weights};
+use tograsp_core::pipeline::{DetectError, Generator, Weights};
 use tograsp_core::PointCloud;
 use zenoh::Wait;
 
@@ -211,22 +211,6 @@ pub struct Headless {
 /// publisher's node and endpoint are 0 and 1, so these stay clear of them.
 const NODE_ID: u32 = 10;
 
-/// The networks' points with the task's heat as their intensity: as many points as the heatmap
-/// covers (`None` without a heatmap).
-fn heat_cloud(sampled: &[f32], heat: &[f32], task: Task) -> Option<(PointCloud, Vec<f32>)> {
-    if heat.is_empty() {
-        return None;
-    }
-    let mut column = heat_column(heat, task);
-    let points: Vec<[f32; 3]> = sampled
-        .chunks_exact(3)
-        .take(column.len())
-        .map(|c| [c[0], c[1], c[2]])
-        .collect();
-    column.truncate(points.len());
-    Some((PointCloud::from_points(points), column))
-}
-
 impl Headless {
     /// Load the networks, subscribe to the camera and start detecting.
     pub fn start(
@@ -332,6 +316,8 @@ impl Headless {
                         continue;
                     }
                 };
+                // Only where the heatmap goes out: the points it covers and their heat.
+                let heated = heat.as_ref().map(|_| result.task_heat(task));
                 let mut set = result.response.grasps;
                 set.frame_id = Some(header.frame_id.clone());
                 set.stamp_ns = Some(header.stamp_ns());
@@ -360,16 +346,19 @@ impl Headless {
                             .encoding(zenoh::bytes::Encoding::APPLICATION_JSON)
                             .wait()
                     })
-                    .and_then(
-                        |()| match (&heat, heat_cloud(&result.sampled, &result.heat, task)) {
-                            (Some(publisher), Some((cloud, column))) => put(
-                                publisher,
-                                encode_with_intensity(&cloud, Some(&column), &header, false),
-                                heat_gid,
+                    .and_then(|()| match (&heat, heated) {
+                        (Some(publisher), Some((points, Some(column)))) => put(
+                            publisher,
+                            encode_with_intensity(
+                                &PointCloud::from_points(points),
+                                Some(&column),
+                                &header,
+                                false,
                             ),
-                            _ => Ok(()),
-                        },
-                    )
+                            heat_gid,
+                        ),
+                        _ => Ok(()),
+                    })
                     .and_then(|()| match &markers {
                         Some(publisher) => put(
                             publisher,

@@ -11,8 +11,8 @@ use crate::grasp::json::GraspSet;
 use crate::grasp::Task;
 pub use crate::pipeline::MAX_DRAWS;
 use crate::pipeline::{
-    depth_search_from_mm, detect_among, CandidateCounts, DetectError, DetectOptions, FineRanking,
-    Generator, ModelConfig, Models, ScoreParts, StageTimings, Weights, DEPTH_SEARCH,
+    depth_search_from_mm, detect_among, heat_column, CandidateCounts, DetectError, DetectOptions,
+    FineRanking, Generator, ModelConfig, Models, ScoreParts, StageTimings, Weights, DEPTH_SEARCH,
 };
 pub use crate::preprocess::isolate::MAX_PLANES;
 use crate::preprocess::isolate::{isolate, IsolateError, Isolated, Isolation, Pick, Plane};
@@ -391,6 +391,26 @@ pub struct DetectResult {
     /// Row-major `points × 7` heatmap over the first points of `sampled` (empty without an
     /// affordance network).
     pub heat: Vec<f32>,
+}
+
+impl DetectResult {
+    /// The networks' points paired with `task`'s heat, as a heatmap is drawn: every sampled point
+    /// and no heat without an affordance network, else the points the heatmap covers and theirs.
+    pub fn task_heat(&self, task: Task) -> (Vec<[f32; 3]>, Option<Vec<f32>>) {
+        let mut points: Vec<[f32; 3]> = self
+            .sampled
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
+        if self.heat.is_empty() {
+            return (points, None);
+        }
+        let mut column = heat_column(&self.heat, task);
+        let n = column.len().min(points.len());
+        points.truncate(n);
+        column.truncate(n);
+        (points, Some(column))
+    }
 }
 
 /// Points of a flat `xyz` array, finite ones only, with the count dropped.

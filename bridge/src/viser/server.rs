@@ -42,7 +42,7 @@ use std::time::{Duration, Instant};
 use tograsp_core::api::{decimation_stride, DetectRequest, Detector, MAX_DRAWS, MAX_ROLLS};
 use tograsp_core::grasp::json::GraspRecord;
 use tograsp_core::grasp::Task;
-use tograsp_core::pipeline::{heat_column, Generator};
+use tograsp_core::pipeline::Generator;
 use tokio::sync::watch;
 
 /// The `[viser]` section of the bridge's configuration.
@@ -631,19 +631,10 @@ fn detect_and_show(hub: &ViserHub, detector: &Detector, f: &Frame, ask: Ask, seq
             return;
         }
     };
-    let sampled: Vec<[f32; 3]> = r
-        .sampled
-        .chunks_exact(3)
-        .map(|c| [c[0], c[1], c[2]])
-        .collect();
-    let column = (!r.heat.is_empty()).then(|| heat_column(&r.heat, task));
-    let heated = column
-        .as_ref()
-        .map_or(sampled.len(), Vec::len)
-        .min(sampled.len());
+    let (points, column) = r.task_heat(task);
     let grasps = r.response.grasps.grasps;
     let mut b = camera_batch(f, hub.cfg.max_points);
-    b.extend(scene::heatmap(&sampled[..heated], column.as_deref()));
+    b.extend(scene::heatmap(&points, column.as_deref()));
     b.extend(scene::ranked_grasps(&grasps));
     let total: f64 = r.response.timings.total_ms();
     {
