@@ -48,6 +48,10 @@
 //! planes = 2                    # the table top and a wall behind it (default 1)
 //! within = { min = [-0.4, -0.3, 0.2], max = [0.4, 0.3, 1.2] }  # the workspace, camera frame
 //!
+//! [headless.approach]           # only grasps the arm can reach: approach within a cone (README)
+//! direction = [0, 0, 1]         # camera frame: coming in the way the camera looks (default)
+//! max_angle_deg = 45            # the cone's half-angle (default 60)
+//!
 //! [viser]                       # the viser 1.1.1 endpoint of `serve`, at /viser
 //! enabled = true
 //! client = "/root/.cache/tograsp/viser-1.1.1/index.html"  # viser's client page, from its wheel
@@ -231,6 +235,12 @@ mod tests {
                 tograsp_core::api::IsolateRequest::default().gap_mm
             );
             assert_eq!(c.viser.isolate, None);
+            let cone = c.headless.approach.expect("[headless.approach]");
+            assert_eq!(
+                (cone.direction, cone.max_angle_deg),
+                ([0.0, 0.0, 1.0], 45.0)
+            );
+            assert_eq!(c.viser.approach, None);
         }
         #[cfg(feature = "headless")]
         assert_eq!((c.headless.draws, c.viser.draws), (2, 8));

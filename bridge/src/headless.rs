@@ -22,7 +22,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use tograsp_core::api::{ApiError, DetectRequest, Detector, IsolateRequest};
+use tograsp_core::api::{ApiError, ApproachRequest, DetectRequest, Detector, IsolateRequest};
 use tograsp_core::grasp::{Grasp, Task};
 use tograsp_core::pipeline::{DetectError, Generator, Weights};
 use tograsp_core::PointCloud;
@@ -59,6 +59,10 @@ pub struct HeadlessConfig {
     /// Isolate the object in each cloud first (`[headless.isolate]`, the request's `"isolate"`:
     /// the camera sees a scene, a table top, a wall); absent: each cloud is one object.
     pub isolate: Option<IsolateRequest>,
+    /// Publish only grasps that approach within a cone (`[headless.approach]`, the request's
+    /// `"approach"`: `direction` in the camera cloud's frame, `max_angle_deg`), the directions
+    /// the arm can reach; absent: any direction.
+    pub approach: Option<ApproachRequest>,
     /// Folder with `ien-lite.bpk`, `evaluator-lite.bpk` and (optional) `affordance-lite.bpk` and
     /// `cvae-lite.bpk`.
     pub models: PathBuf,
@@ -89,6 +93,7 @@ impl Default for HeadlessConfig {
             draws: tograsp_core::pipeline::DetectOptions::default().draws,
             alpha_coarse: tograsp_core::pipeline::FineRanking::default().alpha_coarse,
             isolate: None,
+            approach: None,
             models: PathBuf::from("static/models"),
             topic: "/tograsp/grasps".into(),
             json_key: "tograsp/grasps/json".into(),
@@ -147,6 +152,8 @@ pub struct RequestSettings<'a> {
     pub alpha_coarse: f32,
     /// Isolate the object in the scene first.
     pub isolate: Option<IsolateRequest>,
+    /// Only grasps that approach within this cone.
+    pub approach: Option<ApproachRequest>,
 }
 
 /// A checked detection request, as headless mode and the viser viewer build them from their
@@ -158,7 +165,7 @@ pub fn detect_request(s: &RequestSettings) -> Result<DetectRequest, HeadlessErro
             "top_k": s.top_k, "fine": s.fine, "rolls": s.rolls,
             "depth_search_mm": s.depth_search_mm, "draws": s.draws,
             "alpha_coarse": s.alpha_coarse, "alpha_visual": 1.0 - s.alpha_coarse,
-            "isolate": s.isolate,
+            "isolate": s.isolate, "approach": s.approach,
         })
         .to_string(),
     )?)
@@ -229,6 +236,7 @@ impl Headless {
             draws: cfg.draws,
             alpha_coarse: cfg.alpha_coarse,
             isolate: cfg.isolate,
+            approach: cfg.approach,
         })?;
         let task: Task = request
             .task
@@ -444,6 +452,7 @@ mod tests {
             draws: 1,
             alpha_coarse,
             isolate,
+            approach: None,
         }
     }
 
@@ -498,5 +507,47 @@ mod tests {
                 "{bad:?} accepted"
             );
         }
+    }
+
+    #[test]
+    fn the_approach_cone_reaches_the_request_and_bad_ones_stop_start_up() {
+        let settings = |approach| RequestSettings {
+            approach,
+            ..settings_with(0.5, None)
+        };
+        let down = ApproachRequest {
+            direction: [0.0, 1.0, 0.0],
+            max_angle_deg: 30.0,
+        };
+        let cone = detect_request(&settings(Some(down)))
+            .expect("a cone")
+            .options()
+            .expect("options")
+            .approach
+            .expect("asked for");
+        assert_eq!(
+            (cone.direction(), cone.max_angle_deg()),
+            ([0.0, 1.0, 0.0], 30.0)
+        );
+        let none = detect_request(&settings(None)).expect("none").options();
+        assert_eq!(none.expect("options").approach, None);
+        for bad in [[0.0; 3], [f32::NAN, 0.0, 1.0]] {
+            let cone = ApproachRequest {
+                direction: bad,
+                ..down
+            };
+            assert!(
+                matches!(
+                    detect_request(&settings(Some(cone))),
+                    Err(HeadlessError::Api(ApiError::BadRequest(_)))
+                ),
+                "{bad:?} accepted"
+            );
+        }
+        let wide = ApproachRequest {
+            max_angle_deg: 200.0,
+            ..down
+        };
+        assert!(detect_request(&settings(Some(wide))).is_err());
     }
 }

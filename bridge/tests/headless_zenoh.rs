@@ -2,7 +2,8 @@
 //! out as PoseArray (rmw_zenoh key, attachment, the cloud's frame and stamp) and as JSON, in the
 //! same order, and the networks' points with the task's heat as a PointCloud2 `intensity`; a cloud
 //! too small to detect on is counted as failed and the mode keeps going. With
-//! `[headless.isolate]`, a scene's object is isolated and grasped, and the heatmap holds only it.
+//! `[headless.isolate]`, a scene's object is isolated and grasped, and the heatmap holds only it;
+//! with `[headless.approach]` too, every grasp comes in within the cone.
 
 mod common;
 
@@ -188,6 +189,23 @@ fn publishes() {
     assert_eq!((&h.heatmap_key, &h.markers_key), (&None, &None));
 }
 
+/// Play `cloud` once on the default camera topic to headless mode `h`, which must detect on it
+/// and publish, and return the grasp set `robot` receives as JSON on `json_key`.
+fn detect_once(
+    h: &Headless,
+    robot: &zenoh::Session,
+    json_key: &str,
+    cloud: &PointCloud,
+) -> GraspSet {
+    let (sets, _json) = grasp_sets(robot, json_key);
+    std::thread::sleep(Duration::from_millis(500));
+    play(robot, &CameraSettings::default().topic, cloud);
+    let s = common::wait_until(|| h.stats(), |s| s.published + s.failed >= 1);
+    assert_eq!((s.published, s.failed), (1, 0), "{s:?}");
+    let sets = common::wait_until(|| sets.lock().expect("lock").clone(), |s| !s.is_empty());
+    sets[0].clone()
+}
+
 #[test]
 fn headless_mode_isolates_the_object_in_a_scene() {
     common::within(300, isolates);
@@ -206,20 +224,15 @@ fn isolates() {
     };
     let camera = CameraSettings::default();
     let h = Headless::start(&bridge, &camera, &cfg).expect("headless");
-    let (sets, _json) = grasp_sets(&robot, &cfg.json_key);
     let (heat, _heat) = raw_samples(&robot, h.heatmap_key.as_deref().expect("heatmap"));
-    std::thread::sleep(Duration::from_millis(500));
-    play(&robot, &camera.topic, &scene);
-    let s = common::wait_until(|| h.stats(), |s| s.published + s.failed >= 1);
-    assert_eq!((s.published, s.failed), (1, 0), "{s:?}");
-    let sets = common::wait_until(|| sets.lock().expect("lock").clone(), |s| !s.is_empty());
-    assert_eq!(sets[0].grasps.len(), 5);
+    let set = detect_once(&h, &robot, &cfg.json_key, &scene);
+    assert_eq!(set.grasps.len(), 5);
     // Every gripper's base is within a hand's length (the Panda's is 10 cm to the fingertips)
     // and the mug's size of the mug's middle, none out on the table.
     let iso = tograsp_core::api::isolate_points(&scene.points, &Default::default()).expect("mug");
     let mug = PointCloud::from_points(iso.object);
     let middle = mug.centroid().expect("points");
-    for g in &sets[0].grasps {
+    for g in &set.grasps {
         let d: f32 = (0..3).map(|k| (g.position[k] - middle[k]).powi(2)).sum();
         assert!(d.sqrt() < 0.18, "{:?} from {middle:?}", g.position);
     }
@@ -233,5 +246,31 @@ fn isolates() {
             .map(|q| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f32>())
             .fold(f32::INFINITY, f32::min);
         assert!(nearest.sqrt() < 1e-4, "{p:?} is not a mug point");
+    }
+    drop(h);
+    // With `[headless.approach]` every published grasp comes in within the cone: here 45° of
+    // the camera's viewing direction.
+    let coned = HeadlessConfig {
+        approach: Some(tograsp_core::api::ApproachRequest {
+            direction: [0.0, 0.0, 1.0],
+            max_angle_deg: 45.0,
+        }),
+        topic: "/tograsp/coned".into(),
+        json_key: "tograsp/coned/json".into(),
+        ..cfg
+    };
+    let h = Headless::start(&bridge, &camera, &coned).expect("headless with a cone");
+    let set = detect_once(&h, &robot, &coned.json_key, &scene);
+    assert_eq!(set.grasps.len(), 5);
+    for g in &set.grasps {
+        let [x, y, _, _] = g.orientation_xyzw;
+        // The approach axis's z: the third entry of the rotation's third column.
+        let approach_z = 1.0 - 2.0 * (x * x + y * y);
+        assert!(
+            approach_z >= 45f32.to_radians().cos() - 1e-4,
+            "{} comes in {:.1}° from the camera's axis",
+            g.id,
+            approach_z.acos().to_degrees()
+        );
     }
 }

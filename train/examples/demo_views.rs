@@ -228,7 +228,7 @@ fn draw_demo_candidates(
         let models = load_models(dir, device)?;
         let prepared = Prepared::new(&models.config, &cloud);
         let points = prepared.ien_cloud();
-        let Proposals { poses, fits } = block_on(propose(
+        let Proposals { poses, fits, .. } = block_on(propose(
             &models,
             &prepared,
             &DetectOptions {

@@ -7,9 +7,11 @@ use burn::tensor::Device;
 use nalgebra::UnitQuaternion;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use tograsp_core::api::{isolate_points, BoxRequest, IsolateRequest, IsolationReport};
+use tograsp_core::api::{
+    isolate_points, ApproachRequest, BoxRequest, IsolateRequest, IsolationReport,
+};
 use tograsp_core::grasp::json::GraspSet;
-use tograsp_core::grasp::{panda, transform_points, Task};
+use tograsp_core::grasp::{panda, transform_points, ApproachCone, Task};
 use tograsp_core::io::{parse_cloud, ParseLimits, ParsedCloud};
 use tograsp_core::nets::affordance::AffordanceNetConfig;
 use tograsp_core::pipeline::{
@@ -181,6 +183,36 @@ impl IsolateArgs {
             ..defaults
         };
         Ok(Some(request.isolation()?))
+    }
+}
+
+/// `--approach` and `--approach-deg` of `detect`: only grasps that approach within a cone, as a
+/// request's `"approach"` asks ([`tograsp_core::grasp::approach`]).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ApproachArgs {
+    /// Keep only grasps whose approach axis lies within `--approach-deg` of this direction:
+    /// "x,y,z" in the cloud's frame ("0,0,1" in a camera's frame: coming in the way the
+    /// camera looks).
+    #[arg(long, value_parser = parse_floats::<3>, allow_hyphen_values = true)]
+    pub approach: Option<[f32; 3]>,
+    /// The approach cone's half-angle in degrees, (0, 180] [default: 60].
+    #[arg(long, requires = "approach")]
+    pub approach_deg: Option<f32>,
+}
+
+impl ApproachArgs {
+    /// The cone asked for (`None` without `--approach`), checked as a request's is.
+    pub fn get(&self) -> Result<Option<ApproachCone>> {
+        let Some(direction) = self.approach else {
+            return Ok(None);
+        };
+        let request = ApproachRequest {
+            direction,
+            max_angle_deg: self
+                .approach_deg
+                .unwrap_or(ApproachRequest::default().max_angle_deg),
+        };
+        Ok(Some(request.cone()?))
     }
 }
 

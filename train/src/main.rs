@@ -20,6 +20,8 @@ struct Cli {
     cmd: Cmd,
 }
 
+// Parsed once per run: `Detect`'s many options need no box.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Cmd {
     /// Measure, for every grasp file and array, which axis rotation puts the grasps on the mesh,
@@ -73,6 +75,8 @@ enum Cmd {
         generator: tograsp_train::detect::GeneratorArgs,
         #[command(flatten)]
         isolate: tograsp_train::detect::IsolateArgs,
+        #[command(flatten)]
+        approach: tograsp_train::detect::ApproachArgs,
         /// Folder with the weights.
         #[arg(long, default_value = "static/models")]
         models: PathBuf,
@@ -358,6 +362,7 @@ fn main() -> Result<()> {
             draws,
             generator,
             isolate,
+            approach,
             models,
             out,
         } => {
@@ -378,6 +383,7 @@ fn main() -> Result<()> {
                 rolls: rolls.get(),
                 depth_search: depth.get()?,
                 draws,
+                approach: approach.get()?,
             };
             let r = tograsp_train::detect::run_detect(
                 &cloud,

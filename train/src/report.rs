@@ -316,6 +316,8 @@ pub fn compare_methods(
                     depth_search,
                     // The paper's fixed budget: the report proposes once per view and task.
                     draws: 1,
+                    // The paper's grasps come from every side.
+                    approach: None,
                 };
                 let ien = block_on(tograsp_core::pipeline::propose(models, &prepared, &opts))?;
                 let vae_poses = block_on(cvae.propose(

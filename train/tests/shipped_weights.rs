@@ -126,6 +126,57 @@ fn on_the_demo_scene_the_isolated_mugs_grasps_clear_the_table() {
     );
 }
 
+/// On the bundled demo scene, a robot that can only reach down onto the table asks for grasps
+/// within 45° of straight down (the table's downward normal, in the camera's frame): it gets ten
+/// grasps on the mug, every one coming down inside the cone, and the detection says how many
+/// candidates the cone dropped. Without the cone some of the ten come in from the side.
+#[test]
+fn an_approach_cone_from_above_keeps_the_scenes_grasps_coming_down() {
+    use tograsp_core::api::isolate_points;
+    use tograsp_core::grasp::ApproachCone;
+    use tograsp_core::pipeline::detect_among;
+    use tograsp_core::preprocess::Isolation;
+    let device = Device::flex();
+    let models = shipped_models(&device);
+    let cloud = bundled("mug-on-table.pcd");
+    let view = tograsp_train::demo::demo_scene_view().expect("the scene renders");
+    let scene = isolate_points(&cloud.points, &Isolation::default()).expect("isolate");
+    let object = tograsp_core::PointCloud::from_points(scene.object);
+    // Mesh frame y up: down is −y, turned into the camera's frame.
+    let down = view.object_to_camera.rotation * nalgebra::Vector3::new(0.0, -1.0, 0.0);
+    let cone = ApproachCone::new(down.into(), 45.0).expect("a cone");
+    let run = |approach| {
+        let opts = DetectOptions {
+            approach,
+            ..Default::default()
+        };
+        tograsp_core::nets::block_on(detect_among(&models, &object, &scene.obstacles, &opts))
+            .expect("detect")
+    };
+    let free = run(None);
+    assert_eq!(free.candidates.off_approach, 0);
+    assert!(
+        free.grasps.iter().any(|g| !cone.admits(&g.pose)),
+        "without the cone every grasp already comes down: the test would show nothing"
+    );
+    let coned = run(Some(cone));
+    assert_eq!(coned.grasps.len(), 10, "{}", coned.candidates);
+    assert!(coned.candidates.off_approach > 0, "{}", coned.candidates);
+    for (k, g) in coned.grasps.iter().enumerate() {
+        let angle = cone.angle_deg(&g.pose);
+        assert!(
+            angle <= 45.0 + 1e-3,
+            "#{k} comes in {angle:.1}° from straight down"
+        );
+        let middle = g.pose * Point3::from(panda::MIDDLE_POINT);
+        let m = view.to_mesh_frame(&[[middle.x, middle.y, middle.z]])[0];
+        assert!(
+            m[0].hypot(m[2]) < 0.08 && (0.0..0.12).contains(&m[1]),
+            "#{k}: its middle at {m:?} (mesh frame) is off the mug"
+        );
+    }
+}
+
 #[test]
 fn shipped_weights_grasp_the_demo_mug() {
     let device = Device::flex();

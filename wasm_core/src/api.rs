@@ -8,7 +8,7 @@
 
 use crate::cloud::PointCloud;
 use crate::grasp::json::GraspSet;
-use crate::grasp::Task;
+use crate::grasp::{ApproachCone, Task};
 pub use crate::pipeline::MAX_DRAWS;
 use crate::pipeline::{
     depth_search_from_mm, detect_among, heat_column, CandidateCounts, DetectError, DetectOptions,
@@ -154,6 +154,46 @@ impl IsolateRequest {
     }
 }
 
+fn default_approach_direction() -> [f32; 3] {
+    [0.0, 0.0, 1.0]
+}
+fn default_approach_deg() -> f32 {
+    60.0
+}
+
+/// The approach directions the robot can reach ([`crate::grasp::approach`]), as JSON:
+/// `{"direction": [0, 0, 1], "max_angle_deg": 60}`, both optional (`{}`: within 60° of the
+/// cloud frame's +z, a camera's viewing direction). The same table is the bridge's
+/// `[headless.approach]` and `[viser.approach]`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ApproachRequest {
+    /// The cone's axis in the cloud's frame (any length): the way the gripper should move as it
+    /// closes in.
+    #[serde(default = "default_approach_direction")]
+    pub direction: [f32; 3],
+    /// The cone's half-angle in degrees, (0, 180].
+    #[serde(default = "default_approach_deg")]
+    pub max_angle_deg: f32,
+}
+
+impl Default for ApproachRequest {
+    fn default() -> Self {
+        Self {
+            direction: default_approach_direction(),
+            max_angle_deg: default_approach_deg(),
+        }
+    }
+}
+
+impl ApproachRequest {
+    /// The checked cone this asks for.
+    pub fn cone(&self) -> Result<ApproachCone, ApiError> {
+        ApproachCone::new(self.direction, self.max_angle_deg)
+            .map_err(|e| ApiError::BadRequest(format!("approach: {e}")))
+    }
+}
+
 /// What isolating the object did, JSON-ready.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct IsolationReport {
@@ -220,8 +260,8 @@ pub fn isolate_points(points: &[[f32; 3]], iso: &Isolation) -> Result<IsolatedSc
 
 /// A detection request, as JSON: `{"task": "grasp", "generator": "ien", "candidates": 256,
 /// "top_k": 10, "seed": 0, "fine": true, "alpha_coarse": 0.5, "alpha_visual": 0.5,
-/// "min_coarse": 0.5, "rolls": 2, "depth_search_mm": 20, "draws": 8, "isolate": {}}`;
-/// everything but `task` optional.
+/// "min_coarse": 0.5, "rolls": 2, "depth_search_mm": 20, "draws": 8, "isolate": {},
+/// "approach": {"direction": [0, 0, 1], "max_angle_deg": 60}}`; everything but `task` optional.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DetectRequest {
@@ -269,6 +309,10 @@ pub struct DetectRequest {
     /// object already, as the networks expect.
     #[serde(default)]
     pub isolate: Option<IsolateRequest>,
+    /// Keep only grasps that approach within a cone ([`ApproachRequest`]); absent: any
+    /// direction.
+    #[serde(default)]
+    pub approach: Option<ApproachRequest>,
 }
 
 impl DetectRequest {
@@ -336,6 +380,11 @@ impl DetectRequest {
                 self.draws
             )));
         }
+        let approach = self
+            .approach
+            .as_ref()
+            .map(ApproachRequest::cone)
+            .transpose()?;
         Ok(DetectOptions {
             task,
             generator: self.generator,
@@ -346,6 +395,7 @@ impl DetectRequest {
             rolls: self.rolls,
             depth_search,
             draws: self.draws,
+            approach,
         })
     }
 }
@@ -580,6 +630,38 @@ mod tests {
                 ..Isolation::default()
             })
         );
+        assert_eq!(r.options().unwrap().approach, None);
+        let cone = |text: &str| {
+            DetectRequest::from_json(text)
+                .unwrap()
+                .options()
+                .unwrap()
+                .approach
+        };
+        let camera_side = cone(r#"{"task": "grasp", "approach": {}}"#).expect("a cone");
+        assert_eq!(
+            (camera_side.direction(), camera_side.max_angle_deg()),
+            ([0.0, 0.0, 1.0], 60.0)
+        );
+        let above = cone(
+            r#"{"task": "grasp", "approach": {"direction": [0, -2, 0], "max_angle_deg": 30}}"#,
+        )
+        .expect("a cone");
+        assert_eq!(
+            (above.direction(), above.max_angle_deg()),
+            ([0.0, -1.0, 0.0], 30.0)
+        );
+        // The cone's own checks name it.
+        for bad in [
+            r#"{"task": "grasp", "approach": {"direction": [0, 0, 0]}}"#,
+            r#"{"task": "grasp", "approach": {"max_angle_deg": 181}}"#,
+        ] {
+            let got = DetectRequest::from_json(bad);
+            assert!(
+                matches!(&got, Err(ApiError::BadRequest(m)) if m.contains("approach")),
+                "{bad}: {got:?}"
+            );
+        }
         for bad in [
             r#"{"task": "grasp", "draws": 0}"#,
             r#"{"task": "grasp", "draws": 17}"#,
@@ -606,6 +688,11 @@ mod tests {
             r#"{"task": "grasp", "isolate": {"within": {"min": [1, 1, 1], "max": [0, 0, 0]}}}"#,
             r#"{"task": "grasp", "isolate": {"within": {"min": [0, 0, 0]}}}"#,
             r#"{"task": "grasp", "isolate": {"table": 1}}"#,
+            r#"{"task": "grasp", "approach": {"direction": [0, 0]}}"#,
+            r#"{"task": "grasp", "approach": {"direction": [1e40, 0, 0]}}"#,
+            r#"{"task": "grasp", "approach": {"max_angle_deg": 0}}"#,
+            r#"{"task": "grasp", "approach": {"angle": 30}}"#,
+            r#"{"task": "grasp", "approach": true}"#,
             r#"{"candidates": 5}"#,
             "not json",
         ] {

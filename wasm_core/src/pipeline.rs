@@ -17,7 +17,7 @@
 //! in the input frame.
 
 use crate::cloud::PointCloud;
-use crate::grasp::{panda, Grasp, Task};
+use crate::grasp::{panda, ApproachCone, Grasp, Task};
 use crate::nets::affordance::{AffordanceNet, AffordanceNetConfig, TASKS};
 use crate::nets::cvae::{Cvae, CvaeConfig};
 use crate::nets::evaluator::{Evaluator, EvaluatorConfig};
@@ -319,6 +319,11 @@ pub struct DetectOptions {
     /// ([`draw_seed`]), until `top_k` pass or this many rounds are spent. 1: one round, the
     /// paper's fixed budget. Default [`DRAWS`]; at most [`MAX_DRAWS`] count.
     pub draws: usize,
+    /// The approach directions the robot can reach (`None`: any): [`propose`] drops the
+    /// candidates whose approach axis lies outside this cone (in the cloud's frame) before the
+    /// depth search and the evaluator, and counts them in [`CandidateCounts::off_approach`];
+    /// the draws go on while too few are left.
+    pub approach: Option<ApproachCone>,
 }
 
 pub use crate::generator::{DRAWS, MAX_DRAWS};
@@ -345,6 +350,7 @@ impl Default for DetectOptions {
             rolls: 2,
             depth_search: DEPTH_SEARCH,
             draws: DRAWS,
+            approach: None,
         }
     }
 }
@@ -458,6 +464,9 @@ pub struct Proposals {
     pub poses: Vec<Isometry3<f32>>,
     /// Per pose, [`fit`] of it on the cloud it was checked on.
     pub fits: Vec<Fit>,
+    /// Candidates proposed and dropped before the checks for their approach direction
+    /// ([`DetectOptions::approach`]); they are not among `poses`.
+    pub off_approach: usize,
 }
 
 impl Proposals {
@@ -465,7 +474,11 @@ impl Proposals {
     /// generator's candidates, or hand-made ones.
     pub fn checked(cloud: &[[f32; 3]], poses: Vec<Isometry3<f32>>) -> Self {
         let fits = fits(cloud, &poses);
-        Self { poses, fits }
+        Self {
+            poses,
+            fits,
+            off_approach: 0,
+        }
     }
 
     /// `poses` settled to a depth the checks keep within `reach` ([`settle_depths`]), with the
@@ -482,18 +495,27 @@ impl Proposals {
         reach: f32,
     ) -> Self {
         let fits = settle_depths_among(object, obstacles, &mut poses, reach);
-        Self { poses, fits }
+        Self {
+            poses,
+            fits,
+            off_approach: 0,
+        }
     }
 
     /// Append `more` (another draw's candidates).
     pub fn extend(&mut self, more: Proposals) {
         self.poses.extend(more.poses);
         self.fits.extend(more.fits);
+        self.off_approach += more.off_approach;
     }
 
-    /// What the checks made of the candidates, counted from [`Proposals::fits`].
+    /// What the approach cone and the checks made of the candidates, counted from
+    /// [`Proposals::off_approach`] and [`Proposals::fits`].
     pub fn counts(&self) -> CandidateCounts {
-        CandidateCounts::of(&self.fits)
+        let mut c = CandidateCounts::of(&self.fits);
+        c.proposed += self.off_approach;
+        c.off_approach = self.off_approach;
+        c
     }
 }
 
@@ -669,6 +691,9 @@ pub async fn view_heat(models: &Models, prepared: &Prepared) -> Option<Vec<f32>>
 pub struct CandidateCounts {
     /// Coarse candidates proposed.
     pub proposed: usize,
+    /// Dropped before the checks for approaching from outside the request's approach cone
+    /// ([`DetectOptions::approach`]); 0 without one.
+    pub off_approach: usize,
     /// Dropped for closing on nothing ([`Fit::Empty`]).
     pub empty: usize,
     /// Dropped for colliding with the cloud ([`Fit::Colliding`]).
@@ -683,10 +708,18 @@ pub struct CandidateCounts {
 /// out for their score, "; 12 scored below the S_C threshold": the words the status lines use.
 impl std::fmt::Display for CandidateCounts {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} candidates, ", self.proposed)?;
+        if self.off_approach > 0 {
+            write!(
+                f,
+                "{} approached from outside the cone, ",
+                self.off_approach
+            )?;
+        }
         write!(
             f,
-            "{} candidates, {} closed on nothing and {} collided",
-            self.proposed, self.empty, self.colliding
+            "{} closed on nothing and {} collided",
+            self.empty, self.colliding
         )?;
         if self.below_threshold > 0 {
             write!(
@@ -703,6 +736,7 @@ impl std::fmt::Display for CandidateCounts {
 #[derive(serde::Serialize)]
 struct CountsJson {
     proposed: usize,
+    off_approach: usize,
     empty: usize,
     colliding: usize,
     /// Passed the checks ([`CandidateCounts::kept`]), so a client need not work it out.
@@ -715,6 +749,7 @@ impl From<CandidateCounts> for CountsJson {
     fn from(c: CandidateCounts) -> Self {
         Self {
             proposed: c.proposed,
+            off_approach: c.off_approach,
             empty: c.empty,
             colliding: c.colliding,
             kept: c.kept(),
@@ -738,9 +773,11 @@ impl CandidateCounts {
         })
     }
 
-    /// The candidates that pass the checks: the ones the evaluator scores.
+    /// The candidates inside the approach cone that pass the checks: the ones the evaluator
+    /// scores.
     pub fn kept(&self) -> usize {
         self.proposed
+            .saturating_sub(self.off_approach)
             .saturating_sub(self.empty)
             .saturating_sub(self.colliding)
     }
@@ -960,7 +997,16 @@ pub async fn propose(
         },
     )
     .await;
-    Ok(prepared.settle(poses, opts.depth_search))
+    let proposed = poses.len();
+    let poses: Vec<Isometry3<f32>> = match opts.approach {
+        Some(cone) => poses.into_iter().filter(|p| cone.admits(p)).collect(),
+        None => poses,
+    };
+    let off_approach = proposed - poses.len();
+    Ok(Proposals {
+        off_approach,
+        ..prepared.settle(poses, opts.depth_search)
+    })
 }
 
 /// Draw `draw` of a detection ([`draw_seed`]): its proposals and their `S_C`, the time taken
@@ -1069,6 +1115,7 @@ mod tests {
     fn candidate_counts_are_written_with_their_words() {
         let c = CandidateCounts {
             proposed: 256,
+            off_approach: 0,
             empty: 104,
             colliding: 90,
             below_threshold: 0,
@@ -1077,6 +1124,7 @@ mod tests {
             serde_json::to_value(c).expect("json"),
             serde_json::json!({
                 "proposed": 256,
+                "off_approach": 0,
                 "empty": 104,
                 "colliding": 90,
                 "kept": 62,
@@ -1092,6 +1140,18 @@ mod tests {
         assert_eq!(
             c.to_string(),
             "256 candidates, 104 closed on nothing and 90 collided; 12 scored below the S_C threshold"
+        );
+        // So is the approach cone, and what it dropped is not kept.
+        let c = CandidateCounts {
+            proposed: 356,
+            off_approach: 100,
+            ..c
+        };
+        assert_eq!(c.kept(), 62);
+        assert_eq!(
+            c.to_string(),
+            "356 candidates, 100 approached from outside the cone, 104 closed on nothing and 90 \
+             collided; 12 scored below the S_C threshold"
         );
     }
 
@@ -1209,6 +1269,67 @@ mod tests {
         assert!(d.grasps.windows(2).all(|w| w[0].score >= w[1].score));
         assert_eq!(d.sampled.len(), m.config.affordance.points);
         assert!((d.normalization.centre[0] - 1.0).abs() < 0.01);
+    }
+
+    #[test]
+    fn an_approach_cone_drops_the_candidates_outside_it_before_the_checks() {
+        let device = Device::flex();
+        let m = untrained(&device);
+        let cloud = flat_blob(3000, [0.2, 0.0, 0.5], 0.03, 5);
+        let prepared = Prepared::new(&m.config, &cloud);
+        let any = DetectOptions {
+            candidates: 128,
+            ..Default::default()
+        };
+        let all = block_on(propose(&m, &prepared, &any)).unwrap();
+        // A cone about the first candidate's approach that holds about half of them.
+        let first: [f32; 3] = (all.poses[0].rotation * nalgebra::Vector3::z()).into();
+        let axis = ApproachCone::new(first, 180.0).unwrap();
+        let mut angles: Vec<f32> = all.poses.iter().map(|p| axis.angle_deg(p)).collect();
+        angles.sort_by(f32::total_cmp);
+        let cone = ApproachCone::new(first, angles[angles.len() / 2].max(1.0)).unwrap();
+        let within = block_on(propose(
+            &m,
+            &prepared,
+            &DetectOptions {
+                approach: Some(cone),
+                ..any
+            },
+        ))
+        .unwrap();
+        // The same proposals, less the ones the cone leaves out, each settled and checked alike.
+        let admitted: Vec<usize> = (0..all.poses.len())
+            .filter(|&i| cone.admits(&all.poses[i]))
+            .collect();
+        assert!(!admitted.is_empty() && admitted.len() < all.poses.len());
+        assert_eq!(
+            within.poses,
+            admitted.iter().map(|&i| all.poses[i]).collect::<Vec<_>>()
+        );
+        assert_eq!(
+            within.fits,
+            admitted.iter().map(|&i| all.fits[i]).collect::<Vec<_>>()
+        );
+        assert_eq!(within.off_approach, all.poses.len() - admitted.len());
+        let c = within.counts();
+        assert_eq!(c.proposed, all.counts().proposed);
+        assert_eq!(
+            c.off_approach + c.empty + c.colliding + c.kept(),
+            c.proposed
+        );
+        // A detection with the cone ranks only grasps inside it, and counts every draw's.
+        let d = block_on(detect(
+            &m,
+            &cloud,
+            &DetectOptions {
+                approach: Some(cone),
+                top_k: 5,
+                ..any
+            },
+        ))
+        .unwrap();
+        assert!(d.candidates.off_approach > 0);
+        assert!(d.grasps.iter().all(|g| cone.admits(&g.pose)));
     }
 
     #[test]

@@ -125,6 +125,21 @@ try {
   if (scene.listed === 0 || !/isolated the object: kept [\d,]+ of [\d,]+ points: 1 plane \([\d,]+ points\) taken away/.test(scene.status)) await fail(`the isolated scene: ${scene.listed} grasps, "${scene.status}"`);
   if (!/^isolation \d+ · FPS/.test(await page.textContent("#timings"))) await fail(`the timings do not show the isolation: ${await page.textContent("#timings")}`);
   console.log(`ok: ${scene.status}; ${await page.textContent("#timings")}`);
+  // An approach cone: only grasps coming in within 45° of the camera's viewing direction (+z),
+  // the others counted in the status line.
+  await page.check("#approach");
+  await page.fill("#approach-deg", "45");
+  await page.selectOption("#approach-dir", "0,0,1");
+  await runAgain();
+  const coned = await page.evaluate(() => ({ grasps: window.tograsp.grasps(), status: window.tograsp.status() }));
+  if (coned.grasps.length === 0 || !/\d+ approached from outside the cone/.test(coned.status)) await fail(`the approach cone: ${coned.grasps.length} grasps, "${coned.status}"`);
+  for (const g of coned.grasps) {
+    const [x, y, z, w] = g.orientation_xyzw;
+    const approachZ = 1 - 2 * (x * x + y * y);
+    if (approachZ < Math.cos((45 * Math.PI) / 180) - 1e-4) await fail(`grasp ${g.id} approaches ${((Math.acos(approachZ) * 180) / Math.PI).toFixed(1)}° from +z`);
+  }
+  console.log(`ok: within a 45° approach cone: ${coned.status}`);
+  await page.uncheck("#approach");
   // Shift-click on the scene's point nearest the box beside the mug (the top of
   // train/src/demo.rs's SCENE_BOX, in the scene camera's frame, which sees part of the box):
   // the isolation then keeps the box, not the largest object.

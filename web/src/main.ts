@@ -249,6 +249,14 @@ async function run() {
     ...(($("isolate") as HTMLInputElement).checked
       ? { isolate: { planes: Number(($("planes") as HTMLInputElement).value), ...(picked ? { near: picked } : {}) } }
       : {}),
+    ...(($("approach") as HTMLInputElement).checked
+      ? {
+          approach: {
+            direction: ($("approach-dir") as HTMLSelectElement).value.split(",").map(Number),
+            max_angle_deg: Number(($("approach-deg") as HTMLInputElement).value),
+          },
+        }
+      : {}),
   });
   const btn = $("run") as HTMLButtonElement;
   btn.disabled = true;
@@ -271,9 +279,10 @@ async function run() {
     const by = d.response.generator === "ien" ? "" : `, proposed by the ${d.response.generator.toUpperCase()}`;
     const c = d.response.candidates;
     const scene = iso ? "" : `; if the cloud is a scene (a table top, a wall), tick “isolate the object”`;
+    const cone = c.off_approach > 0 ? ", or widen the approach cone" : "";
     const none = (c.below_threshold > 0 && c.below_threshold === c.kept
-      ? `no grasp for ${task} scored high enough (${checked}): try another view of the object`
-      : `no grasp held the object for ${task} (${checked}): try more candidates or draws`) + scene;
+      ? `no grasp for ${task} scored high enough (${checked}): try another view of the object${cone}`
+      : `no grasp held the object for ${task} (${checked}): try more candidates or draws${cone}`) + scene;
     status(d.response.grasps.grasps.length ? `${d.response.grasps.grasps.length} grasps for ${task} (${checked}${by})` : none);
   } catch (e) {
     status(`detection failed: ${(e as Error).message}`, "error");

@@ -9,11 +9,20 @@ export interface DetectResponse {
   generator: "ien" | "vae";
   /** `ien_ms` is the generator's time, the IEN's or the VAE's. */
   timings: { fps_ms: number; ien_ms: number; evaluator_ms: number; affordance_ms: number; ranking_ms: number };
-  /** The coarse candidates, how many the geometric checks dropped (closing on nothing, colliding),
-   * how many they kept for the evaluator, how many of those the fine ranking left out for scoring
-   * below its S_C threshold, and the counts in words ("256 candidates, 104 closed on nothing and
-   * 90 collided; 12 scored below the S_C threshold"). */
-  candidates: { proposed: number; empty: number; colliding: number; kept: number; below_threshold: number; text: string };
+  /** The coarse candidates, how many the request's approach cone dropped ("approach"; 0 without
+   * one), how many the geometric checks dropped (closing on nothing, colliding), how many they
+   * kept for the evaluator, how many of those the fine ranking left out for scoring below its S_C
+   * threshold, and the counts in words ("256 candidates, 104 closed on nothing and 90 collided;
+   * 12 scored below the S_C threshold"). */
+  candidates: {
+    proposed: number;
+    off_approach: number;
+    empty: number;
+    colliding: number;
+    kept: number;
+    below_threshold: number;
+    text: string;
+  };
   input_points: number;
   dropped_points: number;
   decimated: boolean;

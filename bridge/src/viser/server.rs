@@ -80,6 +80,9 @@ pub struct ViserConfig {
     /// is ticked (`[viser.isolate]`; see [`crate::headless::HeadlessConfig::isolate`]): set, the
     /// box starts ticked; absent, it starts clear and ticking it uses the defaults.
     pub isolate: Option<tograsp_core::api::IsolateRequest>,
+    /// Show only grasps that approach within a cone (`[viser.approach]`; see
+    /// [`crate::headless::HeadlessConfig::approach`]); absent: any direction.
+    pub approach: Option<tograsp_core::api::ApproachRequest>,
     /// The weights folder (default: `models/` of the served tree, the weights the app loads).
     pub models: Option<PathBuf>,
     /// Camera points shown (decimated to this).
@@ -101,6 +104,7 @@ impl Default for ViserConfig {
             draws: tograsp_core::pipeline::DetectOptions::default().draws,
             alpha_coarse: tograsp_core::pipeline::FineRanking::default().alpha_coarse,
             isolate: None,
+            approach: None,
             models: None,
             max_points: 50_000,
         }
@@ -539,6 +543,7 @@ fn request(cfg: &ViserConfig, ask: Ask) -> Result<DetectRequest, HeadlessError> 
         alpha_coarse: ask.alpha,
         // The panel's box turns it on; `[viser.isolate]` sets how (and ticks the box at start).
         isolate: ask.isolate.then(|| cfg.isolate.unwrap_or_default()),
+        approach: cfg.approach,
     })
 }
 

@@ -5,10 +5,12 @@
 //! coordinates to object (or camera) coordinates; the gripper origin is at the hand base, +z is the
 //! approach direction, and the fingers open along ±x. See [`panda`].
 
+pub mod approach;
 pub mod json;
 pub mod panda;
 mod task;
 
+pub use approach::{ApproachCone, ApproachError};
 pub use task::{Category, Task, UnknownName};
 
 use nalgebra::{Isometry3, Matrix4, Point3, Rotation3, Translation3, UnitQuaternion};
