@@ -325,6 +325,17 @@ async fn scenario() {
         0.75,
     )
     .await;
+    // The approach cone: 0° or past 180° is refused; 90° about the camera's axis (its side of
+    // the mug) is taken, and the detection counts what it left out.
+    let cones = [Value::from(0), Value::F64(200.0)];
+    refused_then_taken(
+        &mut op,
+        ids::APPROACH,
+        &cones,
+        "the approach cone must be",
+        90.0,
+    )
+    .await;
     press(&mut op, ids::DETECT, true.into()).await;
     let seen = until(&mut op, "grasps", |m| {
         node(m, "LineSegmentsMessage", "/grasps")
@@ -340,6 +351,11 @@ async fn scenario() {
     assert!(
         seen.iter().any(|m| status_says(m, "1 camera roll,")),
         "the detection does not say it used 1 camera roll"
+    );
+    assert!(
+        seen.iter()
+            .any(|m| status_says(m, "approached from outside the cone")),
+        "the detection does not count the candidates its approach cone left out"
     );
     assert!(
         seen.iter()

@@ -158,12 +158,12 @@ fn default_approach_direction() -> [f32; 3] {
     [0.0, 0.0, 1.0]
 }
 fn default_approach_deg() -> f32 {
-    60.0
+    90.0
 }
 
 /// The approach directions the robot can reach ([`crate::grasp::approach`]), as JSON:
-/// `{"direction": [0, 0, 1], "max_angle_deg": 60}`, both optional (`{}`: within 60° of the
-/// cloud frame's +z, a camera's viewing direction). The same table is the bridge's
+/// `{"direction": [0, 0, 1], "max_angle_deg": 90}`, both optional (`{}`: within 90° of the
+/// cloud frame's +z, a camera's viewing direction: grasps from the camera's side). The same table is the bridge's
 /// `[headless.approach]` and `[viser.approach]`.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -261,7 +261,7 @@ pub fn isolate_points(points: &[[f32; 3]], iso: &Isolation) -> Result<IsolatedSc
 /// A detection request, as JSON: `{"task": "grasp", "generator": "ien", "candidates": 256,
 /// "top_k": 10, "seed": 0, "fine": true, "alpha_coarse": 0.5, "alpha_visual": 0.5,
 /// "min_coarse": 0.5, "rolls": 2, "depth_search_mm": 20, "draws": 8, "isolate": {},
-/// "approach": {"direction": [0, 0, 1], "max_angle_deg": 60}}`; everything but `task` optional.
+/// "approach": {"direction": [0, 0, 1], "max_angle_deg": 90}}`; everything but `task` optional.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DetectRequest {
@@ -641,7 +641,7 @@ mod tests {
         let camera_side = cone(r#"{"task": "grasp", "approach": {}}"#).expect("a cone");
         assert_eq!(
             (camera_side.direction(), camera_side.max_angle_deg()),
-            ([0.0, 0.0, 1.0], 60.0)
+            ([0.0, 0.0, 1.0], 90.0)
         );
         let above = cone(
             r#"{"task": "grasp", "approach": {"direction": [0, -2, 0], "max_angle_deg": 30}}"#,

@@ -1,8 +1,8 @@
 //! What the bridge shows in the viser client, as viser 1.1.1 messages ([`super::wire`]): the
 //! camera cloud, the sampled points coloured by the task's heatmap, the ranked grasps as gripper
 //! wireframes (the selected one thicker and green), and a control panel with the task, the
-//! generator, the number of test-time camera rolls, the most rounds of candidates, a detect button, the
-//! grasp list, a send button and a status line.
+//! generator, the number of test-time camera rolls, the most rounds of candidates, the approach
+//! cone, a detect button, the grasp list, a send button and a status line.
 //!
 //! Everything here is plain data in, [`Batch`] out; the connection logic is in `super::server`.
 
@@ -29,6 +29,9 @@ pub mod ids {
     pub const ALPHA: &str = "tograsp-alpha";
     /// "Isolate the object": the camera sees a scene (see `tograsp_core::preprocess::isolate`).
     pub const ISOLATE: &str = "tograsp-isolate";
+    /// The approach cone's half-angle in degrees (see `tograsp_core::grasp::approach`; 180: any
+    /// direction).
+    pub const APPROACH: &str = "tograsp-approach";
     /// "Detect on the newest cloud".
     pub const DETECT: &str = "tograsp-detect";
     /// The grasp dropdown.
@@ -71,6 +74,10 @@ pub struct Panel {
     pub alpha: f32,
     /// Whether the next detection isolates the object in the camera's scene first.
     pub isolate: bool,
+    /// The next detection's approach cone: its half-angle in degrees (180: any direction).
+    pub approach_deg: f32,
+    /// The cone's axis in the camera's frame, as the panel's hint gives it.
+    pub approach_axis: [f32; 3],
     /// One label per ranked grasp, best first.
     pub grasps: Vec<String>,
     /// The selected grasp's index in `grasps`.
@@ -309,6 +316,17 @@ pub fn panel(p: &Panel) -> Batch {
         "the camera sees a scene (a table top, a wall): take the supporting plane away and detect on the largest cluster left; the grasps also clear the rest",
         p.isolate,
     ));
+    let [x, y, z] = p.approach_axis;
+    b.push(number_input(
+        ids::APPROACH,
+        1.9,
+        "Approach within (°)",
+        &format!(
+            "keep only grasps whose approach axis lies within this many degrees of ({x:.2}, {y:.2}, {z:.2}) in the camera's frame, the directions the arm reaches (180: any direction)"
+        ),
+        f64::from(p.approach_deg),
+        [0.0, 1.0, 1.0, 180.0],
+    ));
     b.push(button(
         ids::DETECT,
         2.0,
@@ -368,6 +386,10 @@ pub fn panel_update(p: &Panel) -> Batch {
         vec![("value", Value::F64(f64::from(p.alpha)))],
     ));
     b.push(update(ids::ISOLATE, vec![("value", p.isolate.into())]));
+    b.push(update(
+        ids::APPROACH,
+        vec![("value", Value::F64(f64::from(p.approach_deg)))],
+    ));
     b.push(update(
         ids::GRASP,
         vec![
@@ -641,6 +663,8 @@ mod tests {
             draws: 8,
             alpha: 0.5,
             isolate: false,
+            approach_deg: 180.0,
+            approach_axis: [0.0, 0.0, 1.0],
             grasps: vec![],
             choice: 0,
             can_send: false,
@@ -663,8 +687,8 @@ mod tests {
         assert_eq!(p.grasps[0], "#1 · score 0.80 · 60 mm");
         p.can_send = false;
         assert!(send_disabled(&p));
-        assert_eq!(panel(&p).len(), 11);
-        assert_eq!(panel_update(&p).len(), 9);
+        assert_eq!(panel(&p).len(), 12);
+        assert_eq!(panel_update(&p).len(), 10);
     }
 
     #[test]
@@ -695,7 +719,7 @@ mod tests {
     }
 
     #[test]
-    fn the_rolls_and_draws_inputs_are_whole_numbers_within_the_detectors_range() {
+    fn the_rolls_draws_and_approach_inputs_are_whole_numbers_within_the_detectors_range() {
         let p = Panel {
             task: Task::Pour,
             generator: Generator::Vae,
@@ -703,6 +727,7 @@ mod tests {
             rolls: 4,
             draws: 3,
             alpha: 0.7,
+            approach_deg: 45.0,
             ..fresh_panel()
         };
         let (top, _) = decode_frame(&panel(&p).encode(0.0));
@@ -727,6 +752,7 @@ mod tests {
         for (id, value, max) in [
             (ids::ROLLS, 4.0, tograsp_core::preprocess::roll::MAX_ROLLS),
             (ids::DRAWS, 3.0, tograsp_core::generator::MAX_DRAWS),
+            (ids::APPROACH, 45.0, 180),
         ] {
             let input = msgs
                 .iter()

@@ -39,7 +39,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex, MutexGuard, Weak};
 use std::time::{Duration, Instant};
-use tograsp_core::api::{decimation_stride, DetectRequest, Detector, MAX_DRAWS, MAX_ROLLS};
+use tograsp_core::api::{
+    decimation_stride, ApproachRequest, DetectRequest, Detector, MAX_DRAWS, MAX_ROLLS,
+};
 use tograsp_core::grasp::json::GraspRecord;
 use tograsp_core::grasp::Task;
 use tograsp_core::pipeline::Generator;
@@ -138,6 +140,8 @@ struct HubState {
     draws: usize,
     alpha: f32,
     isolate: bool,
+    /// The approach cone's half-angle in degrees (180: any direction).
+    approach_deg: f32,
     shown: Option<Shown>,
     choice: usize,
     status: Status,
@@ -154,6 +158,8 @@ struct Ask {
     alpha: f32,
     /// Isolate the object in the scene first.
     isolate: bool,
+    /// The approach cone's half-angle in degrees (180: any direction).
+    approach_deg: f32,
 }
 
 /// What every viser viewer shares: the task, the newest detection, the selected grasp, and the
@@ -216,6 +222,7 @@ impl ViserHub {
                 draws: cfg.draws,
                 alpha: cfg.alpha_coarse,
                 isolate: cfg.isolate.is_some(),
+                approach_deg: start_approach_deg(cfg),
             },
         )?;
         let models = cfg
@@ -247,6 +254,7 @@ impl ViserHub {
                 draws: cfg.draws,
                 alpha: cfg.alpha_coarse,
                 isolate: cfg.isolate.is_some(),
+                approach_deg: start_approach_deg(cfg),
                 shown: None,
                 choice: 0,
                 status: Status {
@@ -324,6 +332,8 @@ impl ViserHub {
             draws: s.draws,
             alpha: s.alpha,
             isolate: s.isolate,
+            approach_deg: s.approach_deg,
+            approach_axis: approach_axis(&self.cfg),
             grasps,
             choice: s.choice,
             can_send: authorised && self.grasp_out.is_some(),
@@ -354,6 +364,7 @@ impl ViserHub {
                 draws: s.draws,
                 alpha: s.alpha,
                 isolate: s.isolate,
+                approach_deg: s.approach_deg,
             }
         };
         let task = ask.task;
@@ -437,6 +448,16 @@ impl ViserHub {
             (0.0..=1.0).contains(&value),
             |s| s.alpha = value as f32,
             || format!("the S_C weight α₁ must be in [0, 1], not {value}"),
+        )
+    }
+
+    /// Set the approach cone's half-angle of the next detections: degrees in (0, 180], 180 for
+    /// any direction; a refused value leaves the old one.
+    fn set_approach(&self, value: f64) -> Result<(), String> {
+        self.set_if(
+            value > 0.0 && value <= 180.0,
+            |s| s.approach_deg = value as f32,
+            || format!("the approach cone must be in (0, 180] degrees, not {value}"),
         )
     }
 
@@ -543,8 +564,22 @@ fn request(cfg: &ViserConfig, ask: Ask) -> Result<DetectRequest, HeadlessError> 
         alpha_coarse: ask.alpha,
         // The panel's box turns it on; `[viser.isolate]` sets how (and ticks the box at start).
         isolate: ask.isolate.then(|| cfg.isolate.unwrap_or_default()),
-        approach: cfg.approach,
+        // The panel's angle, about `[viser.approach]`'s axis; 180° is no cone at all.
+        approach: (ask.approach_deg < 180.0).then(|| ApproachRequest {
+            direction: approach_axis(cfg),
+            max_angle_deg: ask.approach_deg,
+        }),
     })
+}
+
+/// The approach cone's axis: `[viser.approach]`'s, else the camera's viewing direction.
+fn approach_axis(cfg: &ViserConfig) -> [f32; 3] {
+    cfg.approach.unwrap_or_default().direction
+}
+
+/// The panel's first approach angle: `[viser.approach]`'s, else 180° (any direction).
+fn start_approach_deg(cfg: &ViserConfig) -> f32 {
+    cfg.approach.map_or(180.0, |a| a.max_angle_deg)
 }
 
 fn decimated(frame: &Frame, max: usize) -> (Vec<[f32; 3]>, Option<Vec<[u8; 3]>>) {
@@ -881,6 +916,7 @@ fn act(
         (ids::ROLLS, GuiValue::Number(n)) => hub.set_rolls(n).err(),
         (ids::DRAWS, GuiValue::Number(n)) => hub.set_draws(n).err(),
         (ids::ALPHA, GuiValue::Number(n)) => hub.set_alpha(n).err(),
+        (ids::APPROACH, GuiValue::Number(n)) => hub.set_approach(n).err(),
         (ids::ISOLATE, GuiValue::Bool(on)) => {
             hub.set_isolate(on);
             None
@@ -920,6 +956,7 @@ fn act(
             | ids::ROLLS
             | ids::DRAWS
             | ids::ALPHA
+            | ids::APPROACH
             | ids::ISOLATE
             | ids::GRASP
             | ids::DETECT
