@@ -50,7 +50,7 @@
 //!
 //! [headless.approach]           # only grasps the arm can reach: approach within a cone (README)
 //! direction = [0, 0, 1]         # camera frame: coming in the way the camera looks (default)
-//! max_angle_deg = 45            # the cone's half-angle (default 60)
+//! max_angle_deg = 45            # the cone's half-angle (default 90)
 //!
 //! [viser]                       # the viser 1.1.1 endpoint of `serve`, at /viser
 //! enabled = true

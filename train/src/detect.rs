@@ -195,7 +195,7 @@ pub struct ApproachArgs {
     /// camera looks).
     #[arg(long, value_parser = parse_floats::<3>, allow_hyphen_values = true)]
     pub approach: Option<[f32; 3]>,
-    /// The approach cone's half-angle in degrees, (0, 180] [default: 60].
+    /// The approach cone's half-angle in degrees, (0, 180] [default: 90].
     #[arg(long, requires = "approach")]
     pub approach_deg: Option<f32>,
 }

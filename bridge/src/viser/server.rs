@@ -43,7 +43,7 @@ use tograsp_core::api::{
     decimation_stride, ApproachRequest, DetectRequest, Detector, MAX_DRAWS, MAX_ROLLS,
 };
 use tograsp_core::grasp::json::GraspRecord;
-use tograsp_core::grasp::Task;
+use tograsp_core::grasp::{ApproachCone, Task};
 use tograsp_core::pipeline::Generator;
 use tokio::sync::watch;
 
@@ -452,10 +452,10 @@ impl ViserHub {
     }
 
     /// Set the approach cone's half-angle of the next detections: degrees in (0, 180], 180 for
-    /// any direction; a refused value leaves the old one.
+    /// any direction, as the core's cone checks it; a refused value leaves the old one.
     fn set_approach(&self, value: f64) -> Result<(), String> {
         self.set_if(
-            value > 0.0 && value <= 180.0,
+            ApproachCone::new(approach_axis(&self.cfg), value as f32).is_ok(),
             |s| s.approach_deg = value as f32,
             || format!("the approach cone must be in (0, 180] degrees, not {value}"),
         )
