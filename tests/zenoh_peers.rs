@@ -38,7 +38,7 @@ fn a_python_controller_gets_the_grasp_once_in_the_clouds_frame_and_acknowledges(
     let bridge = SessionConfig::peer(std::slice::from_ref(&ep), &[])
         .open()
         .expect("bridge session");
-    let out = GraspOut::start(&bridge, &GraspOutConfig::default()).expect("grasp out");
+    let out = GraspOut::start(&bridge, &GraspOutConfig::default(), None).expect("grasp out");
     for late in [false, true] {
         let args: &[&str] = if late {
             &["controller", &ep, "--late"]
@@ -137,7 +137,7 @@ fn a_python_robot_reads_headless_modes_poses_and_heatmap() {
         ..HeadlessConfig::default()
     };
     let camera = CameraSettings::default();
-    let h = Headless::start(&bridge, &camera, &cfg).expect("headless");
+    let h = Headless::start(&bridge, &camera, &cfg, None).expect("headless");
     let peer = LivePeer::start(&py, "zenoh_peer.py", &["robot", &ep]);
     let (_, before) = peer.until_event("ready", 30);
     let tokens: Vec<String> = before
@@ -336,6 +336,7 @@ fn a_restarted_router_loses_no_grasp_and_clouds_resume() {
             attempts: 2,
             ..GraspOutConfig::default()
         },
+        None,
     )
     .expect("grasp out");
     let cam =

@@ -80,7 +80,8 @@ async fn start_server(bridge: &zenoh::Session, max_points: usize) -> String {
         ..CameraSettings::default()
     };
     let (clouds, _relay) = relay_camera(bridge, &camera).expect("camera");
-    let out = Arc::new(GraspOut::start(bridge, &GraspOutConfig::default()).expect("grasp out"));
+    let out =
+        Arc::new(GraspOut::start(bridge, &GraspOutConfig::default(), None).expect("grasp out"));
     let http = HttpConfig {
         sends_per_minute: 100_000,
         ..HttpConfig::default()

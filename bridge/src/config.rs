@@ -24,6 +24,12 @@
 //! max_points = 200000           # decimated to this before the browsers get it
 //! max_message_bytes = 268435456
 //!
+//! [robot]                       # grasps out in the robot's base frame (README: the robot's frame)
+//! base_frame = "panda_link0"    # default "": the camera cloud's frame, nothing transformed
+//! camera_frame = "camera_depth_optical_frame"  # refuse clouds in other frames ("": any)
+//! camera_position = [0.45, 0.0, 0.80]          # the camera's pose in base_frame, metres,
+//! camera_orientation_xyzw = [1.0, 0.0, 0.0, 0.0]  # and quaternion: here looking straight down
+//!
 //! [grasp]
 //! topic = "/tograsp/grasp"
 //! ack_timeout_ms = 1000
@@ -49,7 +55,7 @@
 //! within = { min = [-0.4, -0.3, 0.2], max = [0.4, 0.3, 1.2] }  # the workspace, camera frame
 //!
 //! [headless.approach]           # only grasps the arm can reach: approach within a cone (README)
-//! direction = [0, 0, 1]         # camera frame: coming in the way the camera looks (default)
+//! direction = [0, 0, -1]        # [robot]'s base frame (else the camera's): from above
 //! max_angle_deg = 45            # the cone's half-angle (default 90)
 //!
 //! [viser]                       # the viser 1.1.1 endpoint of `serve`, at /viser
@@ -63,6 +69,7 @@
 
 use crate::camera::CameraConfig;
 use crate::grasp_out::GraspOutConfig;
+use crate::robot_frame::{RobotConfig, RobotFrame, RobotFrameError};
 use crate::ros2::pointcloud2::DecodeLimits;
 use crate::session::{Distro, SessionConfig};
 use serde::Deserialize;
@@ -81,6 +88,8 @@ pub struct BridgeConfig {
     pub camera: CameraSettings,
     /// Grasps out.
     pub grasp: GraspOutConfig,
+    /// The robot's base frame and the camera's pose in it (grasps go out in that frame).
+    pub robot: RobotConfig,
     /// Headless mode (`tograsp-bridge headless`).
     #[cfg(feature = "headless")]
     pub headless: crate::headless::HeadlessConfig,
@@ -193,6 +202,11 @@ impl BridgeConfig {
         })
     }
 
+    /// The checked `[robot]` section: `None` when it names no base frame.
+    pub fn robot_frame(&self) -> Result<Option<RobotFrame>, RobotFrameError> {
+        RobotFrame::from_config(&self.robot)
+    }
+
     /// Read and parse a TOML file.
     pub fn load(path: &std::path::Path) -> Result<Self, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
@@ -223,6 +237,9 @@ mod tests {
         assert_eq!(c.zenoh.listen, vec!["tcp/127.0.0.1:7447".to_string()]);
         assert_eq!(c.grasp.ack_timeout, std::time::Duration::from_millis(1000));
         assert_eq!(c.camera.distro, Distro::Jazzy);
+        let robot = c.robot_frame().expect("valid").expect("[robot]");
+        assert_eq!(robot.base_frame(), "panda_link0");
+        assert_eq!(robot.camera_in_base().translation.vector.z, 0.8);
         #[cfg(feature = "headless")]
         assert_eq!((c.headless.rolls, c.viser.rolls), (4, 2));
         #[cfg(feature = "headless")]
@@ -238,7 +255,15 @@ mod tests {
             let cone = c.headless.approach.expect("[headless.approach]");
             assert_eq!(
                 (cone.direction, cone.max_angle_deg),
-                ([0.0, 0.0, 1.0], 45.0)
+                ([0.0, 0.0, -1.0], 45.0)
+            );
+            // The example's overhead camera looks down the base frame's −z: the cone from
+            // above is the camera's own viewing direction.
+            let robot = c.robot_frame().expect("valid").expect("[robot]");
+            let d = robot.approach_in_camera(cone).direction;
+            assert!(
+                (d[2] - 1.0).abs() < 1e-6 && d[0].abs() + d[1].abs() < 1e-6,
+                "{d:?}"
             );
             assert_eq!(c.viser.approach, None);
         }
@@ -271,6 +296,8 @@ mod tests {
             "[http]\nbindd = \"x\"",
             "[camera]\ndistro = \"foxy\"",
             "[http]\nbind = \"nowhere\"",
+            "[robot]\nbase = \"panda_link0\"",
+            "[robot]\ncamera_position = [0.1, 0.2]",
             "[[[",
         ] {
             assert!(

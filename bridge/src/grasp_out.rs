@@ -2,12 +2,15 @@
 //!
 //! The contract (also in the README):
 //! - **Pose.** `geometry_msgs/PoseStamped` on the rmw_zenoh key of [`GraspOutConfig::topic`]
-//!   (default `/tograsp/grasp`), in the `frame_id` and at the stamp of the cloud the grasp was
-//!   computed on, with rmw_zenoh's attachment; the bridge also declares rmw_zenoh liveliness
-//!   tokens for its node and this publisher, so ROS 2 tools see the topic.
+//!   (default `/tograsp/grasp`), at the stamp of the cloud the grasp was computed on, in that
+//!   cloud's `frame_id`, or in the robot's base frame where `[robot]` names one
+//!   ([`RobotFrame`]; a grasp on a cloud in another frame than its camera's is refused), with
+//!   rmw_zenoh's attachment; the bridge also declares rmw_zenoh liveliness tokens for its node
+//!   and this publisher, so ROS 2 tools see the topic.
 //! - **Detail.** A JSON document on [`GraspOutConfig::detail_key`] (`tograsp/grasp/detail`):
 //!   `{"schema": "tograsp.selected/v1", "id", "sequence", "attempt", "task", "score", "width",
-//!   "frame_id", "stamp_ns", "position", "orientation_xyzw"}`.
+//!   "frame_id", "cloud_frame_id", "stamp_ns", "position", "orientation_xyzw"}`: the pose as
+//!   published, in `frame_id`; `cloud_frame_id` is the frame of the cloud it was found on.
 //! - **Acknowledgement.** The controller answers on [`GraspOutConfig::ack_key`]
 //!   (`tograsp/grasp/ack`) with `{"id": "<id>", "status": "accepted" | "rejected", "message": ""}`.
 //! - **Retries.** Without an answer within [`GraspOutConfig::ack_timeout`] the bridge publishes
@@ -16,6 +19,7 @@
 //!   id ignores its repeats. A grasp whose id was already acknowledged is not published again: the
 //!   recorded answer is returned. Reusing an id for a different grasp is refused.
 
+use crate::robot_frame::{RobotFrame, RobotFrameError};
 use crate::ros2::pointcloud2::Header;
 use crate::ros2::pose::{encode_pose_stamped, Pose, POSE_STAMPED_HASH, POSE_STAMPED_TYPE};
 use crate::ros2::rmw::{
@@ -28,7 +32,7 @@ use std::collections::{HashMap, VecDeque};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
-use tograsp_core::grasp::json::GraspJsonError;
+use tograsp_core::grasp::json::{GraspJsonError, GraspRecord};
 use zenoh::Wait;
 
 /// Largest acknowledgement accepted, bytes.
@@ -108,6 +112,9 @@ pub enum GraspOutError {
     /// The frame id is empty or too long.
     #[error("frame_id must be 1 to 256 characters")]
     BadFrame,
+    /// The grasp's cloud is in another frame than the robot frame's camera.
+    #[error(transparent)]
+    OtherFrame(#[from] RobotFrameError),
     /// The id is empty, too long, or was used for a different grasp.
     #[error("grasp id {0:?} is empty, over 128 characters, or already used for another grasp")]
     BadId(String),
@@ -153,6 +160,7 @@ pub struct GraspOut {
     state: Arc<(Mutex<State>, Condvar)>,
     next_sequence: AtomicU64,
     gid: [u8; 16],
+    robot: Option<RobotFrame>,
     /// The rmw_zenoh key poses go to.
     pub pose_key: String,
 }
@@ -162,8 +170,13 @@ fn zerr(e: impl std::fmt::Display) -> GraspOutError {
 }
 
 impl GraspOut {
-    /// Declare the publishers, the acknowledgement subscriber and the liveliness tokens.
-    pub fn start(session: &zenoh::Session, cfg: &GraspOutConfig) -> Result<Self, GraspOutError> {
+    /// Declare the publishers, the acknowledgement subscriber and the liveliness tokens; with
+    /// `robot`, grasps go out in its base frame.
+    pub fn start(
+        session: &zenoh::Session,
+        cfg: &GraspOutConfig,
+        robot: Option<RobotFrame>,
+    ) -> Result<Self, GraspOutError> {
         let key = TopicKey::new(
             cfg.domain,
             &cfg.topic,
@@ -220,6 +233,7 @@ impl GraspOut {
             state,
             next_sequence: AtomicU64::new(1),
             gid,
+            robot,
             pose_key,
         })
     }
@@ -235,6 +249,15 @@ impl GraspOut {
         if id.is_empty() || id.len() > 128 {
             return Err(GraspOutError::BadId(id));
         }
+        // The pose as it goes out: in the robot's base frame where there is one.
+        let (frame_id, grasp) = match &self.robot {
+            Some(r) => {
+                r.check_cloud(&sel.frame_id)?;
+                (r.base_frame().to_string(), r.grasp_in_base(&grasp))
+            }
+            None => (sel.frame_id.clone(), grasp),
+        };
+        let sent = GraspRecord::from_grasp(id.clone(), &grasp);
         let (lock, cv) = &*self.state;
         let sequence = {
             let mut s = lock.lock().map_err(zerr)?;
@@ -257,7 +280,7 @@ impl GraspOut {
         let header = Header {
             sec: (sel.stamp_ns.div_euclid(1_000_000_000)) as i32,
             nanosec: sel.stamp_ns.rem_euclid(1_000_000_000) as u32,
-            frame_id: sel.frame_id.clone(),
+            frame_id: frame_id.clone(),
         };
         let payload = encode_pose_stamped(&header, &Pose::of_grasp(&grasp), false);
         let attempts = self.cfg.attempts.max(1);
@@ -280,10 +303,11 @@ impl GraspOut {
                 "task": sel.grasp.task,
                 "score": sel.grasp.score,
                 "width": sel.grasp.width,
-                "frame_id": sel.frame_id,
+                "frame_id": frame_id,
+                "cloud_frame_id": sel.frame_id,
                 "stamp_ns": sel.stamp_ns,
-                "position": sel.grasp.position,
-                "orientation_xyzw": sel.grasp.orientation_xyzw,
+                "position": sent.position,
+                "orientation_xyzw": sent.orientation_xyzw,
             });
             self.detail
                 .put(detail.to_string())

@@ -7,10 +7,13 @@
 //! network, the points the networks saw go out too, as `sensor_msgs/PointCloud2` with the task's
 //! heat in an `intensity` field, on [`HeadlessConfig::heatmap_topic`] (RViz colours a cloud by
 //! it), and the ranked grasps as gripper wireframes, `visualization_msgs/MarkerArray`, on
-//! [`HeadlessConfig::markers_topic`], in the same frame and stamp.
+//! [`HeadlessConfig::markers_topic`], in the same frame and stamp. With a robot frame
+//! (`[robot]`, [`RobotFrame`]) all four are in its base frame instead, and clouds in other frames
+//! than its camera's are refused (counted as failed).
 
 use crate::camera::{CameraError, CameraIn};
 use crate::config::CameraSettings;
+use crate::robot_frame::RobotFrame;
 use crate::ros2::marker::{encode_marker_array, MARKER_ARRAY_HASH, MARKER_ARRAY_TYPE};
 use crate::ros2::pointcloud2::{self, encode_with_intensity};
 use crate::ros2::pose::{encode_pose_array, Pose, POSE_ARRAY_HASH, POSE_ARRAY_TYPE};
@@ -23,6 +26,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use tograsp_core::api::{ApiError, ApproachRequest, DetectRequest, Detector, IsolateRequest};
+use tograsp_core::grasp::json::GraspRecord;
 use tograsp_core::grasp::{Grasp, Task};
 use tograsp_core::pipeline::{DetectError, Generator, Weights};
 use tograsp_core::PointCloud;
@@ -60,8 +64,9 @@ pub struct HeadlessConfig {
     /// the camera sees a scene, a table top, a wall); absent: each cloud is one object.
     pub isolate: Option<IsolateRequest>,
     /// Publish only grasps that approach within a cone (`[headless.approach]`, the request's
-    /// `"approach"`: `direction` in the camera cloud's frame, `max_angle_deg`), the directions
-    /// the arm can reach; absent: any direction.
+    /// `"approach"`: `direction` in the camera cloud's frame, or in the base frame where
+    /// `[robot]` names one; `max_angle_deg`), the directions the arm can reach; absent: any
+    /// direction.
     pub approach: Option<ApproachRequest>,
     /// Folder with `ien-lite.bpk`, `evaluator-lite.bpk` and (optional) `affordance-lite.bpk` and
     /// `cvae-lite.bpk`.
@@ -219,11 +224,13 @@ pub struct Headless {
 const NODE_ID: u32 = 10;
 
 impl Headless {
-    /// Load the networks, subscribe to the camera and start detecting.
+    /// Load the networks, subscribe to the camera and start detecting; with `robot`, publish in
+    /// its base frame and take `cfg`'s approach cone as given in it.
     pub fn start(
         session: &zenoh::Session,
         camera: &CameraSettings,
         cfg: &HeadlessConfig,
+        robot: Option<&RobotFrame>,
     ) -> Result<Self, HeadlessError> {
         let request = detect_request(&RequestSettings {
             task: &cfg.task,
@@ -236,7 +243,7 @@ impl Headless {
             draws: cfg.draws,
             alpha_coarse: cfg.alpha_coarse,
             isolate: cfg.isolate,
-            approach: cfg.approach,
+            approach: RobotFrame::cone_for_camera(robot, cfg.approach),
         })?;
         let task: Task = request
             .task
@@ -308,14 +315,20 @@ impl Headless {
         let gid = crate::session::publisher_gid(session, 2);
         let heat_gid = crate::session::publisher_gid(session, 3);
         let marker_gid = crate::session::publisher_gid(session, 4);
+        let robot = robot.cloned();
         let worker = std::thread::spawn(move || {
             let mut sequence = 0i64;
             while !s.load(Ordering::Relaxed) {
                 let Some(frame) = cam.wait_latest(Duration::from_millis(200)) else {
                     continue;
                 };
-                let xyz: Vec<f32> = frame.cloud.cloud.points.iter().flatten().copied().collect();
                 let header = frame.cloud.header.clone();
+                if let Some(Err(e)) = robot.as_ref().map(|r| r.check_cloud(&header.frame_id)) {
+                    tracing::warn!("headless: {e}");
+                    f.fetch_add(1, Ordering::Relaxed);
+                    continue;
+                }
+                let xyz: Vec<f32> = frame.cloud.cloud.points.iter().flatten().copied().collect();
                 let result = match detector.detect(&xyz, &request) {
                     Ok(r) => r,
                     Err(e) => {
@@ -325,8 +338,26 @@ impl Headless {
                     }
                 };
                 // Only where the heatmap goes out: the points it covers and their heat.
-                let heated = heat.as_ref().map(|_| result.task_heat(task));
+                let mut heated = heat.as_ref().map(|_| result.task_heat(task));
                 let mut set = result.response.grasps;
+                // What goes out, in the robot's base frame where there is one.
+                let header = match &robot {
+                    Some(r) => {
+                        set.grasps = set
+                            .grasps
+                            .iter()
+                            .filter_map(|record| {
+                                let g = r.grasp_in_base(&record.to_grasp().ok()?);
+                                Some(GraspRecord::from_grasp(record.id.clone(), &g))
+                            })
+                            .collect();
+                        if let Some((points, _)) = heated.as_mut() {
+                            points.iter_mut().for_each(|p| *p = r.point_in_base(*p));
+                        }
+                        r.header_in_base(&header)
+                    }
+                    None => header,
+                };
                 set.frame_id = Some(header.frame_id.clone());
                 set.stamp_ns = Some(header.stamp_ns());
                 let grasps: Vec<Grasp> = set

@@ -16,6 +16,8 @@
 //!   (its wire format and scene always; the endpoint with feature `headless`).
 //! - [`grasp_out`]: the selected grasp out as PoseStamped + JSON detail, acknowledged by the
 //!   controller, retried with the same id, never duplicated.
+//! - [`robot_frame`]: the robot's base frame and the camera's pose in it (`[robot]`), so grasps
+//!   go out in the frame the arm plans in.
 //!
 //! The ROS 2 wire formats it speaks:
 //!
@@ -35,6 +37,7 @@ pub mod demo_camera;
 pub mod grasp_out;
 #[cfg(feature = "headless")]
 pub mod headless;
+pub mod robot_frame;
 pub mod ros2;
 pub mod selection;
 #[cfg(feature = "net")]

@@ -212,14 +212,20 @@ fn main() -> Result<()> {
             if let Some(m) = models {
                 cfg.headless.models = m;
             }
+            let robot = cfg.robot_frame()?;
             let session = cfg.zenoh.open()?;
-            let h =
-                tograsp_bridge::headless::Headless::start(&session, &cfg.camera, &cfg.headless)?;
+            let h = tograsp_bridge::headless::Headless::start(
+                &session,
+                &cfg.camera,
+                &cfg.headless,
+                robot.as_ref(),
+            )?;
             println!(
-                "headless: task {} ({} proposing) on {}, grasps out on {} and {}{}{}",
+                "headless: task {} ({} proposing) on {}, grasps out{} on {} and {}{}{}",
                 cfg.headless.task,
                 cfg.headless.generator,
                 cfg.camera.topic,
+                in_frame(robot.as_ref()),
                 h.pose_key,
                 cfg.headless.json_key,
                 h.heatmap_key
@@ -299,6 +305,20 @@ fn main() -> Result<()> {
     }
 }
 
+/// Where grasps go out, for the start-up line: nothing without a robot frame (the clouds' own).
+fn in_frame(robot: Option<&tograsp_bridge::robot_frame::RobotFrame>) -> String {
+    robot.map_or_else(String::new, |r| {
+        let t = r.camera_in_base().translation.vector;
+        format!(
+            " in {} (camera at {:.3}, {:.3}, {:.3} m)",
+            r.base_frame(),
+            t.x,
+            t.y,
+            t.z
+        )
+    })
+}
+
 /// The configuration file (or the defaults) with the options every command shares applied.
 fn load_config(
     path: Option<&std::path::Path>,
@@ -322,10 +342,11 @@ fn serve(cfg: BridgeConfig) -> Result<()> {
         _ => random_token()?,
     };
     let rt = tokio::runtime::Runtime::new()?;
+    let robot = cfg.robot_frame()?;
     rt.block_on(async move {
         let session = cfg.zenoh.open()?;
         let (clouds, _relay) = relay_camera(&session, &cfg.camera)?;
-        let grasp_out = Arc::new(GraspOut::start(&session, &cfg.grasp)?);
+        let grasp_out = Arc::new(GraspOut::start(&session, &cfg.grasp, robot.clone())?);
         let listener = tokio::net::TcpListener::bind(cfg.http.bind)
             .await
             .with_context(|| format!("bind {}", cfg.http.bind))?;
@@ -342,8 +363,11 @@ fn serve(cfg: BridgeConfig) -> Result<()> {
         };
         println!("open http://{addr}/{app}?token={token} to send grasps");
         println!(
-            "camera {} in, grasps out on {} (ack on {})",
-            cfg.camera.topic, grasp_out.pose_key, cfg.grasp.ack_key
+            "camera {} in, grasps out{} on {} (ack on {})",
+            cfg.camera.topic,
+            in_frame(robot.as_ref()),
+            grasp_out.pose_key,
+            cfg.grasp.ack_key
         );
         let viser = if cfg.viser.enabled {
             match ViserHub::start(
@@ -352,6 +376,7 @@ fn serve(cfg: BridgeConfig) -> Result<()> {
                 &cfg.viser,
                 &cfg.http.static_dir,
                 Some(Arc::clone(&grasp_out)),
+                robot.as_ref(),
             ) {
                 Ok(hub) => {
                     let ws = format!("ws://{addr}/viser?token={token}");

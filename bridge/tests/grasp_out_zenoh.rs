@@ -1,6 +1,7 @@
 //! Selected grasps to a controller over real Zenoh sessions: the pose arrives as PoseStamped with
 //! rmw_zenoh's attachment, the detail as JSON; unanswered sends retry with the same id and
-//! sequence; acknowledged ids are never republished; bad acknowledgements change nothing.
+//! sequence; acknowledged ids are never republished; bad acknowledgements change nothing. With
+//! `[robot]`, the pose goes out in the robot's base frame.
 
 mod common;
 
@@ -30,6 +31,14 @@ fn selected(id: &str) -> SelectedGrasp {
     }
 }
 
+/// The controller's acknowledgement, on the default ack key.
+fn answer(controller: &zenoh::Session, ack: &serde_json::Value) {
+    controller
+        .put("tograsp/grasp/ack", ack.to_string())
+        .wait()
+        .expect("ack");
+}
+
 /// What the test controller saw: (sequence, frame, x) per pose, and the detail documents.
 #[derive(Default)]
 struct Seen {
@@ -48,7 +57,7 @@ fn deliver() {
         ack_timeout: Duration::from_millis(300),
         ..GraspOutConfig::default()
     };
-    let out = GraspOut::start(&bridge, &cfg).expect("grasp out");
+    let out = GraspOut::start(&bridge, &cfg, None).expect("grasp out");
     assert!(out
         .pose_key
         .starts_with("0/tograsp/grasp/geometry_msgs::msg::dds_::PoseStamped_/RIHS01_10f3"));
@@ -91,10 +100,7 @@ fn deliver() {
                 "accepted"
             };
             let ack = serde_json::json!({"id": id, "status": status, "message": "ok"});
-            acker
-                .put("tograsp/grasp/ack", ack.to_string())
-                .wait()
-                .expect("ack");
+            answer(&acker, &ack);
         })
         .wait()
         .expect("detail subscriber");
@@ -174,4 +180,113 @@ fn deliver() {
         "retries keep the sequence number"
     );
     assert_eq!(stats.published, 7);
+}
+
+#[test]
+fn with_a_robot_frame_grasps_go_out_in_its_base_frame() {
+    common::within(90, in_base_frame);
+}
+
+/// A camera 0.8 m over the base's (0.45, 0, 0), looking down, pitched 10° more about y than a
+/// plain half turn (a real mount is never square): the controller gets the grasp's pose composed
+/// with the camera's, in `panda_link0`, and the detail says both frames; a grasp on another
+/// camera's cloud is refused and nothing is published.
+fn in_base_frame() {
+    use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+    use tograsp_bridge::robot_frame::{RobotConfig, RobotFrame, RobotFrameError};
+    let (bridge, controller, _) = common::sessions();
+    let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+        * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 10f64.to_radians());
+    let q = down.into_inner().coords; // x, y, z, w
+    let robot = RobotFrame::from_config(&RobotConfig {
+        base_frame: "panda_link0".into(),
+        camera_frame: "camera_color_optical_frame".into(),
+        camera_position: [0.45, 0.0, 0.8],
+        camera_orientation_xyzw: [q.x, q.y, q.z, q.w],
+    })
+    .expect("calibration")
+    .expect("a base frame");
+    let cfg = GraspOutConfig {
+        ack_timeout: Duration::from_millis(300),
+        ..GraspOutConfig::default()
+    };
+    let out = GraspOut::start(&bridge, &cfg, Some(robot)).expect("grasp out");
+    type Got = (String, tograsp_bridge::ros2::pose::Pose);
+    let poses: Arc<Mutex<Vec<Got>>> = Arc::default();
+    let p = Arc::clone(&poses);
+    let _poses = controller
+        .declare_subscriber(out.pose_key.clone())
+        .callback(move |sample| {
+            let (h, pose) = decode_pose_stamped(&sample.payload().to_bytes()).expect("PoseStamped");
+            p.lock().expect("lock").push((h.frame_id, pose));
+        })
+        .wait()
+        .expect("pose subscriber");
+    let details: Arc<Mutex<Vec<serde_json::Value>>> = Arc::default();
+    let d = Arc::clone(&details);
+    let acker = controller.clone();
+    let _details = controller
+        .declare_subscriber(cfg.detail_key.clone())
+        .callback(move |sample| {
+            let v: serde_json::Value =
+                serde_json::from_slice(&sample.payload().to_bytes()).expect("detail JSON");
+            let ack = serde_json::json!({"id": v["id"], "status": "accepted"});
+            d.lock().expect("lock").push(v);
+            answer(&acker, &ack);
+        })
+        .wait()
+        .expect("detail subscriber");
+    std::thread::sleep(Duration::from_millis(500));
+
+    let sel = selected("b1");
+    let sent = out.send(&sel).expect("send");
+    assert!(
+        matches!(sent, Delivery::Acknowledged { attempts: 1, .. }),
+        "{sent:?}"
+    );
+    // What the controller should get: base ← camera ← gripper, composed here by hand.
+    let [x, y, z] = sel.grasp.position.map(f64::from);
+    let [qx, qy, qz, qw] = sel.grasp.orientation_xyzw.map(f64::from);
+    let in_camera = Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_quaternion(Quaternion::new(qw, qx, qy, qz)),
+    );
+    let want = Isometry3::from_parts(Translation3::new(0.45, 0.0, 0.8), down) * in_camera;
+    let poses = common::wait_until(|| poses.lock().expect("lock").clone(), |p| !p.is_empty());
+    assert_eq!(poses.len(), 1);
+    let (frame, pose) = &poses[0];
+    assert_eq!(frame, "panda_link0");
+    let t = want.translation.vector;
+    let moved = (Vector3::from(pose.position) - t).norm();
+    assert!(moved < 1e-5, "{:?} is not {t:?}", pose.position);
+    let [px, py, pz, pw] = pose.orientation_xyzw;
+    let got = UnitQuaternion::from_quaternion(Quaternion::new(pw, px, py, pz));
+    assert!(got.angle_to(&want.rotation) < 1e-5);
+    // The grasp sits below the camera, on the table's side of it.
+    assert!(pose.position[2] < 0.8 && pose.position[2] > 0.0);
+    let details = details.lock().expect("lock").clone();
+    assert_eq!(details[0]["frame_id"], "panda_link0");
+    assert_eq!(details[0]["cloud_frame_id"], "camera_color_optical_frame");
+    for (k, want) in pose.position.iter().enumerate() {
+        let v = details[0]["position"][k].as_f64().expect("position");
+        assert!((v - want).abs() < 1e-6);
+    }
+    // A grasp on a cloud from another camera: refused, its id not taken, nothing published.
+    let mut wrist = selected("w1");
+    wrist.frame_id = "wrist_camera_optical_frame".into();
+    assert!(matches!(
+        out.send(&wrist),
+        Err(GraspOutError::OtherFrame(
+            RobotFrameError::OtherFrame { .. }
+        ))
+    ));
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(out.stats().published, 1);
+    // The same id on the calibrated camera's cloud then goes through.
+    let fixed = out.send(&selected("w1")).expect("send");
+    assert!(
+        matches!(fixed, Delivery::Acknowledged { attempts: 1, .. }),
+        "{fixed:?}"
+    );
+    assert_eq!(out.stats().published, 2);
 }

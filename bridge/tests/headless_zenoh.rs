@@ -3,7 +3,8 @@
 //! same order, and the networks' points with the task's heat as a PointCloud2 `intensity`; a cloud
 //! too small to detect on is counted as failed and the mode keeps going. With
 //! `[headless.isolate]`, a scene's object is isolated and grasped, and the heatmap holds only it;
-//! with `[headless.approach]` too, every grasp comes in within the cone.
+//! with `[headless.approach]` too, every grasp comes in within the cone; with `[robot]`, the same
+//! grasps, heatmap and frame come out in the robot's base frame.
 
 mod common;
 
@@ -115,7 +116,7 @@ fn publishes() {
         ..HeadlessConfig::default()
     };
     let camera = CameraSettings::default();
-    let h = Headless::start(&bridge, &camera, &cfg).expect("headless");
+    let h = Headless::start(&bridge, &camera, &cfg, None).expect("headless");
     assert!(h
         .pose_key
         .starts_with("0/tograsp/grasps/geometry_msgs::msg::dds_::PoseArray_/RIHS01_af0c"));
@@ -185,7 +186,7 @@ fn publishes() {
         markers_topic: String::new(),
         ..cfg
     };
-    let h = Headless::start(&bridge, &camera, &none).expect("headless without a heatmap");
+    let h = Headless::start(&bridge, &camera, &none, None).expect("headless without a heatmap");
     assert_eq!((&h.heatmap_key, &h.markers_key), (&None, &None));
 }
 
@@ -223,7 +224,7 @@ fn isolates() {
         ..HeadlessConfig::default()
     };
     let camera = CameraSettings::default();
-    let h = Headless::start(&bridge, &camera, &cfg).expect("headless");
+    let h = Headless::start(&bridge, &camera, &cfg, None).expect("headless");
     let (heat, _heat) = raw_samples(&robot, h.heatmap_key.as_deref().expect("heatmap"));
     let set = detect_once(&h, &robot, &cfg.json_key, &scene);
     assert_eq!(set.grasps.len(), 5);
@@ -259,18 +260,124 @@ fn isolates() {
         json_key: "tograsp/coned/json".into(),
         ..cfg
     };
-    let h = Headless::start(&bridge, &camera, &coned).expect("headless with a cone");
-    let set = detect_once(&h, &robot, &coned.json_key, &scene);
-    assert_eq!(set.grasps.len(), 5);
-    for g in &set.grasps {
-        let [x, y, _, _] = g.orientation_xyzw;
-        // The approach axis's z: the third entry of the rotation's third column.
-        let approach_z = 1.0 - 2.0 * (x * x + y * y);
+    let h = Headless::start(&bridge, &camera, &coned, None).expect("headless with a cone");
+    let in_camera = detect_once(&h, &robot, &coned.json_key, &scene);
+    assert_eq!(in_camera.grasps.len(), 5);
+    for g in &in_camera.grasps {
+        let z = approach_z(g);
         assert!(
-            approach_z >= 45f32.to_radians().cos() - 1e-4,
+            z >= 45f32.to_radians().cos() - 1e-4,
             "{} comes in {:.1}° from the camera's axis",
             g.id,
-            approach_z.acos().to_degrees()
+            z.acos().to_degrees()
         );
     }
+    drop(h);
+    robot_frame(&bridge, &robot, &coned, &scene, &in_camera);
+}
+
+/// The z of a grasp's approach axis (the third entry of its rotation's third column).
+fn approach_z(g: &tograsp_core::grasp::json::GraspRecord) -> f32 {
+    let [x, y, _, _] = g.orientation_xyzw;
+    1.0 - 2.0 * (x * x + y * y)
+}
+
+/// With `[robot]`: a camera 0.8 m over the base's (1, −0.5, 0), looking down, and the cone now
+/// given in the base frame, 45° of straight down (the camera's axis again). The same grasps as
+/// `in_camera` (the same cloud, cone and seed) come out moved into the base frame, and so do the
+/// PoseArray, the heatmap and the frame; a cloud from another camera is refused.
+fn robot_frame(
+    bridge: &zenoh::Session,
+    robot: &zenoh::Session,
+    coned: &HeadlessConfig,
+    scene: &PointCloud,
+    in_camera: &GraspSet,
+) {
+    use tograsp_bridge::robot_frame::{RobotConfig, RobotFrame};
+    let calibration = |camera_frame: &str| RobotConfig {
+        base_frame: "panda_link0".into(),
+        camera_frame: camera_frame.into(),
+        camera_position: [1.0, -0.5, 0.8],
+        camera_orientation_xyzw: [1.0, 0.0, 0.0, 0.0],
+    };
+    let frame = RobotFrame::from_config(&calibration("camera_depth_optical_frame"))
+        .expect("calibration")
+        .expect("a base frame");
+    let cfg = HeadlessConfig {
+        approach: Some(tograsp_core::api::ApproachRequest {
+            direction: [0.0, 0.0, -1.0],
+            max_angle_deg: 45.0,
+        }),
+        topic: "/tograsp/based".into(),
+        json_key: "tograsp/based/json".into(),
+        ..coned.clone()
+    };
+    let camera = CameraSettings::default();
+    let h = Headless::start(bridge, &camera, &cfg, Some(&frame)).expect("headless in base frame");
+    let (poses, _poses) = raw_samples(robot, &h.pose_key);
+    let (heat, _heat) = raw_samples(robot, h.heatmap_key.as_deref().expect("heatmap"));
+    let set = detect_once(&h, robot, &cfg.json_key, scene);
+    assert_eq!(set.frame_id.as_deref(), Some("panda_link0"));
+    assert_eq!(set.grasps.len(), in_camera.grasps.len());
+    let to_base = frame.camera_in_base();
+    for (b, c) in set.grasps.iter().zip(&in_camera.grasps) {
+        assert_eq!(b.id, c.id);
+        let c = c.to_grasp().expect("grasp");
+        let want = to_base * c.pose.cast::<f64>();
+        let got = b.to_grasp().expect("grasp").pose.cast::<f64>();
+        let moved = (want.translation.vector - got.translation.vector).norm();
+        let turned = want.rotation.angle_to(&got.rotation);
+        assert!(
+            moved < 1e-4 && turned < 1e-3,
+            "{}: {moved} m, {turned} rad",
+            b.id
+        );
+        assert!(
+            approach_z(b) <= -(45f32.to_radians().cos()) + 1e-4,
+            "{}",
+            b.id
+        );
+        assert!(
+            b.position[2] > 0.0 && b.position[2] < 0.8,
+            "{:?}",
+            b.position
+        );
+    }
+    let got = common::wait_until(|| poses.lock().expect("lock").clone(), |g| !g.is_empty());
+    let (header, poses) = decode_pose_array(&got[0].0).expect("PoseArray");
+    assert_eq!(header.frame_id, "panda_link0");
+    for (p, g) in poses.iter().zip(&set.grasps) {
+        assert!((0..3).all(|k| (p.position[k] - f64::from(g.position[k])).abs() < 1e-6));
+    }
+    // The heatmap's points are the camera's (the isolated mug's) moved into the base frame.
+    let iso = tograsp_core::api::isolate_points(&scene.points, &Default::default()).expect("mug");
+    let (d, _) = first_heatmap(&heat);
+    assert_eq!(d.header.frame_id, "panda_link0");
+    for p in &d.cloud.points {
+        let nearest = iso
+            .object
+            .iter()
+            .map(|&q| {
+                let q = frame.point_in_base(q);
+                (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f32>()
+            })
+            .fold(f32::INFINITY, f32::min);
+        assert!(
+            nearest.sqrt() < 1e-4,
+            "{p:?} is not a mug point in the base frame"
+        );
+    }
+    drop(h);
+    // A calibration for another camera: this cloud is refused, nothing published.
+    let other = RobotFrame::from_config(&calibration("wrist_camera_optical_frame"))
+        .expect("calibration")
+        .expect("a base frame");
+    let h = Headless::start(bridge, &camera, &cfg, Some(&other)).expect("headless");
+    let (sets, _json) = grasp_sets(robot, &cfg.json_key);
+    std::thread::sleep(Duration::from_millis(500));
+    play(robot, &camera.topic, scene);
+    let s = common::wait_until(|| h.stats(), |s| s.published + s.failed >= 1);
+    assert_eq!((s.published, s.failed), (0, 1), "{s:?}");
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(sets.lock().expect("lock").is_empty());
 }

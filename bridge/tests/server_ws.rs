@@ -106,6 +106,7 @@ async fn scenario() {
                 ack_timeout: Duration::from_millis(300),
                 ..GraspOutConfig::default()
             },
+            None,
         )
         .expect("grasp out"),
     );

@@ -141,6 +141,7 @@ async fn scenario() {
                 ack_timeout: Duration::from_millis(500),
                 ..GraspOutConfig::default()
             },
+            None,
         )
         .expect("grasp out"),
     );
@@ -149,7 +150,8 @@ async fn scenario() {
         top_k: 5,
         ..ViserConfig::default()
     };
-    let hub = ViserHub::start(&bridge, &camera, &cfg, &static_dir(), Some(out)).expect("viser");
+    let hub =
+        ViserHub::start(&bridge, &camera, &cfg, &static_dir(), Some(out), None).expect("viser");
     let state = ServerState::new(
         HttpConfig {
             static_dir: static_dir(),

@@ -20,6 +20,7 @@ use crate::camera::{CameraIn, Frame};
 use crate::config::CameraSettings;
 use crate::grasp_out::GraspOut;
 use crate::headless::{detect_request, load_detector, HeadlessError, RequestSettings};
+use crate::robot_frame::RobotFrame;
 use crate::selection::SelectedGrasp;
 use crate::server::{admit, delivery_message, token_in, Bucket, ServerState};
 use crate::ws_protocol::ServerMessage;
@@ -83,7 +84,8 @@ pub struct ViserConfig {
     /// box starts ticked; absent, it starts clear and ticking it uses the defaults.
     pub isolate: Option<tograsp_core::api::IsolateRequest>,
     /// Show only grasps that approach within a cone (`[viser.approach]`; see
-    /// [`crate::headless::HeadlessConfig::approach`]); absent: any direction.
+    /// [`crate::headless::HeadlessConfig::approach`]: in `[robot]`'s base frame where it names
+    /// one); absent: any direction.
     pub approach: Option<tograsp_core::api::ApproachRequest>,
     /// The weights folder (default: `models/` of the served tree, the weights the app loads).
     pub models: Option<PathBuf>,
@@ -201,14 +203,20 @@ pub enum ViserStartError {
 
 impl ViserHub {
     /// Load the networks and the client page, subscribe to the camera and start the detection
-    /// thread.
+    /// thread. With `robot`, `cfg`'s approach cone is given in its base frame (the view stays in
+    /// the camera's).
     pub fn start(
         session: &zenoh::Session,
         camera: &CameraSettings,
         cfg: &ViserConfig,
         static_dir: &std::path::Path,
         grasp_out: Option<Arc<GraspOut>>,
+        robot: Option<&RobotFrame>,
     ) -> Result<Arc<Self>, ViserStartError> {
+        let cfg = &ViserConfig {
+            approach: RobotFrame::cone_for_camera(robot, cfg.approach),
+            ..cfg.clone()
+        };
         let task: Task = cfg
             .task
             .parse()
