@@ -18,6 +18,7 @@
 //!   controller, retried with the same id, never duplicated.
 //! - [`robot_frame`]: the robot's base frame and the camera's pose in it (`[robot]`), so grasps
 //!   go out in the frame the arm plans in.
+//! - [`tf_buffer`]: the robot's transform tree from `/tf` and `/tf_static`, looked up at a stamp.
 //!
 //! The ROS 2 wire formats it speaks:
 //!
@@ -25,6 +26,7 @@
 //! - [`ros2::pointcloud2`]: `sensor_msgs/PointCloud2` → [`tograsp_core::PointCloud`] (any field
 //!   layout and `point_step`, organised or not, NaN points dropped, `rgb`/`rgba` kept) and back.
 //! - [`ros2::pose`]: `geometry_msgs/PoseStamped` and `PoseArray`, the grasps going to the robot.
+//! - [`ros2::tf`]: `tf2_msgs/TFMessage`, the robot's transforms.
 //! - [`ros2::rmw`]: rmw_zenoh key expressions and sample attachments, zenoh-bridge-ros2dds keys.
 
 #[cfg(feature = "net")]
@@ -44,5 +46,6 @@ pub mod selection;
 pub mod server;
 #[cfg(feature = "net")]
 pub mod session;
+pub mod tf_buffer;
 pub mod viser;
 pub mod ws_protocol;

@@ -103,6 +103,16 @@ pub struct RobotFrame {
     camera_in_base: Isometry3<f64>,
 }
 
+/// `xyzw` as a rotation, normalised, where its norm is within [`QUATERNION_NORM_TOLERANCE`] of
+/// 1 (as tf2 takes quaternions); `None` otherwise.
+pub(crate) fn unit_quaternion(xyzw: [f64; 4]) -> Option<UnitQuaternion<f64>> {
+    let [x, y, z, w] = xyzw;
+    let q = Quaternion::new(w, x, y, z);
+    let norm = q.norm();
+    (norm.is_finite() && (norm - 1.0).abs() <= QUATERNION_NORM_TOLERANCE)
+        .then(|| UnitQuaternion::from_quaternion(q))
+}
+
 fn frame_name(field: &'static str, value: &str) -> Result<(), RobotFrameError> {
     if value.is_empty() || value.len() > MAX_FRAME_ID {
         return Err(RobotFrameError::BadFrameName {
@@ -131,19 +141,12 @@ impl RobotFrame {
         if !cfg.camera_position.iter().all(|v| v.is_finite()) {
             return Err(RobotFrameError::BadPosition(cfg.camera_position));
         }
-        let [qx, qy, qz, qw] = cfg.camera_orientation_xyzw;
-        let q = Quaternion::new(qw, qx, qy, qz);
-        let norm = q.norm();
-        if !norm.is_finite() || (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
-            return Err(RobotFrameError::BadOrientation(cfg.camera_orientation_xyzw));
-        }
+        let rotation = unit_quaternion(cfg.camera_orientation_xyzw)
+            .ok_or(RobotFrameError::BadOrientation(cfg.camera_orientation_xyzw))?;
         Ok(Some(Self {
             base_frame: cfg.base_frame.clone(),
             camera_frame: (!cfg.camera_frame.is_empty()).then(|| cfg.camera_frame.clone()),
-            camera_in_base: Isometry3::from_parts(
-                Translation3::new(x, y, z),
-                UnitQuaternion::from_quaternion(q),
-            ),
+            camera_in_base: Isometry3::from_parts(Translation3::new(x, y, z), rotation),
         }))
     }
 

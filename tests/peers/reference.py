@@ -16,6 +16,12 @@ tests can compare against implementations this project did not write.
                                   (ROS 2 Jazzy types): cloud_le.cdr / cloud_be.cdr (organised 4x50,
                                   x y z f32 + padding + packed rgb, NaN rows, row padding), and
                                   DIR/expected.json with the finite points, colours and header
+  reference.py tf DIR             writes tf2_msgs/TFMessage CDR serialised by rosbags: a wrist camera's
+                                  chain (static links in tf_static.cdr, a moving joint sampled twice in
+                                  tf_1.cdr and tf_2_be.cdr, big endian), and DIR/expected.json with the
+                                  camera's pose in `world` at stamps between, by scipy (Rotation, Slerp)
+  reference.py read-tf DIR        deserialises the bridge's TFMessage files with rosbags; prints their
+                                  transforms and the Jazzy RIHS01 hash
 """
 import json
 import sys
@@ -249,6 +255,70 @@ def read_poses(d):
     json.dump(out, sys.stdout)
 
 
+def _transform(T, parent, child, sec, nanosec, xyz, xyzw):
+    return T["geometry_msgs/msg/TransformStamped"](
+        header=T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec),
+                                        frame_id=parent),
+        child_frame_id=child,
+        transform=T["geometry_msgs/msg/Transform"](
+            translation=T["geometry_msgs/msg/Vector3"](x=xyz[0], y=xyz[1], z=xyz[2]),
+            rotation=T["geometry_msgs/msg/Quaternion"](x=xyzw[0], y=xyzw[1], z=xyzw[2], w=xyzw[3])))
+
+
+def tf(d):
+    """A wrist camera's transforms as rosbags serialises them, and where scipy puts the camera."""
+    import os
+    from scipy.spatial.transform import Rotation, Slerp
+    ts, T = _pose_types()
+    os.makedirs(d, exist_ok=True)
+    rng = np.random.default_rng(7)
+    rot = lambda: Rotation.random(random_state=rng)
+    # Static: world -> panda_link0, panda_link1 -> panda_hand, panda_hand -> camera_optical.
+    static = [("world", "panda_link0", rng.uniform(-1, 1, 3), rot()),
+              ("panda_link1", "panda_hand", rng.uniform(-0.5, 0.5, 3), rot()),
+              ("/panda_hand", "camera_optical", rng.uniform(-0.1, 0.1, 3), rot())]
+    sec = 1700000000
+    # The joint panda_link0 -> panda_link1 at sec + 0.25 s and sec + 0.75 s.
+    stamps = [(sec, 250_000_000), (sec, 750_000_000)]
+    joint = [(rng.uniform(-0.5, 0.5, 3), rot()) for _ in stamps]
+    msg = lambda items: T["tf2_msgs/msg/TFMessage"](transforms=items)
+    st = msg([_transform(T, p, c, sec, 0, list(map(float, x)), list(map(float, r.as_quat()))) for p, c, x, r in static])
+    open(os.path.join(d, "tf_static.cdr"), "wb").write(bytes(ts.serialize_cdr(st, "tf2_msgs/msg/TFMessage")))
+    for name, little, (s_, ns), (x, r) in [("tf_1.cdr", True, stamps[0], joint[0]),
+                                           ("tf_2_be.cdr", False, stamps[1], joint[1])]:
+        m = msg([_transform(T, "panda_link0", "panda_link1", s_, ns, list(map(float, x)), list(map(float, r.as_quat())))])
+        open(os.path.join(d, name), "wb").write(bytes(ts.serialize_cdr(m, "tf2_msgs/msg/TFMessage", little_endian=little)))
+    # The camera in world: world<-link0 * link0<-link1(t) * link1<-hand * hand<-camera.
+    slerp = Slerp([0.25, 0.75], Rotation.concatenate([r for _, r in joint]))
+    out = []
+    for f in [0.25, 0.4, 0.5, 0.75]:
+        s = (f - 0.25) / 0.5
+        x_j = (1 - s) * joint[0][0] + s * joint[1][0]
+        r_j = slerp([f])[0]
+        chain = [(static[0][2], static[0][3]), (x_j, r_j), (static[1][2], static[1][3]), (static[2][2], static[2][3])]
+        x, r = np.zeros(3), Rotation.identity()
+        for xi, ri in chain:
+            x, r = x + r.apply(xi), r * ri
+        out.append({"stamp_ns": sec * 1_000_000_000 + int(round(f * 1e9)),
+                    "position": list(map(float, x)), "orientation_xyzw": list(map(float, r.as_quat()))})
+    json.dump({"points": [], "colors": [], "queries": out}, open(os.path.join(d, "expected.json"), "w"))
+
+
+def read_tf(d):
+    """Deserialise the bridge's TFMessage files with rosbags and print their transforms."""
+    import os
+    ts, _ = _pose_types()
+    out = {"hash": ts.hash_rihs01("tf2_msgs/msg/TFMessage")}
+    for f in sorted(os.listdir(d)):
+        m = ts.deserialize_cdr(open(os.path.join(d, f), "rb").read(), "tf2_msgs/msg/TFMessage")
+        out[f] = [{"frame_id": t.header.frame_id, "sec": t.header.stamp.sec, "nanosec": t.header.stamp.nanosec,
+                   "child_frame_id": t.child_frame_id,
+                   "transform": [t.transform.translation.x, t.transform.translation.y, t.transform.translation.z,
+                                 t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z,
+                                 t.transform.rotation.w]} for t in m.transforms]
+    json.dump(out, sys.stdout)
+
+
 if __name__ == "__main__":
     cmd = sys.argv[1]
     if cmd == "metrics":
@@ -267,6 +337,10 @@ if __name__ == "__main__":
         poses(sys.argv[2])
     elif cmd == "read-poses":
         read_poses(sys.argv[2])
+    elif cmd == "tf":
+        tf(sys.argv[2])
+    elif cmd == "read-tf":
+        read_tf(sys.argv[2])
     elif cmd == "h5":
         h5(sys.argv[2], sys.argv[3])
     else:

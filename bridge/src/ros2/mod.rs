@@ -5,3 +5,4 @@ pub mod marker;
 pub mod pointcloud2;
 pub mod pose;
 pub mod rmw;
+pub mod tf;

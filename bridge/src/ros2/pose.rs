@@ -40,7 +40,7 @@ impl Pose {
         }
     }
 
-    fn read(r: &mut Reader) -> Result<Self, CdrError> {
+    pub(crate) fn read(r: &mut Reader) -> Result<Self, CdrError> {
         Ok(Self {
             position: [r.f64()?, r.f64()?, r.f64()?],
             orientation_xyzw: [r.f64()?, r.f64()?, r.f64()?, r.f64()?],
