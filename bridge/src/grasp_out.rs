@@ -19,7 +19,7 @@
 //!   id ignores its repeats. A grasp whose id was already acknowledged is not published again: the
 //!   recorded answer is returned. Reusing an id for a different grasp is refused.
 
-use crate::robot_frame::{RobotFrame, RobotFrameError};
+use crate::robot_frame::{RobotFrame, RobotFrameError, MAX_FRAME_ID};
 use crate::ros2::pointcloud2::Header;
 use crate::ros2::pose::{encode_pose_stamped, Pose, POSE_STAMPED_HASH, POSE_STAMPED_TYPE};
 use crate::ros2::rmw::{
@@ -110,7 +110,7 @@ pub enum GraspOutError {
     #[error(transparent)]
     Invalid(#[from] GraspJsonError),
     /// The frame id is empty or too long.
-    #[error("frame_id must be 1 to 256 characters")]
+    #[error("frame_id must be 1 to {MAX_FRAME_ID} characters")]
     BadFrame,
     /// The grasp's cloud is in another frame than the robot frame's camera.
     #[error(transparent)]
@@ -242,7 +242,7 @@ impl GraspOut {
     /// at most `attempts × ack_timeout`.
     pub fn send(&self, sel: &SelectedGrasp) -> Result<Delivery, GraspOutError> {
         let grasp = sel.grasp.to_grasp()?;
-        if sel.frame_id.is_empty() || sel.frame_id.len() > 256 {
+        if sel.frame_id.is_empty() || sel.frame_id.len() > MAX_FRAME_ID {
             return Err(GraspOutError::BadFrame);
         }
         let id = sel.grasp.id.clone();

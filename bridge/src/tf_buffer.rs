@@ -269,16 +269,14 @@ impl TfBuffer {
                 source_frame: source.into(),
             });
         };
-        let links: Vec<(&str, &Link)> = up[..i]
-            .iter()
-            .chain(&down[..j])
-            .filter_map(|(f, l)| Some((*f, (*l)?)))
-            .collect();
         let stamp = if stamp_ns == 0 {
-            links
+            // The latest time every moving link between them holds.
+            up[..i]
                 .iter()
-                .filter(|(_, l)| !l.is_static)
-                .filter_map(|(_, l)| l.span().map(|s| s.1))
+                .chain(&down[..j])
+                .filter_map(|(_, l)| *l)
+                .filter(|l| !l.is_static)
+                .filter_map(|l| l.span().map(|s| s.1))
                 .min()
                 .unwrap_or(0)
         } else {
