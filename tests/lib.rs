@@ -107,6 +107,35 @@ impl PeerFiles {
     }
 }
 
+/// Where `reference.py tf`'s scipy put the wrist camera (`expected.json`'s queries): each stamp
+/// (ns) and the camera's pose in `world` then.
+pub fn wrist_camera_poses(expected: &serde_json::Value) -> Vec<(i64, nalgebra::Isometry3<f64>)> {
+    let queries = expected["queries"].as_array().expect("queries");
+    queries
+        .iter()
+        .map(|q| {
+            let [x, y, z]: [f64; 3] =
+                serde_json::from_value(q["position"].clone()).expect("position");
+            let [qx, qy, qz, qw]: [f64; 4] =
+                serde_json::from_value(q["orientation_xyzw"].clone()).expect("orientation");
+            let rotation = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                qw, qx, qy, qz,
+            ));
+            let pose =
+                nalgebra::Isometry3::from_parts(nalgebra::Translation3::new(x, y, z), rotation);
+            (q["stamp_ns"].as_i64().expect("stamp"), pose)
+        })
+        .collect()
+}
+
+/// How far apart two poses are: metres between their origins, radians between their rotations.
+pub fn pose_gap(a: &nalgebra::Isometry3<f64>, b: &nalgebra::Isometry3<f64>) -> (f64, f64) {
+    (
+        (a.translation.vector - b.translation.vector).norm(),
+        a.rotation.angle_to(&b.rotation),
+    )
+}
+
 impl Drop for PeerFiles {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.dir);

@@ -11,7 +11,7 @@ use tograsp_bridge::ros2::tf::{
     decode_tf_message, encode_tf_message, TransformStamped, TF_MESSAGE_HASH,
 };
 use tograsp_bridge::tf_buffer::TfBuffer;
-use tograsp_tests::{python, run_peer, PeerFiles};
+use tograsp_tests::{pose_gap, python, run_peer, wrist_camera_poses, PeerFiles};
 
 fn numbers<const N: usize>(v: &serde_json::Value) -> [f64; N] {
     let all: Vec<f64> = serde_json::from_value(v.clone()).expect("numbers");
@@ -39,26 +39,20 @@ fn a_wrist_camera_serialised_by_rosbags_is_where_scipy_puts_it() {
                 .unwrap_or_else(|e| panic!("{name}: {e}"));
         }
     }
-    let queries = peer.expected["queries"].as_array().expect("queries");
+    let queries = wrist_camera_poses(&peer.expected);
     assert_eq!(queries.len(), 4);
-    for q in queries {
-        let stamp = q["stamp_ns"].as_i64().expect("stamp");
+    for (stamp, want) in &queries {
         let got = buffer
-            .lookup("world", "camera_optical", stamp)
+            .lookup("world", "camera_optical", *stamp)
             .unwrap_or_else(|e| panic!("{stamp}: {e}"));
-        let [x, y, z] = numbers(&q["position"]);
-        let [qx, qy, qz, qw] = numbers(&q["orientation_xyzw"]);
-        let want =
-            nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(qw, qx, qy, qz));
-        let moved = (got.translation.vector - nalgebra::Vector3::new(x, y, z)).norm();
-        let turned = got.rotation.angle_to(&want);
+        let (moved, turned) = pose_gap(&got, want);
         assert!(
             moved < 1e-9 && turned < 1e-9,
             "{stamp}: {moved} m, {turned} rad"
         );
     }
     // Before the first joint sample: tf2's extrapolation error, not a guess.
-    let first = queries[0]["stamp_ns"].as_i64().expect("stamp");
+    let first = queries[0].0;
     assert!(buffer.lookup("world", "camera_optical", first - 1).is_err());
 }
 

@@ -1,7 +1,8 @@
 //! The bridge against independent Zenoh peers (eclipse-zenoh 1.10.2 in Python, rosbags CDR): a
 //! camera publishes real PointCloud2 bytes that the bridge decodes, and a robot controller
 //! deserialises the bridge's PoseStamped, checks the rmw_zenoh attachment and acknowledges; a
-//! robot beside headless mode deserialises its PoseArray and its heatmap PointCloud2.
+//! robot beside headless mode deserialises its PoseArray and its heatmap PointCloud2; a robot's
+//! transforms, sent before the bridge starts, reach its `/tf` listener.
 
 use std::time::{Duration, Instant};
 use tograsp_bridge::camera::CameraIn;
@@ -9,10 +10,12 @@ use tograsp_bridge::config::CameraSettings;
 use tograsp_bridge::demo_camera::DemoCamera;
 use tograsp_bridge::grasp_out::{AckStatus, Delivery, GraspOut, GraspOutConfig, SelectedGrasp};
 use tograsp_bridge::headless::{Headless, HeadlessConfig};
-use tograsp_bridge::session::{free_local_endpoint, SessionConfig};
+use tograsp_bridge::session::{free_local_endpoint, Distro, SessionConfig};
+use tograsp_bridge::tf_buffer::Transforms;
+use tograsp_bridge::tf_in::{TfConfig, TfIn};
 use tograsp_core::grasp::json::GraspRecord;
 use tograsp_core::grasp::Task;
-use tograsp_tests::{python, run_peer, LivePeer};
+use tograsp_tests::{pose_gap, python, run_peer, wrist_camera_poses, LivePeer, PeerFiles};
 
 fn selected(id: &str) -> SelectedGrasp {
     SelectedGrasp {
@@ -398,4 +401,62 @@ fn a_restarted_router_loses_no_grasp_and_clouds_resume() {
         .collect();
     assert_eq!(acked, ["before-restart", "during-restart"], "{events:?}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A robot already running when the bridge starts, as rmw_zenoh 0.2.2+ sends its transforms
+/// (eclipse-zenoh's AdvancedPublisher with a cache on the transient_local `/tf_static`, plain
+/// puts on `/tf`, rosbags' CDR): the bridge's listener, subscribing after the fixed frames were
+/// sent, still gets them from the publisher's cache, follows the moving joint, and puts the wrist
+/// camera where scipy does, at stamps on and between the joint's samples.
+#[test]
+fn a_bridge_started_after_the_robot_learns_its_fixed_frames_and_places_the_wrist_camera() {
+    let Some(py) = python("a_bridge_started_after_the_robot_learns_its_fixed_frames") else {
+        return;
+    };
+    let files = PeerFiles::write(&py, "tf");
+    let ep = free_local_endpoint().expect("port");
+    let bridge = SessionConfig::peer(std::slice::from_ref(&ep), &[])
+        .open()
+        .expect("bridge session");
+    let robot = LivePeer::start(
+        &py,
+        "zenoh_peer.py",
+        &["tf-robot", &ep, &files.dir.to_string_lossy()],
+    );
+    assert_eq!(robot.line(30), "ready");
+    // The fixed frames went out before anyone listened.
+    std::thread::sleep(Duration::from_millis(500));
+    let tf = TfIn::start(
+        &bridge,
+        &TfConfig {
+            domain: 0,
+            distro: Distro::Jazzy,
+            topic: "/tf".into(),
+            static_topic: "/tf_static".into(),
+            cache: Duration::from_secs(10),
+        },
+    )
+    .expect("tf listener");
+    for (stamp, want) in wrist_camera_poses(&files.expected) {
+        let got = tf
+            .lookup_within("world", "camera_optical", stamp, Duration::from_secs(10))
+            .unwrap_or_else(|e| panic!("{stamp}: {e} ({:?})", tf.stats()));
+        let (moved, turned) = pose_gap(&got, &want);
+        assert!(
+            moved < 1e-9 && turned < 1e-9,
+            "{stamp}: {moved} m, {turned} rad"
+        );
+    }
+    let s = tf.stats();
+    assert!(s.messages >= 3, "{s:?}");
+    assert_eq!(
+        (s.refused, s.malformed, s.bad_attachment),
+        (0, 0, 0),
+        "{s:?}"
+    );
+    assert_eq!(
+        tf.frames(),
+        5,
+        "world, panda_link0, panda_link1, panda_hand, camera_optical"
+    );
 }

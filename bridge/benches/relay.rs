@@ -79,7 +79,7 @@ async fn start_server(bridge: &zenoh::Session, max_points: usize) -> String {
         max_points,
         ..CameraSettings::default()
     };
-    let (clouds, _relay) = relay_camera(bridge, &camera).expect("camera");
+    let (clouds, _relay) = relay_camera(bridge, &camera, None).expect("camera");
     let out =
         Arc::new(GraspOut::start(bridge, &GraspOutConfig::default(), None).expect("grasp out"));
     let http = HttpConfig {

@@ -29,6 +29,7 @@
 //! camera_frame = "camera_depth_optical_frame"  # refuse clouds in other frames ("": any)
 //! camera_position = [0.45, 0.0, 0.80]          # the camera's pose in base_frame, metres,
 //! camera_orientation_xyzw = [1.0, 0.0, 0.0, 0.0]  # and quaternion: here looking straight down
+//! # tf = true                 # a camera on the wrist: its pose from /tf at each cloud's stamp
 //!
 //! [grasp]
 //! topic = "/tograsp/grasp"
@@ -220,6 +221,7 @@ impl BridgeConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ros2::pointcloud2::Header;
     use std::path::Path;
 
     #[test]
@@ -239,7 +241,9 @@ mod tests {
         assert_eq!(c.camera.distro, Distro::Jazzy);
         let robot = c.robot_frame().expect("valid").expect("[robot]");
         assert_eq!(robot.base_frame(), "panda_link0");
-        assert_eq!(robot.camera_in_base().translation.vector.z, 0.8);
+        let camera = Header::at(0, "camera_depth_optical_frame");
+        let placed = robot.place(&camera, None).expect("a fixed camera");
+        assert_eq!(placed.camera_in_base().translation.vector.z, 0.8);
         #[cfg(feature = "headless")]
         assert_eq!((c.headless.rolls, c.viser.rolls), (4, 2));
         #[cfg(feature = "headless")]
@@ -259,8 +263,7 @@ mod tests {
             );
             // The example's overhead camera looks down the base frame's −z: the cone from
             // above is the camera's own viewing direction.
-            let robot = c.robot_frame().expect("valid").expect("[robot]");
-            let d = robot.approach_in_camera(cone).direction;
+            let d = placed.approach_in_camera(cone).direction;
             assert!(
                 (d[2] - 1.0).abs() < 1e-6 && d[0].abs() + d[1].abs() < 1e-6,
                 "{d:?}"

@@ -4,7 +4,8 @@
 //! - **Pose.** `geometry_msgs/PoseStamped` on the rmw_zenoh key of [`GraspOutConfig::topic`]
 //!   (default `/tograsp/grasp`), at the stamp of the cloud the grasp was computed on, in that
 //!   cloud's `frame_id`, or in the robot's base frame where `[robot]` names one
-//!   ([`RobotFrame`]; a grasp on a cloud in another frame than its camera's is refused), with
+//!   ([`Robot`], with the camera's pose when it took that cloud; a grasp on a cloud in another
+//!   frame than its camera's, or one `/tf` does not place in the base frame, is refused), with
 //!   rmw_zenoh's attachment; the bridge also declares rmw_zenoh liveliness tokens for its node
 //!   and this publisher, so ROS 2 tools see the topic.
 //! - **Detail.** A JSON document on [`GraspOutConfig::detail_key`] (`tograsp/grasp/detail`):
@@ -19,7 +20,8 @@
 //!   id ignores its repeats. A grasp whose id was already acknowledged is not published again: the
 //!   recorded answer is returned. Reusing an id for a different grasp is refused.
 
-use crate::robot_frame::{RobotFrame, RobotFrameError, MAX_FRAME_ID};
+use crate::robot::Robot;
+use crate::robot_frame::{RobotFrameError, MAX_FRAME_ID};
 use crate::ros2::pointcloud2::Header;
 use crate::ros2::pose::{encode_pose_stamped, Pose, POSE_STAMPED_HASH, POSE_STAMPED_TYPE};
 use crate::ros2::rmw::{
@@ -112,9 +114,10 @@ pub enum GraspOutError {
     /// The frame id is empty or too long.
     #[error("frame_id must be 1 to {MAX_FRAME_ID} characters")]
     BadFrame,
-    /// The grasp's cloud is in another frame than the robot frame's camera.
+    /// The grasp's cloud is in another frame than the robot frame's camera, or the robot's
+    /// transforms do not place it in the base frame.
     #[error(transparent)]
-    OtherFrame(#[from] RobotFrameError),
+    RobotFrame(#[from] RobotFrameError),
     /// The id is empty, too long, or was used for a different grasp.
     #[error("grasp id {0:?} is empty, over 128 characters, or already used for another grasp")]
     BadId(String),
@@ -160,7 +163,7 @@ pub struct GraspOut {
     state: Arc<(Mutex<State>, Condvar)>,
     next_sequence: AtomicU64,
     gid: [u8; 16],
-    robot: Option<RobotFrame>,
+    robot: Option<Robot>,
     /// The rmw_zenoh key poses go to.
     pub pose_key: String,
 }
@@ -175,7 +178,7 @@ impl GraspOut {
     pub fn start(
         session: &zenoh::Session,
         cfg: &GraspOutConfig,
-        robot: Option<RobotFrame>,
+        robot: Option<Robot>,
     ) -> Result<Self, GraspOutError> {
         let key = TopicKey::new(
             cfg.domain,
@@ -249,11 +252,13 @@ impl GraspOut {
         if id.is_empty() || id.len() > 128 {
             return Err(GraspOutError::BadId(id));
         }
-        // The pose as it goes out: in the robot's base frame where there is one.
+        // The pose as it goes out: in the robot's base frame where there is one, with the
+        // camera's pose when it took the grasp's cloud.
+        let cloud = Header::at(sel.stamp_ns, &sel.frame_id);
         let (frame_id, grasp) = match &self.robot {
             Some(r) => {
-                r.check_cloud(&sel.frame_id)?;
-                (r.base_frame().to_string(), r.grasp_in_base(&grasp))
+                let placed = r.place(&cloud)?;
+                (r.base_frame().to_string(), placed.grasp_in_base(&grasp))
             }
             None => (sel.frame_id.clone(), grasp),
         };
@@ -277,11 +282,7 @@ impl GraspOut {
                 }
             }
         };
-        let header = Header {
-            sec: (sel.stamp_ns.div_euclid(1_000_000_000)) as i32,
-            nanosec: sel.stamp_ns.rem_euclid(1_000_000_000) as u32,
-            frame_id: frame_id.clone(),
-        };
+        let header = Header::at(sel.stamp_ns, &frame_id);
         let payload = encode_pose_stamped(&header, &Pose::of_grasp(&grasp), false);
         let attempts = self.cfg.attempts.max(1);
         for attempt in 1..=attempts {

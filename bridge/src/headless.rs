@@ -8,12 +8,14 @@
 //! heat in an `intensity` field, on [`HeadlessConfig::heatmap_topic`] (RViz colours a cloud by
 //! it), and the ranked grasps as gripper wireframes, `visualization_msgs/MarkerArray`, on
 //! [`HeadlessConfig::markers_topic`], in the same frame and stamp. With a robot frame
-//! (`[robot]`, [`RobotFrame`]) all four are in its base frame instead, and clouds in other frames
-//! than its camera's are refused (counted as failed).
+//! (`[robot]`, [`Robot`]) all four are in its base frame instead, with the camera's pose at each
+//! cloud's stamp, and clouds in other frames than its camera's, or that the robot's `/tf` does
+//! not place in the base frame in time, are refused (counted as failed).
 
 use crate::camera::{CameraError, CameraIn};
 use crate::config::CameraSettings;
-use crate::robot_frame::RobotFrame;
+use crate::robot::Robot;
+use crate::robot_frame::Placement;
 use crate::ros2::marker::{encode_marker_array, MARKER_ARRAY_HASH, MARKER_ARRAY_TYPE};
 use crate::ros2::pointcloud2::{self, encode_with_intensity};
 use crate::ros2::pose::{encode_pose_array, Pose, POSE_ARRAY_HASH, POSE_ARRAY_TYPE};
@@ -225,12 +227,13 @@ const NODE_ID: u32 = 10;
 
 impl Headless {
     /// Load the networks, subscribe to the camera and start detecting; with `robot`, publish in
-    /// its base frame and take `cfg`'s approach cone as given in it.
+    /// its base frame and take `cfg`'s approach cone as given in it (turned into each cloud's
+    /// camera frame with the camera's pose at its stamp).
     pub fn start(
         session: &zenoh::Session,
         camera: &CameraSettings,
         cfg: &HeadlessConfig,
-        robot: Option<&RobotFrame>,
+        robot: Option<&Robot>,
     ) -> Result<Self, HeadlessError> {
         let request = detect_request(&RequestSettings {
             task: &cfg.task,
@@ -243,7 +246,7 @@ impl Headless {
             draws: cfg.draws,
             alpha_coarse: cfg.alpha_coarse,
             isolate: cfg.isolate,
-            approach: RobotFrame::cone_for_camera(robot, cfg.approach),
+            approach: cfg.approach,
         })?;
         let task: Task = request
             .task
@@ -323,11 +326,20 @@ impl Headless {
                     continue;
                 };
                 let header = frame.cloud.header.clone();
-                if let Some(Err(e)) = robot.as_ref().map(|r| r.check_cloud(&header.frame_id)) {
-                    tracing::warn!("headless: {e}");
-                    f.fetch_add(1, Ordering::Relaxed);
-                    continue;
-                }
+                // Where the camera was when it took this cloud (refused: another camera's
+                // cloud, or no transform to the base frame at its stamp).
+                let placed = match robot.as_ref().map(|r| r.place(&header)).transpose() {
+                    Ok(p) => p,
+                    Err(e) => {
+                        tracing::warn!("headless: {e}");
+                        f.fetch_add(1, Ordering::Relaxed);
+                        continue;
+                    }
+                };
+                let request = DetectRequest {
+                    approach: Placement::cone_for_camera(placed.as_ref(), request.approach),
+                    ..request.clone()
+                };
                 let xyz: Vec<f32> = frame.cloud.cloud.points.iter().flatten().copied().collect();
                 let result = match detector.detect(&xyz, &request) {
                     Ok(r) => r,
@@ -341,7 +353,7 @@ impl Headless {
                 let mut heated = heat.as_ref().map(|_| result.task_heat(task));
                 let mut set = result.response.grasps;
                 // What goes out, in the robot's base frame where there is one.
-                let header = match &robot {
+                let header = match &placed {
                     Some(r) => {
                         set.grasps = set
                             .grasps

@@ -3,7 +3,7 @@
 //! The bridge relays camera clouds from Zenoh (as ROS 2 publishes them through rmw_zenoh or
 //! zenoh-bridge-ros2dds) to browsers and the operator's selected grasp back to the robot.
 //!
-//! The networking modules (the first five below) need the default `net` feature; without it the
+//! The networking modules (the first five below, and `tf_in` and `robot`) need the default `net` feature; without it the
 //! crate is only the wire formats and messages, as the fuzz targets use it.
 //!
 //! - [`session`]: the Zenoh session (peer or client, explicit endpoints, scouting off).
@@ -19,6 +19,8 @@
 //! - [`robot_frame`]: the robot's base frame and the camera's pose in it (`[robot]`), so grasps
 //!   go out in the frame the arm plans in.
 //! - [`tf_buffer`]: the robot's transform tree from `/tf` and `/tf_static`, looked up at a stamp.
+//! - [`tf_in`]: `/tf` and `/tf_static` in from Zenoh (late-joining included) into that tree.
+//! - [`robot`]: `[robot]` at work: each cloud's camera pose, fixed or from `/tf`, remembered.
 //!
 //! The ROS 2 wire formats it speaks:
 //!
@@ -39,6 +41,8 @@ pub mod demo_camera;
 pub mod grasp_out;
 #[cfg(feature = "headless")]
 pub mod headless;
+#[cfg(feature = "net")]
+pub mod robot;
 pub mod robot_frame;
 pub mod ros2;
 pub mod selection;
@@ -47,5 +51,7 @@ pub mod server;
 #[cfg(feature = "net")]
 pub mod session;
 pub mod tf_buffer;
+#[cfg(feature = "net")]
+pub mod tf_in;
 pub mod viser;
 pub mod ws_protocol;

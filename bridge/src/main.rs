@@ -9,6 +9,8 @@ use std::sync::Arc;
 use tograsp_bridge::config::BridgeConfig;
 use tograsp_bridge::demo_camera::DemoCamera;
 use tograsp_bridge::grasp_out::{AckStatus, GraspOut};
+use tograsp_bridge::robot::Robot;
+use tograsp_bridge::robot_frame::CameraPose;
 use tograsp_bridge::server::{random_token, relay_camera, router, ServerState};
 use tograsp_bridge::session::{Distro, SessionConfig};
 use tograsp_bridge::viser::server::{routes as viser_routes, ViserHub};
@@ -212,8 +214,8 @@ fn main() -> Result<()> {
             if let Some(m) = models {
                 cfg.headless.models = m;
             }
-            let robot = cfg.robot_frame()?;
             let session = cfg.zenoh.open()?;
+            let robot = follow_robot(&session, &cfg)?;
             let h = tograsp_bridge::headless::Headless::start(
                 &session,
                 &cfg.camera,
@@ -240,7 +242,18 @@ fn main() -> Result<()> {
                 std::thread::sleep(std::time::Duration::from_secs(5));
                 let s = h.stats();
                 if s != last {
-                    tracing::info!(published = s.published, failed = s.failed, "headless");
+                    match robot.as_ref().and_then(Robot::tf_stats) {
+                        Some(tf) => tracing::info!(
+                            published = s.published,
+                            failed = s.failed,
+                            tf_messages = tf.messages,
+                            tf_refused = tf.refused + tf.malformed + tf.bad_attachment,
+                            "headless"
+                        ),
+                        None => {
+                            tracing::info!(published = s.published, failed = s.failed, "headless")
+                        }
+                    }
                     last = s;
                 }
             }
@@ -305,17 +318,38 @@ fn main() -> Result<()> {
     }
 }
 
+/// `[robot]` at work on `session`: `None` when it names no base frame.
+fn follow_robot(session: &zenoh::Session, cfg: &BridgeConfig) -> Result<Option<Robot>> {
+    Ok(match cfg.robot_frame()? {
+        Some(frame) => Some(Robot::start(
+            session,
+            frame,
+            cfg.camera.domain,
+            cfg.camera.distro,
+        )?),
+        None => None,
+    })
+}
+
 /// Where grasps go out, for the start-up line: nothing without a robot frame (the clouds' own).
-fn in_frame(robot: Option<&tograsp_bridge::robot_frame::RobotFrame>) -> String {
-    robot.map_or_else(String::new, |r| {
-        let t = r.camera_in_base().translation.vector;
-        format!(
-            " in {} (camera at {:.3}, {:.3}, {:.3} m)",
+fn in_frame(robot: Option<&Robot>) -> String {
+    robot.map_or_else(String::new, |r| match r.frame().camera() {
+        CameraPose::Fixed(pose) => {
+            let t = pose.translation.vector;
+            format!(
+                " in {} (camera at {:.3}, {:.3}, {:.3} m)",
+                r.base_frame(),
+                t.x,
+                t.y,
+                t.z
+            )
+        }
+        CameraPose::Tf(tf) => format!(
+            " in {} (camera placed by {} and {} at each cloud's stamp)",
             r.base_frame(),
-            t.x,
-            t.y,
-            t.z
-        )
+            tf.topic,
+            tf.static_topic
+        ),
     })
 }
 
@@ -342,10 +376,10 @@ fn serve(cfg: BridgeConfig) -> Result<()> {
         _ => random_token()?,
     };
     let rt = tokio::runtime::Runtime::new()?;
-    let robot = cfg.robot_frame()?;
     rt.block_on(async move {
         let session = cfg.zenoh.open()?;
-        let (clouds, _relay) = relay_camera(&session, &cfg.camera)?;
+        let robot = follow_robot(&session, &cfg)?;
+        let (clouds, _relay) = relay_camera(&session, &cfg.camera, robot.clone())?;
         let grasp_out = Arc::new(GraspOut::start(&session, &cfg.grasp, robot.clone())?);
         let listener = tokio::net::TcpListener::bind(cfg.http.bind)
             .await

@@ -13,6 +13,7 @@
 use crate::camera::CameraIn;
 use crate::config::HttpConfig;
 use crate::grasp_out::{AckStatus, Delivery, GraspOut};
+use crate::robot::Robot;
 use crate::ws_protocol::{
     encode_cloud, parse_client, ClientMessage, CloudMeta, DeliveryStatus, ServerMessage,
     MAX_CLIENT_MESSAGE,
@@ -308,20 +309,25 @@ pub(crate) fn delivery_message(
 
 /// Relay the camera's newest cloud into the slot, decimated to `max_points` and encoded once, on
 /// a thread of its own (off the async workers); returns the slot's receiver and the thread, which
-/// ends when every receiver is gone.
+/// ends when every receiver is gone. With `robot`, each relayed cloud is placed on the robot
+/// once it is in the slot (see [`Robot`]), so a grasp picked on it later goes out with the pose
+/// its camera had.
 pub fn relay_camera(
     session: &zenoh::Session,
     cfg: &crate::config::CameraSettings,
+    robot: Option<Robot>,
 ) -> Result<(CloudSlot, std::thread::JoinHandle<()>), crate::camera::CameraError> {
     let cam = CameraIn::start(session, &cfg.subscription())?;
     let (slot, rx) = watch::channel(None);
     let max = cfg.max_points.max(1);
     let thread = std::thread::spawn(move || {
         let mut seq = 0u64;
+        let mut unplaced = false;
         while !slot.is_closed() {
             let Some(frame) = cam.wait_latest(Duration::from_millis(200)) else {
                 continue;
             };
+            let header = frame.cloud.header.clone();
             let n = frame.cloud.cloud.len();
             let cloud = match decimation_stride(n, max) {
                 1 => frame.cloud.cloud,
@@ -341,6 +347,18 @@ pub fn relay_camera(
             };
             seq += 1;
             slot.send_replace(Some(Bytes::from(encode_cloud(&cloud, &meta))));
+            // Said when clouds stop being placed and when they are again, not once per cloud.
+            match robot.as_ref().map(|r| r.place(&header)) {
+                Some(Err(e)) if !unplaced => {
+                    tracing::warn!("relayed clouds are not placed on the robot: {e}");
+                    unplaced = true;
+                }
+                Some(Ok(_)) if unplaced => {
+                    tracing::info!("relayed clouds are placed on the robot again");
+                    unplaced = false;
+                }
+                _ => {}
+            }
         }
     });
     Ok((rx, thread))

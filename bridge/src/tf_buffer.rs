@@ -297,6 +297,32 @@ impl TfBuffer {
     }
 }
 
+/// What knows the robot's transforms: a [`TfBuffer`] as it is, or the bridge's `/tf` listener
+/// ([`crate::tf_in::TfIn`]), which waits for its transforms to arrive.
+pub trait Transforms {
+    /// The pose of `source` in `target` at `stamp_ns`, as [`TfBuffer::lookup`] gives it; a
+    /// listener waits up to `wait` for the transforms it needs (a buffer answers at once).
+    fn lookup_within(
+        &self,
+        target: &str,
+        source: &str,
+        stamp_ns: i64,
+        wait: Duration,
+    ) -> Result<Isometry3<f64>, TfError>;
+}
+
+impl Transforms for TfBuffer {
+    fn lookup_within(
+        &self,
+        target: &str,
+        source: &str,
+        stamp_ns: i64,
+        _wait: Duration,
+    ) -> Result<Isometry3<f64>, TfError> {
+        self.lookup(target, source, stamp_ns)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,7 +1,8 @@
 //! Selected grasps to a controller over real Zenoh sessions: the pose arrives as PoseStamped with
 //! rmw_zenoh's attachment, the detail as JSON; unanswered sends retry with the same id and
 //! sequence; acknowledged ids are never republished; bad acknowledgements change nothing. With
-//! `[robot]`, the pose goes out in the robot's base frame.
+//! `[robot]`, the pose goes out in the robot's base frame; for a camera on the arm, with the
+//! camera's pose from `/tf` at the cloud's stamp, remembered after `/tf`'s history has moved on.
 
 mod common;
 
@@ -10,8 +11,10 @@ use std::time::Duration;
 use tograsp_bridge::grasp_out::{
     Ack, AckStatus, Delivery, GraspOut, GraspOutConfig, GraspOutError, SelectedGrasp,
 };
+use tograsp_bridge::robot::Robot;
 use tograsp_bridge::ros2::pose::decode_pose_stamped;
 use tograsp_bridge::ros2::rmw::Attachment;
+use tograsp_bridge::session::Distro;
 use tograsp_core::grasp::json::GraspRecord;
 use tograsp_core::grasp::Task;
 use zenoh::Wait;
@@ -203,39 +206,18 @@ fn in_base_frame() {
         camera_frame: "camera_color_optical_frame".into(),
         camera_position: [0.45, 0.0, 0.8],
         camera_orientation_xyzw: [q.x, q.y, q.z, q.w],
+        ..RobotConfig::default()
     })
     .expect("calibration")
     .expect("a base frame");
+    let robot = Robot::start(&bridge, robot, 0, Distro::Jazzy).expect("robot");
     let cfg = GraspOutConfig {
         ack_timeout: Duration::from_millis(300),
         ..GraspOutConfig::default()
     };
     let out = GraspOut::start(&bridge, &cfg, Some(robot)).expect("grasp out");
-    type Got = (String, tograsp_bridge::ros2::pose::Pose);
-    let poses: Arc<Mutex<Vec<Got>>> = Arc::default();
-    let p = Arc::clone(&poses);
-    let _poses = controller
-        .declare_subscriber(out.pose_key.clone())
-        .callback(move |sample| {
-            let (h, pose) = decode_pose_stamped(&sample.payload().to_bytes()).expect("PoseStamped");
-            p.lock().expect("lock").push((h.frame_id, pose));
-        })
-        .wait()
-        .expect("pose subscriber");
-    let details: Arc<Mutex<Vec<serde_json::Value>>> = Arc::default();
-    let d = Arc::clone(&details);
-    let acker = controller.clone();
-    let _details = controller
-        .declare_subscriber(cfg.detail_key.clone())
-        .callback(move |sample| {
-            let v: serde_json::Value =
-                serde_json::from_slice(&sample.payload().to_bytes()).expect("detail JSON");
-            let ack = serde_json::json!({"id": v["id"], "status": "accepted"});
-            d.lock().expect("lock").push(v);
-            answer(&acker, &ack);
-        })
-        .wait()
-        .expect("detail subscriber");
+    let heard = accepting(&controller, &out.pose_key, &cfg.detail_key);
+    let (poses, details) = (&heard.poses, &heard.details);
     std::thread::sleep(Duration::from_millis(500));
 
     let sel = selected("b1");
@@ -276,7 +258,7 @@ fn in_base_frame() {
     wrist.frame_id = "wrist_camera_optical_frame".into();
     assert!(matches!(
         out.send(&wrist),
-        Err(GraspOutError::OtherFrame(
+        Err(GraspOutError::RobotFrame(
             RobotFrameError::OtherFrame { .. }
         ))
     ));
@@ -289,4 +271,199 @@ fn in_base_frame() {
         "{fixed:?}"
     );
     assert_eq!(out.stats().published, 2);
+}
+
+#[test]
+fn a_wrist_cameras_grasp_goes_out_with_the_pose_the_camera_had_when_it_took_the_cloud() {
+    common::within(90, on_the_wrist);
+}
+
+/// A camera on the hand: the hand moves on `/tf` (two samples a second apart, sliding 0.2 m and
+/// turning 40° about z), the camera's mount is on `/tf_static`. A grasp on the cloud taken
+/// between the samples goes out composed with the hand's pose interpolated to the cloud's
+/// stamp; after `/tf`'s history has moved on 30 s, a second grasp on that same cloud still goes
+/// out with the pose remembered for it, and one on a cloud never placed is refused with tf2's
+/// extrapolation error and nothing published.
+fn on_the_wrist() {
+    use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+    use tograsp_bridge::robot_frame::{RobotConfig, RobotFrame, RobotFrameError};
+    use tograsp_bridge::tf_buffer::TfError;
+    let (bridge, controller, _) = common::sessions();
+    let frame = RobotFrame::from_config(&RobotConfig {
+        base_frame: "panda_link0".into(),
+        camera_frame: "camera_color_optical_frame".into(),
+        tf: true,
+        tf_wait_ms: 300,
+        ..RobotConfig::default()
+    })
+    .expect("tf config")
+    .expect("a base frame");
+    let robot = Robot::start(&bridge, frame, 0, Distro::Jazzy).expect("robot on /tf");
+    let cfg = GraspOutConfig {
+        ack_timeout: Duration::from_millis(300),
+        ..GraspOutConfig::default()
+    };
+    let out = GraspOut::start(&bridge, &cfg, Some(robot.clone())).expect("grasp out");
+    let heard = accepting(&controller, &out.pose_key, &cfg.detail_key);
+    std::thread::sleep(Duration::from_millis(500));
+    let yaw = |deg: f64| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), deg.to_radians());
+    let hand = |x: f64, deg: f64| Isometry3::from_parts(Translation3::new(x, 0.1, 0.6), yaw(deg));
+    let mount = Isometry3::from_parts(
+        Translation3::new(0.05, 0.0, 0.04),
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
+    );
+    let taken = selected("w1");
+    let s = taken.stamp_ns;
+    let (tf, tf_static) = (common::tf_key("/tf"), common::tf_key("/tf_static"));
+    let put = |key: &str, bytes: Vec<u8>, sequence| {
+        controller
+            .put(key, bytes)
+            .attachment(common::robot_attachment(sequence))
+            .wait()
+            .expect("put");
+    };
+    put(
+        &tf_static,
+        common::tf_link("panda_hand", &taken.frame_id, 0, &mount),
+        1,
+    );
+    put(
+        &tf,
+        common::tf_link(
+            "panda_link0",
+            "panda_hand",
+            s - 500_000_000,
+            &hand(0.3, 0.0),
+        ),
+        1,
+    );
+    put(
+        &tf,
+        common::tf_link(
+            "panda_link0",
+            "panda_hand",
+            s + 500_000_000,
+            &hand(0.5, 40.0),
+        ),
+        2,
+    );
+    let sent = out.send(&taken).expect("send");
+    assert!(
+        matches!(sent, Delivery::Acknowledged { attempts: 1, .. }),
+        "{sent:?}"
+    );
+    // base ← hand (half way: 0.4 m, 20°) ← camera ← gripper, composed here by hand.
+    let [x, y, z] = taken.grasp.position.map(f64::from);
+    let [qx, qy, qz, qw] = taken.grasp.orientation_xyzw.map(f64::from);
+    let in_camera = Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_quaternion(Quaternion::new(qw, qx, qy, qz)),
+    );
+    let want = hand(0.4, 20.0) * mount * in_camera;
+    let close = |(frame, pose): &Got| {
+        let [px, py, pz, pw] = pose.orientation_xyzw;
+        let turned = UnitQuaternion::from_quaternion(Quaternion::new(pw, px, py, pz))
+            .angle_to(&want.rotation);
+        let moved = (Vector3::from(pose.position) - want.translation.vector).norm();
+        frame == "panda_link0" && moved < 1e-5 && turned < 1e-5
+    };
+    let poses = common::wait_until(
+        || heard.poses.lock().expect("lock").clone(),
+        |p| !p.is_empty(),
+    );
+    assert!(close(&poses[0]), "{:?} is not {want:?}", poses[0]);
+    // /tf moves on: 30 s later the joint's samples around the cloud are gone.
+    put(
+        &tf,
+        common::tf_link(
+            "panda_link0",
+            "panda_hand",
+            s + 30_000_000_000,
+            &hand(0.9, 90.0),
+        ),
+        3,
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    let again = SelectedGrasp {
+        grasp: GraspRecord {
+            id: "w2".into(),
+            ..taken.grasp.clone()
+        },
+        ..taken.clone()
+    };
+    let sent = out.send(&again).expect("the remembered placement");
+    assert!(matches!(sent, Delivery::Acknowledged { .. }), "{sent:?}");
+    let poses = common::wait_until(
+        || heard.poses.lock().expect("lock").clone(),
+        |p| p.len() > 1,
+    );
+    assert!(close(&poses[1]), "{:?} is not {want:?}", poses[1]);
+    let never = SelectedGrasp {
+        grasp: GraspRecord {
+            id: "w3".into(),
+            ..taken.grasp.clone()
+        },
+        stamp_ns: s + 1_000_000,
+        ..taken.clone()
+    };
+    let refused = out.send(&never);
+    assert!(
+        matches!(
+            refused,
+            Err(GraspOutError::RobotFrame(RobotFrameError::NoTransform { ref source, .. }))
+                if matches!(**source, TfError::Extrapolation { .. })
+        ),
+        "{refused:?}"
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(out.stats().published, 2);
+    let tf_seen = robot.tf_stats().expect("a /tf listener");
+    assert_eq!(
+        (tf_seen.messages, tf_seen.transforms),
+        (4, 4),
+        "{tf_seen:?}"
+    );
+}
+
+/// A pose the controller received: its frame and the pose.
+type Got = (String, tograsp_bridge::ros2::pose::Pose);
+
+/// A controller that decodes every PoseStamped on `pose_key`, keeps every detail on
+/// `detail_key` and accepts each at once; it listens while this lives.
+struct Accepting {
+    poses: Arc<Mutex<Vec<Got>>>,
+    details: Arc<Mutex<Vec<serde_json::Value>>>,
+    _subscribers: [zenoh::pubsub::Subscriber<()>; 2],
+}
+
+fn accepting(controller: &zenoh::Session, pose_key: &str, detail_key: &str) -> Accepting {
+    let poses: Arc<Mutex<Vec<Got>>> = Arc::default();
+    let p = Arc::clone(&poses);
+    let pose_subscriber = controller
+        .declare_subscriber(pose_key.to_string())
+        .callback(move |sample| {
+            let (h, pose) = decode_pose_stamped(&sample.payload().to_bytes()).expect("PoseStamped");
+            p.lock().expect("lock").push((h.frame_id, pose));
+        })
+        .wait()
+        .expect("pose subscriber");
+    let details: Arc<Mutex<Vec<serde_json::Value>>> = Arc::default();
+    let d = Arc::clone(&details);
+    let acker = controller.clone();
+    let detail_subscriber = controller
+        .declare_subscriber(detail_key.to_string())
+        .callback(move |sample| {
+            let v: serde_json::Value =
+                serde_json::from_slice(&sample.payload().to_bytes()).expect("detail JSON");
+            let ack = serde_json::json!({"id": v["id"], "status": "accepted"});
+            d.lock().expect("lock").push(v);
+            answer(&acker, &ack);
+        })
+        .wait()
+        .expect("detail subscriber");
+    Accepting {
+        poses,
+        details,
+        _subscribers: [pose_subscriber, detail_subscriber],
+    }
 }

@@ -4,15 +4,21 @@
 //! too small to detect on is counted as failed and the mode keeps going. With
 //! `[headless.isolate]`, a scene's object is isolated and grasped, and the heatmap holds only it;
 //! with `[headless.approach]` too, every grasp comes in within the cone; with `[robot]`, the same
-//! grasps, heatmap and frame come out in the robot's base frame.
+//! grasps, heatmap and frame come out in the robot's base frame, with the camera's pose given
+//! or taken from the robot's `/tf` and `/tf_static`.
 
 mod common;
 
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use tograsp_bridge::config::CameraSettings;
 use tograsp_bridge::demo_camera::DemoCamera;
 use tograsp_bridge::headless::{Headless, HeadlessConfig};
+use tograsp_bridge::robot::Robot;
+use tograsp_bridge::robot_frame::Placement;
+use tograsp_bridge::ros2::pointcloud2::Header;
 use tograsp_bridge::ros2::pointcloud2::{decode, DecodeLimits, DecodedCloud};
 use tograsp_bridge::ros2::pose::decode_pose_array;
 use tograsp_bridge::ros2::rmw::Attachment;
@@ -20,6 +26,10 @@ use tograsp_bridge::session::Distro;
 use tograsp_core::grasp::json::GraspSet;
 use tograsp_core::PointCloud;
 use zenoh::Wait;
+use zenoh_ext::{AdvancedPublisherBuilderExt, CacheConfig, MissDetectionConfig};
+
+/// The camera's optical frame the demo camera stamps its clouds with.
+const CAMERA: &str = "camera_depth_optical_frame";
 
 /// A payload and its attachment, as the robot received them.
 type Received = (Vec<u8>, Option<Attachment>);
@@ -96,7 +106,7 @@ fn play(robot: &zenoh::Session, topic: &str, cloud: &PointCloud) {
         domain: 0,
         topic: topic.into(),
         distro: Distro::Jazzy,
-        frame_id: "camera_depth_optical_frame".into(),
+        frame_id: CAMERA.into(),
         rate_hz: 10.0,
         count: Some(1),
     }
@@ -145,9 +155,9 @@ fn publishes() {
     let sets = common::wait_until(|| sets.lock().expect("lock").clone(), |s| !s.is_empty());
     let (header, poses) = decode_pose_array(&got[0].0).expect("PoseArray");
     assert!(got[0].1.is_some(), "rmw_zenoh attachment");
-    assert_eq!(header.frame_id, "camera_depth_optical_frame");
+    assert_eq!(header.frame_id, CAMERA);
     let set = &sets[0];
-    assert_eq!(set.frame_id.as_deref(), Some("camera_depth_optical_frame"));
+    assert_eq!(set.frame_id.as_deref(), Some(CAMERA));
     assert_eq!(set.stamp_ns, Some(header.stamp_ns()));
     assert!(!poses.is_empty() && poses.len() <= 5, "{}", poses.len());
     assert_eq!(poses.len(), set.grasps.len());
@@ -285,7 +295,9 @@ fn approach_z(g: &tograsp_core::grasp::json::GraspRecord) -> f32 {
 /// With `[robot]`: a camera 0.8 m over the base's (1, −0.5, 0), looking down, and the cone now
 /// given in the base frame, 45° of straight down (the camera's axis again). The same grasps as
 /// `in_camera` (the same cloud, cone and seed) come out moved into the base frame, and so do the
-/// PoseArray, the heatmap and the frame; a cloud from another camera is refused.
+/// PoseArray, the heatmap and the frame: first with the pose in `[robot]`, then with the camera
+/// on the arm and its pose from the robot's `/tf` (a joint) and `/tf_static` (the mount,
+/// published before the bridge starts); a cloud from another camera is refused.
 fn robot_frame(
     bridge: &zenoh::Session,
     robot: &zenoh::Session,
@@ -299,10 +311,14 @@ fn robot_frame(
         camera_frame: camera_frame.into(),
         camera_position: [1.0, -0.5, 0.8],
         camera_orientation_xyzw: [1.0, 0.0, 0.0, 0.0],
+        ..RobotConfig::default()
     };
-    let frame = RobotFrame::from_config(&calibration("camera_depth_optical_frame"))
+    let frame = RobotFrame::from_config(&calibration(CAMERA))
         .expect("calibration")
         .expect("a base frame");
+    let placed = frame
+        .place(&Header::at(0, CAMERA), None)
+        .expect("a fixed camera");
     let cfg = HeadlessConfig {
         approach: Some(tograsp_core::api::ApproachRequest {
             direction: [0.0, 0.0, -1.0],
@@ -312,14 +328,105 @@ fn robot_frame(
         json_key: "tograsp/based/json".into(),
         ..coned.clone()
     };
+    let fixed = Robot::start(bridge, frame, 0, Distro::Jazzy).expect("robot");
+    in_base_frame(bridge, robot, &cfg, &fixed, &placed, scene, in_camera);
+    // The camera on the arm: the joint's pose on /tf, ticking; the mount on /tf_static, once,
+    // from zenoh-ext's AdvancedPublisher as rmw_zenoh sends reliable transient_local topics (a
+    // cache, sample miss detection with sporadic heartbeats, publisher detection), before the
+    // bridge subscribes. Together they put the camera where the calibration did.
+    let joint = Isometry3::from_parts(
+        Translation3::new(1.0, -0.5, 0.75),
+        UnitQuaternion::from_euler_angles(0.0, 0.0, 30f64.to_radians()),
+    );
+    let mount = joint.inverse() * placed.camera_in_base();
+    let latched = robot
+        .declare_publisher(common::tf_key("/tf_static"))
+        .cache(CacheConfig::default().max_samples(1))
+        .sample_miss_detection(
+            MissDetectionConfig::default().sporadic_heartbeat(Duration::from_secs(1)),
+        )
+        .publisher_detection()
+        .wait()
+        .expect("static publisher");
+    latched
+        .put(common::tf_link("panda_link7", CAMERA, 0, &mount))
+        .attachment(common::robot_attachment(1))
+        .wait()
+        .expect("mount");
+    let ticking = Arc::new(AtomicBool::new(true));
+    let ticker = {
+        let (robot, ticking, key) = (robot.clone(), Arc::clone(&ticking), common::tf_key("/tf"));
+        std::thread::spawn(move || {
+            let publisher = robot.declare_publisher(key).wait().expect("tf publisher");
+            for sequence in 1.. {
+                if !ticking.load(Ordering::Relaxed) {
+                    break;
+                }
+                let now = std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .expect("clock")
+                    .as_nanos() as i64;
+                let bytes = common::tf_link("panda_link0", "panda_link7", now, &joint);
+                let attachment = common::robot_attachment(sequence);
+                let _ = publisher.put(bytes).attachment(attachment).wait();
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        })
+    };
+    std::thread::sleep(Duration::from_millis(300));
+    let on_arm = RobotFrame::from_config(&RobotConfig {
+        base_frame: "panda_link0".into(),
+        camera_frame: CAMERA.into(),
+        tf: true,
+        tf_wait_ms: 500,
+        ..RobotConfig::default()
+    })
+    .expect("tf config")
+    .expect("a base frame");
+    let arm = Robot::start(bridge, on_arm, 0, Distro::Jazzy).expect("robot on /tf");
+    in_base_frame(bridge, robot, &cfg, &arm, &placed, scene, in_camera);
+    let tf = arm.tf_stats().expect("a /tf listener");
+    assert!(
+        tf.messages >= 2 && tf.refused + tf.malformed + tf.bad_attachment == 0,
+        "{tf:?}"
+    );
+    ticking.store(false, Ordering::Relaxed);
+    ticker.join().expect("ticker");
+    // A calibration for another camera: this cloud is refused, nothing published.
+    let other = RobotFrame::from_config(&calibration("wrist_camera_optical_frame"))
+        .expect("calibration")
+        .expect("a base frame");
+    let other = Robot::start(bridge, other, 0, Distro::Jazzy).expect("robot");
     let camera = CameraSettings::default();
-    let h = Headless::start(bridge, &camera, &cfg, Some(&frame)).expect("headless in base frame");
+    let h = Headless::start(bridge, &camera, &cfg, Some(&other)).expect("headless");
+    let (sets, _json) = grasp_sets(robot, &cfg.json_key);
+    std::thread::sleep(Duration::from_millis(500));
+    play(robot, &camera.topic, scene);
+    let s = common::wait_until(|| h.stats(), |s| s.published + s.failed >= 1);
+    assert_eq!((s.published, s.failed), (0, 1), "{s:?}");
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(sets.lock().expect("lock").is_empty());
+}
+
+/// Headless mode with `arm`, whose camera is `placed` when it takes the scene: the grasps of
+/// `in_camera` moved into the base frame, in the JSON, the PoseArray and the heatmap.
+fn in_base_frame(
+    bridge: &zenoh::Session,
+    robot: &zenoh::Session,
+    cfg: &HeadlessConfig,
+    arm: &Robot,
+    placed: &Placement,
+    scene: &PointCloud,
+    in_camera: &GraspSet,
+) {
+    let camera = CameraSettings::default();
+    let h = Headless::start(bridge, &camera, cfg, Some(arm)).expect("headless in base frame");
     let (poses, _poses) = raw_samples(robot, &h.pose_key);
     let (heat, _heat) = raw_samples(robot, h.heatmap_key.as_deref().expect("heatmap"));
     let set = detect_once(&h, robot, &cfg.json_key, scene);
     assert_eq!(set.frame_id.as_deref(), Some("panda_link0"));
     assert_eq!(set.grasps.len(), in_camera.grasps.len());
-    let to_base = frame.camera_in_base();
+    let to_base = placed.camera_in_base();
     for (b, c) in set.grasps.iter().zip(&in_camera.grasps) {
         assert_eq!(b.id, c.id);
         let c = c.to_grasp().expect("grasp");
@@ -358,7 +465,7 @@ fn robot_frame(
             .object
             .iter()
             .map(|&q| {
-                let q = frame.point_in_base(q);
+                let q = placed.point_in_base(q);
                 (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f32>()
             })
             .fold(f32::INFINITY, f32::min);
@@ -367,17 +474,4 @@ fn robot_frame(
             "{p:?} is not a mug point in the base frame"
         );
     }
-    drop(h);
-    // A calibration for another camera: this cloud is refused, nothing published.
-    let other = RobotFrame::from_config(&calibration("wrist_camera_optical_frame"))
-        .expect("calibration")
-        .expect("a base frame");
-    let h = Headless::start(bridge, &camera, &cfg, Some(&other)).expect("headless");
-    let (sets, _json) = grasp_sets(robot, &cfg.json_key);
-    std::thread::sleep(Duration::from_millis(500));
-    play(robot, &camera.topic, scene);
-    let s = common::wait_until(|| h.stats(), |s| s.published + s.failed >= 1);
-    assert_eq!((s.published, s.failed), (0, 1), "{s:?}");
-    std::thread::sleep(Duration::from_millis(300));
-    assert!(sets.lock().expect("lock").is_empty());
 }

@@ -98,7 +98,7 @@ async fn scenario() {
         max_points: 50,
         ..CameraSettings::default()
     };
-    let (clouds, _relay) = relay_camera(&bridge, &camera).expect("camera");
+    let (clouds, _relay) = relay_camera(&bridge, &camera, None).expect("camera");
     let out = Arc::new(
         GraspOut::start(
             &bridge,

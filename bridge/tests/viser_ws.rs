@@ -133,7 +133,7 @@ fn viser_viewers_see_the_camera_detect_and_send_once_with_the_token() {
 async fn scenario() {
     let (bridge, peer, _) = common::sessions();
     let camera = CameraSettings::default();
-    let (clouds, _relay) = relay_camera(&bridge, &camera).expect("camera");
+    let (clouds, _relay) = relay_camera(&bridge, &camera, None).expect("camera");
     let out = Arc::new(
         GraspOut::start(
             &bridge,

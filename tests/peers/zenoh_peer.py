@@ -23,6 +23,13 @@
       wrote (little- then big-endian, alternating) COUNT times on the rmw_zenoh key of
       /camera/depth/points with an rmw_zenoh attachment, 50 ms apart; prints "sent N". With
       --client it connects to EP as a client of a router.
+  zenoh_peer.py tf-robot EP DIR
+      A robot's transforms as rmw_zenoh (0.2.2 and later) sends them: connects to EP, declares a
+      zenoh-ext AdvancedPublisher with a one-sample cache, sample miss detection (sporadic
+      heartbeats) and publisher detection on the rmw_zenoh
+      key of the transient_local /tf_static and puts DIR/tf_static.cdr once (with the attachment),
+      prints "ready", then puts DIR/tf_1.cdr and DIR/tf_2_be.cdr (reference.py tf) in turn on /tf
+      every 50 ms until stdin closes.
 """
 import json
 import os
@@ -35,6 +42,9 @@ import zenoh
 
 from reference import marker_summary, pointcloud2_records
 
+TF_HASH = "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087"
+TF_KEY = "0/tf/tf2_msgs::msg::dds_::TFMessage_/" + TF_HASH
+TF_STATIC_KEY = "0/tf_static/tf2_msgs::msg::dds_::TFMessage_/" + TF_HASH
 PC2_KEY = "0/camera/depth/points/sensor_msgs::msg::dds_::PointCloud2_/RIHS01_9198cabf7da3796ae6fe19c4cb3bdd3525492988c70522628af5daa124bae2b5"
 
 
@@ -176,6 +186,31 @@ def camera(ep, d, count, client):
     s.close()
 
 
+def tf_robot(ep, d):
+    import zenoh.ext
+    s = session(ep)
+    read = lambda name: open(os.path.join(d, name), "rb").read()
+    # As rmw_zenoh declares a reliable transient_local publisher: a cache of the QoS depth, sample
+    # miss detection with sporadic heartbeats, and publisher detection.
+    latched = zenoh.ext.declare_advanced_publisher(
+        s, TF_STATIC_KEY, cache=zenoh.ext.CacheConfig(max_samples=1),
+        sample_miss_detection=zenoh.ext.MissDetectionConfig(sporadic_heartbeat=1.0),
+        publisher_detection=True)
+    latched.put(read("tf_static.cdr"), attachment=attachment(1))
+    moving = s.declare_publisher(TF_KEY)
+    samples = [read("tf_1.cdr"), read("tf_2_be.cdr")]
+    print("ready", flush=True)
+    done = threading.Event()
+    threading.Thread(target=lambda: (sys.stdin.read(), done.set()), daemon=True).start()
+    seq = 0
+    while not done.wait(0.05):
+        seq += 1
+        moving.put(samples[seq % 2], attachment=attachment(seq))
+    latched.undeclare()
+    moving.undeclare()
+    s.close()
+
+
 if __name__ == "__main__":
     cmd = sys.argv[1]
     if cmd == "controller":
@@ -184,6 +219,8 @@ if __name__ == "__main__":
         camera(sys.argv[2], sys.argv[3], int(sys.argv[4]), "--client" in sys.argv)
     elif cmd == "robot":
         robot(sys.argv[2])
+    elif cmd == "tf-robot":
+        tf_robot(sys.argv[2], sys.argv[3])
     elif cmd == "router":
         router(sys.argv[2])
     else:

@@ -50,6 +50,17 @@ impl Header {
     pub fn stamp_ns(&self) -> i64 {
         i64::from(self.sec) * 1_000_000_000 + i64::from(self.nanosec)
     }
+
+    /// A header at `stamp_ns` (nanoseconds since the epoch) in `frame_id`; seconds beyond
+    /// `i32` saturate, as `builtin_interfaces/Time` cannot hold them.
+    pub fn at(stamp_ns: i64, frame_id: &str) -> Self {
+        let sec = stamp_ns.div_euclid(1_000_000_000);
+        Self {
+            sec: sec.clamp(i64::from(i32::MIN), i64::from(i32::MAX)) as i32,
+            nanosec: stamp_ns.rem_euclid(1_000_000_000) as u32,
+            frame_id: frame_id.into(),
+        }
+    }
 }
 
 /// `sensor_msgs/PointField`.

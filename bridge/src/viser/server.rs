@@ -20,7 +20,8 @@ use crate::camera::{CameraIn, Frame};
 use crate::config::CameraSettings;
 use crate::grasp_out::GraspOut;
 use crate::headless::{detect_request, load_detector, HeadlessError, RequestSettings};
-use crate::robot_frame::RobotFrame;
+use crate::robot::Robot;
+use crate::robot_frame::Placement;
 use crate::selection::SelectedGrasp;
 use crate::server::{admit, delivery_message, token_in, Bucket, ServerState};
 use crate::ws_protocol::ServerMessage;
@@ -175,6 +176,8 @@ pub struct ViserHub {
     panel: watch::Sender<u64>,
     detect: Mutex<mpsc::Sender<Ask>>,
     grasp_out: Option<Arc<GraspOut>>,
+    /// `[robot]`: each detection's cone turned into its cloud's camera frame.
+    robot: Option<Robot>,
     /// The generators the loaded weights offer.
     generators: Vec<Generator>,
     run: String,
@@ -203,7 +206,8 @@ pub enum ViserStartError {
 
 impl ViserHub {
     /// Load the networks and the client page, subscribe to the camera and start the detection
-    /// thread. With `robot`, `cfg`'s approach cone is given in its base frame (the view stays in
+    /// thread. With `robot`, `cfg`'s approach cone is given in its base frame, turned into each
+    /// cloud's camera frame with the camera's pose at its stamp (the view stays in
     /// the camera's).
     pub fn start(
         session: &zenoh::Session,
@@ -211,12 +215,8 @@ impl ViserHub {
         cfg: &ViserConfig,
         static_dir: &std::path::Path,
         grasp_out: Option<Arc<GraspOut>>,
-        robot: Option<&RobotFrame>,
+        robot: Option<&Robot>,
     ) -> Result<Arc<Self>, ViserStartError> {
-        let cfg = &ViserConfig {
-            approach: RobotFrame::cone_for_camera(robot, cfg.approach),
-            ..cfg.clone()
-        };
         let task: Task = cfg
             .task
             .parse()
@@ -232,6 +232,7 @@ impl ViserHub {
                 isolate: cfg.isolate.is_some(),
                 approach_deg: start_approach_deg(cfg),
             },
+            None,
         )?;
         let models = cfg
             .models
@@ -275,6 +276,7 @@ impl ViserHub {
             panel: watch::channel(0).0,
             detect: Mutex::new(tx),
             grasp_out,
+            robot: robot.cloned(),
             generators: detector.generators(),
             run: run.iter().map(|b| format!("{b:02x}")).collect(),
             refused: AtomicU64::new(0),
@@ -558,8 +560,14 @@ impl ViserHub {
     }
 }
 
-/// The detector's request for what a viewer asked, under `cfg`.
-fn request(cfg: &ViserConfig, ask: Ask) -> Result<DetectRequest, HeadlessError> {
+/// The detector's request for what a viewer asked, under `cfg`, on a cloud `placed` on the
+/// robot (the cone's axis is in its base frame) or not (in the camera's).
+fn request(
+    cfg: &ViserConfig,
+    ask: Ask,
+    placed: Option<&Placement>,
+) -> Result<DetectRequest, HeadlessError> {
+    let axis = approach_axis(cfg);
     detect_request(&RequestSettings {
         task: ask.task.name(),
         generator: ask.generator,
@@ -574,7 +582,7 @@ fn request(cfg: &ViserConfig, ask: Ask) -> Result<DetectRequest, HeadlessError> 
         isolate: ask.isolate.then(|| cfg.isolate.unwrap_or_default()),
         // The panel's angle, about `[viser.approach]`'s axis; 180° is no cone at all.
         approach: (ask.approach_deg < 180.0).then(|| ApproachRequest {
-            direction: approach_axis(cfg),
+            direction: placed.map_or(axis, |p| p.direction_in_camera(axis)),
             max_angle_deg: ask.approach_deg,
         }),
     })
@@ -668,8 +676,15 @@ fn detect_and_show(hub: &ViserHub, detector: &Detector, f: &Frame, ask: Ask, seq
         ..
     } = ask;
     let xyz: Vec<f32> = f.cloud.cloud.points.iter().flatten().copied().collect();
-    let result = request(&hub.cfg, ask)
-        .map_err(|e| e.to_string())
+    // Where the camera was when it took this cloud: the cone's axis is in the base frame.
+    let placed = hub
+        .robot
+        .as_ref()
+        .map(|r| r.place(&f.cloud.header))
+        .transpose()
+        .map_err(|e| e.to_string());
+    let result = placed
+        .and_then(|p| request(&hub.cfg, ask, p.as_ref()).map_err(|e| e.to_string()))
         .and_then(|r| detector.detect(&xyz, &r).map_err(|e| e.to_string()));
     let r = match result {
         Ok(r) => r,

@@ -1,12 +1,20 @@
 //! What the bridge's Zenoh tests share: two real peer sessions on 127.0.0.1 (multicast scouting
 //! off), a watchdog that turns a hang into a failure with a message, a plain HTTP GET, and the viser
-//! frame reader ([`viser_frames`]), and a check that a websocket link closes.
+//! frame reader ([`viser_frames`]), a check that a websocket link closes, and a robot's
+//! transforms as rmw_zenoh puts them on `/tf` and `/tf_static` ([`tf_key`], [`tf_link`]).
 
 #![allow(dead_code)]
 
 pub mod viser_frames;
 
+use nalgebra::Isometry3;
 use std::time::{Duration, Instant};
+use tograsp_bridge::ros2::pointcloud2::Header;
+use tograsp_bridge::ros2::pose::Pose;
+use tograsp_bridge::ros2::rmw::{Attachment, TopicKey};
+use tograsp_bridge::ros2::tf::{
+    encode_tf_message, TransformStamped, TF_MESSAGE_HASH, TF_MESSAGE_TYPE,
+};
 use tograsp_bridge::session::{free_local_endpoint, SessionConfig};
 
 /// The bridge's session (listening on a fresh port) and a peer connected to it, given a moment to
@@ -90,4 +98,37 @@ where
     })
     .await
     .is_ok()
+}
+
+/// The rmw_zenoh key of a TFMessage topic in domain 0 (Jazzy).
+pub fn tf_key(topic: &str) -> String {
+    TopicKey::new(0, topic, TF_MESSAGE_TYPE, TF_MESSAGE_HASH)
+        .expect("a ROS 2 topic")
+        .expr()
+}
+
+/// One transform as a TFMessage: `child`'s `pose` in `parent` at `stamp_ns`.
+pub fn tf_link(parent: &str, child: &str, stamp_ns: i64, pose: &Isometry3<f64>) -> Vec<u8> {
+    let (t, q) = (pose.translation.vector, pose.rotation.coords);
+    encode_tf_message(
+        &[TransformStamped {
+            header: Header::at(stamp_ns, parent),
+            child_frame_id: child.into(),
+            transform: Pose {
+                position: [t.x, t.y, t.z],
+                orientation_xyzw: [q.x, q.y, q.z, q.w],
+            },
+        }],
+        false,
+    )
+}
+
+/// rmw_zenoh's attachment for the `sequence`-th sample of a robot's publisher.
+pub fn robot_attachment(sequence: i64) -> Vec<u8> {
+    Attachment {
+        sequence,
+        timestamp_ns: 0,
+        gid: [3; 16],
+    }
+    .encode()
 }
