@@ -352,16 +352,26 @@ impl Headless {
                 // Only where the heatmap goes out: the points it covers and their heat.
                 let mut heated = heat.as_ref().map(|_| result.task_heat(task));
                 let mut set = result.response.grasps;
+                // Each record's grasp, read once (the PoseArray and the markers are made of them);
+                // the JSON, the PoseArray and the markers hold the same grasps in the same order.
+                let (records, mut grasps): (Vec<GraspRecord>, Vec<Grasp>) = set
+                    .grasps
+                    .into_iter()
+                    .filter_map(|record| {
+                        let g = record.to_grasp().ok()?;
+                        Some((record, g))
+                    })
+                    .unzip();
+                set.grasps = records;
                 // What goes out, in the robot's base frame where there is one.
                 let header = match &placed {
                     Some(r) => {
+                        grasps.iter_mut().for_each(|g| *g = r.grasp_in_base(g));
                         set.grasps = set
                             .grasps
                             .iter()
-                            .filter_map(|record| {
-                                let g = r.grasp_in_base(&record.to_grasp().ok()?);
-                                Some(GraspRecord::from_grasp(record.id.clone(), &g))
-                            })
+                            .zip(&grasps)
+                            .map(|(record, g)| GraspRecord::from_grasp(record.id.clone(), g))
                             .collect();
                         if let Some((points, _)) = heated.as_mut() {
                             points.iter_mut().for_each(|p| *p = r.point_in_base(*p));
@@ -372,11 +382,6 @@ impl Headless {
                 };
                 set.frame_id = Some(header.frame_id.clone());
                 set.stamp_ns = Some(header.stamp_ns());
-                let grasps: Vec<Grasp> = set
-                    .grasps
-                    .iter()
-                    .filter_map(|g| g.to_grasp().ok())
-                    .collect();
                 let list: Vec<Pose> = grasps.iter().map(Pose::of_grasp).collect();
                 sequence += 1;
                 let attachment = Attachment {
