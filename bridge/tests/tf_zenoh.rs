@@ -1,0 +1,124 @@
+//! The robot's transforms over real Zenoh sessions (two peers on 127.0.0.1): a hostile or broken
+//! robot puts garbage, attachment-less samples, transforms tf2 would ignore, a flood of frames
+//! and an oversized message on `/tf`; the bridge's listener counts each by kind, keeps every good
+//! transform (those beside a bad one in the same message too) and still places the camera,
+//! from the rmw_zenoh key and from zenoh-bridge-ros2dds' plain one.
+
+mod common;
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use std::time::Duration;
+use tograsp_bridge::ros2::pointcloud2::Header;
+use tograsp_bridge::ros2::pose::Pose;
+use tograsp_bridge::ros2::tf::{encode_tf_message, TransformStamped, MAX_TRANSFORMS};
+use tograsp_bridge::session::Distro;
+use tograsp_bridge::tf_buffer::{TfError, Transforms, MAX_FRAMES};
+use tograsp_bridge::tf_in::{TfConfig, TfIn, TfStats, MAX_TF_MESSAGE_BYTES};
+use zenoh::Wait;
+
+const T: i64 = 1_700_000_000_000_000_000;
+
+fn transform(parent: &str, child: &str, position: [f64; 3], xyzw: [f64; 4]) -> TransformStamped {
+    TransformStamped {
+        header: Header::at(T, parent),
+        child_frame_id: child.into(),
+        transform: Pose {
+            position,
+            orientation_xyzw: xyzw,
+        },
+    }
+}
+
+#[test]
+fn hostile_transforms_are_counted_and_dropped_and_the_good_ones_kept() {
+    common::within(60, hostile);
+}
+
+fn hostile() {
+    let (bridge, robot, _) = common::sessions();
+    let tf = TfIn::start(
+        &bridge,
+        &TfConfig {
+            domain: 0,
+            distro: Distro::Jazzy,
+            topic: "/tf".into(),
+            static_topic: "/tf_static".into(),
+            cache: Duration::from_secs(10),
+        },
+    )
+    .expect("tf listener");
+    assert_eq!(tf.keys[0], common::tf_key("/tf"));
+    assert_eq!(tf.keys[1], "tf");
+    std::thread::sleep(Duration::from_millis(500));
+    let key = common::tf_key("/tf");
+    let put = |key: &str, payload: Vec<u8>, attachment: bool| {
+        let b = robot.put(key, payload);
+        if attachment {
+            b.attachment(common::robot_attachment(1)).wait()
+        } else {
+            b.wait()
+        }
+        .expect("put");
+    };
+    let up = [0.0, 0.0, 0.0, 1.0];
+    // Garbage, a truncated message, and a good one without rmw_zenoh's attachment.
+    put(&key, b"not CDR at all".to_vec(), true);
+    let good = encode_tf_message(
+        &[transform("world", "panda_link0", [0.0, 0.0, 0.1], up)],
+        false,
+    );
+    put(&key, good[..good.len() - 3].to_vec(), true);
+    put(&key, good.clone(), false);
+    // One message: a NaN, a quaternion of norm 2, a frame its own parent, and one good link.
+    let mixed = encode_tf_message(
+        &[
+            transform("world", "nan_frame", [f64::NAN, 0.0, 0.0], up),
+            transform("world", "long_frame", [0.0; 3], [0.0, 0.0, 0.0, 2.0]),
+            transform("self", "self", [0.0; 3], up),
+            transform("world", "panda_link0", [0.0, 0.0, 0.1], up),
+        ],
+        false,
+    );
+    put(&key, mixed, true);
+    // The camera's link on zenoh-bridge-ros2dds' plain key (no attachment there), big-endian.
+    let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let q = down.coords;
+    let camera = encode_tf_message(
+        &[transform(
+            "panda_link0",
+            "camera_optical",
+            [0.4, 0.0, 0.7],
+            [q.x, q.y, q.z, q.w],
+        )],
+        true,
+    );
+    put("tf", camera, false);
+    // A message over the bound, and a flood of frames past the tree's bound.
+    put(&key, vec![0; MAX_TF_MESSAGE_BYTES + 1], true);
+    let flood: Vec<TransformStamped> = (0..MAX_TRANSFORMS)
+        .map(|k| transform("world", &format!("f{k}"), [0.0; 3], up))
+        .collect();
+    put(&key, encode_tf_message(&flood, false), true);
+    // The flood fills the tree up to its bound: world, panda_link0 and the camera were there.
+    let want = TfStats {
+        messages: 3,
+        transforms: 1 + 1 + (MAX_FRAMES - 3) as u64,
+        refused: 3 + 3,
+        malformed: 3,
+        bad_attachment: 1,
+    };
+    let seen = common::wait_until(|| tf.stats(), |s| *s == want);
+    assert_eq!(seen, want);
+    assert_eq!(tf.frames(), MAX_FRAMES);
+    let got = tf
+        .lookup_within("world", "camera_optical", 0, Duration::from_secs(5))
+        .expect("placed");
+    let expected = Isometry3::from_parts(Translation3::new(0.4, 0.0, 0.8), down);
+    assert!((got.translation.vector - expected.translation.vector).norm() < 1e-12);
+    assert!(got.rotation.angle_to(&expected.rotation) < 1e-12);
+    // Nothing of what was refused is in the tree, and waiting for it times out with tf2's reason.
+    assert_eq!(
+        tf.lookup_within("world", "nan_frame", 0, Duration::from_millis(100)),
+        Err(TfError::NoFrame("nan_frame".into()))
+    );
+}
