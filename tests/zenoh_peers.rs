@@ -10,7 +10,7 @@ use tograsp_bridge::config::CameraSettings;
 use tograsp_bridge::demo_camera::DemoCamera;
 use tograsp_bridge::grasp_out::{AckStatus, Delivery, GraspOut, GraspOutConfig, SelectedGrasp};
 use tograsp_bridge::headless::{Headless, HeadlessConfig};
-use tograsp_bridge::session::{free_local_endpoint, Distro, SessionConfig};
+use tograsp_bridge::session::{free_local_endpoint, SessionConfig};
 use tograsp_bridge::tf_buffer::Transforms;
 use tograsp_bridge::tf_in::{TfConfig, TfIn};
 use tograsp_core::grasp::json::GraspRecord;
@@ -173,6 +173,7 @@ fn a_python_robot_reads_headless_modes_poses_and_heatmap() {
         frame_id: "camera_depth_optical_frame".into(),
         rate_hz: 10.0,
         count: Some(1),
+        arm: None,
     }
     .run(&cam, &mug, |_| {})
     .expect("camera");
@@ -426,17 +427,7 @@ fn a_bridge_started_after_the_robot_learns_its_fixed_frames_and_places_the_wrist
     assert_eq!(robot.line(30), "ready");
     // The fixed frames went out before anyone listened.
     std::thread::sleep(Duration::from_millis(500));
-    let tf = TfIn::start(
-        &bridge,
-        &TfConfig {
-            domain: 0,
-            distro: Distro::Jazzy,
-            topic: "/tf".into(),
-            static_topic: "/tf_static".into(),
-            cache: Duration::from_secs(10),
-        },
-    )
-    .expect("tf listener");
+    let tf = TfIn::start(&bridge, &TfConfig::default()).expect("tf listener");
     for (stamp, want) in wrist_camera_poses(&files.expected) {
         let got = tf
             .lookup_within("world", "camera_optical", stamp, Duration::from_secs(10))

@@ -7,7 +7,7 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::sync::Arc;
 use tograsp_bridge::config::BridgeConfig;
-use tograsp_bridge::demo_camera::DemoCamera;
+use tograsp_bridge::demo_camera::{DemoArm, DemoCamera};
 use tograsp_bridge::grasp_out::{AckStatus, GraspOut};
 use tograsp_bridge::robot::Robot;
 use tograsp_bridge::robot_frame::CameraPose;
@@ -144,6 +144,11 @@ enum Cmd {
         /// Frame id in the headers.
         #[arg(long, default_value = "camera_depth_optical_frame")]
         frame_id: String,
+        /// Ride on a still Panda arm, as a wrist camera: publish its /tf (panda_link0 →
+        /// panda_hand, at each cloud's stamp) and /tf_static (panda_hand → the camera, once, kept
+        /// for late subscribers), for a bridge with `[robot]` `tf = true`.
+        #[arg(long)]
+        arm: bool,
         #[command(flatten)]
         zenoh: ZenohArgs,
     },
@@ -290,6 +295,7 @@ fn main() -> Result<()> {
             domain,
             humble,
             frame_id,
+            arm,
             zenoh,
         } => {
             let bytes = std::fs::read(&file).with_context(|| file.display().to_string())?;
@@ -310,6 +316,7 @@ fn main() -> Result<()> {
                 frame_id,
                 rate_hz: rate,
                 count,
+                arm: arm.then(DemoArm::default),
             };
             tracing::info!(points = cloud.len(), file = %file.display(), "camera publishing");
             cam.run(&session, &cloud, |n| tracing::debug!(n, "cloud sent"))?;

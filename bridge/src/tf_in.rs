@@ -51,6 +51,19 @@ pub struct TfConfig {
     pub cache: Duration,
 }
 
+impl Default for TfConfig {
+    /// `/tf` and `/tf_static` in domain 0, Jazzy keys, tf2's 10 s of history.
+    fn default() -> Self {
+        Self {
+            domain: 0,
+            distro: Distro::Jazzy,
+            topic: "/tf".into(),
+            static_topic: "/tf_static".into(),
+            cache: Duration::from_secs(10),
+        }
+    }
+}
+
 impl TfConfig {
     /// The robot's transforms as `[robot]` names them, in the camera's ROS graph.
     pub fn new(domain: u32, distro: Distro, tf: &TfSettings) -> Self {
@@ -59,7 +72,7 @@ impl TfConfig {
             distro,
             topic: tf.topic.clone(),
             static_topic: tf.static_topic.clone(),
-            cache: Duration::from_secs(10),
+            ..Self::default()
         }
     }
 }

@@ -109,6 +109,7 @@ fn play(robot: &zenoh::Session, topic: &str, cloud: &PointCloud) {
         frame_id: CAMERA.into(),
         rate_hz: 10.0,
         count: Some(1),
+        arm: None,
     }
     .run(robot, cloud, |_| {})
     .expect("camera");

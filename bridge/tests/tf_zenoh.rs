@@ -36,17 +36,7 @@ fn hostile_transforms_are_counted_and_dropped_and_the_good_ones_kept() {
 
 fn hostile() {
     let (bridge, robot, _) = common::sessions();
-    let tf = TfIn::start(
-        &bridge,
-        &TfConfig {
-            domain: 0,
-            distro: Distro::Jazzy,
-            topic: "/tf".into(),
-            static_topic: "/tf_static".into(),
-            cache: Duration::from_secs(10),
-        },
-    )
-    .expect("tf listener");
+    let tf = TfIn::start(&bridge, &TfConfig::default()).expect("tf listener");
     assert_eq!(tf.keys[0], common::tf_key("/tf"));
     assert_eq!(tf.keys[1], "tf");
     std::thread::sleep(Duration::from_millis(500));
@@ -121,4 +111,51 @@ fn hostile() {
         tf.lookup_within("world", "nan_frame", 0, Duration::from_millis(100)),
         Err(TfError::NoFrame("nan_frame".into()))
     );
+}
+
+#[test]
+fn the_demo_cameras_arm_places_it_where_the_fixed_example_does() {
+    common::within(60, demo_arm);
+}
+
+/// `tograsp-bridge camera --arm`: with each cloud, the arm's `/tf` at the cloud's stamp, and its
+/// mount on `/tf_static`; the camera is then where the README's fixed `[robot]` example puts it
+/// (0.8 m over the base's (0.45, 0, 0), looking straight down) at every cloud's stamp.
+fn demo_arm() {
+    use tograsp_bridge::camera::CameraIn;
+    use tograsp_bridge::config::CameraSettings;
+    use tograsp_bridge::demo_camera::{DemoArm, DemoCamera};
+    let (bridge, robot, _) = common::sessions();
+    let tf = TfIn::start(&bridge, &TfConfig::default()).expect("tf listener");
+    let camera = CameraSettings::default();
+    let cam = CameraIn::start(&bridge, &camera.subscription()).expect("camera");
+    std::thread::sleep(Duration::from_millis(500));
+    let mug = tograsp_core::PointCloud::from_points(vec![[0.0, 0.0, 0.5]; 8]);
+    DemoCamera {
+        domain: 0,
+        topic: camera.topic.clone(),
+        distro: Distro::Jazzy,
+        frame_id: "camera_depth_optical_frame".into(),
+        rate_hz: 20.0,
+        count: Some(3),
+        arm: Some(DemoArm::default()),
+    }
+    .run(&robot, &mug, |_| {})
+    .expect("camera");
+    let frame = cam.wait_latest(Duration::from_secs(5)).expect("a cloud");
+    let h = &frame.cloud.header;
+    let got = tf
+        .lookup_within(
+            "panda_link0",
+            &h.frame_id,
+            h.stamp_ns(),
+            Duration::from_secs(5),
+        )
+        .unwrap_or_else(|e| panic!("{e} ({:?})", tf.stats()));
+    let down = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let fixed = Isometry3::from_parts(Translation3::new(0.45, 0.0, 0.8), down);
+    assert!((got.translation.vector - fixed.translation.vector).norm() < 1e-12);
+    assert!(got.rotation.angle_to(&fixed.rotation) < 1e-12);
+    let s = tf.stats();
+    assert_eq!((s.messages, s.transforms, s.refused), (4, 4, 0), "{s:?}");
 }
