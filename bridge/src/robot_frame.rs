@@ -123,6 +123,9 @@ pub enum RobotFrameError {
     /// `tf_wait_ms` beyond [`MAX_TF_WAIT_MS`].
     #[error("[robot] tf_wait_ms must be at most {MAX_TF_WAIT_MS}, not {0}")]
     BadTfWait(u64),
+    /// `tf_wait_ms`, `tf_topic` or `tf_static_topic` set without `tf = true` (which they are for).
+    #[error("[robot] sets {0} but not tf = true, so the camera's pose would not come from /tf")]
+    TfSettingWithoutTf(&'static str),
     /// A cloud (or a grasp on it) is in another frame than the calibration's.
     #[error("the cloud is in frame {cloud:?}, but [robot] gives the pose of {camera:?}")]
     OtherFrame {
@@ -234,6 +237,19 @@ impl RobotFrame {
                 wait: Duration::from_millis(cfg.tf_wait_ms),
             })
         } else {
+            // A tf setting alone is a forgotten `tf = true`, not a fixed camera.
+            for (name, set) in [
+                ("tf_wait_ms", cfg.tf_wait_ms != default.tf_wait_ms),
+                ("tf_topic", cfg.tf_topic != default.tf_topic),
+                (
+                    "tf_static_topic",
+                    cfg.tf_static_topic != default.tf_static_topic,
+                ),
+            ] {
+                if set {
+                    return Err(RobotFrameError::TfSettingWithoutTf(name));
+                }
+            }
             let [x, y, z] = cfg.camera_position;
             if !cfg.camera_position.iter().all(|v| v.is_finite()) {
                 return Err(RobotFrameError::BadPosition(cfg.camera_position));
@@ -682,7 +698,7 @@ mod tests {
     }
 
     #[test]
-    fn tf_takes_no_fixed_pose_beside_it_and_a_bounded_wait() {
+    fn tf_takes_no_fixed_pose_beside_it_a_bounded_wait_and_its_settings_need_it() {
         let both = RobotConfig {
             tf: true,
             ..overhead()
@@ -700,6 +716,14 @@ mod tests {
         assert_eq!(
             RobotFrame::from_config(&slow),
             Err(RobotFrameError::BadTfWait(MAX_TF_WAIT_MS + 1))
+        );
+        let forgotten = RobotConfig {
+            tf_topic: "/robot1/tf".into(),
+            ..overhead()
+        };
+        assert_eq!(
+            RobotFrame::from_config(&forgotten),
+            Err(RobotFrameError::TfSettingWithoutTf("tf_topic"))
         );
         let ok = frame(&RobotConfig {
             tf_wait_ms: 50,
