@@ -9,7 +9,9 @@
 //! subscribed with zenoh-ext's `AdvancedSubscriber`, which asks every such publisher for its
 //! cache, those already there when the bridge starts and those that start later, and fetches a
 //! sample its heartbeats say was missed: a bridge started after the robot still learns its
-//! fixed frames. `/tf` is volatile and subscribed plainly.
+//! fixed frames. Older publishers keep their samples in a `PublicationCache` instead, which
+//! answers a plain query on the key; the bridge sends one at start. `/tf` is volatile and
+//! subscribed plainly.
 //!
 //! Malformed, oversized or attachment-less samples are counted and dropped; transforms the
 //! buffer refuses (NaN values, non-unit quaternions, too many frames) are counted and the rest
@@ -194,6 +196,22 @@ impl TfIn {
                     .wait()
                     .map_err(zerr)?,
             );
+        }
+        // Publishers of the older kind (a zenoh-ext PublicationCache, as rmw_zenoh before 0.2.2
+        // and older zenoh-bridge-ros2dds keep transient_local samples) answer a plain query on
+        // the key: ask each once. A sample both kinds return is put in twice, to no effect.
+        for (key, rmw) in static_keys.iter().zip([true, false]) {
+            let sh = Arc::clone(&shared);
+            session
+                .get(key.as_str())
+                .timeout(STATIC_QUERY_TIMEOUT)
+                .callback(move |reply| {
+                    if let Ok(sample) = reply.result() {
+                        take(&sh, sample, rmw, true);
+                    }
+                })
+                .wait()
+                .map_err(zerr)?;
         }
         Ok(Self {
             shared,

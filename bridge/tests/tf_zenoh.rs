@@ -159,3 +159,48 @@ fn demo_arm() {
     let s = tf.stats();
     assert_eq!((s.messages, s.transforms, s.refused), (4, 4, 0), "{s:?}");
 }
+
+#[test]
+fn fixed_frames_kept_in_an_older_publication_cache_reach_a_later_listener() {
+    common::within(60, publication_cache);
+}
+
+/// A robot of the older kind (rmw_zenoh before 0.2.2 kept transient_local samples in a zenoh-ext
+/// `PublicationCache`, now deprecated) sent its mount before the bridge started: the listener's
+/// query at start gets it from the cache, and the camera is placed.
+#[allow(deprecated)]
+fn publication_cache() {
+    use zenoh_ext::SessionExt;
+    let (bridge, _, ep) = common::sessions();
+    // The cache needs timestamped samples: the robot's session stamps them, as rmw_zenoh's
+    // configuration does.
+    let mut config = tograsp_bridge::session::SessionConfig::peer(&[], &[ep])
+        .zenoh()
+        .expect("config");
+    config
+        .insert_json5("timestamping/enabled", "true")
+        .expect("timestamping");
+    let robot = zenoh::open(config).wait().expect("robot session");
+    let key = common::tf_key("/tf_static");
+    let _cache = robot
+        .declare_publication_cache(key.as_str())
+        .history(1)
+        .wait()
+        .expect("publication cache");
+    let mount = Isometry3::translation(0.0, 0.0, 0.1);
+    robot
+        .put(
+            key.as_str(),
+            common::tf_link("panda_hand", "camera_optical", 0, &mount),
+        )
+        .attachment(common::robot_attachment(1))
+        .wait()
+        .expect("put");
+    std::thread::sleep(Duration::from_millis(500));
+    let tf = TfIn::start(&bridge, &TfConfig::default()).expect("tf listener");
+    let got = tf
+        .lookup_within("panda_hand", "camera_optical", 0, Duration::from_secs(5))
+        .unwrap_or_else(|e| panic!("{e} ({:?})", tf.stats()));
+    assert!((got.translation.vector - mount.translation.vector).norm() < 1e-12);
+    assert_eq!(tf.stats().bad_attachment, 0);
+}
