@@ -6,7 +6,6 @@
 //! (the hand in the base frame) with each cloud, at its stamp.
 
 use crate::ros2::pointcloud2::{encode, Header, TYPE_HASH, TYPE_NAME};
-use crate::ros2::pose::Pose;
 use crate::ros2::rmw::{Attachment, RmwError, TopicKey};
 use crate::ros2::tf::{encode_tf_message, TransformStamped, TF_MESSAGE_HASH, TF_MESSAGE_TYPE};
 use crate::session::Distro;
@@ -46,21 +45,8 @@ impl Default for DemoArm {
 
 /// One transform as a TFMessage: `child`'s `pose` in `parent`, stamped `header`'s time.
 fn tf_message(header: &Header, parent: &str, child: &str, pose: &Isometry3<f64>) -> Vec<u8> {
-    let (t, q) = (pose.translation.vector, pose.rotation.coords);
-    encode_tf_message(
-        &[TransformStamped {
-            header: Header {
-                frame_id: parent.into(),
-                ..header.clone()
-            },
-            child_frame_id: child.into(),
-            transform: Pose {
-                position: [t.x, t.y, t.z],
-                orientation_xyzw: [q.x, q.y, q.z, q.w],
-            },
-        }],
-        false,
-    )
+    let header = Header::at(header.stamp_ns(), parent);
+    encode_tf_message(&[TransformStamped::of_isometry(header, child, pose)], false)
 }
 
 /// What to publish.

@@ -327,27 +327,13 @@ impl Transforms for TfBuffer {
 mod tests {
     use super::*;
     use crate::ros2::pointcloud2::Header;
-    use crate::ros2::pose::Pose;
     use nalgebra::UnitQuaternion;
 
     const S: i64 = 1_000_000_000;
     const T0: i64 = 1_700_000_000 * S;
 
     fn tf(parent: &str, child: &str, stamp_ns: i64, pose: Isometry3<f64>) -> TransformStamped {
-        let q = pose.rotation.into_inner().coords;
-        let t = pose.translation.vector;
-        TransformStamped {
-            header: Header {
-                sec: (stamp_ns / S) as i32,
-                nanosec: (stamp_ns % S) as u32,
-                frame_id: parent.into(),
-            },
-            child_frame_id: child.into(),
-            transform: Pose {
-                position: [t.x, t.y, t.z],
-                orientation_xyzw: [q.x, q.y, q.z, q.w],
-            },
-        }
+        TransformStamped::of_isometry(Header::at(stamp_ns, parent), child, &pose)
     }
 
     fn iso(xyz: [f64; 3], axis: Vector3<f64>, deg: f64) -> Isometry3<f64> {

@@ -23,7 +23,7 @@ use crate::ros2::tf::{decode_tf_message, TF_MESSAGE_HASH, TF_MESSAGE_TYPE};
 use crate::session::Distro;
 use crate::tf_buffer::{TfBuffer, TfError, Transforms};
 use nalgebra::Isometry3;
-use std::sync::{Arc, Condvar, Mutex};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 use zenoh::Wait;
 use zenoh_ext::{AdvancedSubscriberBuilderExt, HistoryConfig, RecoveryConfig};
@@ -129,7 +129,7 @@ fn take(shared: &(Mutex<State>, Condvar), sample: &zenoh::sample::Sample, rmw: b
     let decoded = (attachment_ok && payload.len() <= MAX_TF_MESSAGE_BYTES)
         .then(|| decode_tf_message(&payload.to_bytes()));
     let (lock, cv) = shared;
-    let Ok(mut s) = lock.lock() else { return };
+    let mut s = lock.lock().unwrap_or_else(|p| p.into_inner());
     match decoded {
         None if !attachment_ok => s.stats.bad_attachment += 1,
         None | Some(Err(_)) => s.stats.malformed += 1,
@@ -223,12 +223,17 @@ impl TfIn {
 
     /// What arrived so far.
     pub fn stats(&self) -> TfStats {
-        self.shared.0.lock().map(|s| s.stats).unwrap_or_default()
+        self.state().stats
     }
 
     /// How many frames the robot's tree has so far.
     pub fn frames(&self) -> usize {
-        self.shared.0.lock().map(|s| s.buffer.frames()).unwrap_or(0)
+        self.state().buffer.frames()
+    }
+
+    fn state(&self) -> MutexGuard<'_, State> {
+        // The callbacks do not panic while holding the lock; if one did, its plain data stays.
+        self.shared.0.lock().unwrap_or_else(|p| p.into_inner())
     }
 }
 
@@ -243,16 +248,17 @@ impl Transforms for TfIn {
         wait: Duration,
     ) -> Result<Isometry3<f64>, TfError> {
         let deadline = Instant::now() + wait;
-        let (lock, cv) = &*self.shared;
-        let poisoned = || TfError::NoFrame(source.into());
-        let mut s = lock.lock().map_err(|_| poisoned())?;
+        let mut s = self.state();
         loop {
             let found = s.buffer.lookup(target, source, stamp_ns);
             let left = deadline.saturating_duration_since(Instant::now());
             if found.is_ok() || left.is_zero() {
                 return found;
             }
-            s = cv.wait_timeout(s, left).map_err(|_| poisoned())?.0;
+            s = match self.shared.1.wait_timeout(s, left) {
+                Ok((s, _)) => s,
+                Err(p) => p.into_inner().0,
+            };
         }
     }
 }

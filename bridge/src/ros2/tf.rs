@@ -5,6 +5,7 @@
 use super::cdr::{CdrError, Reader, Writer};
 use super::pointcloud2::Header;
 use super::pose::Pose;
+use nalgebra::Isometry3;
 
 /// rmw_zenoh's DDS type name of TFMessage.
 pub const TF_MESSAGE_TYPE: &str = "tf2_msgs::msg::dds_::TFMessage_";
@@ -33,6 +34,21 @@ pub struct TransformStamped {
     /// `geometry_msgs/Transform`: the child's origin in the parent (translation, metres) and its
     /// rotation (x, y, z, w); the same wire layout as a `Pose`.
     pub transform: Pose,
+}
+
+impl TransformStamped {
+    /// `child`'s `pose` in `header`'s frame at `header`'s stamp.
+    pub fn of_isometry(header: Header, child: &str, pose: &Isometry3<f64>) -> Self {
+        let (t, q) = (pose.translation.vector, pose.rotation.coords);
+        Self {
+            header,
+            child_frame_id: child.into(),
+            transform: Pose {
+                position: [t.x, t.y, t.z],
+                orientation_xyzw: [q.x, q.y, q.z, q.w],
+            },
+        }
+    }
 }
 
 /// Serialise a TFMessage.

@@ -10,7 +10,6 @@ pub mod viser_frames;
 use nalgebra::Isometry3;
 use std::time::{Duration, Instant};
 use tograsp_bridge::ros2::pointcloud2::Header;
-use tograsp_bridge::ros2::pose::Pose;
 use tograsp_bridge::ros2::rmw::{Attachment, TopicKey};
 use tograsp_bridge::ros2::tf::{
     encode_tf_message, TransformStamped, TF_MESSAGE_HASH, TF_MESSAGE_TYPE,
@@ -109,18 +108,8 @@ pub fn tf_key(topic: &str) -> String {
 
 /// One transform as a TFMessage: `child`'s `pose` in `parent` at `stamp_ns`.
 pub fn tf_link(parent: &str, child: &str, stamp_ns: i64, pose: &Isometry3<f64>) -> Vec<u8> {
-    let (t, q) = (pose.translation.vector, pose.rotation.coords);
-    encode_tf_message(
-        &[TransformStamped {
-            header: Header::at(stamp_ns, parent),
-            child_frame_id: child.into(),
-            transform: Pose {
-                position: [t.x, t.y, t.z],
-                orientation_xyzw: [q.x, q.y, q.z, q.w],
-            },
-        }],
-        false,
-    )
+    let header = Header::at(stamp_ns, parent);
+    encode_tf_message(&[TransformStamped::of_isometry(header, child, pose)], false)
 }
 
 /// rmw_zenoh's attachment for the `sequence`-th sample of a robot's publisher.
