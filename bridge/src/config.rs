@@ -44,6 +44,7 @@
 //! depth_search_mm = 10          # depth search reach (default 20; 0: the generator's depths)
 //! draws = 2                     # rounds of candidates while too few grasps pass (default 8)
 //! alpha_coarse = 0.7            # the re-ranking's S_C weight α₁; S_V's is 1 − α₁ (default 0.5)
+//! visual_score = "held"         # S_V: the heat between the pads (default "nearest", the paper's)
 //! generator = "vae"             # Baseline1's VAE proposes (default "ien")
 //! models = "static/models"
 //! topic = "/tograsp/grasps"      # PoseArray; JSON on tograsp/grasps/json
@@ -274,6 +275,14 @@ mod tests {
         assert_eq!((c.headless.draws, c.viser.draws), (2, 8));
         #[cfg(feature = "headless")]
         assert_eq!((c.headless.alpha_coarse, c.viser.alpha_coarse), (0.7, 0.5));
+        #[cfg(feature = "headless")]
+        assert_eq!(
+            (c.headless.visual_score, c.viser.visual_score),
+            (
+                tograsp_core::pipeline::VisualScore::Held,
+                tograsp_core::pipeline::VisualScore::Nearest
+            )
+        );
         #[cfg(feature = "headless")]
         assert_eq!(
             (c.headless.depth_search_mm, c.viser.depth_search_mm),

@@ -30,7 +30,7 @@ use std::time::Duration;
 use tograsp_core::api::{ApiError, ApproachRequest, DetectRequest, Detector, IsolateRequest};
 use tograsp_core::grasp::json::GraspRecord;
 use tograsp_core::grasp::{Grasp, Task};
-use tograsp_core::pipeline::{DetectError, Generator, Weights};
+use tograsp_core::pipeline::{DetectError, Generator, VisualScore, Weights};
 use tograsp_core::PointCloud;
 use zenoh::Wait;
 
@@ -62,6 +62,9 @@ pub struct HeadlessConfig {
     /// The fine ranking's evaluator weight α₁ in [0, 1] (the heatmap's is 1 − α₁; default the
     /// paper's 0.5: see `tograsp_core::pipeline::FineRanking`).
     pub alpha_coarse: f32,
+    /// What the fine ranking's `S_V` measures: `"nearest"`, the paper's (default), or `"held"`,
+    /// the heat between the pads (see `tograsp_core::pipeline::VisualScore`).
+    pub visual_score: VisualScore,
     /// Isolate the object in each cloud first (`[headless.isolate]`, the request's `"isolate"`:
     /// the camera sees a scene, a table top, a wall); absent: each cloud is one object.
     pub isolate: Option<IsolateRequest>,
@@ -99,6 +102,7 @@ impl Default for HeadlessConfig {
             depth_search_mm: tograsp_core::api::default_depth_search_mm(),
             draws: tograsp_core::pipeline::DetectOptions::default().draws,
             alpha_coarse: tograsp_core::pipeline::FineRanking::default().alpha_coarse,
+            visual_score: VisualScore::default(),
             isolate: None,
             approach: None,
             models: PathBuf::from("static/models"),
@@ -157,6 +161,8 @@ pub struct RequestSettings<'a> {
     pub draws: usize,
     /// The fine ranking's evaluator weight α₁ (the heatmap's: 1 − α₁).
     pub alpha_coarse: f32,
+    /// What the fine ranking's `S_V` measures.
+    pub visual_score: VisualScore,
     /// Isolate the object in the scene first.
     pub isolate: Option<IsolateRequest>,
     /// Only grasps that approach within this cone.
@@ -172,6 +178,7 @@ pub fn detect_request(s: &RequestSettings) -> Result<DetectRequest, HeadlessErro
             "top_k": s.top_k, "fine": s.fine, "rolls": s.rolls,
             "depth_search_mm": s.depth_search_mm, "draws": s.draws,
             "alpha_coarse": s.alpha_coarse, "alpha_visual": 1.0 - s.alpha_coarse,
+            "visual_score": s.visual_score,
             "isolate": s.isolate, "approach": s.approach,
         })
         .to_string(),
@@ -245,6 +252,7 @@ impl Headless {
             depth_search_mm: cfg.depth_search_mm,
             draws: cfg.draws,
             alpha_coarse: cfg.alpha_coarse,
+            visual_score: cfg.visual_score,
             isolate: cfg.isolate,
             approach: cfg.approach,
         })?;
@@ -499,6 +507,7 @@ mod tests {
             depth_search_mm: 20.0,
             draws: 1,
             alpha_coarse,
+            visual_score: VisualScore::Nearest,
             isolate,
             approach: None,
         }
@@ -514,6 +523,16 @@ mod tests {
             .fine
             .expect("the fine ranking");
         assert_eq!((fine.alpha_coarse, fine.alpha_visual), (0.75, 0.25));
+        assert_eq!(fine.visual, VisualScore::Nearest);
+        let held = RequestSettings {
+            visual_score: VisualScore::Held,
+            ..settings(0.5)
+        };
+        let held = detect_request(&held)
+            .expect("held")
+            .options()
+            .expect("options");
+        assert_eq!(held.fine.map(|f| f.visual), Some(VisualScore::Held));
         for bad in [1.5, -0.25, f32::NAN] {
             assert!(
                 matches!(detect_request(&settings(bad)), Err(HeadlessError::Api(_))),

@@ -16,7 +16,7 @@ use tograsp_core::io::{parse_cloud, ParseLimits, ParsedCloud};
 use tograsp_core::nets::affordance::AffordanceNetConfig;
 use tograsp_core::pipeline::{
     depth_search_from_mm, detect_among, heat_column, DetectOptions, Detection, FineRanking,
-    ModelConfig, Models, Weights,
+    ModelConfig, Models, VisualScore, Weights,
 };
 use tograsp_core::preprocess::Isolation;
 use tograsp_core::PointCloud;
@@ -68,6 +68,11 @@ pub struct FineArgs {
     /// hottest points: the distance in millimetres at which `S_V` has fallen to 0.37 [default: 20].
     #[arg(long)]
     pub falloff_mm: Option<f32>,
+    /// What `S_V` measures: `nearest`, the paper's (the distance from a grasp's middle point
+    /// to the task's hottest points), or `held`, the mean heat between the pads (not in the
+    /// paper; `--falloff-mm` does not apply) [default: nearest].
+    #[arg(long)]
+    pub visual_score: Option<VisualScore>,
 }
 
 impl FineArgs {
@@ -78,6 +83,7 @@ impl FineArgs {
             alpha_coarse: self.alpha_coarse.unwrap_or(d.alpha_coarse),
             alpha_visual: self.alpha_visual.unwrap_or(d.alpha_visual),
             falloff: self.falloff_mm.map_or(d.falloff, |mm| mm / 1000.0),
+            visual: self.visual_score.unwrap_or(d.visual),
             ..d
         };
         r.check()
@@ -389,8 +395,12 @@ mod tests {
         assert!((r.falloff - 0.005).abs() < 1e-7, "{}", r.falloff);
         assert_eq!(r.alpha_visual, 0.8);
         assert_eq!(r.alpha_coarse, FineRanking::default().alpha_coarse);
+        assert_eq!(r.visual, VisualScore::Nearest, "the paper's S_V by default");
+        let held = ranking(&["--visual-score", "held"]).unwrap();
+        assert_eq!(held.visual, VisualScore::Held);
         for bad in [
-            &["--falloff-mm", "0"][..],
+            &["--visual-score", "closest"][..],
+            &["--falloff-mm", "0"],
             &["--falloff-mm", "NaN"],
             &["--alpha-coarse", "-1"],
             &["--alpha-visual", "inf"],

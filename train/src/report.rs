@@ -40,7 +40,7 @@ use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::ien::{Ien, IenConfig};
 use tograsp_core::pipeline::{
     coarse_scores, heat_points, rank_scored, view_heat, DetectOptions, Detection, FineRanking,
-    ModelConfig, Models, Prepared, Weights, MAX_COLLISION_POINTS, MIN_HELD_POINTS,
+    ModelConfig, Models, Prepared, VisualScore, Weights, MAX_COLLISION_POINTS, MIN_HELD_POINTS,
 };
 use tograsp_core::PointCloud;
 
@@ -136,20 +136,24 @@ fn cell(v: Option<f32>) -> String {
 
 /// The columns of `results-methods.csv` (Tables III/IV's rows, beside the page).
 pub const METHODS_CSV_HEADER: &str =
-    "group,category,task,baseline1,baseline2,ours,vae_affordance,ours_true_heat,views,kept_vae,\
-kept_ien,baseline1_best10,baseline2_best10,ours_best10,vae_affordance_best10,ours_true_heat_best10";
+    "group,category,task,baseline1,baseline2,ours,ours_heat_held,vae_affordance,ours_true_heat,views,\
+kept_vae,kept_ien,baseline1_best10,baseline2_best10,ours_best10,ours_heat_held_best10,\
+vae_affordance_best10,ours_true_heat_best10";
 
 /// How many of each method's best grasps the ranking-sensitive ESM takes ([`MethodRow::best`]).
 pub const BEST: usize = 10;
 
-/// The methods of Tables III/IV, in column order: the paper's three, then Baseline1's VAE
-/// re-ranked by the heatmap as ours is (whether the fine ranking helps whichever generator
-/// proposes), then ours ranked with the ground-truth heatmap in place of the network's (what
-/// the fine ranking could give with a perfect heatmap; not a method a robot can run).
-pub const METHODS: [&str; 5] = [
+/// The methods of Tables III/IV, in column order: the paper's three (ours with the paper's
+/// `S_V`, [`VisualScore::Nearest`]), then ours with the heat held between the pads for `S_V`
+/// ([`VisualScore::Held`]), then Baseline1's VAE re-ranked by the heatmap as ours is (whether
+/// the fine ranking helps whichever generator proposes), then ours ranked with the ground-truth
+/// heatmap in place of the network's (what the fine ranking could give with a perfect heatmap;
+/// not a method a robot can run).
+pub const METHODS: [&str; 6] = [
     "Baseline1 (VAE)",
     "Baseline2 (IEN)",
     "Ours (IEN + affordance)",
+    "Ours, heat held",
     "VAE + affordance",
     "Ours, true heatmap",
 ];
@@ -159,7 +163,7 @@ pub const N_METHODS: usize = METHODS.len();
 
 /// The methods of [`METHODS`] a robot can run (the first ones): the tables mark the best of
 /// these; the last column, with the ground truth's heatmap, is a yardstick for them.
-pub const RUNNABLE_METHODS: usize = 4;
+pub const RUNNABLE_METHODS: usize = 5;
 
 /// One (category, task) cell of Tables III/IV: mean ESM per method over views.
 #[derive(Debug, Clone)]
@@ -340,10 +344,14 @@ pub fn compare_methods(
                     }),
                     ..opts
                 };
-                let fine = DetectOptions {
-                    fine: Some(fine),
+                // Ours with the paper's S_V and with the heat held; the yardstick with the S_V
+                // the page was asked for.
+                let with = |visual| DetectOptions {
+                    fine: Some(FineRanking { visual, ..fine }),
                     ..opts
                 };
+                let (paper, held) = (with(VisualScore::Nearest), with(VisualScore::Held));
+                let fine = with(fine.visual);
                 let vae_sc = block_on(coarse_scores(models, &prepared, &vae));
                 let ien_sc = block_on(coarse_scores(models, &prepared, &ien));
                 let rank = |proposals, sc, heat: &Option<Vec<f32>>, opts| {
@@ -352,8 +360,9 @@ pub fn compare_methods(
                 let picks: [Detection; N_METHODS] = [
                     rank(&vae, &vae_sc, &heat, &coarse),
                     rank(&ien, &ien_sc, &heat, &coarse),
-                    rank(&ien, &ien_sc, &heat, &fine),
-                    rank(&vae, &vae_sc, &heat, &fine),
+                    rank(&ien, &ien_sc, &heat, &paper),
+                    rank(&ien, &ien_sc, &heat, &held),
+                    rank(&vae, &vae_sc, &heat, &paper),
                     rank(&ien, &ien_sc, &true_heat, &fine),
                 ];
                 let row = match rows
@@ -533,9 +542,10 @@ fn methods_section(
     let (mut md, mut csv) = (String::new(), String::new());
     let _ = writeln!(
         md,
-        "{METHODS_HEADING}\n\nThe 100 best of {} candidates per view and task. All methods alike {}, drop grasps that hold no points or collide and keep the successful ones (evaluator S_C ≥ 0.5); the baselines rank those by S_C, ours by S_F = {}·S_C + {}·S_V, with S_V = exp(−d / {} mm) for the distance d from a grasp's middle point to the task's {} hottest points. \
-\"VAE + affordance\" is not in the paper: Baseline1's candidates ranked by S_F as ours are, which says whether the heatmap's re-ranking helps whichever generator proposes. \
-Nor is \"Ours, true heatmap\": our candidates ranked by S_F with the view's ground-truth heatmap (the surface the task's good grasps hold, as the affordance network is trained on) in place of the network's. No robot has that heatmap; the column is a yardstick for what the fine ranking could give with a perfect one, and the bold marks the best of the other four. \
+        "{METHODS_HEADING}\n\nThe 100 best of {} candidates per view and task. All methods alike {}, drop grasps that hold no points or collide and keep the successful ones (evaluator S_C ≥ 0.5); the baselines rank those by S_C, ours by S_F = {}·S_C + {}·S_V, with the paper's S_V = exp(−d / {} mm) for the distance d from a grasp's middle point to the task's {} hottest points. \
+\"Ours, heat held\" is not in the paper: the same S_F with S_V the mean heat of the heatmap's points between the pads at the grasp's opening (`--visual-score held`). A grasp around a part wider than a few millimetres (a bottle's body, a mug's wall from rim to base) has its middle point inside the part, a radius from every surface point, so the paper's S_V scores it as off the task's region and favours pinches of thin parts; the heat held scores what the pads close on. \
+\"VAE + affordance\" is not in the paper either: Baseline1's candidates ranked by S_F as ours are (the paper's S_V), which says whether the heatmap's re-ranking helps whichever generator proposes. \
+Nor is \"Ours, true heatmap\": our candidates ranked by S_F ({} S_V) with the view's ground-truth heatmap (the surface the task's good grasps hold, as the affordance network is trained on) in place of the network's. No robot has that heatmap; the column is a yardstick for what the fine ranking could give with a perfect one, and the bold marks the best of the other five. \
 The average rows take the rows every method has a figure in (\"n of m\": a method that leaves no grasp on a task's views has none there), so that each compares the methods on the same cells; the kept counts average every row. \
 The column \"kept\" is how many grasps each generator's candidates leave per view: where the IEN's leave fewer than 100, Baseline2 and ours keep the same grasps and score the same. \
 The last row of each table measures each method's {BEST} best grasps alone, the ones a robot would try first: there the rankings differ whatever the count.\n",
@@ -545,6 +555,10 @@ The last row of each table measures each method's {BEST} best grasps alone, the 
         cfg.fine.alpha_visual,
         1000.0 * cfg.fine.falloff,
         cfg.fine.top_points,
+        match cfg.fine.visual {
+            VisualScore::Nearest => "the paper's",
+            VisualScore::Held => "the heat held for",
+        },
     );
     let Some(net) = cvae else {
         let _ = writeln!(md, "Not measured: no VAE at `{}`.\n", cfg.vae.display());
@@ -1637,16 +1651,23 @@ mod tests {
                 category: Category::Mug,
                 task: Task::Grasp,
                 // The true heatmap's column (the last) is the lowest and is not marked.
-                sums: [(0.3, 3), (0.24, 3), (0.21, 3), (0.27, 3), (0.15, 3)],
-                best: [0.24, 0.18, 0.12, 0.21, 0.09],
-                kept: [90, 300, 300, 90, 300],
+                sums: [
+                    (0.3, 3),
+                    (0.24, 3),
+                    (0.21, 3),
+                    (0.24, 3),
+                    (0.27, 3),
+                    (0.15, 3),
+                ],
+                best: [0.24, 0.18, 0.12, 0.15, 0.21, 0.09],
+                kept: [90, 300, 300, 300, 90, 300],
             },
             MethodRow {
                 category: Category::Knife,
                 task: Task::Cut,
-                sums: [(0.2, 1), (0.0, 0), (0.0, 0), (0.09, 1), (0.0, 0)],
-                best: [0.12, 0.0, 0.0, 0.05, 0.0],
-                kept: [12, 0, 0, 12, 0],
+                sums: [(0.2, 1), (0.0, 0), (0.0, 0), (0.0, 0), (0.09, 1), (0.0, 0)],
+                best: [0.12, 0.0, 0.0, 0.0, 0.05, 0.0],
+                kept: [12, 0, 0, 0, 12, 0],
             },
         ];
         let (mut md, mut csv) = (String::new(), String::new());
@@ -1655,32 +1676,34 @@ mod tests {
         let cols = |l: &str| l.matches('|').count();
         assert!(lines.iter().all(|l| cols(l) == cols(lines[0])), "{md}");
         assert!(
-            lines[2].contains("| **0.070** | 0.090 | 0.050 |") && lines[2].contains("| 30 / 100 |"),
+            lines[2].contains("| **0.070** | 0.080 | 0.090 | 0.050 |")
+                && lines[2].contains("| 30 / 100 |"),
             "{md}"
         );
         assert!(
-            lines[3].contains("| 0.200 | – | – | **0.090** | – |") && lines[3].contains("12 / –"),
+            lines[3].contains("| 0.200 | – | – | – | **0.090** | – |")
+                && lines[3].contains("12 / –"),
             "{md}"
         );
         // The average row: each method's mean over the cells every method has (the mug's
         // alone: the knife's Baseline1 0.2 would make its mean 0.15), and the mean of the kept
         // counts over every row.
         assert!(
-            lines[4].contains("| 1 of 2 | 0.100 | 0.080 | 0.070 | 0.090 | 0.050 |"),
+            lines[4].contains("| 1 of 2 | 0.100 | 0.080 | 0.070 | 0.080 | 0.090 | 0.050 |"),
             "{md}"
         );
         assert!(lines[4].contains("| 21 / 100 |"), "{md}");
         // The best ten's row: the means of the same rows' best-ten ESMs (mug: 0.08 / 0.06 /
-        // 0.04 / 0.07 / 0.03 over its three views; the knife's 0.12 and 0.05 left out).
+        // 0.04 / 0.05 / 0.07 / 0.03 over its three views; the knife's 0.12 and 0.05 left out).
         assert!(
             lines[5].contains("the best 10 alone")
-                && lines[5].contains("| 0.080 | 0.060 | 0.040 | 0.070 | 0.030 |"),
+                && lines[5].contains("| 0.080 | 0.060 | 0.040 | 0.050 | 0.070 | 0.030 |"),
             "{md}"
         );
         assert_eq!(
             csv.lines()
                 .next()
-                .map(|l| l.ends_with(",0.080,0.060,0.040,0.070,0.030")),
+                .map(|l| l.ends_with(",0.080,0.060,0.040,0.050,0.070,0.030")),
             Some(true),
             "{csv}"
         );

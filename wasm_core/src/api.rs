@@ -12,7 +12,8 @@ use crate::grasp::{ApproachCone, Task};
 pub use crate::pipeline::MAX_DRAWS;
 use crate::pipeline::{
     depth_search_from_mm, detect_among, heat_column, CandidateCounts, DetectError, DetectOptions,
-    FineRanking, Generator, ModelConfig, Models, ScoreParts, StageTimings, Weights, DEPTH_SEARCH,
+    FineRanking, Generator, ModelConfig, Models, ScoreParts, StageTimings, VisualScore, Weights,
+    DEPTH_SEARCH,
 };
 pub use crate::preprocess::isolate::MAX_PLANES;
 use crate::preprocess::isolate::{isolate, IsolateError, Isolated, Isolation, Pick, Plane};
@@ -260,7 +261,7 @@ pub fn isolate_points(points: &[[f32; 3]], iso: &Isolation) -> Result<IsolatedSc
 
 /// A detection request, as JSON: `{"task": "grasp", "generator": "ien", "candidates": 256,
 /// "top_k": 10, "seed": 0, "fine": true, "alpha_coarse": 0.5, "alpha_visual": 0.5,
-/// "min_coarse": 0.5, "rolls": 2, "depth_search_mm": 20, "draws": 8, "isolate": {},
+/// "visual_score": "nearest", "min_coarse": 0.5, "rolls": 2, "depth_search_mm": 20, "draws": 8, "isolate": {},
 /// "approach": {"direction": [0, 0, 1], "max_angle_deg": 90}}`; everything but `task` optional.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -289,6 +290,9 @@ pub struct DetectRequest {
     /// α₂ of the fine ranking.
     #[serde(default = "default_half")]
     pub alpha_visual: f32,
+    /// What the fine ranking's `S_V` measures: `"nearest"` (the paper's, default) or `"held"`.
+    #[serde(default)]
+    pub visual_score: VisualScore,
     /// Fine ranking: drop candidates the evaluator scores below this `S_C` (0 keeps all).
     #[serde(default = "default_half")]
     pub min_coarse: f32,
@@ -361,6 +365,7 @@ impl DetectRequest {
             alpha_coarse: self.alpha_coarse,
             alpha_visual: self.alpha_visual,
             min_coarse: self.min_coarse,
+            visual: self.visual_score,
             ..Default::default()
         };
         ranking
@@ -409,6 +414,9 @@ pub struct DetectResponse {
     pub parts: Vec<ScoreParts>,
     /// `"fine"` (S_F with the heatmap) or `"coarse"` (S_C alone).
     pub ranking: &'static str,
+    /// What the fine ranking's `S_V` measured (`"nearest"` or `"held"`); `null` when it ranked
+    /// by `S_C` alone.
+    pub visual_score: Option<VisualScore>,
     /// The network that proposed the candidates (`"ien"` or `"vae"`).
     pub generator: Generator,
     /// Milliseconds per stage.
@@ -573,6 +581,7 @@ impl Detector {
                 grasps: GraspSet::from_grasps(&d.grasps, None, None),
                 parts: d.parts,
                 ranking: if fine { "fine" } else { "coarse" },
+                visual_score: fine.then_some(request.visual_score),
                 generator: opts.generator,
                 timings: d.timings,
                 candidates: d.candidates,
@@ -602,6 +611,10 @@ mod tests {
         assert_eq!(r.options().unwrap().generator, Generator::Ien);
         let vae = DetectRequest::from_json(r#"{"task": "wrap", "generator": "vae"}"#).unwrap();
         assert_eq!(vae.options().unwrap().generator, Generator::Vae);
+        let fine = |r: &DetectRequest| r.options().unwrap().fine.unwrap().visual;
+        assert_eq!(fine(&r), VisualScore::Nearest, "the paper's S_V by default");
+        let held = DetectRequest::from_json(r#"{"task": "pour", "visual_score": "held"}"#).unwrap();
+        assert_eq!(fine(&held), VisualScore::Held);
         let rolled = DetectRequest::from_json(r#"{"task": "grasp", "rolls": 8}"#).unwrap();
         assert_eq!(rolled.options().unwrap().rolls, 8);
         assert_eq!(r.options().unwrap().depth_search, DEPTH_SEARCH);
@@ -676,6 +689,7 @@ mod tests {
             r#"{"task": "grasp", "candidates": 100000}"#,
             r#"{"task": "grasp", "top_k": 300}"#,
             r#"{"task": "grasp", "alpha_visual": -1}"#,
+            r#"{"task": "grasp", "visual_score": "closest"}"#,
             r#"{"task": "grasp", "min_coarse": 2}"#,
             r#"{"task": "grasp", "colour": "red"}"#,
             r#"{"task": "grasp", "isolate": true}"#,

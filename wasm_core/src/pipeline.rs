@@ -223,7 +223,8 @@ impl Models {
     }
 }
 
-/// The paper's fine ranking: `S_F = alpha_coarse·S_C + alpha_visual·S_V`.
+/// The paper's fine ranking: `S_F = alpha_coarse·S_C + alpha_visual·S_V`, with the paper's `S_V`
+/// or the heat held ([`VisualScore`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FineRanking {
     /// Weight of the evaluator's score `S_C` (α₁).
@@ -238,6 +239,54 @@ pub struct FineRanking {
     /// The coarse candidates the paper re-ranks are the successful ones: grasps the evaluator
     /// scores below this `S_C` are dropped before the fine ranking (0 keeps every candidate).
     pub min_coarse: f32,
+    /// What `S_V` measures: the paper's distance to the hottest points, or the heat held.
+    pub visual: VisualScore,
+}
+
+/// What the fine ranking's vision-guided score `S_V` measures of a grasp.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VisualScore {
+    /// The paper's: `exp(−d / falloff)` for the distance `d` from the gripper's middle control
+    /// point to the nearest of the task's `top_points` hottest points ([`visual_scores`]).
+    #[default]
+    Nearest,
+    /// The mean heat of the heatmap's points between the pads at the grasp's opening
+    /// ([`held_heat`]; `top_points` and `falloff` do not apply). A grasp around a part wider
+    /// than a few millimetres has its middle point inside the part, a radius from every
+    /// surface point, so `Nearest` favours pinches of thin parts; the heat held does not, and
+    /// it reads the whole heatmap, not its hottest 5%. Not in the paper: `docs/results.md`
+    /// measures both.
+    Held,
+}
+
+impl VisualScore {
+    /// Both, the paper's first.
+    pub const ALL: [VisualScore; 2] = [VisualScore::Nearest, VisualScore::Held];
+
+    /// Its name in requests and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            VisualScore::Nearest => "nearest",
+            VisualScore::Held => "held",
+        }
+    }
+}
+
+/// A vision-score name that is not one.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown visual score {0:?} (nearest or held)")]
+pub struct UnknownVisualScore(pub String);
+
+impl std::str::FromStr for VisualScore {
+    type Err = UnknownVisualScore;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let name = s.trim().to_ascii_lowercase();
+        VisualScore::ALL
+            .into_iter()
+            .find(|v| v.name() == name)
+            .ok_or_else(|| UnknownVisualScore(s.to_string()))
+    }
 }
 
 /// The hottest heatmap points the fine ranking takes for the task's region by default (the
@@ -252,6 +301,7 @@ impl Default for FineRanking {
             top_points: TOP_POINTS,
             falloff: 0.02,
             min_coarse: 0.5,
+            visual: VisualScore::Nearest,
         }
     }
 }
@@ -450,6 +500,48 @@ pub fn visual_scores(hot: &[[f32; 3]], poses: &[Isometry3<f32>], falloff: f32) -
             } else {
                 0.0
             }
+        })
+        .collect()
+}
+
+/// `S_V` of each pose as [`VisualScore::Held`] measures it: the mean of `column` (one heat per
+/// point of `cloud`, same frame as `poses`) over the points between its pads at the opening
+/// `fits` gives (the full opening where it gives none). A pose that holds none of `cloud`'s points
+/// (the checks look at the denser input) scores the heat of the point nearest its middle point.
+/// 0 for all when `cloud` is empty.
+pub fn held_heat(
+    cloud: &[[f32; 3]],
+    column: &[f32],
+    poses: &[Isometry3<f32>],
+    fits: &[Fit],
+) -> Vec<f32> {
+    let n = cloud.len().min(column.len());
+    let (cloud, column) = (&cloud[..n], &column[..n]);
+    poses
+        .iter()
+        .zip(fits.iter().map(Some).chain(std::iter::repeat(None)))
+        .map(|(g, fit)| {
+            let width = match fit {
+                Some(Fit::Kept { width }) => *width,
+                _ => panda::MAX_WIDTH,
+            };
+            let inv = g.inverse();
+            let local = |p: &[f32; 3]| -> [f32; 3] { (inv * Point3::from(*p)).coords.into() };
+            let (held, sum) = cloud
+                .iter()
+                .zip(column)
+                .filter(|(p, _)| panda::in_closing_region(&local(p), width))
+                .fold((0usize, 0.0f32), |(k, s), (_, h)| (k + 1, s + h));
+            if held > 0 {
+                return sum / held as f32;
+            }
+            let m = Point3::from(panda::MIDDLE_POINT);
+            cloud
+                .iter()
+                .zip(column)
+                .map(|(p, h)| ((Point3::from(local(p)) - m).norm_squared(), *h))
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map_or(0.0, |(_, h)| h)
         })
         .collect()
 }
@@ -884,8 +976,14 @@ pub fn rank_scored(
     let heat_cloud = heat_cloud(models, prepared);
     let visual = match (&heat, opts.fine) {
         (Some(h), Some(f)) => {
-            let hot = hot_points(heat_cloud, &heat_column(h, opts.task), f.top_points);
-            Some(visual_scores(&hot, poses, f.falloff))
+            let column = heat_column(h, opts.task);
+            Some(match f.visual {
+                VisualScore::Nearest => {
+                    let hot = hot_points(heat_cloud, &column, f.top_points);
+                    visual_scores(&hot, poses, f.falloff)
+                }
+                VisualScore::Held => held_heat(heat_cloud, &column, poses, fits),
+            })
         }
         _ => None,
     };
@@ -1440,6 +1538,85 @@ mod tests {
         assert!((s[1] - (-1.0f32).exp()).abs() < 0.03, "{s:?}");
         assert!(s[2] < 1e-5, "{s:?}");
         assert_eq!(visual_scores(&[], &[at(0.0)], 0.02), vec![0.0]);
+    }
+
+    #[test]
+    fn held_heat_scores_a_grasp_around_a_wide_hot_part_as_hot() {
+        // Two walls of a 6 cm wide part, 3 cm either side of the middle point of a grasp at the
+        // origin, both in its closing region: the paper's S_V sees the middle point 3 cm from
+        // the nearest hot point; the heat held is the walls' heat.
+        let m = panda::MIDDLE_POINT;
+        let mut pts = Vec::new();
+        for side in [-0.03f32, 0.03] {
+            for k in 0..10 {
+                pts.push([side, 0.0, m[2] - 0.01 + 0.002 * k as f32]);
+            }
+        }
+        // A cold point far from the grasp, and the heat: 0.9 on the walls.
+        pts.push([0.0, 0.0, 0.5]);
+        let mut column = vec![0.9; 20];
+        column.push(0.0);
+        let grasp = Isometry3::identity();
+        let kept = [Fit::Kept { width: 0.07 }];
+        let held = held_heat(&pts, &column, &[grasp], &kept);
+        assert!((held[0] - 0.9).abs() < 1e-6, "{held:?}");
+        let nearest = visual_scores(&pts[..20], &[grasp], 0.02);
+        assert!(nearest[0] < 0.25, "the paper's S_V: {nearest:?}");
+        // Closed to 4 cm the pads no longer reach the walls: nothing is held, so the grasp
+        // scores the heat of the point nearest its middle point (a wall's).
+        let narrow = held_heat(&pts, &column, &[grasp], &[Fit::Kept { width: 0.04 }]);
+        assert!((narrow[0] - 0.9).abs() < 1e-6, "{narrow:?}");
+        // A grasp at the cold point holds it alone.
+        let away = Isometry3::translation(0.0, 0.0, 0.5 - m[2]);
+        assert_eq!(held_heat(&pts, &column, &[away], &kept), vec![0.0]);
+        // Hot and cold points held together: their mean.
+        column[0..10].fill(0.1);
+        let mixed = held_heat(&pts, &column, &[grasp], &kept);
+        assert!((mixed[0] - 0.5).abs() < 1e-6, "{mixed:?}");
+        assert_eq!(held_heat(&[], &[], &[grasp], &kept), vec![0.0]);
+    }
+
+    #[test]
+    fn the_ranking_takes_the_visual_score_it_is_asked_for() {
+        let device = Device::flex();
+        let m = untrained(&device);
+        let cloud = flat_blob(2500, [0.0, 0.0, 0.4], 0.01, 5);
+        let prepared = Prepared::new(&m.config, &cloud);
+        let mid = panda::MIDDLE_POINT;
+        // Grasps whose middle points sit on cloud points: they hold some.
+        let poses: Vec<_> = prepared
+            .ien_cloud()
+            .iter()
+            .step_by(53)
+            .map(|p| Isometry3::translation(p[0] - mid[0], p[1] - mid[1], p[2] - mid[2]))
+            .collect();
+        let proposals = Proposals::checked(prepared.ien_cloud(), poses);
+        let coarse = CoarseScores {
+            scores: vec![0.9; proposals.poses.len()],
+        };
+        // The same heat everywhere: every grasp holds 0.6 on average, while the paper's S_V
+        // goes by distances alone (to the first 100 points, all "hottest").
+        let heat = Some(vec![0.6; heat_points(&m, &prepared).len() * TASKS]);
+        let visual = |score| {
+            let opts = DetectOptions {
+                top_k: proposals.poses.len(),
+                fine: Some(FineRanking {
+                    visual: score,
+                    ..FineRanking::default()
+                }),
+                ..Default::default()
+            };
+            let d = rank_scored(&m, &prepared, &proposals, &coarse, heat.clone(), &opts);
+            assert!(d.parts.len() > 5, "{} grasps ranked", d.parts.len());
+            d.parts
+                .iter()
+                .map(|p| p.visual.expect("S_V"))
+                .collect::<Vec<f32>>()
+        };
+        let held = visual(VisualScore::Held);
+        assert!(held.iter().all(|v| (v - 0.6).abs() < 1e-4), "{held:?}");
+        let nearest = visual(VisualScore::Nearest);
+        assert!(nearest.iter().any(|v| (v - 0.6).abs() > 0.1), "{nearest:?}");
     }
 
     #[test]

@@ -246,6 +246,7 @@ async function run() {
     draws: Number(($("draws") as HTMLInputElement).value),
     fine: ($("fine") as HTMLInputElement).checked,
     ...weights,
+    visual_score: ($("visual-score") as HTMLSelectElement).value,
     ...(($("isolate") as HTMLInputElement).checked
       ? { isolate: { planes: Number(($("planes") as HTMLInputElement).value), ...(picked ? { near: picked } : {}) } }
       : {}),
@@ -272,7 +273,7 @@ async function run() {
     drawCloud();
     select(selected);
     const t = d.response.timings;
-    $("timings").textContent = `FPS ${t.fps_ms.toFixed(0)} · ${d.response.generator.toUpperCase()} ${t.ien_ms.toFixed(0)} · evaluator ${t.evaluator_ms.toFixed(0)} · affordance ${t.affordance_ms.toFixed(0)} · ranking ${t.ranking_ms.toFixed(0)} ms — ${d.ms.toFixed(0)} ms in all, ${d.response.backend}, ranking ${d.response.ranking}`;
+    $("timings").textContent = `FPS ${t.fps_ms.toFixed(0)} · ${d.response.generator.toUpperCase()} ${t.ien_ms.toFixed(0)} · evaluator ${t.evaluator_ms.toFixed(0)} · affordance ${t.affordance_ms.toFixed(0)} · ranking ${t.ranking_ms.toFixed(0)} ms — ${d.ms.toFixed(0)} ms in all, ${d.response.backend}, ranking ${d.response.ranking}${d.response.visual_score ? ` (S_V ${d.response.visual_score})` : ""}`;
     const iso = d.response.isolation;
     if (iso) $("timings").textContent = `isolation ${iso.ms.toFixed(0)} · ` + $("timings").textContent;
     const checked = (iso ? `isolated the object: ${iso.text}; ` : "") + `of ${d.response.candidates.text}`;

@@ -5,6 +5,8 @@ export interface DetectResponse {
   grasps: { schema: string; grasps: GraspRecord[] };
   parts: { coarse: number; visual: number | null }[];
   ranking: "fine" | "coarse";
+  /** What the fine ranking's S_V measured: the paper's distance to the hottest points, or the heat held; null for S_C alone. */
+  visual_score: "nearest" | "held" | null;
   /** The network that proposed the candidates. */
   generator: "ien" | "vae";
   /** `ien_ms` is the generator's time, the IEN's or the VAE's. */

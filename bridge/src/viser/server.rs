@@ -80,6 +80,9 @@ pub struct ViserConfig {
     /// The fine ranking's evaluator weight α₁ the viewers start from (see
     /// [`crate::headless::HeadlessConfig::alpha_coarse`]); the panel changes it.
     pub alpha_coarse: f32,
+    /// What the fine ranking's `S_V` measures (see
+    /// [`crate::headless::HeadlessConfig::visual_score`]).
+    pub visual_score: tograsp_core::pipeline::VisualScore,
     /// How to isolate the object in the camera's scene while the panel's "Isolate the object" box
     /// is ticked (`[viser.isolate]`; see [`crate::headless::HeadlessConfig::isolate`]): set, the
     /// box starts ticked; absent, it starts clear and ticking it uses the defaults.
@@ -108,6 +111,7 @@ impl Default for ViserConfig {
             depth_search_mm: tograsp_core::api::default_depth_search_mm(),
             draws: tograsp_core::pipeline::DetectOptions::default().draws,
             alpha_coarse: tograsp_core::pipeline::FineRanking::default().alpha_coarse,
+            visual_score: Default::default(),
             isolate: None,
             approach: None,
             models: None,
@@ -578,6 +582,7 @@ fn request(
         depth_search_mm: cfg.depth_search_mm,
         draws: ask.draws,
         alpha_coarse: ask.alpha,
+        visual_score: cfg.visual_score,
         // The panel's box turns it on; `[viser.isolate]` sets how (and ticks the box at start).
         isolate: ask.isolate.then(|| cfg.isolate.unwrap_or_default()),
         // The panel's angle, about `[viser.approach]`'s axis; 180° is no cone at all.
