@@ -70,13 +70,24 @@ async fn until(ws: &mut Ws, what: &str, want: impl Fn(&Value) -> bool) -> Vec<Va
 /// Press the number input `id` with each of `bad`, each refused with a notice saying `refusal`,
 /// then with `good`, which every panel then shows.
 async fn refused_then_taken(ws: &mut Ws, id: &str, bad: &[Value], refusal: &str, good: f64) {
+    refused_then(ws, id, bad, refusal, Value::F64(good)).await;
+}
+
+/// [`refused_then_taken`] for any value: a number, or a dropdown's choice.
+async fn refused_then(ws: &mut Ws, id: &str, bad: &[Value], refusal: &str, good: Value) {
     for v in bad {
         press(ws, id, v.clone()).await;
         until(ws, refusal, |m| notice_says(m, refusal)).await;
     }
-    press(ws, id, Value::F64(good)).await;
+    press(ws, id, good.clone()).await;
     until(ws, "the value taken", |m| {
-        gui_update(m, id) && get(get(m, "updates"), "value").as_f64() == Some(good)
+        gui_update(m, id) && {
+            let v = get(get(m, "updates"), "value");
+            match good.as_f64() {
+                Some(g) => v.as_f64() == Some(g),
+                None => v.as_str().is_some() && v.as_str() == good.as_str(),
+            }
+        }
     })
     .await;
 }
@@ -327,6 +338,17 @@ async fn scenario() {
         0.75,
     )
     .await;
+    // What S_V measures: a name that is not one is refused; "held" is taken, and the
+    // detection says it ranked with it.
+    let names = [Value::from("closest")];
+    refused_then(
+        &mut op,
+        ids::VISUAL_SCORE,
+        &names,
+        "unknown visual score",
+        Value::from("held"),
+    )
+    .await;
     // The approach cone: 0° or past 180° is refused; 90° about the camera's axis (its side of
     // the mug) is taken, and the detection counts what it left out.
     let cones = [Value::from(0), Value::F64(200.0)];
@@ -353,6 +375,11 @@ async fn scenario() {
     assert!(
         seen.iter().any(|m| status_says(m, "1 camera roll,")),
         "the detection does not say it used 1 camera roll"
+    );
+    assert!(
+        seen.iter()
+            .any(|m| status_says(m, "fine ranking with S_V held")),
+        "the detection does not say it ranked with the heat held"
     );
     assert!(
         seen.iter()

@@ -6,7 +6,7 @@ use nalgebra::Point3;
 use std::path::PathBuf;
 use tograsp_core::grasp::{panda, Task};
 use tograsp_core::io::{parse_cloud, ParseLimits};
-use tograsp_core::pipeline::{detect, DetectOptions};
+use tograsp_core::pipeline::{detect, DetectOptions, FineRanking, VisualScore};
 
 mod common;
 
@@ -439,7 +439,7 @@ fn shipped_affordance_network_reads_real_mugs_as_mugs() {
 /// is perfect, and this allows it to lose a little there, not to undo it.) (p3 needs the default
 /// test-time roll: proposing on the cloud as it is, none of the ten best reach its handle.) The
 /// candidates counted on the handle agree with the ranking, and both pictures of each capture are
-/// drawn.
+/// drawn. All of it holds for both of the fine ranking's `S_V`s, the paper's and the heat held.
 #[test]
 fn the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles() {
     let Some(data) =
@@ -450,20 +450,39 @@ fn the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles() {
     let device = Device::flex();
     let models = shipped_models(&device);
     let dir = data.join("real_captures/grasp_mug");
-    let pictures = std::env::temp_dir().join(format!("tograsp-real-mugs-{}", std::process::id()));
     let clouds = [
         dir.join("mug1_real.pcd"),
         dir.join("mug2_real.pcd"),
         data.join("real_captures/mechmind/p3.xyz"),
     ];
+    // Both vision scores: the paper's and the heat held between the pads.
+    for visual in VisualScore::ALL {
+        eprintln!("S_V: {}", visual.name());
+        handles_over_seeds(&models, &clouds, visual);
+    }
+}
+
+/// [`the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles`] with one `S_V`.
+fn handles_over_seeds(
+    models: &tograsp_core::pipeline::Models,
+    clouds: &[PathBuf],
+    visual: VisualScore,
+) {
+    let pictures = std::env::temp_dir().join(format!(
+        "tograsp-real-mugs-{}-{}",
+        std::process::id(),
+        visual.name()
+    ));
     let mut rows = Vec::new();
     for seed in 0..3 {
+        let defaults = DetectOptions::default();
         let opts = DetectOptions {
             seed,
-            ..DetectOptions::default()
+            fine: defaults.fine.map(|f| FineRanking { visual, ..f }),
+            ..defaults
         };
         let drawn = (seed == 0).then_some(pictures.as_path());
-        let seeded = tograsp_train::handle::evaluate_real_mugs(&models, &clouds, &opts, drawn)
+        let seeded = tograsp_train::handle::evaluate_real_mugs(models, clouds, &opts, drawn)
             .expect("evaluate");
         eprintln!("seed {seed}");
         eprint!("{}", tograsp_train::handle::real_mug_table(&seeded));
@@ -510,7 +529,10 @@ fn the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles() {
     }
     let _ = std::fs::remove_dir_all(&pictures);
     let best = rows.iter().filter(|r| r.fine.best_on_handle).count();
-    assert!(best >= 7, "the best grasp on the handle in {best} of 9");
+    assert!(
+        best >= 7,
+        "{visual:?}: the best grasp on the handle in {best} of 9"
+    );
     let top =
         |f: fn(&tograsp_train::handle::RealMugRow) -> usize| rows.iter().map(f).sum::<usize>();
     let (fine, coarse) = (
@@ -519,7 +541,7 @@ fn the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles() {
     );
     assert!(
         fine > coarse,
-        "of the best ten on the handle: S_F {fine}, S_C {coarse}"
+        "{visual:?}: of the best ten on the handle: S_F {fine}, S_C {coarse}"
     );
     for capture in &rows[..3] {
         let seeds = rows.iter().filter(|r| r.name == capture.name);
@@ -528,7 +550,7 @@ fn the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles() {
         });
         assert!(
             fine >= coarse.min(24),
-            "{}, seeds 0-2: S_F {fine} vs S_C {coarse} of the best ten on the handle",
+            "{visual:?}, {}, seeds 0-2: S_F {fine} vs S_C {coarse} of the best ten on the handle",
             capture.name
         );
     }

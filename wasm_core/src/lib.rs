@@ -40,6 +40,7 @@ pub mod nets;
 pub mod pipeline;
 pub mod preprocess;
 pub mod rng;
+pub mod visual_score;
 
 pub use cloud::PointCloud;
 pub use grasp::{Category, Grasp, Task};

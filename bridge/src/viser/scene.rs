@@ -1,8 +1,8 @@
 //! What the bridge shows in the viser client, as viser 1.1.1 messages ([`super::wire`]): the
 //! camera cloud, the sampled points coloured by the task's heatmap, the ranked grasps as gripper
 //! wireframes (the selected one thicker and green), and a control panel with the task, the
-//! generator, the number of test-time camera rolls, the most rounds of candidates, the approach
-//! cone, a detect button, the grasp list, a send button and a status line.
+//! generator, the number of test-time camera rolls, the most rounds of candidates, the fine
+//! ranking's weight and `S_V`, the approach cone, a detect button, the grasp list, a send button and a status line.
 //!
 //! Everything here is plain data in, [`Batch`] out; the connection logic is in `super::server`.
 
@@ -12,6 +12,7 @@ use tograsp_core::colormap::{heat_color, Rgb};
 use tograsp_core::generator::Generator;
 use tograsp_core::grasp::json::GraspRecord;
 use tograsp_core::grasp::{panda, transform_points, Task};
+use tograsp_core::visual_score::VisualScore;
 
 /// The control panel's element ids.
 pub mod ids {
@@ -27,6 +28,8 @@ pub mod ids {
     pub const DRAWS: &str = "tograsp-draws";
     /// The fine ranking's evaluator weight α₁ (the heatmap's is 1 − α₁).
     pub const ALPHA: &str = "tograsp-alpha";
+    /// What the fine ranking's `S_V` measures (see `tograsp_core::pipeline::VisualScore`).
+    pub const VISUAL_SCORE: &str = "tograsp-visual-score";
     /// "Isolate the object": the camera sees a scene (see `tograsp_core::preprocess::isolate`).
     pub const ISOLATE: &str = "tograsp-isolate";
     /// The approach cone's half-angle in degrees (see `tograsp_core::grasp::approach`; 180: any
@@ -72,6 +75,8 @@ pub struct Panel {
     pub draws: usize,
     /// The fine ranking's evaluator weight α₁ for the next detection (the heatmap's: 1 − α₁).
     pub alpha: f32,
+    /// What the next detection's fine ranking takes for `S_V`.
+    pub visual: VisualScore,
     /// Whether the next detection isolates the object in the camera's scene first.
     pub isolate: bool,
     /// The next detection's approach cone: its half-angle in degrees (180: any direction).
@@ -125,6 +130,13 @@ fn task_names() -> Vec<String> {
 
 fn generator_names(p: &Panel) -> Vec<String> {
     p.generators.iter().map(|g| g.name().to_string()).collect()
+}
+
+fn visual_score_names() -> Vec<String> {
+    VisualScore::ALL
+        .iter()
+        .map(|v| v.name().to_string())
+        .collect()
 }
 
 fn grasp_options(p: &Panel) -> Vec<String> {
@@ -309,6 +321,14 @@ pub fn panel(p: &Panel) -> Batch {
         "the re-ranking's S_F = α₁·S_C + (1 − α₁)·S_V: the evaluator's weight against the heatmap's (the paper: 0.5; 1: the heatmap no longer counts)",
         p.alpha,
     ));
+    b.push(dropdown(
+        ids::VISUAL_SCORE,
+        1.75,
+        "S_V",
+        p.visual.name().into(),
+        visual_score_names(),
+        false,
+    ));
     b.push(checkbox(
         ids::ISOLATE,
         1.8,
@@ -384,6 +404,10 @@ pub fn panel_update(p: &Panel) -> Batch {
     b.push(update(
         ids::ALPHA,
         vec![("value", Value::F64(f64::from(p.alpha)))],
+    ));
+    b.push(update(
+        ids::VISUAL_SCORE,
+        vec![("value", p.visual.name().into())],
     ));
     b.push(update(ids::ISOLATE, vec![("value", p.isolate.into())]));
     b.push(update(
@@ -662,6 +686,7 @@ mod tests {
             rolls: 2,
             draws: 8,
             alpha: 0.5,
+            visual: VisualScore::Nearest,
             isolate: false,
             approach_deg: 180.0,
             approach_axis: [0.0, 0.0, 1.0],
@@ -687,8 +712,8 @@ mod tests {
         assert_eq!(p.grasps[0], "#1 · score 0.80 · 60 mm");
         p.can_send = false;
         assert!(send_disabled(&p));
-        assert_eq!(panel(&p).len(), 12);
-        assert_eq!(panel_update(&p).len(), 10);
+        assert_eq!(panel(&p).len(), 13);
+        assert_eq!(panel_update(&p).len(), 11);
     }
 
     #[test]
@@ -782,36 +807,57 @@ mod tests {
             generator: Generator::Vae,
             ..fresh_panel()
         };
-        let dropdown_of = |p: &Panel| {
-            let (top, _) = decode_frame(&panel(p).encode(0.0));
-            get(&top, "messages")
-                .as_array()
-                .unwrap()
-                .iter()
-                .find(|m| {
-                    kind(m) == "GuiDropdownMessage"
-                        && get(m, "uuid").as_str() == Some(ids::GENERATOR)
-                })
-                .cloned()
-                .expect("a generator dropdown")
-        };
-        let d = dropdown_of(&p);
+        let d = dropdown_of(&p, ids::GENERATOR);
         assert_eq!(get(&d, "value").as_str(), Some("vae"));
-        let props = get(&d, "props");
-        let options: Vec<&str> = get(props, "options")
-            .as_array()
-            .unwrap()
-            .iter()
-            .filter_map(|o| o.as_str())
-            .collect();
-        assert_eq!(options, vec!["ien", "vae"]);
-        assert_eq!(get(props, "disabled").as_bool(), Some(false));
+        assert_eq!(options_of(&d), vec!["ien", "vae"]);
+        assert_eq!(get(get(&d, "props"), "disabled").as_bool(), Some(false));
         // Weights without the VAE: nothing to choose.
         p.generator = Generator::Ien;
         p.generators = vec![Generator::Ien];
         assert_eq!(
-            get(get(&dropdown_of(&p), "props"), "disabled").as_bool(),
+            get(get(&dropdown_of(&p, ids::GENERATOR), "props"), "disabled").as_bool(),
             Some(true)
         );
+    }
+
+    /// The dropdown `uuid` of `p`'s panel.
+    fn dropdown_of(p: &Panel, uuid: &str) -> Value {
+        let (top, _) = decode_frame(&panel(p).encode(0.0));
+        get(&top, "messages")
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| kind(m) == "GuiDropdownMessage" && get(m, "uuid").as_str() == Some(uuid))
+            .cloned()
+            .unwrap_or_else(|| panic!("no dropdown {uuid}"))
+    }
+
+    fn options_of(d: &Value) -> Vec<String> {
+        get(get(d, "props"), "options")
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|o| o.as_str().map(String::from))
+            .collect()
+    }
+
+    #[test]
+    fn the_visual_score_dropdown_offers_both_and_every_update_shows_the_choice() {
+        let p = Panel {
+            visual: VisualScore::Held,
+            ..fresh_panel()
+        };
+        let d = dropdown_of(&p, ids::VISUAL_SCORE);
+        assert_eq!(get(&d, "value").as_str(), Some("held"));
+        assert_eq!(options_of(&d), vec!["nearest", "held"]);
+        let (top, _) = decode_frame(&panel_update(&p).encode(0.0));
+        let update = get(&top, "messages")
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| get(m, "uuid").as_str() == Some(ids::VISUAL_SCORE))
+            .cloned()
+            .expect("an update of the S_V dropdown");
+        assert_eq!(get(get(&update, "updates"), "value").as_str(), Some("held"));
     }
 }

@@ -46,7 +46,7 @@ use tograsp_core::api::{
 };
 use tograsp_core::grasp::json::GraspRecord;
 use tograsp_core::grasp::{ApproachCone, Task};
-use tograsp_core::pipeline::Generator;
+use tograsp_core::pipeline::{Generator, VisualScore};
 use tokio::sync::watch;
 
 /// The `[viser]` section of the bridge's configuration.
@@ -146,6 +146,7 @@ struct HubState {
     rolls: usize,
     draws: usize,
     alpha: f32,
+    visual: VisualScore,
     isolate: bool,
     /// The approach cone's half-angle in degrees (180: any direction).
     approach_deg: f32,
@@ -163,6 +164,8 @@ struct Ask {
     draws: usize,
     /// The fine ranking's evaluator weight α₁.
     alpha: f32,
+    /// What the fine ranking's `S_V` measures.
+    visual: VisualScore,
     /// Isolate the object in the scene first.
     isolate: bool,
     /// The approach cone's half-angle in degrees (180: any direction).
@@ -233,6 +236,7 @@ impl ViserHub {
                 rolls: cfg.rolls,
                 draws: cfg.draws,
                 alpha: cfg.alpha_coarse,
+                visual: cfg.visual_score,
                 isolate: cfg.isolate.is_some(),
                 approach_deg: start_approach_deg(cfg),
             },
@@ -266,6 +270,7 @@ impl ViserHub {
                 rolls: cfg.rolls,
                 draws: cfg.draws,
                 alpha: cfg.alpha_coarse,
+                visual: cfg.visual_score,
                 isolate: cfg.isolate.is_some(),
                 approach_deg: start_approach_deg(cfg),
                 shown: None,
@@ -345,6 +350,7 @@ impl ViserHub {
             rolls: s.rolls,
             draws: s.draws,
             alpha: s.alpha,
+            visual: s.visual,
             isolate: s.isolate,
             approach_deg: s.approach_deg,
             approach_axis: approach_axis(&self.cfg),
@@ -377,6 +383,7 @@ impl ViserHub {
                 rolls: s.rolls,
                 draws: s.draws,
                 alpha: s.alpha,
+                visual: s.visual,
                 isolate: s.isolate,
                 approach_deg: s.approach_deg,
             }
@@ -463,6 +470,15 @@ impl ViserHub {
             |s| s.alpha = value as f32,
             || format!("the S_C weight α₁ must be in [0, 1], not {value}"),
         )
+    }
+
+    /// Set what the fine ranking of the next detections takes for `S_V` (a
+    /// [`VisualScore`] name); a refused name leaves the old choice.
+    fn set_visual_score(&self, name: &str) -> Result<(), String> {
+        match name.parse::<VisualScore>() {
+            Ok(v) => self.set_if(true, |s| s.visual = v, String::new),
+            Err(e) => self.set_if(false, |_| {}, || e.to_string()),
+        }
     }
 
     /// Set the approach cone's half-angle of the next detections: degrees in (0, 180], 180 for
@@ -582,7 +598,7 @@ fn request(
         depth_search_mm: cfg.depth_search_mm,
         draws: ask.draws,
         alpha_coarse: ask.alpha,
-        visual_score: cfg.visual_score,
+        visual_score: ask.visual,
         // The panel's box turns it on; `[viser.isolate]` sets how (and ticks the box at start).
         isolate: ask.isolate.then(|| cfg.isolate.unwrap_or_default()),
         // The panel's angle, about `[viser.approach]`'s axis; 180° is no cone at all.
@@ -723,10 +739,13 @@ fn detect_and_show(hub: &ViserHub, detector: &Detector, f: &Frame, ask: Ask, seq
             format!("; isolated the object: {}", i.text)
         });
         s.status.detection = format!(
-            "detection {seq} for **{}**: {} grasps ({} ranking, proposed by the {}) on {} points{isolated}, {rolls} camera {}, in {total:.0} ms; of {c}; {heat}",
+            "detection {seq} for **{}**: {} grasps ({} ranking{}, proposed by the {}) on {} points{isolated}, {rolls} camera {}, in {total:.0} ms; of {c}; {heat}",
             task.name(),
             grasps.len(),
             r.response.ranking,
+            r.response
+                .visual_score
+                .map_or_else(String::new, |v| format!(" with S_V {}", v.name())),
             generator.name().to_uppercase(),
             r.response.input_points,
             if rolls == 1 { "roll" } else { "rolls" },
@@ -944,6 +963,7 @@ fn act(
         (ids::ROLLS, GuiValue::Number(n)) => hub.set_rolls(n).err(),
         (ids::DRAWS, GuiValue::Number(n)) => hub.set_draws(n).err(),
         (ids::ALPHA, GuiValue::Number(n)) => hub.set_alpha(n).err(),
+        (ids::VISUAL_SCORE, GuiValue::Text(v)) => hub.set_visual_score(&v).err(),
         (ids::APPROACH, GuiValue::Number(n)) => hub.set_approach(n).err(),
         (ids::ISOLATE, GuiValue::Bool(on)) => {
             hub.set_isolate(on);
@@ -984,6 +1004,7 @@ fn act(
             | ids::ROLLS
             | ids::DRAWS
             | ids::ALPHA
+            | ids::VISUAL_SCORE
             | ids::APPROACH
             | ids::ISOLATE
             | ids::GRASP
