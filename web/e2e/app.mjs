@@ -92,6 +92,18 @@ try {
     await fail(`with α₁ = 1 the best grasp should be the evaluator's own: ${JSON.stringify(evaluatorWeighted)} against ${JSON.stringify(evaluatorAlone)}`);
   }
   console.log(`ok: α₁ = 1 ranks as the evaluator alone (best grasp score ${evaluatorWeighted.score.toFixed(3)}; at 0.5 ${flexBest.score.toFixed(3)})`);
+  // What S_V measures: the heat held between the pads ranks, and the timings say so; back to the
+  // paper's, they say that.
+  const scores = await page.$$eval("#visual-score option", (os) => os.map((o) => o.value));
+  if (scores.join(",") !== "nearest,held") await fail(`the S_V menu offers ${scores}`);
+  await page.selectOption("#visual-score", "held");
+  const held = await runAgain();
+  const heldTimings = await page.textContent("#timings");
+  if (!held || !/ranking fine \(S_V held\)$/.test(heldTimings)) await fail(`the heat held did not rank: ${heldTimings}`);
+  await page.selectOption("#visual-score", "nearest");
+  await runAgain();
+  if (!/ranking fine \(S_V nearest\)$/.test(await page.textContent("#timings"))) await fail(`the paper's S_V did not rank: ${await page.textContent("#timings")}`);
+  console.log(`ok: S_V held ranks (best grasp score ${held.score.toFixed(3)}), and the paper's again`);
   // Baseline1's VAE as the generator: its own grasps, and the page says who proposed them.
   const generators = await page.$$eval("#generator option", (os) => os.map((o) => o.value));
   if (generators.join(",") !== "ien,vae") await fail(`the generator menu offers ${generators}`);
