@@ -113,14 +113,18 @@ try {
   // Baseline1's VAE from the generator dropdown: with grasps on screen, choosing it detects again.
   await page.click("#tograsp-generator");
   await page.getByRole("option", { name: "vae", exact: true }).click();
-  await page.waitForFunction(() => /detection \d+ for \w+: \d+ grasps \(\w+ ranking, proposed by the VAE\)/.test(document.body.innerText), null, { timeout: 180000 })
+  await page.waitForFunction(() => /detection \d+ for \w+: \d+ grasps \(\w+ ranking( with S_V \w+)?, proposed by the VAE\)/.test(document.body.innerText), null, { timeout: 180000 })
     .catch(async () => fail(`no VAE detection after choosing it: ${await status()}`));
   console.log(`ok: ${(await status()).match(/detection \d+ for \w+: [^;]*proposed by the VAE[^;]*/)?.[0]}`);
+  // What S_V measures, from its dropdown: the next detection ranks with the heat held.
+  await page.click("#tograsp-visual-score");
+  await page.getByRole("option", { name: "held", exact: true }).click();
   // "Isolate the object" (a Mantine checkbox): with grasps on screen, ticking it detects again.
   await page.getByLabel("Isolate the object").check();
   await page.waitForFunction(() => /isolated the object: kept [\d,]+ of [\d,]+ points/.test(document.body.innerText), null, { timeout: 180000 })
     .catch(async () => fail(`no isolated detection after ticking the box: ${await status()}`));
-  console.log(`ok: ${(await status()).match(/isolated the object: [^;]*/)?.[0]}`);
+  if (!/fine ranking with S_V held, proposed by the \w+\) on \d+ points; isolated the object/.test(await status())) fail(`the isolated detection did not rank with the heat held: ${await status()}`);
+  console.log(`ok: ${(await status()).match(/isolated the object: [^;]*/)?.[0]}, ranked with S_V held`);
   mkdirSync(dirname(resolve(shot)), { recursive: true });
   await page.screenshot({ path: shot });
   console.log(`ok: screenshot ${shot}`);
