@@ -37,7 +37,7 @@ pub fn held(cloud: &[[f32; 3]], pose: &nalgebra::Isometry3<f32>) -> (usize, f32)
 }
 
 /// `cloud`'s points in `pose`'s gripper frame.
-fn in_frame<'a>(
+pub(crate) fn in_frame<'a>(
     cloud: impl IntoIterator<Item = &'a [f32; 3]> + 'a,
     pose: &Isometry3<f32>,
 ) -> impl Iterator<Item = [f32; 3]> + 'a {

@@ -470,33 +470,33 @@ pub fn held_heat(
     poses: &[Isometry3<f32>],
     fits: &[Fit],
 ) -> Vec<f32> {
-    let n = cloud.len().min(column.len());
-    let (cloud, column) = (&cloud[..n], &column[..n]);
+    let m = panda::MIDDLE_POINT;
     poses
         .iter()
-        .zip(fits.iter().map(Some).chain(std::iter::repeat(None)))
-        .map(|(g, fit)| {
-            let width = match fit {
+        .enumerate()
+        .map(|(i, g)| {
+            let width = match fits.get(i) {
                 Some(Fit::Kept { width }) => *width,
                 _ => panda::MAX_WIDTH,
             };
-            let inv = g.inverse();
-            let local = |p: &[f32; 3]| -> [f32; 3] { (inv * Point3::from(*p)).coords.into() };
-            let (held, sum) = cloud
-                .iter()
-                .zip(column)
-                .filter(|(p, _)| panda::in_closing_region(&local(p), width))
-                .fold((0usize, 0.0f32), |(k, s), (_, h)| (k + 1, s + h));
+            // One pass: the heat held, and the heat of the point nearest the middle point.
+            let (held, sum, nearest) = crate::checks::in_frame(cloud, g).zip(column).fold(
+                (0usize, 0.0f32, (f32::INFINITY, 0.0f32)),
+                |(k, s, near), (q, &h)| {
+                    let d = (0..3).map(|j| (q[j] - m[j]).powi(2)).sum::<f32>();
+                    let near = if d < near.0 { (d, h) } else { near };
+                    if panda::in_closing_region(&q, width) {
+                        (k + 1, s + h, near)
+                    } else {
+                        (k, s, near)
+                    }
+                },
+            );
             if held > 0 {
-                return sum / held as f32;
+                sum / held as f32
+            } else {
+                nearest.1
             }
-            let m = Point3::from(panda::MIDDLE_POINT);
-            cloud
-                .iter()
-                .zip(column)
-                .map(|(p, h)| ((Point3::from(local(p)) - m).norm_squared(), *h))
-                .min_by(|a, b| a.0.total_cmp(&b.0))
-                .map_or(0.0, |(_, h)| h)
         })
         .collect()
 }
@@ -1531,20 +1531,23 @@ mod tests {
         assert_eq!(held_heat(&[], &[], &[grasp], &kept), vec![0.0]);
     }
 
+    /// Grasps whose middle points sit on every `step`-th of `points`: they hold some.
+    fn middles_on(points: &[[f32; 3]], step: usize) -> Vec<Isometry3<f32>> {
+        let mid = panda::MIDDLE_POINT;
+        points
+            .iter()
+            .step_by(step)
+            .map(|p| Isometry3::translation(p[0] - mid[0], p[1] - mid[1], p[2] - mid[2]))
+            .collect()
+    }
+
     #[test]
     fn the_ranking_takes_the_visual_score_it_is_asked_for() {
         let device = Device::flex();
         let m = untrained(&device);
         let cloud = flat_blob(2500, [0.0, 0.0, 0.4], 0.01, 5);
         let prepared = Prepared::new(&m.config, &cloud);
-        let mid = panda::MIDDLE_POINT;
-        // Grasps whose middle points sit on cloud points: they hold some.
-        let poses: Vec<_> = prepared
-            .ien_cloud()
-            .iter()
-            .step_by(53)
-            .map(|p| Isometry3::translation(p[0] - mid[0], p[1] - mid[1], p[2] - mid[2]))
-            .collect();
+        let poses = middles_on(prepared.ien_cloud(), 53);
         let proposals = Proposals::checked(prepared.ien_cloud(), poses);
         let coarse = CoarseScores {
             scores: vec![0.9; proposals.poses.len()],
@@ -1589,14 +1592,7 @@ mod tests {
         let mut poses = block_on(propose(&m, &prepared, &opts))
             .expect("the IEN is loaded")
             .poses;
-        let mid = panda::MIDDLE_POINT;
-        poses.extend(
-            prepared
-                .ien_cloud()
-                .iter()
-                .step_by(97)
-                .map(|p| Isometry3::translation(p[0] - mid[0], p[1] - mid[1], p[2] - mid[2])),
-        );
+        poses.extend(middles_on(prepared.ien_cloud(), 97));
         let proposals = Proposals::checked(prepared.ien_cloud(), poses.clone());
         let coarse = block_on(coarse_scores(&m, &prepared, &proposals));
         let heat = block_on(view_heat(&m, &prepared));
