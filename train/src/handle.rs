@@ -19,7 +19,7 @@ use tograsp_core::metrics::affordance::roc_auc;
 use tograsp_core::nets::block_on;
 use tograsp_core::pipeline::{
     coarse_scores, heat_column, hottest, propose, rank_scored, view_heat, CandidateCounts,
-    DetectOptions, Detection, Fit, Models, Prepared, ScoreParts,
+    DetectOptions, Detection, FineRanking, Fit, Models, Prepared, ScoreParts, VisualScore,
 };
 use tograsp_core::preprocess::descriptors::principal_axes;
 use tograsp_core::preprocess::KdTree;
@@ -488,8 +488,13 @@ pub struct RealMugRow {
     pub handle_points: usize,
     /// The body's radius (metres) and the share of points on its circle.
     pub body: (f32, f32),
-    /// With the fine ranking (`S_F`).
+    /// The `S_V` of the fine ranking asked for.
+    pub visual: VisualScore,
+    /// With the fine ranking (`S_F`) asked for.
     pub fine: HandleScores,
+    /// With the same fine ranking and each other `S_V` (in [`VisualScore::ALL`] order), on the
+    /// same candidates: which `S_V` puts the grasps on the handle.
+    pub other_visual: Vec<(VisualScore, HandleScores)>,
     /// With the evaluator alone (`S_C`, Baseline2).
     pub coarse: HandleScores,
     /// The candidates, and those the geometric checks dropped as closing on nothing or colliding.
@@ -526,11 +531,12 @@ pub fn evaluate_real_mugs(
                 &dir.join(picture_file(name)),
             )?;
         }
-        // One set of candidates, ranked both ways.
+        // One set of candidates, ranked every way.
+        let ranking = detect.fine.unwrap_or_default();
         let fine = DetectOptions {
             task: Task::Grasp,
             top_k: detect.candidates,
-            fine: Some(detect.fine.unwrap_or_default()),
+            fine: Some(ranking),
             ..*detect
         };
         let coarse = DetectOptions { fine: None, ..fine };
@@ -569,13 +575,37 @@ pub fn evaluate_real_mugs(
             points: cloud.len(),
             handle_points: handle.count(),
             body: (handle.radius, handle.inliers),
+            visual: ranking.visual,
             fine: score(&fine),
+            other_visual: VisualScore::ALL
+                .into_iter()
+                .filter(|v| *v != ranking.visual)
+                .map(|visual| {
+                    let opts = DetectOptions {
+                        fine: Some(FineRanking { visual, ..ranking }),
+                        ..fine
+                    };
+                    (visual, score(&opts))
+                })
+                .collect(),
             coarse: score(&coarse),
             candidates: proposals.counts(),
             on_handle,
         });
     }
     Ok(rows)
+}
+
+impl RealMugRow {
+    /// The scores of the fine ranking with `S_V` `visual` (`None` if it was not measured).
+    pub fn fine_with(&self, visual: VisualScore) -> Option<&HandleScores> {
+        if visual == self.visual {
+            return Some(&self.fine);
+        }
+        self.other_visual
+            .iter()
+            .find_map(|(v, h)| (*v == visual).then_some(h))
+    }
 }
 
 /// `rows` as a Markdown table.
@@ -623,6 +653,37 @@ pub fn real_mug_table(rows: &[RealMugRow]) -> String {
                 .map_or("–".to_string(), |h| format!("{:.0}%", 100.0 * h)),
         ));
     }
+    s
+}
+
+/// Over `rows` (one detection each), how often each ranking puts the best grasp, and the
+/// [`TOP`] best, on the handle: `S_F` with the `S_V` asked for (`visual`), with each other
+/// `S_V`, and `S_C` alone, as a Markdown table.
+pub fn real_mug_summary(rows: &[RealMugRow], visual: VisualScore) -> String {
+    let mut s = format!(
+        "| ranking | best grasp on the handle | of the best {TOP} on the handle |\n|---|---|---|\n"
+    );
+    let mut line = |label: String, scores: &mut dyn Iterator<Item = &HandleScores>| {
+        let (n, best, top) = scores.fold((0, 0, 0), |(n, b, t), h| {
+            (
+                n + 1,
+                b + usize::from(h.best_on_handle),
+                t + h.top_on_handle,
+            )
+        });
+        s.push_str(&format!(
+            "| {label} | {best} of {n} | {top} of {} |\n",
+            TOP * n
+        ));
+    };
+    let others = VisualScore::ALL.into_iter().filter(|v| *v != visual);
+    for v in std::iter::once(visual).chain(others) {
+        line(
+            format!("S_F, S_V {}", v.name()),
+            &mut rows.iter().filter_map(|r| r.fine_with(v)),
+        );
+    }
+    line("S_C alone".into(), &mut rows.iter().map(|r| &r.coarse));
     s
 }
 
@@ -687,6 +748,51 @@ mod tests {
         assert!(h.inliers > 0.9, "{} on the body", h.inliers);
         assert!(h.mask[..body].iter().all(|m| !m), "body points marked");
         assert!(h.mask[body..].iter().filter(|&&m| m).count() >= 70);
+    }
+
+    /// A detection's handle scores: best grasp on the handle or not, `top` of the best ten.
+    fn scores(best: bool, top: usize) -> HandleScores {
+        HandleScores {
+            best_on_handle: best,
+            top_on_handle: top,
+            ranked_on_handle: top,
+            ranked: 50,
+            first_on_handle: None,
+            best: None,
+            heat_auc: None,
+            hot_on_handle: None,
+        }
+    }
+
+    #[test]
+    fn the_summary_counts_each_ranking_over_the_detections() {
+        let row = |fine, held, coarse| RealMugRow {
+            name: "mug.pcd".into(),
+            points: 1000,
+            handle_points: 100,
+            body: (0.04, 0.8),
+            visual: VisualScore::Nearest,
+            fine,
+            other_visual: vec![(VisualScore::Held, held)],
+            coarse,
+            candidates: CandidateCounts::default(),
+            on_handle: CandidateCounts::default(),
+        };
+        let rows = [
+            row(scores(true, 7), scores(true, 9), scores(false, 2)),
+            row(scores(false, 3), scores(true, 8), scores(true, 5)),
+        ];
+        let table = real_mug_summary(&rows, VisualScore::Nearest);
+        let lines: Vec<&str> = table.lines().collect();
+        assert_eq!(lines.len(), 5, "{table}");
+        assert_eq!(lines[2], "| S_F, S_V nearest | 1 of 2 | 10 of 20 |");
+        assert_eq!(lines[3], "| S_F, S_V held | 2 of 2 | 17 of 20 |");
+        assert_eq!(lines[4], "| S_C alone | 1 of 2 | 7 of 20 |");
+        assert_eq!(rows[1].fine_with(VisualScore::Held), Some(&scores(true, 8)));
+        assert_eq!(
+            rows[1].fine_with(VisualScore::Nearest),
+            Some(&scores(false, 3))
+        );
     }
 
     #[test]

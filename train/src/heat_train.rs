@@ -201,7 +201,7 @@ pub fn evaluate_heat(
     let mut shapes: Vec<(Vec<f32>, Vec<f32>)> = Vec::new();
     for (k, src) in sources.iter().enumerate() {
         for v in 0..views {
-            let hv = heat_view(src, cfg.points, seed ^ ((k * 1000 + v) as u64))?;
+            let hv = heat_view(src, cfg.points, crate::samples::view_seed(seed, k, v))?;
             let pred = tograsp_core::nets::block_on(net.heat(
                 cfg,
                 std::slice::from_ref(&hv.cloud),

@@ -445,7 +445,7 @@ pub fn evaluate_esm_with(
     for (k, src) in sources.iter().enumerate() {
         let category = src.object.file.id.category;
         for v in 0..views {
-            let s = src.sample(view_cfg, seed ^ ((k * 1000 + v) as u64))?;
+            let s = src.sample(view_cfg, crate::samples::view_seed(seed, k, v))?;
             for tg in &s.grasps {
                 let (pts, grasps, _) = centred(&s.view.points, &tg.good, points);
                 let pred = propose(&pts, tg.task, seed ^ v as u64);

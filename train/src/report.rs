@@ -73,6 +73,16 @@ pub struct ReportConfig {
     /// The depth search of every method's candidates (metres; 0: off):
     /// [`DetectOptions::depth_search`].
     pub depth_search: f32,
+    /// Which draw of views and latent samples Tables II–IV, the camera roll and the real
+    /// captures measure: 0 is the page's own; any other draw shares none of its views (see
+    /// [`drawn`]), to check a finding on views it was not made on.
+    pub draw: u64,
+}
+
+/// The seed of draw `draw` of a measurement whose own seed is `base`: draws differ above bit
+/// 32, so they share no view ([`crate::samples::view_seed`]).
+pub fn drawn(base: u64, draw: u64) -> u64 {
+    base ^ (draw << 32)
 }
 
 /// The paper's Table II, per category in [`PAPER_CATEGORIES`] order: (IEN, VAE).
@@ -231,6 +241,7 @@ fn camera_roll_table(
     generators: &[(&str, Generator, &[EsmRow])],
     test: &[SampleSource],
     views: usize,
+    seed: u64,
     device: &Device,
 ) -> Result<()> {
     let avg = |rows: &[EsmRow], field: fn(&EsmRow) -> f32| {
@@ -259,9 +270,9 @@ the categories of Table II.\n\n\
         for rolls in ROLL_TABLE_ROLLS {
             let paper = match rolls {
                 1 => paper_rows.to_vec(),
-                _ => evaluate_esm(g, rolls, &ViewConfig::default(), test, views, 7, device)?,
+                _ => evaluate_esm(g, rolls, &ViewConfig::default(), test, views, seed, device)?,
             };
-            let turned = evaluate_esm(g, rolls, &rolled, test, views, 7, device)?;
+            let turned = evaluate_esm(g, rolls, &rolled, test, views, seed, device)?;
             let _ = writeln!(
                 md,
                 "| {label} | {rolls} | {} | {} | {} | {} |",
@@ -300,7 +311,7 @@ pub fn compare_methods(
         let category = src.object.file.id.category;
         for v in 0..views {
             bar.inc(1);
-            let s = src.sample(&view_cfg, seed ^ ((k * 1000 + v) as u64))?;
+            let s = src.sample(&view_cfg, crate::samples::view_seed(seed, k, v))?;
             let prepared = Prepared::new(
                 &models.config,
                 &PointCloud::from_points(s.view.points.clone()),
@@ -545,7 +556,7 @@ fn methods_section(
         "{METHODS_HEADING}\n\nThe 100 best of {} candidates per view and task. All methods alike {}, drop grasps that hold no points or collide and keep the successful ones (evaluator S_C ≥ 0.5); the baselines rank those by S_C, ours by S_F = {}·S_C + {}·S_V, with the paper's S_V = exp(−d / {} mm) for the distance d from a grasp's middle point to the task's {} hottest points. \
 \"Ours, heat held\" is not in the paper: the same S_F with S_V the mean heat of the heatmap's points between the pads at the grasp's opening (`--visual-score held`). A grasp around a part wider than a few millimetres (a bottle's body, a mug's wall from rim to base) has its middle point inside the part, a radius from every surface point, so the paper's S_V scores it as off the task's region and favours pinches of thin parts; the heat held scores what the pads close on. \
 \"VAE + affordance\" is not in the paper either: Baseline1's candidates ranked by S_F as ours are (the paper's S_V), which says whether the heatmap's re-ranking helps whichever generator proposes. \
-Nor is \"Ours, true heatmap\": our candidates ranked by S_F ({} S_V) with the view's ground-truth heatmap (the surface the task's good grasps hold, as the affordance network is trained on) in place of the network's. No robot has that heatmap; the column is a yardstick for what the fine ranking could give with a perfect one, and the bold marks the best of the other five. \
+Nor is \"Ours, true heatmap\": our candidates ranked by S_F ({}) with the view's ground-truth heatmap (the surface the task's good grasps hold, as the affordance network is trained on) in place of the network's. No robot has that heatmap; the column is a yardstick for what the fine ranking could give with a perfect one, and the bold marks the best of the other five. \
 The average rows take the rows every method has a figure in (\"n of m\": a method that leaves no grasp on a task's views has none there), so that each compares the methods on the same cells; the kept counts average every row. \
 The column \"kept\" is how many grasps each generator's candidates leave per view: where the IEN's leave fewer than 100, Baseline2 and ours keep the same grasps and score the same. \
 The last row of each table measures each method's {BEST} best grasps alone, the ones a robot would try first: there the rankings differ whatever the count.\n",
@@ -555,10 +566,7 @@ The last row of each table measures each method's {BEST} best grasps alone, the 
         cfg.fine.alpha_visual,
         1000.0 * cfg.fine.falloff,
         cfg.fine.top_points,
-        match cfg.fine.visual {
-            VisualScore::Nearest => "the paper's",
-            VisualScore::Held => "the heat held for",
-        },
+        visual_words(cfg.fine.visual),
     );
     let Some(net) = cvae else {
         let _ = writeln!(md, "Not measured: no VAE at `{}`.\n", cfg.vae.display());
@@ -589,7 +597,13 @@ The last row of each table measures each method's {BEST} best grasps alone, the 
         ("Table IV: novel objects", "novel", sources.novel, cfg.views),
     ] {
         let _ = writeln!(md, "### {title}\n");
-        let rows = compare_methods(&methods, src, views, cfg.candidates, 21)?;
+        let rows = compare_methods(
+            &methods,
+            src,
+            views,
+            cfg.candidates,
+            drawn(METHODS_SEED, cfg.draw),
+        )?;
         methods_table(&mut md, &mut csv, group, &rows);
     }
     let _ = writeln!(md, "Paper (their objects, their Table III, task grasp): Baseline1 0.107–0.321, Baseline2 0.048–0.248, Ours 0.032–0.179.\n");
@@ -610,8 +624,10 @@ fn generator_sections(
     cvae: Option<&Cvae>,
     test: &[SampleSource],
     views: usize,
+    draw: u64,
     device: &Device,
 ) -> Result<(String, String)> {
+    let seed = drawn(GENERATORS_SEED, draw);
     let ien_cfg = models.config.ien.clone();
     let ien = models.ien();
     let cvae_cfg = CvaeConfig::lite();
@@ -623,7 +639,7 @@ fn generator_sections(
         &view_cfg,
         test,
         views,
-        7,
+        seed,
         device,
     )?;
     let vae_rows = match cvae {
@@ -633,7 +649,7 @@ fn generator_sections(
             &view_cfg,
             test,
             views,
-            7,
+            seed,
             device,
         )?),
         None => None,
@@ -705,7 +721,7 @@ almost as well as the ground truth beside it).\n\n{header}"
         roll_rows.push(("VAE", Generator::Vae(net, &cvae_cfg), &rows[..]));
     }
     let mut roll = String::new();
-    camera_roll_table(&mut roll, &roll_rows, test, views, device)?;
+    camera_roll_table(&mut roll, &roll_rows, test, views, seed, device)?;
     Ok((md, roll))
 }
 
@@ -721,6 +737,29 @@ fn depth_search_words(reach: f32) -> String {
     }
 }
 
+/// The page's words for S_V `v`.
+fn visual_words(v: VisualScore) -> &'static str {
+    match v {
+        VisualScore::Nearest => "the paper's S_V",
+        VisualScore::Held => "the heat held as S_V",
+    }
+}
+
+/// The command line's words for draw `draw`: none for the page's own.
+fn draw_flag(draw: u64) -> String {
+    if draw == 0 {
+        String::new()
+    } else {
+        format!(" --draw {draw}")
+    }
+}
+
+/// The seed of Table II's and the camera roll's views (draw 0).
+const GENERATORS_SEED: u64 = 7;
+
+/// The seed of Tables III/IV's views (draw 0).
+const METHODS_SEED: u64 = 21;
+
 /// The heading of the real captures' section.
 pub const REAL_HEADING: &str = "## Real captures (task `grasp`, the authors' Mech-Mind clouds)";
 
@@ -734,6 +773,8 @@ fn real_captures_section(cfg: &ReportConfig, models: &Models, out_dir: &Path) ->
             candidates: cfg.candidates,
             fine: Some(cfg.fine),
             depth_search: cfg.depth_search,
+            // `eval-real --seed <draw> --candidates <the page's>` detects the same.
+            seed: cfg.draw,
             ..Default::default()
         },
         Some(&out_dir.join("img")),
@@ -745,11 +786,16 @@ fn real_captures_section(cfg: &ReportConfig, models: &Models, out_dir: &Path) ->
 The paper's goal: the best grasps on the mug's handle. The captures have no labels, so each mug's handle is found by geometry \
 (`train/src/handle.rs`: the body's circle seen along its axis, the handle what sticks out of it; captures where none is found, the knives, are left out). \
 A grasp holds the handle when the cloud point nearest its middle point is a handle point within 2 cm. \
-{} candidates, the same for both rankings, which alike {}; \"all ranked\" counts what is left after the geometric checks (and, for S_F, the S_C ≥ 0.5 threshold). \
-`cargo run --release -p tograsp-train --bin tograsp-train -- eval-real` prints this table alone.\n\n{}",
+{} candidates, the same for every ranking, which alike {}; \"all ranked\" counts what is left after the geometric checks (and, for S_F, the S_C ≥ 0.5 threshold). \
+S_F ranks with {} (`--visual-score {}`). \
+`cargo run --release -p tograsp-train --bin tograsp-train -- eval-real` prints these tables alone.\n\n{}\n\
+The same candidates ranked each way: S_F with the S_V above, S_F with the other S_V, and S_C alone (Baseline2's ranking).\n\n{}",
         cfg.candidates,
         depth_search_words(cfg.depth_search),
-        crate::handle::real_mug_table(&rows)
+        visual_words(cfg.fine.visual),
+        cfg.fine.visual.name(),
+        crate::handle::real_mug_table(&rows),
+        crate::handle::real_mug_summary(&rows, cfg.fine.visual)
     );
     let pics = |file: fn(&str) -> String| -> String {
         rows.iter()
@@ -794,7 +840,7 @@ pub fn write_report(
     let models_dir = &cfg.models;
     let _ = writeln!(
         md,
-        "# Results\n\nGenerated by `cargo run --release -p tograsp-train --bin tograsp-train -- report --views {} --train-views {} --candidates {}` \
+        "# Results\n\nGenerated by `cargo run --release -p tograsp-train --bin tograsp-train -- report --views {} --train-views {} --candidates {}{}` \
 from the shipped lite networks in `{}` (IEN, evaluator, affordance; `static/models/README.md` says how each was trained), Baseline1's VAE `{}` ({}) \
 and the run folders under `{}` (the ablation's and the latent sweep's steps are in their tables). \
 Objects: {} training (existing), {} held-out (per-category test lists), {} novel (`splits/test.json`). \
@@ -803,6 +849,7 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
         cfg.views,
         cfg.train_views,
         cfg.candidates,
+        draw_flag(cfg.draw),
         models_dir.display(),
         cfg.vae.display(),
         checkpoint_step(vae_run).map_or_else(
@@ -819,7 +866,8 @@ to the nearest ground-truth grasp of the task on that view; lower is better.\n",
     let (models, cvae) = load_networks(cfg, device)?;
 
     // Table II and the camera roll: the paper's view protocol.
-    let (table2, roll) = generator_sections(&models, cvae.as_ref(), &test, cfg.views, device)?;
+    let (table2, roll) =
+        generator_sections(&models, cvae.as_ref(), &test, cfg.views, cfg.draw, device)?;
     md.push_str(&table2);
     md.push_str(&roll);
 
@@ -1289,7 +1337,7 @@ pub fn refresh_section(
             let (models, cvae) = load_networks(cfg, device)?;
             let test = load(&split.test)?;
             let (table2, roll) =
-                generator_sections(&models, cvae.as_ref(), &test, cfg.views, device)?;
+                generator_sections(&models, cvae.as_ref(), &test, cfg.views, cfg.draw, device)?;
             vec![table2, roll]
         }
         PageSection::Real => {
@@ -1316,9 +1364,11 @@ pub fn refresh_section(
         let _ = writeln!(
             md,
             "\n\n*This section was measured again on its own, after the rest of the page \
-(`report --section {} --views {}`).*\n",
+(`report --section {} --views {} --train-views {}{}`).*\n",
             section.name(),
-            cfg.views
+            cfg.views,
+            cfg.train_views,
+            draw_flag(cfg.draw)
         );
         page = splice_section(&page, heading, &md)
             .ok_or_else(|| anyhow::anyhow!("{} has no section \"{heading}\"", cfg.out.display()))?;
@@ -1403,6 +1453,33 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_page_draws_its_own_views_and_other_draws_share_none() {
+        // Every view of the split's objects (the data holds 194 grasp files).
+        let views = |seed: u64| -> std::collections::HashSet<u64> {
+            (0..200)
+                .flat_map(|k| (0..20).map(move |v| crate::samples::view_seed(seed, k, v)))
+                .collect()
+        };
+        assert_eq!(drawn(METHODS_SEED, 0), 21, "the page's own views");
+        assert_eq!(drawn(GENERATORS_SEED, 0), 7, "the page's own views");
+        let page = views(drawn(METHODS_SEED, 0));
+        for d in 1..4 {
+            let other = views(drawn(METHODS_SEED, d));
+            assert!(
+                page.is_disjoint(&other),
+                "draw {d} shares views with the page"
+            );
+            assert!(
+                views(drawn(METHODS_SEED, d + 1)).is_disjoint(&other),
+                "draws {d} and {} share views",
+                d + 1
+            );
+        }
+        assert_eq!(draw_flag(0), "");
+        assert_eq!(draw_flag(2), " --draw 2");
+    }
+
+    #[test]
     fn the_latent_sweep_record_reads_back_only_what_was_measured_the_same_way() {
         let m = Measure { views: 3, seed: 7 };
         let rows = vec![
@@ -1452,6 +1529,7 @@ mod tests {
             real_captures: Vec::new(),
             fine: FineRanking::default(),
             depth_search: tograsp_core::pipeline::DEPTH_SEARCH,
+            draw: 0,
         };
         let split = crate::data::Split {
             train: Vec::new(),
@@ -1521,7 +1599,7 @@ mod tests {
             "the old table is gone: {refreshed}"
         );
         assert!(refreshed.contains("Not measured: no `ien-latent-<L>` runs"));
-        assert!(refreshed.contains("`report --section latent --views 2`"));
+        assert!(refreshed.contains("`report --section latent --views 2 --train-views 1`"));
         assert!(refreshed.starts_with("# Results\n\nintro\n\n"));
         assert!(refreshed.ends_with("## Grasp evaluator (lite)\n\nkept\n"));
         // With the page's record beside it, the runs gone from here keep their recorded rows
@@ -1563,7 +1641,7 @@ mod tests {
             "### Held-out objects",
             "### Table IV: novel objects",
             "| VAE + affordance |",
-            "`report --section methods --views 2`",
+            "`report --section methods --views 2 --train-views 1`",
         ] {
             assert!(refreshed.contains(part), "{part}: {refreshed}");
         }
@@ -1588,7 +1666,7 @@ mod tests {
         }
         assert_eq!(
             refreshed
-                .matches("`report --section generators --views 2`")
+                .matches("`report --section generators --views 2 --train-views 1`")
                 .count(),
             2,
             "{refreshed}"
@@ -1607,7 +1685,7 @@ mod tests {
         let refreshed = refresh(&methods_cfg, PageSection::Evaluator);
         assert!(!refreshed.contains("0.738"), "{refreshed}");
         assert!(refreshed.contains(&format!(
-            "{EVALUATOR_HEADING}\n\nNot measured: no labelled test views.\n\n*This section was measured again on its own, after the rest of the page (`report --section evaluator --views 2`).*\n\n{REAL_HEADING}\n\nkept\n"
+            "{EVALUATOR_HEADING}\n\nNot measured: no labelled test views.\n\n*This section was measured again on its own, after the rest of the page (`report --section evaluator --views 2 --train-views 1`).*\n\n{REAL_HEADING}\n\nkept\n"
         )), "{refreshed}");
         // Refused, the page left as it was: without the second of Table II's headings (before
         // anything is measured), without real captures, without the section at all.

@@ -41,6 +41,13 @@ pub struct Sample {
     pub grasps: Vec<TaskGrasps>,
 }
 
+/// The seed of view `view` of the `object`-th object in a measurement seeded `seed` (the test
+/// split's ESM, heatmap and method tables): distinct for up to 1,000 views of each object, and
+/// below 2³² for any object a split holds, so seeds that differ above bit 32 share no view.
+pub fn view_seed(seed: u64, object: usize, view: usize) -> u64 {
+    seed ^ (object as u64 * 1000 + view as u64)
+}
+
 /// Everything needed to render samples of one object quickly, many times.
 pub struct SampleSource {
     /// The object.

@@ -6,7 +6,7 @@ use nalgebra::Point3;
 use std::path::PathBuf;
 use tograsp_core::grasp::{panda, Task};
 use tograsp_core::io::{parse_cloud, ParseLimits};
-use tograsp_core::pipeline::{detect, DetectOptions, FineRanking, VisualScore};
+use tograsp_core::pipeline::{detect, DetectOptions, VisualScore};
 
 mod common;
 
@@ -455,41 +455,43 @@ fn the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles() {
         dir.join("mug2_real.pcd"),
         data.join("real_captures/mechmind/p3.xyz"),
     ];
-    // Both vision scores: the paper's and the heat held between the pads.
-    for visual in VisualScore::ALL {
-        eprintln!("S_V: {}", visual.name());
-        handles_over_seeds(&models, &clouds, visual);
-    }
-}
-
-/// [`the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles`] with one `S_V`.
-fn handles_over_seeds(
-    models: &tograsp_core::pipeline::Models,
-    clouds: &[PathBuf],
-    visual: VisualScore,
-) {
-    let pictures = std::env::temp_dir().join(format!(
-        "tograsp-real-mugs-{}-{}",
-        std::process::id(),
-        visual.name()
-    ));
+    let pictures = std::env::temp_dir().join(format!("tograsp-real-mugs-{}", std::process::id()));
     let mut rows = Vec::new();
     for seed in 0..3 {
-        let defaults = DetectOptions::default();
         let opts = DetectOptions {
             seed,
-            fine: defaults.fine.map(|f| FineRanking { visual, ..f }),
-            ..defaults
+            ..DetectOptions::default()
         };
         let drawn = (seed == 0).then_some(pictures.as_path());
-        let seeded = tograsp_train::handle::evaluate_real_mugs(models, clouds, &opts, drawn)
+        let seeded = tograsp_train::handle::evaluate_real_mugs(&models, &clouds, &opts, drawn)
             .expect("evaluate");
         eprintln!("seed {seed}");
         eprint!("{}", tograsp_train::handle::real_mug_table(&seeded));
         assert_eq!(seeded.len(), 3, "seed {seed}: a handle found on every mug");
         rows.extend(seeded);
     }
+    eprint!(
+        "{}",
+        tograsp_train::handle::real_mug_summary(&rows, VisualScore::default())
+    );
+    // Both vision scores, ranking the same candidates: the paper's and the heat held.
+    for visual in VisualScore::ALL {
+        handles_over_seeds(&rows, &pictures, visual);
+    }
+    let _ = std::fs::remove_dir_all(&pictures);
+}
+
+/// [`the_fine_ranking_puts_the_best_grasp_on_the_real_mugs_handles`]'s checks of the ranking
+/// with `S_V` `visual` over `rows` (the three captures, seeds 0–2).
+fn handles_over_seeds(
+    rows: &[tograsp_train::handle::RealMugRow],
+    pictures: &std::path::Path,
+    visual: VisualScore,
+) {
+    let fine_of =
+        |r: &tograsp_train::handle::RealMugRow| *r.fine_with(visual).expect("every S_V measured");
     for (i, r) in rows.iter().enumerate() {
+        let fine = fine_of(r);
         // The candidates on the handle are a part of all of them, and every ranked grasp on the
         // handle is one of those the checks kept.
         let (all, on) = (r.candidates, r.on_handle);
@@ -501,16 +503,16 @@ fn handles_over_seeds(
         assert!(on.colliding <= all.colliding, "{}", r.name);
         let kept = on.proposed - on.empty - on.colliding;
         assert!(
-            r.coarse.ranked_on_handle <= kept && r.fine.ranked_on_handle <= kept,
+            r.coarse.ranked_on_handle <= kept && fine.ranked_on_handle <= kept,
             "{}: {kept} kept on the handle, {} / {} ranked there",
             r.name,
-            r.fine.ranked_on_handle,
+            fine.ranked_on_handle,
             r.coarse.ranked_on_handle
         );
         // The first grasp on the handle is the best one exactly when the best holds it.
         assert_eq!(
-            r.fine.first_on_handle.map(|f| f.rank) == Some(1),
-            r.fine.best_on_handle,
+            fine.first_on_handle.map(|f| f.rank) == Some(1),
+            fine.best_on_handle,
             "{}",
             r.name
         );
@@ -527,18 +529,14 @@ fn handles_over_seeds(
         assert!(r.body.1 > 0.85, "{}: {} on the body", r.name, r.body.1);
         assert!((0.02..0.1).contains(&share), "{}: handle {share}", r.name);
     }
-    let _ = std::fs::remove_dir_all(&pictures);
-    let best = rows.iter().filter(|r| r.fine.best_on_handle).count();
+    let best = rows.iter().filter(|r| fine_of(r).best_on_handle).count();
     assert!(
         best >= 7,
         "{visual:?}: the best grasp on the handle in {best} of 9"
     );
-    let top =
-        |f: fn(&tograsp_train::handle::RealMugRow) -> usize| rows.iter().map(f).sum::<usize>();
-    let (fine, coarse) = (
-        top(|r| r.fine.top_on_handle),
-        top(|r| r.coarse.top_on_handle),
-    );
+    let (fine, coarse) = rows.iter().fold((0, 0), |(f, c), r| {
+        (f + fine_of(r).top_on_handle, c + r.coarse.top_on_handle)
+    });
     assert!(
         fine > coarse,
         "{visual:?}: of the best ten on the handle: S_F {fine}, S_C {coarse}"
@@ -546,7 +544,7 @@ fn handles_over_seeds(
     for capture in &rows[..3] {
         let seeds = rows.iter().filter(|r| r.name == capture.name);
         let (fine, coarse) = seeds.fold((0, 0), |(f, c), r| {
-            (f + r.fine.top_on_handle, c + r.coarse.top_on_handle)
+            (f + fine_of(r).top_on_handle, c + r.coarse.top_on_handle)
         });
         assert!(
             fine >= coarse.min(24),

@@ -530,6 +530,11 @@ enum Cmd {
         /// The depth search of every method's candidates (Tables III/IV and the real captures).
         #[command(flatten)]
         depth: DepthSearchArgs,
+        /// Which draw of views and latent samples Tables II–IV, the camera roll and the real
+        /// captures measure: 0, the page's own; any other shares none of its views (write it
+        /// to a copy of the page with `--out`).
+        #[arg(long, default_value_t = 0)]
+        draw: u64,
     },
     /// Per-stage pipeline timings (FPS, IEN, evaluator, affordance, ranking) for both configs on
     /// the demo cloud, printed as a table. The evaluator scores only the candidates that pass the
@@ -1070,6 +1075,7 @@ fn main() -> Result<()> {
             }
             let mut m = tograsp_train::detect::load_models(&models, &device)?;
             m.config.affordance = noise.apply(m.config.affordance);
+            let ranking = fine.ranking()?;
             let rows = tograsp_train::handle::evaluate_real_mugs(
                 &m,
                 &clouds,
@@ -1078,13 +1084,17 @@ fn main() -> Result<()> {
                     generator: generator.generator,
                     seed,
                     rolls: rolls.get(),
-                    fine: Some(fine.ranking()?),
+                    fine: Some(ranking),
                     depth_search: depth.get()?,
                     ..Default::default()
                 },
                 pictures.as_deref(),
             )?;
-            print!("{}", tograsp_train::handle::real_mug_table(&rows));
+            print!(
+                "{}\n{}",
+                tograsp_train::handle::real_mug_table(&rows),
+                tograsp_train::handle::real_mug_summary(&rows, ranking.visual)
+            );
             Ok(())
         }
         Cmd::EvalEvaluator { config, out, views } => {
@@ -1130,6 +1140,7 @@ fn main() -> Result<()> {
             section,
             fine,
             depth,
+            draw,
         } => {
             let root = DataRoot::discover()?;
             let real_captures = root.real_captures().unwrap_or_else(|e| {
@@ -1147,6 +1158,7 @@ fn main() -> Result<()> {
                 real_captures,
                 fine: fine.ranking()?,
                 depth_search: depth.get()?,
+                draw,
             };
             let split = root.split()?;
             let md = match section {
