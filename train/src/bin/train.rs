@@ -474,10 +474,12 @@ enum Cmd {
         fine: FineArgs,
         #[command(flatten)]
         depth: DepthSearchArgs,
-        /// Seed of the generator's latent samples.
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// Also draw each capture's handle, as found, into this folder.
+        /// Seeds of the generator's latent samples (`--seed 0,1,2`): each capture is detected
+        /// once per seed, each seed's table printed, and the summary counts them all.
+        #[arg(long, value_delimiter = ',', default_value = "0")]
+        seed: Vec<u64>,
+        /// Also draw each capture's handle, as found, into this folder (the first seed's
+        /// detections).
         #[arg(long)]
         pictures: Option<PathBuf>,
     },
@@ -1067,7 +1069,7 @@ fn main() -> Result<()> {
             generator,
             fine,
             depth,
-            seed,
+            seed: seeds,
             pictures,
         } => {
             if clouds.is_empty() {
@@ -1076,24 +1078,35 @@ fn main() -> Result<()> {
             let mut m = tograsp_train::detect::load_models(&models, &device)?;
             m.config.affordance = noise.apply(m.config.affordance);
             let ranking = fine.ranking()?;
-            let rows = tograsp_train::handle::evaluate_real_mugs(
-                &m,
-                &clouds,
-                &tograsp_core::pipeline::DetectOptions {
-                    candidates,
-                    generator: generator.generator,
-                    seed,
-                    rolls: rolls.get(),
-                    fine: Some(ranking),
-                    depth_search: depth.get()?,
-                    ..Default::default()
-                },
-                pictures.as_deref(),
-            )?;
+            let mut all = Vec::new();
+            for (i, &seed) in seeds.iter().enumerate() {
+                let rows = tograsp_train::handle::evaluate_real_mugs(
+                    &m,
+                    &clouds,
+                    &tograsp_core::pipeline::DetectOptions {
+                        candidates,
+                        generator: generator.generator,
+                        seed,
+                        rolls: rolls.get(),
+                        fine: Some(ranking),
+                        depth_search: depth.get()?,
+                        ..Default::default()
+                    },
+                    pictures.as_deref().filter(|_| i == 0),
+                )?;
+                if seeds.len() > 1 {
+                    println!("Seed {seed}:\n");
+                }
+                println!("{}", tograsp_train::handle::real_mug_table(&rows));
+                all.extend(rows);
+            }
+            if seeds.len() > 1 {
+                let list: Vec<String> = seeds.iter().map(u64::to_string).collect();
+                println!("Seeds {}, every detection:\n", list.join(", "));
+            }
             print!(
-                "{}\n{}",
-                tograsp_train::handle::real_mug_table(&rows),
-                tograsp_train::handle::real_mug_summary(&rows, ranking.visual)
+                "{}",
+                tograsp_train::handle::real_mug_summary(&all, ranking.visual)
             );
             Ok(())
         }
