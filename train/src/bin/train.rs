@@ -1078,20 +1078,21 @@ fn main() -> Result<()> {
             let mut m = tograsp_train::detect::load_models(&models, &device)?;
             m.config.affordance = noise.apply(m.config.affordance);
             let ranking = fine.ranking()?;
+            // Checked once, before any seed is detected.
+            let opts = tograsp_core::pipeline::DetectOptions {
+                candidates,
+                generator: generator.generator,
+                rolls: rolls.get(),
+                fine: Some(ranking),
+                depth_search: depth.get()?,
+                ..Default::default()
+            };
             let mut all = Vec::new();
             for (i, &seed) in seeds.iter().enumerate() {
                 let rows = tograsp_train::handle::evaluate_real_mugs(
                     &m,
                     &clouds,
-                    &tograsp_core::pipeline::DetectOptions {
-                        candidates,
-                        generator: generator.generator,
-                        seed,
-                        rolls: rolls.get(),
-                        fine: Some(ranking),
-                        depth_search: depth.get()?,
-                        ..Default::default()
-                    },
+                    &tograsp_core::pipeline::DetectOptions { seed, ..opts },
                     pictures.as_deref().filter(|_| i == 0),
                 )?;
                 if seeds.len() > 1 {
