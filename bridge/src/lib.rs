@@ -3,7 +3,7 @@
 //! The bridge relays camera clouds from Zenoh (as ROS 2 publishes them through rmw_zenoh or
 //! zenoh-bridge-ros2dds) to browsers and the operator's selected grasp back to the robot.
 //!
-//! The networking modules (the first five below, and `tf_in` and `robot`) need the default `net` feature; without it the
+//! The networking modules (the first five below, and `tf_in`, `robot` and `placer`) need the default `net` feature; without it the
 //! crate is only the wire formats and messages, as the fuzz targets use it.
 //!
 //! - [`session`]: the Zenoh session (peer or client, explicit endpoints, scouting off).
@@ -21,6 +21,8 @@
 //! - [`tf_buffer`]: the robot's transform tree from `/tf` and `/tf_static`, looked up at a stamp.
 //! - [`tf_in`]: `/tf` and `/tf_static` in from Zenoh (late-joining included) into that tree.
 //! - [`robot`]: `[robot]` at work: each cloud's camera pose, fixed or from `/tf`, remembered.
+//! - [`placer`]: the relayed clouds placed on the robot off the relay's thread, each waiting for
+//!   `/tf` in a queue of its own.
 //!
 //! The ROS 2 wire formats it speaks:
 //!
@@ -41,6 +43,8 @@ pub mod demo_camera;
 pub mod grasp_out;
 #[cfg(feature = "headless")]
 pub mod headless;
+#[cfg(feature = "net")]
+pub mod placer;
 #[cfg(feature = "net")]
 pub mod robot;
 pub mod robot_frame;

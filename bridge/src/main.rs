@@ -9,9 +9,10 @@ use std::sync::Arc;
 use tograsp_bridge::config::BridgeConfig;
 use tograsp_bridge::demo_camera::{DemoArm, DemoCamera};
 use tograsp_bridge::grasp_out::{AckStatus, GraspOut};
+use tograsp_bridge::placer::{Following, Health, HEALTH_PERIOD};
 use tograsp_bridge::robot::Robot;
 use tograsp_bridge::robot_frame::CameraPose;
-use tograsp_bridge::server::{random_token, relay_camera, router, ServerState};
+use tograsp_bridge::server::{random_token, relay_camera, router, Relay, ServerState};
 use tograsp_bridge::session::{Distro, SessionConfig};
 use tograsp_bridge::viser::server::{routes as viser_routes, ViserHub};
 
@@ -377,6 +378,28 @@ fn load_config(
     Ok(cfg)
 }
 
+/// Say every [`HEALTH_PERIOD`] what came of the relayed clouds on the robot, when anything came:
+/// as a warning when some were not placed.
+async fn log_following(robot: Robot, relay: Arc<Relay>) {
+    let now = || Following {
+        tf: robot.tf_stats(),
+        placement: relay.placement_stats().unwrap_or_default(),
+    };
+    let mut before = now();
+    let mut tick = tokio::time::interval(HEALTH_PERIOD);
+    tick.tick().await;
+    loop {
+        tick.tick().await;
+        let after = now();
+        match after.since(&before) {
+            Health::Unchanged => {}
+            Health::Placing(m) => tracing::info!("robot: {m}"),
+            Health::Failing(m) => tracing::warn!("robot: {m}"),
+        }
+        before = after;
+    }
+}
+
 fn serve(cfg: BridgeConfig) -> Result<()> {
     let token = match &cfg.http.token {
         Some(t) if !t.is_empty() => t.clone(),
@@ -386,7 +409,11 @@ fn serve(cfg: BridgeConfig) -> Result<()> {
     rt.block_on(async move {
         let session = cfg.zenoh.open()?;
         let robot = follow_robot(&session, &cfg)?;
-        let (clouds, _relay) = relay_camera(&session, &cfg.camera, robot.clone())?;
+        let (clouds, relay) = relay_camera(&session, &cfg.camera, robot.clone())?;
+        let relay = Arc::new(relay);
+        if let Some(r) = robot.clone() {
+            tokio::spawn(log_following(r, Arc::clone(&relay)));
+        }
         let grasp_out = Arc::new(GraspOut::start(&session, &cfg.grasp, robot.clone())?);
         let listener = tokio::net::TcpListener::bind(cfg.http.bind)
             .await

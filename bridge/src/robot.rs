@@ -14,6 +14,7 @@ use crate::tf_buffer::Transforms;
 use crate::tf_in::{TfConfig, TfIn, TfInError, TfStats};
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex};
+use std::time::Instant;
 
 /// How many clouds' placements are remembered.
 pub const REMEMBERED: usize = 256;
@@ -70,6 +71,15 @@ impl Robot {
     /// The camera's pose for the cloud with `header`: remembered if this cloud was placed
     /// before, else the fixed pose or the robot's transforms at its stamp (then remembered).
     pub fn place(&self, header: &Header) -> Result<Placement, RobotFrameError> {
+        self.place_by(header, None)
+    }
+
+    /// As [`Self::place`], but waiting for `/tf` only until `deadline` where one is given.
+    pub fn place_by(
+        &self,
+        header: &Header,
+        deadline: Option<Instant>,
+    ) -> Result<Placement, RobotFrameError> {
         let CameraPose::Tf(_) = self.frame.camera() else {
             return self.frame.place(header, None);
         };
@@ -78,7 +88,7 @@ impl Robot {
             return Ok(found);
         }
         let tf = self.tf.as_deref().map(|t| t as &dyn Transforms);
-        let placed = self.frame.place(header, tf)?;
+        let placed = self.frame.place_by(header, tf, deadline)?;
         if let Ok(mut m) = self.memory.lock() {
             if m.len() >= REMEMBERED {
                 m.pop_front();

@@ -41,7 +41,7 @@ use crate::ros2::pointcloud2::Header;
 use crate::tf_buffer::{TfError, Transforms};
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use serde::Deserialize;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 #[cfg(feature = "headless")]
 use tograsp_core::api::ApproachRequest;
 use tograsp_core::grasp::Grasp;
@@ -293,14 +293,27 @@ impl RobotFrame {
         header: &Header,
         transforms: Option<&dyn Transforms>,
     ) -> Result<Placement, RobotFrameError> {
+        self.place_by(header, transforms, None)
+    }
+
+    /// As [`Self::place`], but a lookup waits for `/tf` only until `deadline` where one is given
+    /// (a cloud that waited in a queue has had part of its `tf_wait_ms` already).
+    pub fn place_by(
+        &self,
+        header: &Header,
+        transforms: Option<&dyn Transforms>,
+        deadline: Option<Instant>,
+    ) -> Result<Placement, RobotFrameError> {
         self.check_cloud(&header.frame_id)?;
         let camera_in_base = match &self.camera {
             CameraPose::Fixed(pose) => *pose,
             CameraPose::Tf(tf) => {
                 let stamp_ns = header.stamp_ns();
+                let wait =
+                    deadline.map_or(tf.wait, |d| d.saturating_duration_since(Instant::now()));
                 transforms
                     .ok_or(RobotFrameError::NoTfListener)?
-                    .lookup_within(&self.base_frame, &header.frame_id, stamp_ns, tf.wait)
+                    .lookup_within(&self.base_frame, &header.frame_id, stamp_ns, wait)
                     .map_err(|source| RobotFrameError::NoTransform {
                         cloud: header.frame_id.clone(),
                         base: self.base_frame.clone(),

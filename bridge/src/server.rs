@@ -13,6 +13,7 @@
 use crate::camera::CameraIn;
 use crate::config::HttpConfig;
 use crate::grasp_out::{AckStatus, Delivery, GraspOut};
+use crate::placer::{PlacementStats, Placer};
 use crate::robot::Robot;
 use crate::ws_protocol::{
     encode_cloud, parse_client, ClientMessage, CloudMeta, DeliveryStatus, ServerMessage,
@@ -307,22 +308,37 @@ pub(crate) fn delivery_message(
     }
 }
 
+/// The running relay: its thread and, with a robot, the placer its clouds go to.
+pub struct Relay {
+    /// The relay's thread; it ends when every receiver of the slot is gone.
+    pub thread: std::thread::JoinHandle<()>,
+    placer: Option<Arc<Placer>>,
+}
+
+impl Relay {
+    /// What the placer did with the relayed clouds (`None`: no `[robot]`).
+    pub fn placement_stats(&self) -> Option<PlacementStats> {
+        self.placer.as_ref().map(|p| p.stats())
+    }
+}
+
 /// Relay the camera's newest cloud into the slot, decimated to `max_points` and encoded once, on
-/// a thread of its own (off the async workers); returns the slot's receiver and the thread, which
-/// ends when every receiver is gone. With `robot`, each relayed cloud is placed on the robot
-/// once it is in the slot (see [`Robot`]), so a grasp picked on it later goes out with the pose
-/// its camera had.
+/// a thread of its own (off the async workers); returns the slot's receiver and the relay. With
+/// `robot`, each relayed cloud is handed to a [`Placer`] once it is in the slot, which places it
+/// on the robot on a thread of its own (see [`Robot`]), so a grasp picked on it later goes out
+/// with the pose its camera had, and a slow `/tf` never slows the relay.
 pub fn relay_camera(
     session: &zenoh::Session,
     cfg: &crate::config::CameraSettings,
     robot: Option<Robot>,
-) -> Result<(CloudSlot, std::thread::JoinHandle<()>), crate::camera::CameraError> {
+) -> Result<(CloudSlot, Relay), crate::camera::CameraError> {
     let cam = CameraIn::start(session, &cfg.subscription())?;
     let (slot, rx) = watch::channel(None);
     let max = cfg.max_points.max(1);
+    let placer = robot.map(|r| Arc::new(Placer::start(r)));
+    let to_place = placer.clone();
     let thread = std::thread::spawn(move || {
         let mut seq = 0u64;
-        let mut unplaced = false;
         while !slot.is_closed() {
             let Some(frame) = cam.wait_latest(Duration::from_millis(200)) else {
                 continue;
@@ -347,21 +363,12 @@ pub fn relay_camera(
             };
             seq += 1;
             slot.send_replace(Some(Bytes::from(encode_cloud(&cloud, &meta))));
-            // Said when clouds stop being placed and when they are again, not once per cloud.
-            match robot.as_ref().map(|r| r.place(&header)) {
-                Some(Err(e)) if !unplaced => {
-                    tracing::warn!("relayed clouds are not placed on the robot: {e}");
-                    unplaced = true;
-                }
-                Some(Ok(_)) if unplaced => {
-                    tracing::info!("relayed clouds are placed on the robot again");
-                    unplaced = false;
-                }
-                _ => {}
+            if let Some(p) = &to_place {
+                p.submit(header);
             }
         }
     });
-    Ok((rx, thread))
+    Ok((rx, Relay { thread, placer }))
 }
 
 /// How long the server waits for connections to finish on shutdown.

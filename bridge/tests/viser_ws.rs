@@ -410,7 +410,14 @@ async fn scenario() {
     })
     .await;
     press(&mut op, ids::SEND, true.into()).await;
-    until(&mut op, "acknowledgement", |m| status_says(m, "accepted")).await;
+    // Without `[robot]` it goes out in the camera cloud's own frame, and the status says so.
+    until(&mut op, "acknowledgement", |m| {
+        status_says(
+            m,
+            "in `camera_depth_optical_frame`: controller **accepted** (1 publications)",
+        )
+    })
+    .await;
     let ids_got = received.lock().expect("log").clone();
     assert_eq!(ids_got.len(), 1, "{ids_got:?}");
     assert!(

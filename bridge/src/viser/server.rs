@@ -557,7 +557,14 @@ impl ViserHub {
         })
     }
 
-    fn delivered(&self, m: ServerMessage) {
+    /// The frame a grasp on a cloud in `cloud_frame` goes out in: `[robot]`'s base frame, or
+    /// the cloud's own.
+    fn out_frame<'a>(&'a self, cloud_frame: &'a str) -> &'a str {
+        self.robot.as_ref().map_or(cloud_frame, Robot::base_frame)
+    }
+
+    /// Show the controller's answer to grasp delivery `m`, sent in `frame`.
+    fn delivered(&self, m: ServerMessage, frame: &str) {
         self.lock().status.delivery = match m {
             ServerMessage::Delivery {
                 id,
@@ -571,7 +578,10 @@ impl ViserHub {
                     format!(": {message}")
                 };
                 let status = status.name();
-                format!("grasp `{id}`: controller **{status}** ({attempts} publications){extra}")
+                format!(
+                    "grasp `{id}` in `{frame}`: controller **{status}** ({attempts} \
+                     publications){extra}"
+                )
             }
             ServerMessage::Error { message } => format!("send failed: {message}"),
             ServerMessage::Welcome { .. } => return,
@@ -987,14 +997,15 @@ fn act(
             if !bucket.take() {
                 return Some("too many sends: wait a moment".into());
             }
-            hub.lock().status.delivery = format!("sending grasp `{}` …", sel.grasp.id);
+            let frame = hub.out_frame(&sel.frame_id).to_string();
+            hub.lock().status.delivery = format!("sending grasp `{}` in `{frame}` …", sel.grasp.id);
             hub.changed();
             // The answer goes to the hub, so it is shown even if this viewer has gone.
             let hub = Arc::clone(hub);
             tokio::spawn(async move {
                 let id = sel.grasp.id.clone();
                 let r = tokio::task::spawn_blocking(move || out.send(&sel)).await;
-                hub.delivered(delivery_message(id, r));
+                hub.delivered(delivery_message(id, r), &frame);
             });
             None
         }
