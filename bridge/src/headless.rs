@@ -14,6 +14,7 @@
 
 use crate::camera::{CameraError, CameraIn};
 use crate::config::CameraSettings;
+use crate::placer::FailureStreak;
 use crate::robot::Robot;
 use crate::robot_frame::Placement;
 use crate::ros2::marker::{encode_marker_array, MARKER_ARRAY_HASH, MARKER_ARRAY_TYPE};
@@ -329,6 +330,15 @@ impl Headless {
         let robot = robot.cloned();
         let worker = std::thread::spawn(move || {
             let mut sequence = 0i64;
+            // Failures at the camera's rate are logged when they start and when they end.
+            let mut placing = FailureStreak::new(
+                "headless: clouds are not placed on the robot",
+                "headless: clouds are placed on the robot again",
+            );
+            let mut detecting = FailureStreak::new(
+                "headless detection failed",
+                "headless detection works again",
+            );
             while !s.load(Ordering::Relaxed) {
                 let Some(frame) = cam.wait_latest(Duration::from_millis(200)) else {
                     continue;
@@ -337,9 +347,12 @@ impl Headless {
                 // Where the camera was when it took this cloud (refused: another camera's
                 // cloud, or no transform to the base frame at its stamp).
                 let placed = match robot.as_ref().map(|r| r.place(&header)).transpose() {
-                    Ok(p) => p,
+                    Ok(p) => {
+                        placing.succeeded();
+                        p
+                    }
                     Err(e) => {
-                        tracing::warn!("headless: {e}");
+                        placing.failed(&e);
                         f.fetch_add(1, Ordering::Relaxed);
                         continue;
                     }
@@ -350,9 +363,12 @@ impl Headless {
                 };
                 let xyz: Vec<f32> = frame.cloud.cloud.points.iter().flatten().copied().collect();
                 let result = match detector.detect(&xyz, &request) {
-                    Ok(r) => r,
+                    Ok(r) => {
+                        detecting.succeeded();
+                        r
+                    }
                     Err(e) => {
-                        tracing::warn!("headless detection failed: {e}");
+                        detecting.failed(&e);
                         f.fetch_add(1, Ordering::Relaxed);
                         continue;
                     }

@@ -6,7 +6,7 @@
 //!
 //! The queue holds [`QUEUE`] clouds; when it is full the oldest is dropped and counted, as tf2's
 //! filter drops its oldest. Changes between placing and failing are logged once each, not per
-//! cloud, and `serve` says every [`HEALTH_PERIOD`] what came of the period's clouds
+//! cloud ([`FailureStreak`]), and `serve` says every [`HEALTH_PERIOD`] what came of the period's clouds
 //! ([`Following::since`]).
 
 use crate::robot::Robot;
@@ -106,7 +106,10 @@ impl Drop for Placer {
 
 /// The placer's loop: the oldest waiting cloud first, each with what is left of its own wait.
 fn place_all(shared: &(Mutex<State>, Condvar), robot: &Robot, wait: Duration) {
-    let mut unplaced = false;
+    let mut streak = FailureStreak::new(
+        "relayed clouds are not placed on the robot",
+        "relayed clouds are placed on the robot again",
+    );
     loop {
         let mut s = lock(shared);
         while s.pending.is_empty() && !s.closed {
@@ -124,19 +127,55 @@ fn place_all(shared: &(Mutex<State>, Condvar), robot: &Robot, wait: Duration) {
         match placed {
             Ok(_) => {
                 s.stats.placed += 1;
-                if unplaced {
-                    tracing::info!("relayed clouds are placed on the robot again");
-                    unplaced = false;
-                }
+                streak.succeeded();
             }
             Err(e) => {
                 s.stats.unplaced += 1;
-                if !unplaced {
-                    tracing::warn!("relayed clouds are not placed on the robot: {e}");
-                    unplaced = true;
-                }
+                streak.failed(&e);
             }
         }
+    }
+}
+
+/// A run of failures logged once: its first failure as a warning (with its reason), the first
+/// success after it as the recovery (with how many failed), nothing in between, so a broken
+/// `/tf` at a camera's rate is two log lines, not one a cloud.
+#[derive(Debug)]
+pub struct FailureStreak {
+    failing: &'static str,
+    recovered: &'static str,
+    failed: u64,
+}
+
+impl FailureStreak {
+    /// A streak said as `failing` (followed by the reason) and ended as `recovered`.
+    pub fn new(failing: &'static str, recovered: &'static str) -> Self {
+        Self {
+            failing,
+            recovered,
+            failed: 0,
+        }
+    }
+
+    /// One more failure, for `reason`; returns the warning when it starts a run.
+    pub fn failed(&mut self, reason: &dyn std::fmt::Display) -> Option<String> {
+        self.failed += 1;
+        let m = (self.failed == 1).then(|| format!("{}: {reason}", self.failing));
+        if let Some(m) = &m {
+            tracing::warn!("{m}");
+        }
+        m
+    }
+
+    /// A success; returns the recovery when it ends a run of failures.
+    pub fn succeeded(&mut self) -> Option<String> {
+        let m = (self.failed > 0)
+            .then(|| format!("{} (after {} failures)", self.recovered, self.failed));
+        if let Some(m) = &m {
+            tracing::info!("{m}");
+        }
+        self.failed = 0;
+        m
     }
 }
 
@@ -214,6 +253,27 @@ mod tests {
                 dropped,
             },
         }
+    }
+
+    #[test]
+    fn a_run_of_failures_is_said_once_and_so_is_its_end() {
+        let mut streak = FailureStreak::new(
+            "relayed clouds are not placed on the robot",
+            "relayed clouds are placed on the robot again",
+        );
+        assert_eq!(streak.succeeded(), None);
+        assert_eq!(
+            streak.failed(&"no /tf").as_deref(),
+            Some("relayed clouds are not placed on the robot: no /tf")
+        );
+        assert_eq!(streak.failed(&"no /tf"), None);
+        assert_eq!(streak.failed(&"another reason"), None);
+        assert_eq!(
+            streak.succeeded().as_deref(),
+            Some("relayed clouds are placed on the robot again (after 3 failures)")
+        );
+        assert_eq!(streak.succeeded(), None);
+        assert!(streak.failed(&"no /tf").is_some());
     }
 
     #[test]
