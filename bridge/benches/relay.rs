@@ -5,7 +5,9 @@
 //! Prints a Markdown table. `RELAY_SECONDS` (default 10) sets the streaming time, `RELAY_CLIENTS`
 //! (default "1,4") the client counts, `RELAY_POINTS` the cloud size; the bridge's resident memory
 //! is sampled every 5 s, and the range from 10 s on is printed (`RELAY_SECONDS=600` is the
-//! 10-minute soak).
+//! 10-minute soak). A last row relays to one client for a wrist camera (`[robot] tf = true`,
+//! the default `tf_wait_ms`) whose robot sends no `/tf` at all: each cloud waits for transforms
+//! that never come, and the relay's rate shows whether that wait holds it back.
 //!
 //! Run: `cargo bench -p tograsp-bridge --bench relay` (or `cargo xtask bench`).
 
@@ -17,9 +19,12 @@ use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use tograsp_bridge::config::{CameraSettings, HttpConfig};
 use tograsp_bridge::grasp_out::{demo_controller, AckStatus, GraspOut, GraspOutConfig};
+use tograsp_bridge::robot::Robot;
+use tograsp_bridge::robot_frame::{RobotConfig, RobotFrame};
 use tograsp_bridge::ros2::pointcloud2::{encode, Header, TYPE_HASH, TYPE_NAME};
 use tograsp_bridge::ros2::rmw::{Attachment, TopicKey};
 use tograsp_bridge::server::{relay_camera, router, ServerState};
+use tograsp_bridge::session::Distro;
 use tograsp_bridge::ws_protocol::decode_cloud;
 use tograsp_core::PointCloud;
 use tokio_tungstenite::tungstenite::Message;
@@ -67,19 +72,34 @@ fn main() {
         .collect();
     let rt = tokio::runtime::Runtime::new().expect("runtime");
     println!("relay: {points}-point clouds at 30 Hz for {seconds} s per row, Zenoh peer → bridge → websocket clients on 127.0.0.1");
-    println!("| clients | sent | received per client (mean) | rate per client (Hz) | latency p50 (ms) | p99 (ms) | RSS start → end (MiB) |\n|---|---|---|---|---|---|---|");
+    println!("| robot | clients | sent | received per client (mean) | rate per client (Hz) | latency p50 (ms) | p99 (ms) | RSS start → end (MiB) |\n|---|---|---|---|---|---|---|---|");
     for &k in &clients {
-        rt.block_on(relay_row(k, points, seconds));
+        rt.block_on(relay_row(k, points, seconds, false));
     }
+    rt.block_on(relay_row(1, points, seconds, true));
     rt.block_on(delivery_row());
 }
 
-async fn start_server(bridge: &zenoh::Session, max_points: usize) -> String {
+/// A wrist camera's robot (`tf = true`, the default wait) on `bridge`, whose `/tf` nobody sends.
+fn silent_wrist(bridge: &zenoh::Session) -> Robot {
+    let frame = RobotFrame::from_config(&RobotConfig {
+        base_frame: "panda_link0".into(),
+        tf: true,
+        ..RobotConfig::default()
+    })
+    .expect("tf config")
+    .expect("a base frame");
+    Robot::start(bridge, frame, 0, Distro::Jazzy).expect("robot on /tf")
+}
+
+async fn start_server(bridge: &zenoh::Session, max_points: usize, robot: Option<Robot>) -> String {
     let camera = CameraSettings {
         max_points,
         ..CameraSettings::default()
     };
-    let (clouds, _relay) = relay_camera(bridge, &camera, None).expect("camera");
+    let (clouds, relay) = relay_camera(bridge, &camera, robot).expect("camera");
+    // The relay (and its placer) lives as long as the server.
+    let relay = Arc::new(relay);
     let out =
         Arc::new(GraspOut::start(bridge, &GraspOutConfig::default(), None).expect("grasp out"));
     let http = HttpConfig {
@@ -92,14 +112,16 @@ async fn start_server(bridge: &zenoh::Session, max_points: usize) -> String {
         .expect("bind");
     let addr = listener.local_addr().expect("addr").to_string();
     tokio::spawn(async move {
+        let _relay = relay;
         let _ = axum::serve(listener, router(state)).await;
     });
     addr
 }
 
-async fn relay_row(k: usize, points: usize, seconds: f64) {
+async fn relay_row(k: usize, points: usize, seconds: f64, silent_tf: bool) {
     let (bridge, camera, _) = common::sessions();
-    let addr = start_server(&bridge, points).await;
+    let robot = silent_tf.then(|| silent_wrist(&bridge));
+    let addr = start_server(&bridge, points, robot).await;
     let mut tasks = Vec::new();
     for _ in 0..k {
         let url = format!("ws://{addr}/ws");
@@ -196,7 +218,12 @@ async fn relay_row(k: usize, points: usize, seconds: f64) {
         format!(" (from 10 s on: {lo:.0}–{hi:.0}, {} samples)", steady.len())
     };
     println!(
-        "| {k} | {sent} | {mean:.0} | {:.1} | {p50:.1} | {p99:.1} | {rss0:.0} → {:.0}{range} |",
+        "| {} | {k} | {sent} | {mean:.0} | {:.1} | {p50:.1} | {p99:.1} | {rss0:.0} → {:.0}{range} |",
+        if silent_tf {
+            "wrist camera, `/tf` silent"
+        } else {
+            "none"
+        },
         mean / seconds,
         rss_mib(),
     );
@@ -211,7 +238,7 @@ async fn delivery_row() {
         |_| {},
     )
     .expect("controller");
-    let addr = start_server(&bridge, 1000).await;
+    let addr = start_server(&bridge, 1000, None).await;
     let url = format!("ws://{addr}/ws?token=bench");
     let (mut ws, _) = tokio_tungstenite::connect_async(url)
         .await
