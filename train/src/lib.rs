@@ -18,6 +18,8 @@
 //! - [`heat_train`]: training and evaluating the visual affordance network.
 //! - [`ablation`]: the affordance ablation's runs, their learning curves and equal-step comparison.
 //! - [`cvae_train`]: training Baseline1, the conditional VAE.
+//! - [`train_bench`]: seconds per training step of each network on synthetic batches (no
+//!   dataset needed: `bench-train` on a GPU machine).
 //! - [`report`]: the results page — the paper's tables and plots from the training runs.
 //! - [`draw`] and [`inspect`]: PNG pictures of objects, views, grasps and heatmaps.
 
@@ -44,3 +46,4 @@ pub mod report;
 pub mod run;
 pub mod samples;
 pub mod schedule;
+pub mod train_bench;

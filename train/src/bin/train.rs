@@ -6,7 +6,7 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand, ValueEnum};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use tograsp_core::nets::affordance::{AffordanceNet, AffordanceNetConfig};
 use tograsp_core::nets::cvae::{Cvae, CvaeConfig};
 use tograsp_core::nets::evaluator::EvaluatorConfig;
@@ -561,6 +561,28 @@ enum Cmd {
         #[command(flatten)]
         depth: DepthSearchArgs,
     },
+    /// Seconds per training step of each network, lite and paper sizes, on `--device`, on
+    /// synthetic batches of the training commands' default shapes (the demo cloud, random grasps
+    /// and heat; the lite IEN with the shipped `--pool 8`): no dataset needed, so it runs on any
+    /// machine the binary reaches. Prints a table with the shipped lite runs' steps at each rate.
+    BenchTrain {
+        /// The cloud the batches are made of (any format `detect` reads).
+        #[arg(long, default_value = "static/demo/mug.pcd")]
+        cloud: PathBuf,
+        /// Sizes timed, comma-separated.
+        #[arg(long, value_enum, value_delimiter = ',', default_value = "lite,paper")]
+        sizes: Vec<Size>,
+        /// Networks timed, comma-separated: ien, evaluator, affordance, vae.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "ien,evaluator,affordance,vae"
+        )]
+        nets: Vec<String>,
+        /// Steps timed per network and size (the first, which compiles a GPU's kernels, apart).
+        #[arg(long, default_value_t = 4)]
+        steps: usize,
+    },
     /// Average several IEN weight files of one architecture (steps of one run, say) into one:
     /// each parameter the element-wise mean (stochastic weight averaging without its schedule).
     AverageIen {
@@ -721,6 +743,114 @@ fn save_average<M: burn::module::Module + Clone>(
         files.len(),
         out.display()
     );
+    Ok(())
+}
+
+/// The shipped lite networks' training steps (`static/models/README.md`), for `bench-train`'s
+/// projection: IEN, evaluator, affordance network, VAE.
+const SHIPPED_STEPS: [(&str, usize); 4] = [
+    ("ien", 42_000),
+    ("evaluator", 20_000),
+    ("affordance", 6_250),
+    ("vae", 20_000),
+];
+
+fn bench_train(
+    cloud: &Path,
+    sizes: &[Size],
+    nets: &[String],
+    steps: usize,
+    devices: &Devices,
+) -> Result<()> {
+    use tograsp_train::train_bench::{time_affordance, time_cvae, time_evaluator, time_ien};
+    if let Some(bad) = nets
+        .iter()
+        .find(|n| !SHIPPED_STEPS.iter().any(|(k, _)| k == n))
+    {
+        anyhow::bail!("unknown network {bad:?}: choose from ien, evaluator, affordance, vae");
+    }
+    let pts = tograsp_train::detect::read_cloud(cloud)?.cloud.points;
+    anyhow::ensure!(!pts.is_empty(), "{} holds no points", cloud.display());
+    println!(
+        "training steps on {} ({} points), devices {}, synthetic batches, {steps} steps each\n",
+        cloud.display(),
+        pts.len(),
+        devices
+    );
+    println!("| network | size | batch | first step (s) | s/step after it | the shipped lite run's steps | at this rate (h) | last loss |");
+    println!("|---|---|---|---|---|---|---|---|");
+    let out = std::env::temp_dir();
+    for &size in sizes {
+        let size_name = format!("{size:?}").to_lowercase();
+        for (name, shipped) in SHIPPED_STEPS {
+            if !nets.iter().any(|n| n == name) {
+                continue;
+            }
+            let ien_cfg = TrainConfig {
+                // The shipped lite IEN trains with pools of 8; the paper's IMLE has one pool.
+                pool: if matches!(size, Size::Lite) { 8 } else { 0 },
+                ..TrainConfig::new(size.config(), out.clone())
+            };
+            let (batch, t) = match name {
+                "ien" => (
+                    format!(
+                        "{} clouds × {} latents",
+                        ien_cfg.batch,
+                        ien_cfg.latents_per_cloud()
+                    ),
+                    time_ien(&pts, &ien_cfg, devices, steps),
+                ),
+                "evaluator" => {
+                    let cfg =
+                        size.evaluator(out.clone(), 0, 4, 32, LearningRate::constant(1e-3), 2);
+                    (
+                        format!("{} views × {} grasps", cfg.views, cfg.grasps),
+                        time_evaluator(&pts, &cfg, devices, steps),
+                    )
+                }
+                "affordance" => {
+                    let cfg = HeatTrainConfig {
+                        net: size
+                            .affordance(&["point".into(), "edge".into(), "mhsa".into()], false)?,
+                        steps: 0,
+                        batch: 8,
+                        lr: LearningRate::constant(1e-3),
+                        w_ce: 0.4,
+                        w_dice: 0.6,
+                        seed: 3,
+                        checkpoint_every: 50,
+                        out: out.clone(),
+                        init: None,
+                        mask_unlabelled: false,
+                        unlabelled_pairs: Vec::new(),
+                    };
+                    (
+                        format!("{} views × {} points", cfg.batch, cfg.net.points),
+                        time_affordance(&pts, &cfg, devices, steps),
+                    )
+                }
+                _ => {
+                    let cvae = size.vae();
+                    let base = TrainConfig {
+                        samples: 0,
+                        pool: 0,
+                        ..TrainConfig::new(cvae.ien.clone(), out.clone())
+                    };
+                    (
+                        format!("{} clouds × {} truths", base.batch, base.truths),
+                        time_cvae(&pts, &base, &cvae, devices, steps),
+                    )
+                }
+            };
+            println!(
+                "| {name} | {size_name} | {batch} | {:.3} | {:.3} | {shipped} | {:.1} | {:.4} |",
+                t.first,
+                t.per_step(),
+                t.per_step() * shipped as f64 / 3600.0,
+                t.loss
+            );
+        }
+    }
     Ok(())
 }
 
@@ -1127,6 +1257,12 @@ fn main() -> Result<()> {
             );
             Ok(())
         }
+        Cmd::BenchTrain {
+            cloud,
+            sizes,
+            nets,
+            steps,
+        } => bench_train(&cloud, &sizes, &nets, steps, &devices),
         Cmd::BenchPipeline {
             cloud,
             candidates,
