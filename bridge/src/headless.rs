@@ -14,7 +14,6 @@
 
 use crate::camera::{CameraError, CameraIn};
 use crate::config::CameraSettings;
-use crate::placer::FailureStreak;
 use crate::robot::Robot;
 use crate::robot_frame::Placement;
 use crate::ros2::marker::{encode_marker_array, MARKER_ARRAY_HASH, MARKER_ARRAY_TYPE};
@@ -23,6 +22,7 @@ use crate::ros2::pose::{encode_pose_array, Pose, POSE_ARRAY_HASH, POSE_ARRAY_TYP
 use crate::ros2::rmw::{
     default_qos_token, endpoint_token, node_token, Attachment, Entity, RmwError, TopicKey,
 };
+use crate::streak::FailureStreak;
 use serde::Deserialize;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};

@@ -3,7 +3,7 @@
 //! The bridge relays camera clouds from Zenoh (as ROS 2 publishes them through rmw_zenoh or
 //! zenoh-bridge-ros2dds) to browsers and the operator's selected grasp back to the robot.
 //!
-//! The networking modules (the first five below, and `tf_in`, `robot` and `placer`) need the default `net` feature; without it the
+//! The networking modules (the first five below, and `tf_in`, `robot`, `placer` and `streak`) need the default `net` feature; without it the
 //! crate is only the wire formats and messages, as the fuzz targets use it.
 //!
 //! - [`session`]: the Zenoh session (peer or client, explicit endpoints, scouting off).
@@ -23,6 +23,7 @@
 //! - [`robot`]: `[robot]` at work: each cloud's camera pose, fixed or from `/tf`, remembered.
 //! - [`placer`]: the relayed clouds placed on the robot off the relay's thread, each waiting for
 //!   `/tf` in a queue of its own.
+//! - [`streak`]: a run of failures logged when it starts and when it ends, not per cloud.
 //!
 //! The ROS 2 wire formats it speaks:
 //!
@@ -54,6 +55,8 @@ pub mod selection;
 pub mod server;
 #[cfg(feature = "net")]
 pub mod session;
+#[cfg(feature = "net")]
+pub mod streak;
 pub mod tf_buffer;
 #[cfg(feature = "net")]
 pub mod tf_in;

@@ -12,6 +12,7 @@
 use crate::robot::Robot;
 use crate::robot_frame::CameraPose;
 use crate::ros2::pointcloud2::Header;
+use crate::streak::FailureStreak;
 use crate::tf_in::TfStats;
 use std::collections::VecDeque;
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
@@ -137,48 +138,6 @@ fn place_all(shared: &(Mutex<State>, Condvar), robot: &Robot, wait: Duration) {
     }
 }
 
-/// A run of failures logged once: its first failure as a warning (with its reason), the first
-/// success after it as the recovery (with how many failed), nothing in between, so a broken
-/// `/tf` at a camera's rate is two log lines, not one a cloud.
-#[derive(Debug)]
-pub struct FailureStreak {
-    failing: &'static str,
-    recovered: &'static str,
-    failed: u64,
-}
-
-impl FailureStreak {
-    /// A streak said as `failing` (followed by the reason) and ended as `recovered`.
-    pub fn new(failing: &'static str, recovered: &'static str) -> Self {
-        Self {
-            failing,
-            recovered,
-            failed: 0,
-        }
-    }
-
-    /// One more failure, for `reason`; returns the warning when it starts a run.
-    pub fn failed(&mut self, reason: &dyn std::fmt::Display) -> Option<String> {
-        self.failed += 1;
-        let m = (self.failed == 1).then(|| format!("{}: {reason}", self.failing));
-        if let Some(m) = &m {
-            tracing::warn!("{m}");
-        }
-        m
-    }
-
-    /// A success; returns the recovery when it ends a run of failures.
-    pub fn succeeded(&mut self) -> Option<String> {
-        let m = (self.failed > 0)
-            .then(|| format!("{} (after {} failures)", self.recovered, self.failed));
-        if let Some(m) = &m {
-            tracing::info!("{m}");
-        }
-        self.failed = 0;
-        m
-    }
-}
-
 /// How the robot is followed at one moment: what the `/tf` listener received (`None`: a fixed
 /// camera) and what the placer did with the relayed clouds.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -253,27 +212,6 @@ mod tests {
                 dropped,
             },
         }
-    }
-
-    #[test]
-    fn a_run_of_failures_is_said_once_and_so_is_its_end() {
-        let mut streak = FailureStreak::new(
-            "relayed clouds are not placed on the robot",
-            "relayed clouds are placed on the robot again",
-        );
-        assert_eq!(streak.succeeded(), None);
-        assert_eq!(
-            streak.failed(&"no /tf").as_deref(),
-            Some("relayed clouds are not placed on the robot: no /tf")
-        );
-        assert_eq!(streak.failed(&"no /tf"), None);
-        assert_eq!(streak.failed(&"another reason"), None);
-        assert_eq!(
-            streak.succeeded().as_deref(),
-            Some("relayed clouds are placed on the robot again (after 3 failures)")
-        );
-        assert_eq!(streak.succeeded(), None);
-        assert!(streak.failed(&"no /tf").is_some());
     }
 
     #[test]
