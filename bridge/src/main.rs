@@ -253,7 +253,7 @@ fn main() -> Result<()> {
                             published = s.published,
                             failed = s.failed,
                             tf_messages = tf.messages,
-                            tf_refused = tf.refused + tf.malformed + tf.bad_attachment,
+                            tf_refused = tf.rejected(),
                             "headless"
                         ),
                         None => {

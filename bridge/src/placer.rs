@@ -88,11 +88,6 @@ impl Placer {
     pub fn stats(&self) -> PlacementStats {
         lock(&self.shared).stats
     }
-
-    /// How many clouds are waiting for their transforms now.
-    pub fn waiting(&self) -> usize {
-        lock(&self.shared).pending.len()
-    }
 }
 
 impl Drop for Placer {
@@ -173,8 +168,7 @@ impl Following {
         let tf = match (self.tf, before.tf) {
             (Some(n), Some(b)) => {
                 let messages = n.messages.saturating_sub(b.messages);
-                let refused = (n.refused + n.malformed + n.bad_attachment)
-                    .saturating_sub(b.refused + b.malformed + b.bad_attachment);
+                let refused = n.rejected().saturating_sub(b.rejected());
                 match (messages, refused) {
                     (0, 0) => "; no /tf or /tf_static message came".to_string(),
                     (m, 0) => format!("; {m} TF messages"),

@@ -94,6 +94,14 @@ pub struct TfStats {
     pub bad_attachment: u64,
 }
 
+impl TfStats {
+    /// What was turned away, of every kind: refused transforms, malformed samples and samples
+    /// without a valid attachment.
+    pub fn rejected(&self) -> u64 {
+        self.refused + self.malformed + self.bad_attachment
+    }
+}
+
 struct State {
     buffer: TfBuffer,
     stats: TfStats,

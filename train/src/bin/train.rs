@@ -786,20 +786,18 @@ fn bench_train(
             if !nets.iter().any(|n| n == name) {
                 continue;
             }
-            let ien_cfg = TrainConfig {
-                // The shipped lite IEN trains with pools of 8; the paper's IMLE has one pool.
-                pool: if matches!(size, Size::Lite) { 8 } else { 0 },
-                ..TrainConfig::new(size.config(), out.clone())
-            };
             let (batch, t) = match name {
-                "ien" => (
-                    format!(
-                        "{} clouds × {} latents",
-                        ien_cfg.batch,
-                        ien_cfg.latents_per_cloud()
-                    ),
-                    time_ien(&pts, &ien_cfg, devices, steps),
-                ),
+                "ien" => {
+                    let cfg = TrainConfig {
+                        // The shipped lite IEN trains with pools of 8; the paper's IMLE has one.
+                        pool: if matches!(size, Size::Lite) { 8 } else { 0 },
+                        ..TrainConfig::new(size.config(), out.clone())
+                    };
+                    (
+                        format!("{} clouds × {} latents", cfg.batch, cfg.latents_per_cloud()),
+                        time_ien(&pts, &cfg, devices, steps),
+                    )
+                }
                 "evaluator" => {
                     let cfg =
                         size.evaluator(out.clone(), 0, 4, 32, LearningRate::constant(1e-3), 2);
@@ -833,7 +831,6 @@ fn bench_train(
                     let cvae = size.vae();
                     let base = TrainConfig {
                         samples: 0,
-                        pool: 0,
                         ..TrainConfig::new(cvae.ien.clone(), out.clone())
                     };
                     (
