@@ -10,7 +10,7 @@
 //! ([`Following::since`]).
 
 use crate::robot::Robot;
-use crate::robot_frame::CameraPose;
+use crate::robot_frame::{CameraPose, Placement, RobotFrameError};
 use crate::ros2::pointcloud2::Header;
 use crate::streak::FailureStreak;
 use crate::tf_in::TfStats;
@@ -24,6 +24,10 @@ pub const QUEUE: usize = 64;
 
 /// How often `serve` says how the robot is followed.
 pub const HEALTH_PERIOD: Duration = Duration::from_secs(30);
+
+/// How long the placer waits for a transform before it looks whether it was stopped: a
+/// `tf_wait_ms` of up to 10 s never holds up `serve`'s shutdown.
+pub const POLL: Duration = Duration::from_millis(50);
 
 /// What the placer did with the clouds handed to it.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -45,7 +49,8 @@ struct State {
 
 type Shared = Arc<(Mutex<State>, Condvar)>;
 
-/// A running placer; dropping it finishes the cloud being placed and stops.
+/// A running placer; dropping it stops it within [`POLL`], the cloud waiting for its transform
+/// left unplaced.
 pub struct Placer {
     shared: Shared,
     thread: Option<JoinHandle<()>>,
@@ -118,7 +123,9 @@ fn place_all(shared: &(Mutex<State>, Condvar), robot: &Robot, wait: Duration) {
             continue;
         };
         drop(s);
-        let placed = robot.place_by(&header, Some(arrived + wait));
+        let Some(placed) = place_unless_closed(shared, robot, &header, arrived + wait) else {
+            return;
+        };
         let mut s = lock(shared);
         match placed {
             Ok(_) => {
@@ -129,6 +136,31 @@ fn place_all(shared: &(Mutex<State>, Condvar), robot: &Robot, wait: Duration) {
                 s.stats.unplaced += 1;
                 streak.failed(&e);
             }
+        }
+    }
+}
+
+/// Place `header` by `deadline`, waiting for its transform [`POLL`] at a time; `None` when the
+/// placer is closed before it is placed or refused.
+fn place_unless_closed(
+    shared: &(Mutex<State>, Condvar),
+    robot: &Robot,
+    header: &Header,
+    deadline: Instant,
+) -> Option<Result<Placement, RobotFrameError>> {
+    loop {
+        let slice = (Instant::now() + POLL).min(deadline);
+        let placed = robot.place_by(header, Some(slice));
+        if lock(shared).closed {
+            return None;
+        }
+        match placed {
+            // Only a transform not there yet is worth waiting on; any other refusal is final.
+            // A lookup that does not wait itself must not spin: the rest of the slice is slept.
+            Err(RobotFrameError::NoTransform { .. }) if slice < deadline => {
+                std::thread::sleep(slice.saturating_duration_since(Instant::now()));
+            }
+            done => return Some(done),
         }
     }
 }

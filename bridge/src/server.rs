@@ -311,11 +311,19 @@ pub(crate) fn delivery_message(
 /// The running relay: its thread and, with a robot, the placer its clouds go to.
 pub struct Relay {
     /// The relay's thread; it ends when every receiver of the slot is gone.
-    pub thread: std::thread::JoinHandle<()>,
+    thread: std::thread::JoinHandle<()>,
     placer: Option<Arc<Placer>>,
 }
 
 impl Relay {
+    /// Wait for the relay to end, once every receiver of its slot is gone (it looks every
+    /// 200 ms), and for its placer to stop (within [`crate::placer::POLL`], whatever
+    /// `tf_wait_ms` is); `Err` if its thread panicked.
+    pub fn join(self) -> std::thread::Result<()> {
+        drop(self.placer);
+        self.thread.join()
+    }
+
     /// What the placer did with the relayed clouds (`None`: no `[robot]`).
     pub fn placement_stats(&self) -> Option<PlacementStats> {
         self.placer.as_ref().map(|p| p.stats())

@@ -2,7 +2,8 @@
 //! while the robot's `/tf` is silent, every camera cloud still reaches the browsers' slot at the
 //! camera's rate, though each waits up to `tf_wait_ms` (here the longest allowed, 10 s) for its
 //! transforms; when `/tf` arrives, the clouds that waited are placed, and their poses are
-//! remembered after `/tf`'s history has moved on.
+//! remembered after `/tf`'s history has moved on. A relay stopped while its clouds wait on a
+//! silent `/tf` stops at once, its placer with it, not a `tf_wait_ms` later.
 
 mod common;
 
@@ -27,8 +28,8 @@ fn a_silent_tf_holds_back_no_relayed_cloud_and_the_clouds_are_placed_when_it_spe
     common::within(90, silent_then_speaking);
 }
 
-fn silent_then_speaking() {
-    let (bridge, robot_side, _) = common::sessions();
+/// A wrist camera on the bridge's session whose clouds wait the longest allowed for `/tf`.
+fn wrist_robot(bridge: &zenoh::Session) -> Robot {
     let frame = RobotFrame::from_config(&RobotConfig {
         base_frame: "panda_link0".into(),
         camera_frame: CAMERA.into(),
@@ -38,7 +39,12 @@ fn silent_then_speaking() {
     })
     .expect("tf config")
     .expect("a base frame");
-    let robot = Robot::start(&bridge, frame, 0, Distro::Jazzy).expect("robot on /tf");
+    Robot::start(bridge, frame, 0, Distro::Jazzy).expect("robot on /tf")
+}
+
+fn silent_then_speaking() {
+    let (bridge, robot_side, _) = common::sessions();
+    let robot = wrist_robot(&bridge);
     let camera = CameraSettings::default();
     let (clouds, relay) = relay_camera(&bridge, &camera, Some(robot.clone())).expect("relay");
     std::thread::sleep(Duration::from_millis(500));
@@ -138,5 +144,43 @@ fn silent_then_speaking() {
         moved < 1e-6 && turned < 1e-6,
         "{:?} is not {want:?}",
         third.camera_in_base()
+    );
+}
+
+#[test]
+fn a_relay_stopped_while_its_clouds_wait_on_a_silent_tf_stops_at_once() {
+    common::within(60, stopped_while_waiting);
+}
+
+fn stopped_while_waiting() {
+    let (bridge, robot_side, _) = common::sessions();
+    let camera = CameraSettings::default();
+    let (clouds, relay) =
+        relay_camera(&bridge, &camera, Some(wrist_robot(&bridge))).expect("relay");
+    std::thread::sleep(Duration::from_millis(500));
+    let key = ros2dds_key(&camera.topic).expect("a topic");
+    for i in 0..2 {
+        let cloud = PointCloud::from_points(vec![[0.0, 0.0, 0.5]; 3]);
+        robot_side
+            .put(
+                key.as_str(),
+                encode(&cloud, &Header::at(T0 + i * S, CAMERA), false),
+            )
+            .wait()
+            .expect("put");
+    }
+    common::wait_until(|| clouds.borrow().is_some(), |relayed| *relayed);
+    // The placer has the clouds and waits on /tf for the first.
+    std::thread::sleep(Duration::from_millis(300));
+    let waiting = relay.placement_stats().expect("a placer");
+    assert_eq!(waiting.placed + waiting.unplaced, 0, "{waiting:?}");
+    // The browsers' slot goes: the relay's thread ends, and with it the placer.
+    let started = Instant::now();
+    drop(clouds);
+    relay.join().expect("the relay's thread");
+    let took = started.elapsed();
+    assert!(
+        took < Duration::from_secs(2),
+        "stopping the relay took {took:?}, with tf_wait_ms {MAX_TF_WAIT_MS}"
     );
 }
