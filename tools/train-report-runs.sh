@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The runs docs/results.md measures beside the shipped networks (static/models, Baseline1's VAE
-# among them): the latent-length sweep and the affordance ablation (the paper's leave-one-stream-out
+# among them): the latent-length sweep (lengths 1, 2, 4, 8, each with LATENT_SEEDS training seeds,
+# on the shipped IEN's recipe: a pool of 8 latent samples per ground truth, the rate decaying on a
+# cosine to zero at the last step so each run ends settled) and the affordance ablation (the paper's leave-one-stream-out
 # variants, the full network and the full network on coordinates only, all for the same steps and
 # seed). Each run resumes from its folder's checkpoint, so a cut script picks up where it stopped.
 # Then:
@@ -18,6 +20,8 @@
 #   AFFORDANCE_STEPS  the ablation's steps per run (default 4000)
 #   STAGE             steps per stage (default 250)
 #   LATENT_STEPS      the latent sweep's steps per run (default 6000)
+#   LATENT_SEEDS      the latent sweep's training seeds (default "1 2"): run ien-latent-<L>-s<seed>
+#   SKIP_ABLATION     1: train the latent sweep alone
 #   JOBS              runs training at once (default 1)
 #   RAYON_NUM_THREADS threads per run (default 1: JOBS=2 then fills a 2-core machine)
 #   TOGRASP_DEVICE    flex (default) or wgpu (builds with `--features wgpu`)
@@ -31,6 +35,7 @@ RUNS=${RUNS:-runs}
 AFFORDANCE_STEPS=${AFFORDANCE_STEPS:-4000}
 STAGE=${STAGE:-250}
 LATENT_STEPS=${LATENT_STEPS:-6000}
+LATENT_SEEDS=${LATENT_SEEDS:-1 2}
 JOBS=${JOBS:-1}
 DEVICE=${TOGRASP_DEVICE:-flex}
 export RAYON_NUM_THREADS=${RAYON_NUM_THREADS:-1}
@@ -78,9 +83,18 @@ stage() {
 }
 export -f stage
 
-for l in 1 2 4 8; do
-  train "ien-latent-$l" "$LATENT_STEPS" ien --latent "$l"
+# Seed by seed, so that a cut sweep has every length at its first seeds.
+SWEEP=()
+for seed in $LATENT_SEEDS; do
+  for l in 1 2 4 8; do
+    SWEEP+=("ien-latent-$l-s$seed|ien --latent $l --seed $seed --pool 8 --lr-schedule cosine")
+  done
 done
+echo "== the latent sweep to step $LATENT_STEPS ($JOBS at once)"
+printf '%s\n' "${SWEEP[@]}" |
+  STEPS=$LATENT_STEPS xargs -d '\n' -P "$JOBS" -I{} bash -c \
+    'IFS="|" read -r name args <<< "$1"; read -ra a <<< "$args"; train "$name" "$STEPS" "${a[@]}"' _ {}
+[[ ${SKIP_ABLATION:-0} == 1 ]] && { echo "== done (the sweep alone): $(date)"; exit 0; }
 
 ABLATION=(
   "affordance-edge-mhsa|affordance --streams edge,mhsa"
