@@ -20,8 +20,13 @@ use std::path::PathBuf;
 use std::process::{Command, ExitCode};
 use std::time::Instant;
 
+/// The workspace root: from the `CARGO_MANIFEST_DIR` that `cargo xtask` (`cargo run`) sets, so
+/// that a binary another checkout built into a shared target folder still works on this one;
+/// the folder it was built in otherwise.
 fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+    std::env::var_os("CARGO_MANIFEST_DIR")
+        .map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")), PathBuf::from)
+        .join("..")
 }
 
 /// `$var`, else `in_home` under `$HOME` (`/tmp` without one).
