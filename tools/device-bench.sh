@@ -55,9 +55,11 @@ run() {
   # NVIDIA's Vulkan driver lives in libGLX_nvidia.so.0; a container given the GPU without its
   # graphics files lacks the manifest that names it, so write one where it is missing.
   local nvidia_icd=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
-  if [[ $DEVICE != *cpu* ]] && [[ -f $nvidia_icd ]] && ! ls /usr/share/vulkan/icd.d/nvidia* /etc/vulkan/icd.d/nvidia* >/dev/null 2>&1; then
+  if [[ $DEVICE == *cpu* ]] || ls /usr/share/vulkan/icd.d/nvidia* /etc/vulkan/icd.d/nvidia* >/dev/null 2>&1; then
+    : # lavapipe, or a driver Vulkan already finds
+  elif [[ -f $nvidia_icd ]]; then
     export VK_DRIVER_FILES=$nvidia_icd VK_ICD_FILENAMES=$nvidia_icd
-  elif [[ $DEVICE != *cpu* ]] && ! ls /usr/share/vulkan/icd.d/nvidia* /etc/vulkan/icd.d/nvidia* >/dev/null 2>&1; then
+  else
     local glx
     glx=$(ldconfig -p | awk '/libGLX_nvidia\.so\.0 .*x86-64/ {print $NF; exit}')
     if [[ -n $glx ]]; then

@@ -1116,11 +1116,11 @@ coverage: means over the test split's (category, task) cells, 100 raw proposals 
     );
     let lengths = sweep_means(&sweep);
     for m in &lengths {
-        let runs_of: Vec<&SweepPoint> = sweep.iter().filter(|p| p.latent == m.latent).collect();
-        let seeds: Vec<String> = runs_of.iter().map(|p| p.train_seed.to_string()).collect();
-        let mut steps: Vec<&str> = runs_of.iter().map(|p| p.steps.as_str()).collect();
+        let runs = runs_of(&sweep, m.latent);
+        let seeds: Vec<String> = runs.iter().map(|p| p.train_seed.to_string()).collect();
+        let mut steps: Vec<&str> = runs.iter().map(|p| p.steps.as_str()).collect();
         steps.dedup();
-        let each: Vec<String> = runs_of.iter().map(|p| format!("{:.4}", p.esm)).collect();
+        let each: Vec<String> = runs.iter().map(|p| format!("{:.4}", p.esm)).collect();
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {:.4} | {:.4} |",
@@ -1158,22 +1158,20 @@ struct SweepMean {
     spread: f32,
 }
 
+/// The runs of `sweep` with latent length `l`, in their order there.
+fn runs_of(sweep: &[SweepPoint], l: usize) -> Vec<&SweepPoint> {
+    sweep.iter().filter(|p| p.latent == l).collect()
+}
+
 /// Each latent length's mean over its runs in `sweep`, in [`LATENT_LENGTHS`]' order; lengths
 /// without runs are left out.
 fn sweep_means(sweep: &[SweepPoint]) -> Vec<SweepMean> {
     LATENT_LENGTHS
         .iter()
         .filter_map(|&l| {
-            let esm: Vec<f32> = sweep
-                .iter()
-                .filter(|p| p.latent == l)
-                .map(|p| p.esm)
-                .collect();
-            let cov: Vec<f32> = sweep
-                .iter()
-                .filter(|p| p.latent == l)
-                .map(|p| p.coverage)
-                .collect();
+            let runs = runs_of(sweep, l);
+            let esm: Vec<f32> = runs.iter().map(|p| p.esm).collect();
+            let cov: Vec<f32> = runs.iter().map(|p| p.coverage).collect();
             let hi = esm.iter().copied().fold(f32::MIN, f32::max);
             let lo = esm.iter().copied().fold(f32::MAX, f32::min);
             Some(SweepMean {
@@ -1226,21 +1224,22 @@ fn sweep_verdict(lengths: &[SweepMean]) -> String {
         .filter(|m| m.esm - best.esm > w)
         .map(|m| m.latent.to_string())
         .collect();
-    let level = ranked.len() - 1 - behind.len();
-    match (level, behind.is_empty()) {
-        (0, _) => s.push_str("the sweep picks it, every other length behind by more than that."),
-        (_, true) => s.push_str("the sweep does not pick a length, every other within that of it."),
-        (_, false) => {
-            let _ = write!(
-                s,
-                "the sweep does not pick one length; {} {} behind by more than that.",
-                match &behind[..] {
-                    [one] => format!("length {one}"),
-                    [first @ .., last] => format!("lengths {} and {last}", first.join(", ")),
-                    [] => String::new(),
-                },
-                if behind.len() == 1 { "is" } else { "are" }
-            );
+    if behind.len() == ranked.len() - 1 {
+        s.push_str("the sweep picks it, every other length behind by more than that.");
+    } else {
+        match behind.split_last() {
+            None => s.push_str("the sweep does not pick a length, every other within that of it."),
+            Some((last, first)) => {
+                let (named, verb) = if first.is_empty() {
+                    (format!("length {last}"), "is")
+                } else {
+                    (format!("lengths {} and {last}", first.join(", ")), "are")
+                };
+                let _ = write!(
+                    s,
+                    "the sweep does not pick one length; {named} {verb} behind by more than that."
+                );
+            }
         }
     }
     s.push('\n');
