@@ -4,7 +4,10 @@
 # on the shipped IEN's recipe: a pool of 8 latent samples per ground truth, the rate decaying on a
 # cosine to zero at the last step so each run ends settled) and the affordance ablation (the paper's leave-one-stream-out
 # variants, the full network and the full network on coordinates only, all for the same steps and
-# seed). Each run resumes from its folder's checkpoint, so a cut script picks up where it stopped.
+# seed, on one cosine rate over all their steps so that each ends settled). Each run resumes from
+# its folder's checkpoint, so a cut script picks up where it stopped; each keeps the arguments it
+# was started with (args.txt) and refuses to go on with others, so a folder trained on an older
+# recipe is never taken on with a new one.
 # Then:
 #   cargo run --release -p tograsp-train --bin tograsp-train -- report
 # (Baseline1 is retrained with `tograsp-train cvae --steps 20000 --out runs/cvae-lite`, the shipped
@@ -20,7 +23,7 @@
 #   AFFORDANCE_STEPS  the ablation's steps per run (default 4000)
 #   STAGE             steps per stage (default 250)
 #   LATENT_STEPS      the latent sweep's steps per run (default 6000)
-#   LATENT_SEEDS      the latent sweep's training seeds (default "1 2"): run ien-latent-<L>-s<seed>
+#   LATENT_SEEDS      the latent sweep's training seeds (default "1 2 3"): run ien-latent-<L>-s<seed>
 #   SKIP_ABLATION     1: train the latent sweep alone
 #   JOBS              runs training at once (default 1)
 #   RAYON_NUM_THREADS threads per run (default 1: JOBS=2 then fills a 2-core machine)
@@ -35,7 +38,7 @@ RUNS=${RUNS:-runs}
 AFFORDANCE_STEPS=${AFFORDANCE_STEPS:-4000}
 STAGE=${STAGE:-250}
 LATENT_STEPS=${LATENT_STEPS:-6000}
-LATENT_SEEDS=${LATENT_SEEDS:-1 2}
+LATENT_SEEDS=${LATENT_SEEDS:-1 2 3}
 JOBS=${JOBS:-1}
 DEVICE=${TOGRASP_DEVICE:-flex}
 export RAYON_NUM_THREADS=${RAYON_NUM_THREADS:-1}
@@ -65,6 +68,16 @@ train() {
   if reached "$name" "$steps"; then
     echo "== $name is at step $steps or beyond"
     return 0
+  fi
+  local args="$RUNS/$name/args.txt"
+  if [[ -e $args ]]; then
+    [[ $(cat "$args") == "$*" ]] ||
+      { echo "!! $name was started with \"$(cat "$args")\", not \"$*\": move $RUNS/$name aside"; return 1; }
+  elif [[ -n $(step_of "$name") ]]; then
+    echo "!! $name has a checkpoint but no args.txt (an older recipe?): move $RUNS/$name aside"
+    return 1
+  else
+    echo "$*" > "$args"
   fi
   echo "== $name to step $steps"
   "$T" --device "$DEVICE" "$@" --steps "$steps" --out "$RUNS/$name" >> "$RUNS/$name/train.log" 2>&1 ||
@@ -96,12 +109,14 @@ printf '%s\n' "${SWEEP[@]}" |
     'IFS="|" read -r name args <<< "$1"; read -ra a <<< "$args"; train "$name" "$STEPS" "${a[@]}"' _ {}
 [[ ${SKIP_ABLATION:-0} == 1 ]] && { echo "== done (the sweep alone): $(date)"; exit 0; }
 
+# One cosine over all AFFORDANCE_STEPS, though each stage's command trains only to its stage.
+RATE="--lr-schedule cosine --lr-horizon $AFFORDANCE_STEPS"
 ABLATION=(
-  "affordance-edge-mhsa|affordance --streams edge,mhsa"
-  "affordance-point-mhsa|affordance --streams point,mhsa"
-  "affordance-point-edge|affordance --streams point,edge"
-  "affordance-all|affordance --streams point,edge,mhsa"
-  "affordance-coords|affordance --streams point,edge,mhsa --coords-only"
+  "affordance-edge-mhsa|affordance --streams edge,mhsa $RATE"
+  "affordance-point-mhsa|affordance --streams point,mhsa $RATE"
+  "affordance-point-edge|affordance --streams point,edge $RATE"
+  "affordance-all|affordance --streams point,edge,mhsa $RATE"
+  "affordance-coords|affordance --streams point,edge,mhsa --coords-only $RATE"
 )
 target=0
 while ((target < AFFORDANCE_STEPS)); do

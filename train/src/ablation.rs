@@ -409,6 +409,7 @@ with no weights says so in its row.\n\n"
 column).\n\n"
             .to_string(),
     };
+    md += &recipes(runs);
     md += TABLE_HEAD;
     let mut csv = format!("{RECORD_HEADER}\n");
     for (v, curve) in ABLATION.iter().zip(curves) {
@@ -437,6 +438,30 @@ column).\n\n"
         }
     }
     (md, csv)
+}
+
+/// The training arguments run folder `dir` was started with: its `args.txt`, which
+/// `tools/train-report-runs.sh` writes when it starts a run and checks when it takes one on.
+pub fn run_args(dir: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(dir.join("args.txt")).ok()?;
+    let args = text.trim();
+    (!args.is_empty()).then(|| args.to_string())
+}
+
+/// The sentence naming how each ablation run under `runs` was trained (its [`run_args`]), for
+/// the runs that say; nothing when none does (their folders are gone, or predate `args.txt`).
+fn recipes(runs: &Path) -> String {
+    let named: Vec<String> = ABLATION
+        .iter()
+        .filter_map(|v| Some(format!("`{}`", run_args(&runs.join(v.name))?)))
+        .collect();
+    if named.is_empty() {
+        return String::new();
+    }
+    format!(
+        "Training arguments (each run folder's `args.txt`, beside `--steps` and `--out`): {}.\n\n",
+        named.join(", ")
+    )
 }
 
 /// The variants of `curves` ([`measure_runs`], in [`ABLATION`] order) measured at one step or
@@ -674,6 +699,33 @@ mod tests {
         let (md, _) = ablation_table(&none, Path::new("runs"), m);
         assert!(
             md.starts_with("No run of the ablation has weights yet"),
+            "{md}"
+        );
+    }
+
+    #[test]
+    fn the_table_names_the_arguments_each_run_folder_was_started_with() {
+        let runs = std::env::temp_dir().join(format!("tograsp-recipes-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&runs);
+        let m = Measure { views: 3, seed: 13 };
+        let none = vec![Ok(Curve::new()); ABLATION.len()];
+        // No folder says how it was trained: no sentence.
+        assert!(!ablation_table(&none, &runs, m).0.contains("args.txt"));
+        for (v, args) in [
+            (
+                &ABLATION[0],
+                "affordance --streams edge,mhsa --lr-schedule cosine\n",
+            ),
+            (&ABLATION[3], "  \n"),
+        ] {
+            std::fs::create_dir_all(runs.join(v.name)).unwrap();
+            std::fs::write(runs.join(v.name).join("args.txt"), args).unwrap();
+        }
+        let (md, _) = ablation_table(&none, &runs, m);
+        let _ = std::fs::remove_dir_all(&runs);
+        // The one that says is named; a blank args.txt says nothing.
+        assert!(
+            md.contains("`args.txt`, beside `--steps` and `--out`): `affordance --streams edge,mhsa --lr-schedule cosine`.\n"),
             "{md}"
         );
     }

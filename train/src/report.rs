@@ -1133,6 +1133,7 @@ coverage: means over the test split's (category, task) cells, 100 raw proposals 
         );
     }
     md += &sweep_verdict(&lengths);
+    md += &sweep_paired(&sweep, &lengths);
     if !recorded.is_empty() {
         md += &recorded_note(&recorded, runs, LATENT_RECORD, measure);
     }
@@ -1244,6 +1245,49 @@ fn sweep_verdict(lengths: &[SweepMean]) -> String {
     }
     s.push('\n');
     s
+}
+
+/// Seed by seed, how often the lowest-mean length of `lengths` ([`sweep_means`] of `sweep`) has
+/// the lower ESM than each other length, and by how much on the mean. The runs of one training
+/// seed train on the same batches (each step's drawn from the seed and the step), so within a
+/// seed two lengths differ in their networks alone, and a length that wins with every seed
+/// wins more surely than the means say. Nothing where no seed has the best length and another.
+fn sweep_paired(sweep: &[SweepPoint], lengths: &[SweepMean]) -> String {
+    let Some(best) = lengths.iter().min_by(|a, b| a.esm.total_cmp(&b.esm)) else {
+        return String::new();
+    };
+    let mut parts = Vec::new();
+    for other in lengths.iter().filter(|m| m.latent != best.latent) {
+        let gaps: Vec<f32> = runs_of(sweep, best.latent)
+            .iter()
+            .filter_map(|b| {
+                let o = runs_of(sweep, other.latent)
+                    .into_iter()
+                    .find(|o| o.train_seed == b.train_seed)?;
+                Some(o.esm - b.esm)
+            })
+            .collect();
+        let Some(gap) = mean(&gaps) else {
+            continue;
+        };
+        let below = gaps.iter().filter(|&&g| g > 0.0).count();
+        let n = gaps.len();
+        let seeds = if n == 1 { "seed" } else { "seeds" };
+        parts.push(format!(
+            "length {}'s with {below} of {n} {seeds} ({gap:+.4} on the mean)",
+            other.latent
+        ));
+    }
+    if parts.is_empty() {
+        return String::new();
+    }
+    format!(
+        "
+Seed by seed (the runs of one training seed train on the same batches, so within a seed \
+the lengths differ in their networks alone), length {}'s ESM is below {}.\n",
+        best.latent,
+        parts.join(", ")
+    )
 }
 
 /// Seed of the latent sweep's test views.
@@ -1736,6 +1780,13 @@ mod tests {
         }
     }
 
+    /// Runs of the latent sweep at 6,000 steps from (length, seed, ESM), all of one coverage.
+    fn esm_runs(runs: &[(usize, u64, f32)]) -> Vec<SweepPoint> {
+        runs.iter()
+            .map(|&(l, seed, esm)| point(l, seed, "6000", esm, 0.08))
+            .collect()
+    }
+
     #[test]
     fn the_latent_sweep_names_a_length_only_when_the_lengths_differ_more_than_the_seeds() {
         // Lengths 1 and 2 two seeds each, 4 one: the means, and each length's spread.
@@ -1760,12 +1811,7 @@ mod tests {
         );
         assert!(verdict.contains("the sweep picks it"), "{verdict}");
         // Seeds as far apart as lengths 1 and 2 are, 4 still behind: no length picked, 4 named.
-        let noisy = [
-            point(1, 1, "6000", 0.10, 0.08),
-            point(1, 2, "6000", 0.14, 0.08),
-            point(2, 1, "6000", 0.11, 0.08),
-            point(4, 1, "6000", 0.30, 0.08),
-        ];
+        let noisy = esm_runs(&[(1, 1, 0.10), (1, 2, 0.14), (2, 1, 0.11), (4, 1, 0.30)]);
         let verdict = sweep_verdict(&sweep_means(&noisy));
         assert!(verdict.contains("Lowest mean ESM: length 2"), "{verdict}");
         assert!(
@@ -1782,6 +1828,38 @@ mod tests {
         let verdict = sweep_verdict(&sweep_means(&noisy[1..]));
         assert!(verdict.contains("not measured"), "{verdict}");
         assert!(sweep_verdict(&[]).is_empty());
+    }
+
+    #[test]
+    fn the_latent_sweep_compares_the_lengths_seed_by_seed() {
+        // Seed 2 is harder for every length: the means of 2 and 4 are close, yet 2 wins with
+        // both seeds; length 8 has only seed 1, length 1 a seed the best lacks.
+        let sweep = esm_runs(&[
+            (2, 1, 0.100),
+            (4, 1, 0.104),
+            (2, 2, 0.120),
+            (4, 2, 0.121),
+            (8, 1, 0.110),
+            (1, 3, 0.300),
+        ]);
+        let paired = sweep_paired(&sweep, &sweep_means(&sweep));
+        assert!(paired.contains("length 2's ESM is below"), "{paired}");
+        assert!(
+            paired.contains("length 4's with 2 of 2 seeds (+0.0025 on the mean)"),
+            "{paired}"
+        );
+        assert!(
+            paired.contains("length 8's with 1 of 1 seed (+0.0100"),
+            "{paired}"
+        );
+        assert!(!paired.contains("length 1's"), "no seed shared: {paired}");
+        // A length that loses with a seed says so.
+        let split = esm_runs(&[(2, 1, 0.100), (4, 1, 0.104), (2, 2, 0.120), (4, 2, 0.119)]);
+        let paired = sweep_paired(&split, &sweep_means(&split));
+        assert!(paired.contains("length 4's with 1 of 2 seeds"), "{paired}");
+        // One length alone, or no runs: nothing to compare.
+        assert!(sweep_paired(&sweep[..1], &sweep_means(&sweep[..1])).is_empty());
+        assert!(sweep_paired(&[], &[]).is_empty());
     }
 
     #[test]

@@ -986,7 +986,7 @@ fn main() -> Result<()> {
                 samples,
                 truths,
                 pool,
-                lr: lr.rate(),
+                lr: lr.rate()?,
                 precision,
                 visible_truths,
                 view: render.view(),
@@ -1016,7 +1016,7 @@ fn main() -> Result<()> {
                     batch,
                     samples,
                     truths,
-                    lr: lr.rate(),
+                    lr: lr.rate()?,
                     seed,
                     init: init.init,
                     ..TrainConfig::new(IenConfig::lite(), out)
@@ -1040,7 +1040,7 @@ fn main() -> Result<()> {
             let sources = training_sources(&[])?;
             let cfg = EvalTrainConfig {
                 init: init.init,
-                ..config.evaluator(out, steps, views, grasps, lr.rate(), seed)
+                ..config.evaluator(out, steps, views, grasps, lr.rate()?, seed)
             };
             train_evaluator(&sources, &cfg, &devices)?;
             Ok(())
@@ -1069,7 +1069,7 @@ fn main() -> Result<()> {
                 samples: 0,
                 truths,
                 pool: 0,
-                lr: lr.rate(),
+                lr: lr.rate()?,
                 precision: 0.0,
                 visible_truths: false,
                 view: render.view(),
@@ -1101,7 +1101,7 @@ fn main() -> Result<()> {
                 net: net.config()?,
                 steps,
                 batch,
-                lr: lr.rate(),
+                lr: lr.rate()?,
                 w_ce: 0.4,
                 w_dice: 0.6,
                 seed,
