@@ -1648,8 +1648,8 @@ fn draw_sweep(sweep: &[SweepPoint], lengths: &[SweepMean], png: &Path) -> Result
     let values = sweep.iter().flat_map(|p| [p.esm, p.coverage]);
     let hi = values.clone().fold(f32::MIN, f32::max) * 1.05;
     let lo = values.fold(f32::MAX, f32::min) * 0.95;
-    // Margins wide enough for the first and last points' labels.
-    let (x0, y0, x1, y1) = (60.0, 50.0, w as f32 - 60.0, h as f32 - 40.0);
+    // Margins wide enough for the scale, the first point's seeds and the last point's label.
+    let (x0, y0, x1, y1) = (90.0, 50.0, w as f32 - 60.0, h as f32 - 40.0);
     let n = lengths.len().max(2) - 1;
     let slot = |l: usize| lengths.iter().position(|m| m.latent == l).unwrap_or(0);
     let pt = |i: usize, v: f32| {
@@ -1666,9 +1666,10 @@ fn draw_sweep(sweep: &[SweepPoint], lengths: &[SweepMean], png: &Path) -> Result
         c.text(4.0, y - 5.0, &format!("{v:.3}"), 1.5, [60, 60, 70]);
     }
     let (esm_color, cov_color, run_color) = ([30, 70, 180], [220, 120, 30], [150, 150, 160]);
+    // Each seed's mark left of its length's mean, clear of the means' labels.
     for p in sweep {
         let (x, y) = pt(slot(p.latent), p.esm);
-        c.rect(x + 6.0, y - 2.0, 4.0, 4.0, run_color);
+        c.rect(x - 24.0, y - 2.0, 4.0, 4.0, run_color);
     }
     let esm: Vec<(f32, f32)> = lengths
         .iter()
