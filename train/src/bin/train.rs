@@ -978,6 +978,8 @@ fn main() -> Result<()> {
             categories,
             init,
         } => {
+            // Before the dataset loads: a bad rate is refused at once.
+            let lr = lr.rate()?;
             let sources = training_sources(&categories)?;
             let cfg = TrainConfig {
                 net: latent.ien(config),
@@ -986,7 +988,7 @@ fn main() -> Result<()> {
                 samples,
                 truths,
                 pool,
-                lr: lr.rate()?,
+                lr,
                 precision,
                 visible_truths,
                 view: render.view(),
@@ -1009,6 +1011,7 @@ fn main() -> Result<()> {
             out,
             init,
         } => {
+            let lr = lr.rate()?;
             let sources = training_sources(&[])?;
             let cfg = RankerTrainConfig {
                 batches: TrainConfig {
@@ -1016,7 +1019,7 @@ fn main() -> Result<()> {
                     batch,
                     samples,
                     truths,
-                    lr: lr.rate()?,
+                    lr,
                     seed,
                     init: init.init,
                     ..TrainConfig::new(IenConfig::lite(), out)
@@ -1037,10 +1040,11 @@ fn main() -> Result<()> {
             out,
             init,
         } => {
+            let lr = lr.rate()?;
             let sources = training_sources(&[])?;
             let cfg = EvalTrainConfig {
                 init: init.init,
-                ..config.evaluator(out, steps, views, grasps, lr.rate()?, seed)
+                ..config.evaluator(out, steps, views, grasps, lr, seed)
             };
             train_evaluator(&sources, &cfg, &devices)?;
             Ok(())
@@ -1057,6 +1061,7 @@ fn main() -> Result<()> {
             init,
             render,
         } => {
+            let lr = lr.rate()?;
             let sources = training_sources(&[])?;
             let cvae = CvaeConfig {
                 kl_weight,
@@ -1069,7 +1074,7 @@ fn main() -> Result<()> {
                 samples: 0,
                 truths,
                 pool: 0,
-                lr: lr.rate()?,
+                lr,
                 precision: 0.0,
                 visible_truths: false,
                 view: render.view(),
@@ -1093,6 +1098,7 @@ fn main() -> Result<()> {
             mask_unlabelled,
             unlabel,
         } => {
+            let lr = lr.rate()?;
             let split = DataRoot::discover()?.split()?;
             let sources = load_labelled(&split.train, &[], &labels.config())?;
             println!("training on {} objects", sources.len());
@@ -1101,7 +1107,7 @@ fn main() -> Result<()> {
                 net: net.config()?,
                 steps,
                 batch,
-                lr: lr.rate()?,
+                lr,
                 w_ce: 0.4,
                 w_dice: 0.6,
                 seed,
