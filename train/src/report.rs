@@ -422,6 +422,7 @@ fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodR
     );
     let mut avg: [Vec<f32>; N_METHODS] = Default::default();
     let mut avg_best: [Vec<f32>; N_METHODS] = Default::default();
+    let mut all_vals: Vec<Vec<Option<f32>>> = Vec::new();
     let mut kept: [Vec<f32>; 2] = Default::default();
     let count = |v: Option<f32>| v.map_or("–".into(), |x| format!("{x:.0}"));
     for r in rows {
@@ -460,6 +461,7 @@ fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodR
             count(r.kept(0)),
             count(r.kept(1))
         );
+        all_vals.push(vals.clone());
         let plain: Vec<String> = vals.iter().map(|v| cell(*v)).collect();
         let plain_best: Vec<String> = best.iter().map(|v| cell(*v)).collect();
         let _ = writeln!(
@@ -488,9 +490,41 @@ fn methods_table(md: &mut String, csv: &mut String, group: &str, rows: &[MethodR
     let best: Vec<String> = avg_best.iter().map(|a| cell(mean(a))).collect();
     let _ = writeln!(
         md,
-        "| **average, the best {BEST} alone** | | {} | | |\n",
+        "| **average, the best {BEST} alone** | | {} | | |",
         best.join(" | "),
     );
+    let against: Vec<String> = (0..N_METHODS)
+        .map(|m| match against_baseline2(&all_vals, m) {
+            Some((below, above)) => format!("{below} / {above}"),
+            None => "–".into(),
+        })
+        .collect();
+    let _ = writeln!(
+        md,
+        "| **cells below / above Baseline2** | | {} | | |\n",
+        against.join(" | "),
+    );
+}
+
+/// Column of Baseline2 in [`METHODS`].
+const BASELINE2: usize = 1;
+
+/// In how many of the cells `rows` (each row's ESM per method, in [`METHODS`] order) method `m`
+/// is below and above Baseline2 at the table's three decimals, over the cells both have a figure
+/// in; `None` for Baseline2 itself.
+fn against_baseline2(rows: &[Vec<Option<f32>>], m: usize) -> Option<(usize, usize)> {
+    if m == BASELINE2 {
+        return None;
+    }
+    // The table's precision, so that the counts agree with what a reader sees.
+    let shown = |v: f32| (v * 1000.0).round() as i64;
+    Some(
+        rows.iter()
+            .filter_map(|v| Some((shown((*v.get(m)?)?), shown((*v.get(BASELINE2)?)?))))
+            .fold((0, 0), |(below, above), (x, b)| {
+                (below + usize::from(x < b), above + usize::from(x > b))
+            }),
+    )
 }
 
 /// The heading of Tables III/IV's section of the page.
@@ -559,7 +593,7 @@ fn methods_section(
 Nor is \"Ours, true heatmap\": our candidates ranked by S_F ({}) with the view's ground-truth heatmap (the surface the task's good grasps hold, as the affordance network is trained on) in place of the network's. No robot has that heatmap; the column is a yardstick for what the fine ranking could give with a perfect one, and the bold marks the best of the other five. \
 The average rows take the rows every method has a figure in (\"n of m\": a method that leaves no grasp on a task's views has none there), so that each compares the methods on the same cells; the kept counts average every row. \
 The column \"kept\" is how many grasps each generator's candidates leave per view: where the IEN's leave fewer than 100, Baseline2 and ours keep the same grasps and score the same. \
-The last row of each table measures each method's {BEST} best grasps alone, the ones a robot would try first: there the rankings differ whatever the count.\n",
+The row \"average, the best {BEST} alone\" measures each method's {BEST} best grasps alone, the ones a robot would try first: there the rankings differ whatever the count. The last row counts, cell by cell at the table's three decimals, where each method is below and above Baseline2 (the rest are level): an average can hide a method that wins a few cells by much and loses many by little.\n",
         cfg.candidates,
         depth_search_words(cfg.depth_search),
         cfg.fine.alpha_coarse,
@@ -2177,6 +2211,12 @@ mod tests {
         assert!(
             lines[5].contains("the best 10 alone")
                 && lines[5].contains("| 0.080 | 0.060 | 0.040 | 0.050 | 0.070 | 0.030 |"),
+            "{md}"
+        );
+        // Cell by cell against Baseline2 (0.080 on the mug, none on the knife): Baseline1
+        // above, ours below, the heat held level, the VAE re-ranked above, the truth below.
+        assert!(
+            lines[6].contains("| **cells below / above Baseline2** | | 0 / 1 | – | 1 / 0 | 0 / 0 | 0 / 1 | 1 / 0 | | |"),
             "{md}"
         );
         assert_eq!(
