@@ -1316,9 +1316,8 @@ fn sweep_paired(sweep: &[SweepPoint], lengths: &[SweepMean]) -> String {
         return String::new();
     }
     format!(
-        "
-Seed by seed (the runs of one training seed train on the same batches, so within a seed \
-the lengths differ in their networks alone), length {}'s ESM is below {}.\n",
+        "\nSeed by seed (the runs of one training seed train on the same batches, so within a \
+seed the lengths differ in their networks alone), length {}'s ESM is below {}.\n",
         best.latent,
         parts.join(", ")
     )
