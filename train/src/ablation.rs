@@ -499,6 +499,9 @@ fn shared_steps(curves: &[&Curve]) -> Vec<u64> {
 /// stage's figures move a lot from the stage before, and a mean over several is less at the
 /// mercy of where training happened to stop. Empty unless every run has been measured and they
 /// share at least two steps (with one there is nothing to average that the main table lacks).
+/// A second table follows: at how many of those stages the full network is above each other run
+/// in AP, AUC and aIOU. The runs share one seed and so train on the same batches, so a run that
+/// stays below the full network stage after stage differs from it more surely than the means say.
 pub fn stage_means(curves: &[Measured], stages: usize) -> String {
     let measured = with_points(curves);
     let steps = shared_steps(&measured.iter().map(|(_, c)| *c).collect::<Vec<_>>());
@@ -515,7 +518,7 @@ stages they depend on it less. Each run's mean over the last {} stages they all 
 {first}–{last}):\n\n{TABLE_HEAD}",
         take.len()
     );
-    for (v, curve) in measured {
+    for &(v, curve) in &measured {
         let n = take.len() as f64;
         let mean = |f: fn(&CurvePoint) -> f64| take.iter().map(|s| f(&curve[s])).sum::<f64>() / n;
         let p = CurvePoint {
@@ -527,6 +530,39 @@ stages they depend on it less. Each run's mean over the last {} stages they all 
         };
         let row = v.row_cells();
         md += &format!("{row} {first}–{last} | {}\n", p.metric_cells());
+    }
+    md + &stage_wins(&measured, take)
+}
+
+/// At how many of the steps `take` the full network of `measured` (every variant, measured at
+/// each of them) is above each other variant in AP, AUC and aIOU, as a sentence and a table;
+/// empty without the full network.
+fn stage_wins(measured: &[(&'static Variant, &Curve)], take: &[u64]) -> String {
+    let Some((full, full_curve)) = measured
+        .iter()
+        .find(|(v, _)| v.point && v.edge && v.mhsa && v.descriptors)
+    else {
+        return String::new();
+    };
+    let mut md = format!(
+        "\nStage by stage at those steps (the runs share one seed, so they train on the same \
+batches): at how many the full network (`{}`) is above each other run.\n\n\
+| network | AP | AUC | aIOU |\n|---|---|---|---|\n",
+        full.name
+    );
+    let metrics: [fn(&CurvePoint) -> f64; 3] = [|p| p.ap, |p| p.auc, |p| p.aiou];
+    for (v, curve) in measured.iter().filter(|(v, _)| v.name != full.name) {
+        let cells: Vec<String> = metrics
+            .iter()
+            .map(|f| {
+                let above = take
+                    .iter()
+                    .filter(|s| f(&full_curve[*s]) > f(&curve[*s]))
+                    .count();
+                format!("{above} of {}", take.len())
+            })
+            .collect();
+        md += &format!("| `{}` | {} |\n", v.name, cells.join(" | "));
     }
     md
 }
@@ -790,7 +826,26 @@ mod tests {
             "{md}"
         );
         let rows: Vec<&str> = md.lines().filter(|l| l.starts_with('|')).collect();
-        assert_eq!(rows.len(), 2 + ABLATION.len(), "{md}");
+        // The means' table, then the stage-by-stage one (every run but the full network).
+        assert_eq!(
+            rows.len(),
+            2 + ABLATION.len() + 2 + ABLATION.len() - 1,
+            "{md}"
+        );
+        // Run i's AUC is 0.01·i above run 0's at every stage: the full network (run 3) is
+        // above runs 0–2 at both stages and below run 4 at both.
+        assert!(
+            md.contains("the full network (`affordance-all`) is above"),
+            "{md}"
+        );
+        assert!(
+            rows[9].starts_with("| `affordance-edge-mhsa` | 2 of 2 | 2 of 2 | 2 of 2 |"),
+            "{md}"
+        );
+        assert!(
+            rows[12].starts_with("| `affordance-coords` | 0 of 2 | 0 of 2 | 0 of 2 |"),
+            "{md}"
+        );
         // Run 0: AUC (0.55 + 0.575) / 2; the 1,000-step point is not shared and not averaged.
         assert!(
             rows[2].contains("| 500–750 | 0.4625 | 0.5625 |"),
