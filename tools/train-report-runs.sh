@@ -71,8 +71,10 @@ train() {
   fi
   local args="$RUNS/$name/args.txt"
   if [[ -e $args ]]; then
-    [[ $(cat "$args") == "$*" ]] ||
-      { echo "!! $name was started with \"$(cat "$args")\", not \"$*\": move $RUNS/$name aside"; return 1; }
+    local started
+    started=$(cat "$args")
+    [[ $started == "$*" ]] ||
+      { echo "!! $name was started with \"$started\", not \"$*\": move $RUNS/$name aside"; return 1; }
   elif [[ -n $(step_of "$name") ]]; then
     echo "!! $name has a checkpoint but no args.txt (an older recipe?): move $RUNS/$name aside"
     return 1

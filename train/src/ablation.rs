@@ -520,7 +520,7 @@ stages they depend on it less. Each run's mean over the last {} stages they all 
     );
     for &(v, curve) in &measured {
         let n = take.len() as f64;
-        let mean = |f: fn(&CurvePoint) -> f64| take.iter().map(|s| f(&curve[s])).sum::<f64>() / n;
+        let mean = |f: Metric| take.iter().map(|s| f(&curve[s])).sum::<f64>() / n;
         let p = CurvePoint {
             step: *last,
             ap: mean(|p| p.ap),
@@ -544,17 +544,19 @@ fn stage_wins(measured: &[(&'static Variant, &Curve)], take: &[u64]) -> String {
     else {
         return String::new();
     };
+    let names: Vec<&str> = METRICS.iter().map(|(name, _)| *name).collect();
     let mut md = format!(
         "\nStage by stage at those steps (the runs share one seed, so they train on the same \
 batches): at how many the full network (`{}`) is above each other run.\n\n\
-| network | AP | AUC | aIOU |\n|---|---|---|---|\n",
-        full.name
+| network | {} |\n|---|{}\n",
+        full.name,
+        names.join(" | "),
+        "---|".repeat(METRICS.len())
     );
-    let metrics: [fn(&CurvePoint) -> f64; 3] = [|p| p.ap, |p| p.auc, |p| p.aiou];
     for (v, curve) in measured.iter().filter(|(v, _)| v.name != full.name) {
-        let cells: Vec<String> = metrics
+        let cells: Vec<String> = METRICS
             .iter()
-            .map(|f| {
+            .map(|(_, f)| {
                 let above = take
                     .iter()
                     .filter(|s| f(&full_curve[*s]) > f(&curve[*s]))
@@ -590,18 +592,18 @@ const COLOURS: [[u8; 3]; 5] = [
     [140, 70, 170],
 ];
 
-/// A panel of the learning curves: its title, the metric it draws and its chance level.
-type Panel = (&'static str, fn(&CurvePoint) -> f64, Option<f64>);
+/// One of a [`CurvePoint`]'s metrics.
+type Metric = fn(&CurvePoint) -> f64;
+
+/// The metrics the ablation compares runs by, with their names as the page writes them:
+/// the learning curves' panels and the stage-by-stage table's columns.
+const METRICS: [(&str, Metric); 3] = [("AP", |p| p.ap), ("AUC", |p| p.auc), ("aIOU", |p| p.aiou)];
 
 /// Draw the learning curves: one panel per metric (AP, AUC, aIOU), one line per run, a legend.
 pub fn draw_curves(curves: &[(&str, &Curve)], png: &Path) -> Result<()> {
-    // Each panel: its metric and the value of a heatmap that ranks at random, drawn as a grey
-    // line (AUC's 0.5; AP and aIOU depend on each shape's share of positives).
-    let panels: [Panel; 3] = [
-        ("AP", |p| p.ap, None),
-        ("AUC", |p| p.auc, Some(0.5)),
-        ("AIOU", |p| p.aiou, None),
-    ];
+    // Each panel's metric (in METRICS' order) has the value of a heatmap that ranks at random
+    // drawn as a grey line: AUC's 0.5; AP and aIOU depend on each shape's share of positives.
+    let chances: [Option<f64>; METRICS.len()] = [None, Some(0.5), None];
     // A run keeps its colour whichever runs are drawn.
     let colour = |name: &str, i: usize| {
         let k = ABLATION.iter().position(|v| v.name == name).unwrap_or(i);
@@ -609,7 +611,7 @@ pub fn draw_curves(curves: &[(&str, &Curve)], png: &Path) -> Result<()> {
     };
     let (pw, ph) = (300u32, 260u32);
     let legend_h = 22 * curves.len().max(1) as u32 + 16;
-    let (w, h) = (pw * panels.len() as u32, ph + legend_h);
+    let (w, h) = (pw * METRICS.len() as u32, ph + legend_h);
     let mut c = Canvas::new(w, h, [250, 250, 252]).ok_or_else(|| anyhow::anyhow!("canvas"))?;
     let max_step = curves
         .iter()
@@ -619,11 +621,11 @@ pub fn draw_curves(curves: &[(&str, &Curve)], png: &Path) -> Result<()> {
         .unwrap_or(1)
         .max(1) as f32;
     let ink = [30, 30, 40];
-    for (k, (label, metric, chance)) in panels.iter().enumerate() {
+    for (k, (&(label, metric), chance)) in METRICS.iter().zip(chances).enumerate() {
         let vals: Vec<f64> = curves
             .iter()
             .flat_map(|(_, p)| p.values().map(metric))
-            .chain(*chance)
+            .chain(chance)
             .collect();
         let lo = vals.iter().copied().fold(f64::MAX, f64::min).min(1.0) as f32;
         let hi = vals.iter().copied().fold(f64::MIN, f64::max).max(0.0) as f32;
@@ -653,7 +655,7 @@ pub fn draw_curves(curves: &[(&str, &Curve)], png: &Path) -> Result<()> {
         );
         c.text(x0, y1 + 8.0, "STEP 0", 1.2, ink);
         if let Some(v) = chance {
-            let (_, y) = at(0, *v);
+            let (_, y) = at(0, v);
             c.polyline(&[(x0, y), (x1, y)], [170, 170, 180], 1.0);
             c.text(x1 - 44.0, y - 14.0, "CHANCE", 1.2, [120, 120, 130]);
         }

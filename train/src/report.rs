@@ -1291,13 +1291,13 @@ fn sweep_paired(sweep: &[SweepPoint], lengths: &[SweepMean]) -> String {
         return String::new();
     };
     let mut parts = Vec::new();
+    let best_runs = runs_of(sweep, best.latent);
     for other in lengths.iter().filter(|m| m.latent != best.latent) {
-        let gaps: Vec<f32> = runs_of(sweep, best.latent)
+        let other_runs = runs_of(sweep, other.latent);
+        let gaps: Vec<f32> = best_runs
             .iter()
             .filter_map(|b| {
-                let o = runs_of(sweep, other.latent)
-                    .into_iter()
-                    .find(|o| o.train_seed == b.train_seed)?;
+                let o = other_runs.iter().find(|o| o.train_seed == b.train_seed)?;
                 Some(o.esm - b.esm)
             })
             .collect();
