@@ -13,10 +13,11 @@
 # (Baseline1 is retrained with `tograsp-train cvae --steps 20000 --out runs/cvae-lite`, the shipped
 # IEN's steps, and then copied to static/models/cvae-lite.bpk or passed to report with --vae.)
 #
-# The ablation's five runs advance together in stages of STAGE steps: every run reaches a stage
-# before any run starts the next, so wherever the script is cut the five stand within one stage of
-# each other and the report compares them at equal steps. Each run keeps a copy of its weights at
-# every stage (affordance-step<N>.bpk), which the report measures once (curve.csv) and draws as the
+# The ablation's five runs advance together in stages of STAGE steps: no run starts a stage
+# before every run has started the one before, so wherever the script is cut the five stand
+# within JOBS stages of each other (one, with JOBS=1), and the report compares them at the last
+# stage all of them reached. Each run keeps a copy of its weights at every stage
+# (affordance-step<N>.bpk), which the report measures once (curve.csv) and draws as the
 # ablation's learning curves. JOBS runs train at once.
 #
 # Settings (environment):
@@ -120,12 +121,28 @@ ABLATION=(
   "affordance-all|affordance --streams point,edge,mhsa $RATE"
   "affordance-coords|affordance --streams point,edge,mhsa --coords-only $RATE"
 )
-target=0
-while ((target < AFFORDANCE_STEPS)); do
-  target=$((target + STAGE > AFFORDANCE_STEPS ? AFFORDANCE_STEPS : target + STAGE))
-  echo "== stage: every ablation run to step $target ($JOBS at once)"
-  printf '%s\n' "${ABLATION[@]}" |
-    TARGET=$target xargs -d '\n' -P "$JOBS" -I{} bash -c \
-      'IFS="|" read -r name args <<< "$1"; read -ra a <<< "$args"; stage "$name" "$TARGET" "${a[@]}"' _ {}
+# The queue holds every run's every stage, stage by stage, and JOBS workers take it in order, so
+# a worker that finishes early takes the next run's stage rather than idling until the slowest
+# run of its stage is done. A run's stage waits for that run's previous one (a lock per run) and
+# refuses to start if it failed; the other runs go on.
+QUEUE=()
+prev=0
+while ((prev < AFFORDANCE_STEPS)); do
+  target=$((prev + STAGE > AFFORDANCE_STEPS ? AFFORDANCE_STEPS : prev + STAGE))
+  for run in "${ABLATION[@]}"; do QUEUE+=("$prev|$target|$run"); done
+  prev=$target
 done
+echo "== the ablation to step $AFFORDANCE_STEPS in stages of $STAGE ($JOBS at once)"
+printf '%s\n' "${QUEUE[@]}" |
+  xargs -d '\n' -P "$JOBS" -I{} bash -c '
+    IFS="|" read -r prev target name args <<< "$1"
+    read -ra a <<< "$args"
+    mkdir -p "$RUNS/$name"
+    exec {lock}> "$RUNS/$name/.stage.lock"
+    flock "$lock"
+    if ((prev > 0)) && ! reached "$name" "$prev"; then
+      echo "!! $name is not at step $prev, so it does not train to $target (see above)"
+      exit 1
+    fi
+    stage "$name" "$target" "${a[@]}"' _ {}
 echo "== done: $(date)"
