@@ -24,6 +24,31 @@ use tograsp_core::PointCloud;
 /// Where the shipped weights are, relative to the repository root.
 pub const MODELS_DIR: &str = "static/models";
 
+/// The shipped lite weights as they were in [`MODELS_DIR`] when this binary was built (cargo
+/// rebuilds it when they change), so that `detect` runs from any folder without the repository:
+/// the IEN, the evaluator, the affordance network and Baseline1's VAE.
+pub fn shipped_weights() -> Weights {
+    Weights {
+        ien: include_bytes!("../../static/models/ien-lite.bpk").to_vec(),
+        evaluator: include_bytes!("../../static/models/evaluator-lite.bpk").to_vec(),
+        affordance: Some(include_bytes!("../../static/models/affordance-lite.bpk").to_vec()),
+        cvae: Some(include_bytes!("../../static/models/cvae-lite.bpk").to_vec()),
+    }
+}
+
+/// The lite networks from `dir` (see [`load_models`]), or the shipped ones built into this
+/// binary ([`shipped_weights`]) when `dir` is `None`; with the words that say which, for a
+/// command's output.
+pub fn load_models_or_shipped(dir: Option<&Path>, device: &Device) -> Result<(Models, String)> {
+    match dir {
+        Some(dir) => Ok((load_models(dir, device)?, dir.display().to_string())),
+        None => Ok((
+            Models::from_bytes(ModelConfig::lite(), shipped_weights(), device.clone())?,
+            format!("built in ({MODELS_DIR} when this binary was built)"),
+        )),
+    }
+}
+
 /// Load the shipped lite weights from `dir`: `ien-lite.bpk`, `evaluator-lite.bpk` and, when
 /// present, `affordance-lite.bpk` (without it grasps are ranked by `S_C` alone).
 pub fn load_models(dir: &Path, device: &Device) -> Result<Models> {

@@ -77,9 +77,11 @@ enum Cmd {
         isolate: tograsp_train::detect::IsolateArgs,
         #[command(flatten)]
         approach: tograsp_train::detect::ApproachArgs,
-        /// Folder with the weights.
-        #[arg(long, default_value = "static/models")]
-        models: PathBuf,
+        /// Folder with the weights (`ien-lite.bpk`, `evaluator-lite.bpk` and, optionally,
+        /// `affordance-lite.bpk` and `cvae-lite.bpk`); default the shipped ones, built into
+        /// this binary.
+        #[arg(long)]
+        models: Option<PathBuf>,
         /// Output folder.
         #[arg(long, default_value = "out/detect")]
         out: PathBuf,
@@ -325,10 +327,7 @@ fn main() -> Result<()> {
         Cmd::Inspect { objects, out, seed } => inspect(objects, out, seed),
         Cmd::Demo { cloud, out } => {
             let device = burn::tensor::Device::flex();
-            let m = tograsp_train::detect::load_models(
-                std::path::Path::new(tograsp_train::detect::MODELS_DIR),
-                &device,
-            )?;
+            let (m, weights) = tograsp_train::detect::load_models_or_shipped(None, &device)?;
             for task in [tograsp_core::Task::Grasp, tograsp_core::Task::Pour] {
                 let opts = tograsp_core::pipeline::DetectOptions {
                     task,
@@ -341,10 +340,7 @@ fn main() -> Result<()> {
                     &m,
                     &out.join(task.name()),
                 )?;
-                println!(
-                    "\n== task {task} (lite weights from {})",
-                    tograsp_train::detect::MODELS_DIR
-                );
+                println!("\n== task {task} (lite weights: {weights})");
                 print_detect(&cloud, &r);
             }
             Ok(())
@@ -367,7 +363,9 @@ fn main() -> Result<()> {
             out,
         } => {
             let device = burn::tensor::Device::flex();
-            let mut m = tograsp_train::detect::load_models(&models, &device)?;
+            let (mut m, weights) =
+                tograsp_train::detect::load_models_or_shipped(models.as_deref(), &device)?;
+            println!("lite weights: {weights}");
             m.config.affordance = noise.apply(m.config.affordance);
             let opts = tograsp_core::pipeline::DetectOptions {
                 task,

@@ -29,11 +29,12 @@ echo "{\"step\":$s}" > "$o/state.json"
 echo "done $name $s" >> "$log"
 "#;
 
+mod common;
+use common::output_text as text;
+
 /// A scratch folder holding the stand-in trainer.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tograsp-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch folder");
+    let dir = common::scratch(name);
     let trainer = dir.join("trainer");
     std::fs::write(&trainer, TRAINER).expect("trainer");
     std::fs::set_permissions(&trainer, std::fs::Permissions::from_mode(0o755)).expect("chmod");
@@ -61,14 +62,6 @@ fn script_with(dir: &Path, steps: u32, env: &[(&str, &str)]) -> Output {
         .envs(env.iter().copied())
         .output()
         .expect("bash runs the script")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! Fixtures the network-training tests share: a small IEN, a rendered view of the procedural mug,
 //! ground-truth grasps around its handle, the paper's dataset's mug as a sample source, and fresh
-//! networks built from a seeded generator.
+//! networks built from a seeded generator; and, for the tests that run a command, a scratch folder
+//! and the command's output as text.
 
 #![allow(dead_code)]
 
@@ -120,5 +121,22 @@ pub fn dataset_mug(test: &str) -> Option<tograsp_train::samples::SampleSource> {
             &tograsp_train::affordance::AffordanceConfig::default(),
         )
         .expect("source"),
+    )
+}
+
+/// An empty scratch folder outside the repository, for test `name` of this process.
+pub fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("tograsp-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    dir
+}
+
+/// A finished command's standard output and error, as text for an assertion's message.
+pub fn output_text(o: &std::process::Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
     )
 }

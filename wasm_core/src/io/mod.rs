@@ -133,7 +133,18 @@ pub enum CloudError {
         /// What is wrong.
         reason: String,
     },
-    /// The data section ends before the header's promise is met.
+    /// A text data section ends before the header's count of rows (points, or the elements
+    /// before them) is met.
+    #[error("{format} data ends after {available} of the {needed} rows its header declares")]
+    TooFewRows {
+        /// Format being parsed.
+        format: Format,
+        /// Rows the header declares.
+        needed: usize,
+        /// Rows present.
+        available: usize,
+    },
+    /// A binary data section ends before the header's promise is met.
     #[error("{format} data truncated: {needed} bytes needed, {available} present")]
     Truncated {
         /// Format being parsed.

@@ -320,7 +320,7 @@ fn parse_ascii(
         read += 1;
     }
     if read < h.points {
-        return Err(CloudError::Truncated {
+        return Err(CloudError::TooFewRows {
             format: F,
             needed: h.points,
             available: read,
@@ -455,6 +455,13 @@ mod tests {
                 Err(CloudError::Header { .. })
             ));
         }
+        // A text file with fewer points than its header declares: counted in rows, not bytes.
+        let short = b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 3\nPOINTS 3\nDATA ascii\n1 2 3\n4 5 6\n";
+        let e = parse(short, &ParseLimits::default()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "PCD data ends after 2 of the 3 rows its header declares"
+        );
     }
 
     #[test]

@@ -214,11 +214,11 @@ fn parse_ascii(
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty());
     let skip: usize = elements[..vi].iter().map(|e| e.count).sum();
-    for _ in 0..skip {
-        lines.next().ok_or(CloudError::Truncated {
+    for read in 0..skip {
+        lines.next().ok_or(CloudError::TooFewRows {
             format: F,
             needed: skip,
-            available: 0,
+            available: read,
         })?;
     }
     let vertex = &elements[vi];
@@ -233,7 +233,7 @@ fn parse_ascii(
         .collect();
     let mut vals = Vec::with_capacity(types.len());
     for read in 0..vertex.count {
-        let (ln, line) = lines.next().ok_or(CloudError::Truncated {
+        let (ln, line) = lines.next().ok_or(CloudError::TooFewRows {
             format: F,
             needed: vertex.count,
             available: read,
@@ -461,10 +461,19 @@ element vertex 2\nproperty double x\nproperty float y\nproperty float z\npropert
             Err(CloudError::TooManyPoints { .. })
         ));
         let src = b"ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n";
+        let e = parse(src, &limits()).unwrap_err();
         assert!(matches!(
-            parse(src, &limits()),
-            Err(CloudError::Truncated { .. })
+            e,
+            CloudError::TooFewRows {
+                needed: 5,
+                available: 1,
+                ..
+            }
         ));
+        assert_eq!(
+            e.to_string(),
+            "PLY data ends after 1 of the 5 rows its header declares"
+        );
     }
 
     #[test]

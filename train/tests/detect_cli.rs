@@ -1,0 +1,93 @@
+//! `tograsp-data detect`, the command a user runs on a cloud file, run as a user runs it: from a
+//! folder outside the repository it detects with the shipped weights built into the binary, and
+//! those give the same grasps as the files in `static/models`; a malformed cloud or a missing
+//! weights folder ends it with an error that names the problem, never a panic.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+mod common;
+use common::{output_text as text, scratch};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// `tograsp-data detect` on `cloud` with `args`, run in `cwd`.
+fn detect(cwd: &Path, cloud: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tograsp-data"))
+        .current_dir(cwd)
+        .arg("detect")
+        .arg(cloud)
+        .args(args)
+        .env("RUST_BACKTRACE", "0")
+        .output()
+        .expect("the binary runs")
+}
+
+/// The grasps of a `tograsp.grasps/v1` file.
+fn grasps(path: &Path) -> Vec<serde_json::Value> {
+    let bytes = std::fs::read(path).expect("grasps.json written");
+    let v: serde_json::Value = serde_json::from_slice(&bytes).expect("grasps.json is JSON");
+    v["grasps"].as_array().expect("a grasps array").clone()
+}
+
+#[test]
+fn detect_runs_outside_the_repository_on_its_built_in_weights() {
+    let dir = scratch("detect-cli");
+    let mug = root().join("static/demo/mug.pcd");
+    let built_in = detect(&dir, &mug, &["--task", "grasp", "--top", "5", "--out", "a"]);
+    assert!(built_in.status.success(), "{}", text(&built_in));
+    assert!(
+        text(&built_in).contains("lite weights: built in"),
+        "{}",
+        text(&built_in)
+    );
+    let a = grasps(&dir.join("a/grasps.json"));
+    assert_eq!(a.len(), 5, "{}", text(&built_in));
+    let png = std::fs::read(dir.join("a/detect.png")).expect("picture written");
+    assert!(png.starts_with(b"\x89PNG"), "detect.png is a PNG");
+
+    // The same weights as the repository's files: the same grasps.
+    let models = root().join("static/models");
+    let models = models.to_str().expect("a UTF-8 path");
+    let from_files = detect(
+        &dir,
+        &mug,
+        &[
+            "--task", "grasp", "--top", "5", "--out", "b", "--models", models,
+        ],
+    );
+    assert!(from_files.status.success(), "{}", text(&from_files));
+    assert_eq!(a, grasps(&dir.join("b/grasps.json")));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn detect_names_a_malformed_cloud_and_a_missing_weights_folder() {
+    let dir = scratch("detect-cli-errors");
+    let junk = dir.join("junk.pcd");
+    std::fs::write(
+        &junk,
+        b"# .PCD v0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 9\n",
+    )
+    .expect("junk written");
+    let out = detect(&dir, &junk, &["--task", "grasp"]);
+    assert!(!out.status.success(), "{}", text(&out));
+    let said = text(&out);
+    assert!(said.contains("Error:"), "{said}");
+    assert!(!said.contains("panicked"), "{said}");
+    assert!(!dir.join("out/detect/grasps.json").exists(), "{said}");
+
+    let mug = root().join("static/demo/mug.pcd");
+    let out = detect(
+        &dir,
+        &mug,
+        &["--task", "grasp", "--models", "no-such-folder"],
+    );
+    assert!(!out.status.success(), "{}", text(&out));
+    let said = text(&out);
+    assert!(said.contains("no-such-folder/ien-lite.bpk"), "{said}");
+    assert!(!said.contains("panicked"), "{said}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
