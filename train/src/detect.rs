@@ -12,6 +12,7 @@ use tograsp_core::api::{
 };
 use tograsp_core::grasp::json::GraspSet;
 use tograsp_core::grasp::{panda, transform_points, ApproachCone, Task};
+use tograsp_core::io::units::{units_hint, Units, UnitsHint};
 use tograsp_core::io::{parse_cloud, ParseLimits, ParsedCloud};
 use tograsp_core::nets::affordance::AffordanceNetConfig;
 use tograsp_core::pipeline::{
@@ -270,6 +271,8 @@ pub struct DetectReport {
     pub picture: PathBuf,
     /// What isolating the object did, when asked.
     pub isolation: Option<IsolationReport>,
+    /// Whether the cloud, in metres, is too big to be a depth camera's frame (other units?).
+    pub units_hint: Option<UnitsHint>,
 }
 
 /// The cloud file at `path`, read and parsed in any format `detect` takes (the file's name breaks
@@ -281,16 +284,20 @@ pub fn read_cloud(path: &Path) -> Result<ParsedCloud> {
         .with_context(|| format!("parsing {}", path.display()))
 }
 
-/// Run detection on the cloud file at `cloud` (on the object `isolation` isolates in it, when
-/// given) and write `grasps.json` and `detect.png` to `out`.
+/// Run detection on the cloud file at `cloud`, its coordinates in `units` (on the object
+/// `isolation` isolates in it, when given) and write `grasps.json` and `detect.png` to `out`; the
+/// grasps and the picture are in metres.
 pub fn run_detect(
     cloud: &Path,
+    units: Units,
     opts: &DetectOptions,
     isolation: Option<&Isolation>,
     models: &Models,
     out: &Path,
 ) -> Result<DetectReport> {
-    let parsed = read_cloud(cloud)?;
+    let mut parsed = read_cloud(cloud)?;
+    units.scale_to_metres(&mut parsed.cloud.points);
+    let units_hint = units_hint(&parsed.cloud.points);
     let name = cloud.file_name().and_then(|n| n.to_str());
     let t = Instant::now();
     // Isolated, the object is a new cloud; otherwise the networks take the parsed one as it is.
@@ -334,6 +341,7 @@ pub fn run_detect(
         json,
         picture,
         isolation,
+        units_hint,
     })
 }
 

@@ -82,6 +82,10 @@ enum Cmd {
         /// this binary.
         #[arg(long)]
         models: Option<PathBuf>,
+        /// Length unit of the cloud file's coordinates: m, cm or mm (the grasps come out in
+        /// metres either way).
+        #[arg(long, default_value = "m")]
+        units: tograsp_core::io::units::Units,
         /// Output folder.
         #[arg(long, default_value = "out/detect")]
         out: PathBuf,
@@ -268,6 +272,19 @@ fn inspect(objects: Vec<String>, out: PathBuf, seed: u64) -> Result<()> {
 
 fn print_detect(cloud: &std::path::Path, r: &tograsp_train::detect::DetectReport) {
     println!("cloud: {} ({} points)", cloud.display(), r.read);
+    if let Some(hint) = &r.units_hint {
+        let flags: Vec<String> = hint
+            .fitting
+            .iter()
+            .map(|u| format!("--units {u}"))
+            .collect();
+        let fix = if flags.is_empty() {
+            String::new()
+        } else {
+            format!(" If so, pass {}", flags.join(" or "))
+        };
+        println!("warning: {hint}{fix}");
+    }
     if let Some(iso) = &r.isolation {
         println!("isolated the object in {:.0} ms: {}", iso.ms, iso.text);
     }
@@ -335,6 +352,7 @@ fn main() -> Result<()> {
                 };
                 let r = tograsp_train::detect::run_detect(
                     &cloud,
+                    tograsp_core::io::units::Units::Metres,
                     &opts,
                     None,
                     &m,
@@ -360,6 +378,7 @@ fn main() -> Result<()> {
             isolate,
             approach,
             models,
+            units,
             out,
         } => {
             let device = burn::tensor::Device::flex();
@@ -385,6 +404,7 @@ fn main() -> Result<()> {
             };
             let r = tograsp_train::detect::run_detect(
                 &cloud,
+                units,
                 &opts,
                 isolate.get()?.as_ref(),
                 &m,

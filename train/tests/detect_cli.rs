@@ -1,7 +1,8 @@
 //! `tograsp-data detect`, the command a user runs on a cloud file, run as a user runs it: from a
 //! folder outside the repository it detects with the shipped weights built into the binary, and
-//! those give the same grasps as the files in `static/models`; a malformed cloud or a missing
-//! weights folder ends it with an error that names the problem, never a panic.
+//! those give the same grasps as the files in `static/models`; a cloud in millimetres is named as
+//! such and read with `--units mm`; a malformed cloud or a missing weights folder ends it with an
+//! error that names the problem, never a panic.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -89,5 +90,80 @@ fn detect_names_a_malformed_cloud_and_a_missing_weights_folder() {
     let said = text(&out);
     assert!(said.contains("no-such-folder/ien-lite.bpk"), "{said}");
     assert!(!said.contains("panicked"), "{said}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The grasps' positions (metres).
+fn positions(grasps: &[serde_json::Value]) -> Vec<[f64; 3]> {
+    grasps
+        .iter()
+        .map(|g| [0, 1, 2].map(|i| g["position"][i].as_f64().expect("a number")))
+        .collect()
+}
+
+#[test]
+fn a_cloud_in_millimetres_is_named_and_read_with_its_units() {
+    let dir = scratch("detect-cli-units");
+    let mug = root().join("static/demo/mug.pcd");
+    let bytes = std::fs::read(&mug).expect("demo mug");
+    let parsed = tograsp_core::io::parse_cloud(&bytes, Some("mug.pcd"), &Default::default())
+        .expect("demo mug parses");
+    let mm: String = parsed
+        .cloud
+        .points
+        .iter()
+        .map(|p| format!("{} {} {}\n", p[0] * 1000.0, p[1] * 1000.0, p[2] * 1000.0))
+        .collect();
+    let mm_file = dir.join("mug-mm.xyz");
+    std::fs::write(&mm_file, mm).expect("written");
+
+    let as_metres = detect(
+        &dir,
+        &mm_file,
+        &["--task", "grasp", "--top", "5", "--out", "m"],
+    );
+    let said = text(&as_metres);
+    assert!(as_metres.status.success(), "{said}");
+    assert!(said.contains("warning: the cloud spans"), "{said}");
+    assert!(said.contains("millimetres"), "{said}");
+    assert!(said.contains("--units mm"), "{said}");
+
+    let in_mm = detect(
+        &dir,
+        &mm_file,
+        &[
+            "--task", "grasp", "--top", "5", "--units", "mm", "--out", "mm",
+        ],
+    );
+    let said = text(&in_mm);
+    assert!(in_mm.status.success(), "{said}");
+    assert!(!said.contains("warning"), "{said}");
+    let got = positions(&grasps(&dir.join("mm/grasps.json")));
+    assert_eq!(got.len(), 5, "{said}");
+    // Read in its units, it is the demo mug again: the same best grasp, in metres.
+    let metres = detect(
+        &dir,
+        &mug,
+        &["--task", "grasp", "--top", "5", "--out", "ref"],
+    );
+    assert!(metres.status.success(), "{}", text(&metres));
+    let want = positions(&grasps(&dir.join("ref/grasps.json")));
+    let far = (0..3)
+        .map(|i| (got[0][i] - want[0][i]).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        far < 1e-3,
+        "best grasp at {:?}, in metres {:?}",
+        got[0],
+        want[0]
+    );
+
+    let bad = detect(&dir, &mug, &["--task", "grasp", "--units", "inch"]);
+    assert!(!bad.status.success());
+    assert!(
+        text(&bad).contains("unknown units 'inch'"),
+        "{}",
+        text(&bad)
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -150,6 +150,7 @@ pub struct Cloud {
     dropped: usize,
     total: usize,
     decimated: bool,
+    units_hint: Option<String>,
 }
 
 #[wasm_bindgen]
@@ -179,6 +180,12 @@ impl Cloud {
     pub fn decimated(&self) -> bool {
         self.decimated
     }
+    /// What the cloud's coordinates may be in, when read as metres it is too big for a depth
+    /// camera's frame ([`crate::io::units::units_hint`]); none for a cloud of a plausible size.
+    #[wasm_bindgen(getter, js_name = unitsHint)]
+    pub fn units_hint(&self) -> Option<String> {
+        self.units_hint.clone()
+    }
 }
 
 /// Parse a PLY, PCD, XYZ/TXT or NPY file from its bytes (`name` breaks format ties).
@@ -186,6 +193,7 @@ impl Cloud {
 pub fn parse_cloud(bytes: &[u8], name: Option<String>) -> Result<Cloud, JsError> {
     let parsed = parse(bytes, name.as_deref(), &ParseLimits::default()).map_err(js_err)?;
     let total = parsed.cloud.len();
+    let units_hint = crate::io::units::units_hint(&parsed.cloud.points).map(|h| h.to_string());
     let (pts, decimated) = decimate(parsed.cloud.points, MAX_INPUT_POINTS);
     Ok(Cloud {
         points: pts.iter().flatten().copied().collect(),
@@ -193,6 +201,7 @@ pub fn parse_cloud(bytes: &[u8], name: Option<String>) -> Result<Cloud, JsError>
         dropped: parsed.dropped_non_finite,
         total,
         decimated,
+        units_hint,
     })
 }
 

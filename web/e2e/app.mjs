@@ -3,7 +3,7 @@
 // input, run a task, check grasps are listed and drawn and the heatmap painted, select one, run
 // it again with Baseline1's VAE as the generator, pick the bundled scene (a mug on a table) from
 // the demo menu and detect on it with and without isolating the object, and save a screenshot; then a non-cloud file and a 10-million-point file must give clear messages
-// without freezing the page or losing the grasps on screen. All of that on flex (?backend=flex);
+// without freezing the page or losing the grasps on screen, and a cloud in millimetres is named. All of that on flex (?backend=flex);
 // then the page opened without a choice must pick WebGPU (SwiftShader's adapter, through
 // --enable-unsafe-webgpu), say so, and list grasps that agree with flex's best one.
 // Usage: node e2e/app.mjs <cloud file> <task> <screenshot.png>
@@ -210,6 +210,17 @@ try {
   mkdirSync(dirname(resolve(shot)), { recursive: true });
   await page.screenshot({ path: shot });
   console.log(`ok: screenshot ${shot}`);
+  // A cloud in millimetres (a box 114 mm across, read as metres 114 m): loaded, and the status
+  // says what its coordinates may be in.
+  const mm = resolve(tmpdir(), `tograsp-e2e-mm-${process.pid}.xyz`);
+  writeFileSync(mm, Array.from({ length: 400 }, (_, i) => `${(i % 20) * 6} ${Math.floor(i / 20) * 6} ${500 + (i % 7) * 3}\n`).join(""));
+  await page.setInputFiles("#file", mm);
+  await page.waitForFunction(() => /tograsp-e2e-mm.*:/.test(document.getElementById("status").textContent) && !/parsing/.test(document.getElementById("status").textContent), null, { timeout: 30000 })
+    .catch(async () => fail(`the millimetre file: ${await page.textContent("#status")}`));
+  const mmStatus = await page.textContent("#status");
+  if (!/400 points.*spans 114\.0 m.*millimetres \(0\.11 m across\)/.test(mmStatus)) await fail(`a cloud in millimetres is not named: ${mmStatus}`);
+  console.log(`ok: a cloud in millimetres: ${mmStatus}`);
+  unlinkSync(mm);
 
   // WebGPU: chosen by itself where the browser gives an adapter, named on the page, same answer.
   // The flex page is closed first: its SwiftShader drawing would otherwise share the CPU with

@@ -187,7 +187,7 @@ async function loadBytes(bytes: ArrayBuffer, name: string) {
     const c = await call<Extract<FromWorker, { type: "cloud" }>>({ type: "parse", bytes, name }, [bytes]);
     if (c.points.length === 0) throw new Error("the file holds no points");
     showCloud({ points: c.points, name });
-    const extra = [c.dropped ? `${c.dropped} NaN/Inf points dropped` : "", c.decimated ? `decimated from ${c.total} to ${c.points.length / 3} points` : ""].filter(Boolean).join(", ");
+    const extra = [c.dropped ? `${c.dropped} NaN/Inf points dropped` : "", c.decimated ? `decimated from ${c.total} to ${c.points.length / 3} points` : "", c.unitsHint ? `warning: ${c.unitsHint} If so, convert the file to metres` : ""].filter(Boolean).join(", ");
     status(`${name}: ${c.total} points (${c.format}) in ${(performance.now() - t0).toFixed(0)} ms${extra ? "; " + extra : ""}`);
   } catch (e) {
     status(`${name}: ${(e as Error).message}`, "error");

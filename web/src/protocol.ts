@@ -67,6 +67,6 @@ export type ToWorker =
 export type FromWorker =
   | { type: "ready"; hasAffordance: boolean; generators: string[]; tasks: string[]; wireframe: number[]; backend: string }
   | { type: "vae"; id: number; generators: string[]; backend: string }
-  | { type: "cloud"; id: number; points: Float32Array; format: string; dropped: number; total: number; decimated: boolean }
+  | { type: "cloud"; id: number; points: Float32Array; format: string; dropped: number; total: number; decimated: boolean; unitsHint?: string }
   | { type: "detection"; id: number; response: DetectResponse; sampled: Float32Array; heat: Float32Array; ms: number }
   | { type: "error"; id: number; message: string };

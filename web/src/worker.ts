@@ -75,7 +75,7 @@ self.onmessage = async (ev: MessageEvent<ToWorker>) => {
       if (!core) throw new Error("the networks are not loaded yet");
       const c = core.parseCloud(new Uint8Array(m.bytes), m.name);
       const points = c.points;
-      post({ type: "cloud", id, points, format: c.format, dropped: c.dropped, total: c.total, decimated: c.decimated }, [points.buffer]);
+      post({ type: "cloud", id, points, format: c.format, dropped: c.dropped, total: c.total, decimated: c.decimated, unitsHint: c.unitsHint }, [points.buffer]);
       c.free();
     } else if (m.type === "detect") {
       if (!detector) throw new Error("the networks are not loaded yet");

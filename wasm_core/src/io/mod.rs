@@ -4,12 +4,14 @@
 //! to [`ply`], [`pcd`], [`xyz`] or [`npy`]. Every parser drops points with a NaN or infinite
 //! coordinate and counts them in [`ParsedCloud::dropped_non_finite`]; a file whose points are all
 //! dropped is an error ([`CloudError::NoFinitePoints`]), so callers never receive an empty cloud
-//! as success.
+//! as success. [`units`] scales a file in other units to metres and says when a cloud read as
+//! metres is too big to be one.
 
 pub mod lzf;
 pub mod npy;
 pub mod pcd;
 pub mod ply;
+pub mod units;
 pub mod xyz;
 
 use crate::cloud::PointCloud;
