@@ -6,7 +6,7 @@
 //! and drawn as learning curves (AP, AUC, aIOU against steps).
 
 use crate::draw::Canvas;
-use crate::heat_train::{evaluate_heat, TEST_VIEWS_SEED};
+use crate::heat_train::{evaluate_heat, predict_views, TEST_VIEWS_SEED};
 use crate::run::load_module;
 use crate::samples::SampleSource;
 use anyhow::{Context, Result};
@@ -319,7 +319,8 @@ pub fn measure_run(
         }
         let net = load_module(AffordanceNet::new(&cfg, device), &w.path)
             .with_context(|| format!("{} as {}", w.path.display(), cfg.streams_name()))?;
-        let Some(s) = evaluate_heat(&net, &cfg, test, m.views, m.seed, device)? else {
+        let Some(s) = evaluate_heat(&predict_views(&net, &cfg, test, m.views, m.seed, device)?)
+        else {
             anyhow::bail!("no test views to measure {} on", w.path.display());
         };
         let p = CurvePoint::from_scores(step, &s);

@@ -20,6 +20,7 @@ use tograsp_core::pipeline::{
     ModelConfig, Models, VisualScore, Weights,
 };
 use tograsp_core::preprocess::Isolation;
+use tograsp_core::presence::Presence;
 use tograsp_core::PointCloud;
 
 /// Where the shipped weights are, relative to the repository root.
@@ -273,6 +274,9 @@ pub struct DetectReport {
     pub isolation: Option<IsolationReport>,
     /// Whether the cloud, in metres, is too big to be a depth camera's frame (other units?).
     pub units_hint: Option<UnitsHint>,
+    /// The heatmap's reading of which tasks the cloud affords (none without an affordance
+    /// network).
+    pub presence: Option<Presence>,
 }
 
 /// The cloud file at `path`, read and parsed in any format `detect` takes (the file's name breaks
@@ -312,6 +316,10 @@ pub fn run_detect(
     let object = isolated.as_ref().unwrap_or(&parsed.cloud);
     let detection = tograsp_core::nets::block_on(detect_among(models, object, &obstacles, opts))?;
     let seconds = t.elapsed().as_secs_f64();
+    let presence = detection
+        .heat
+        .as_deref()
+        .and_then(|h| Presence::read(h, opts.task));
     std::fs::create_dir_all(out)?;
     let json = out.join("grasps.json");
     std::fs::write(
@@ -342,6 +350,7 @@ pub fn run_detect(
         picture,
         isolation,
         units_hint,
+        presence,
     })
 }
 

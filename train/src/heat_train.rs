@@ -12,11 +12,12 @@ use crate::schedule::LearningRate;
 use anyhow::Result;
 use burn::tensor::{Device, Tensor, TensorData};
 use std::path::PathBuf;
-use tograsp_core::metrics::{evaluate_heatmaps, HeatmapScores};
+use tograsp_core::metrics::{evaluate_heatmaps, roc_auc, HeatmapScores};
 use tograsp_core::nets::affordance::{
     masked_affordance_loss, AffordanceNet, AffordanceNetConfig, AffordancePlan, TASKS,
 };
 use tograsp_core::preprocess::farthest_point_sampling;
+use tograsp_core::presence::task_presence;
 use tograsp_core::rng::SplitMix64;
 use tograsp_core::{Category, Task};
 
@@ -188,17 +189,17 @@ pub fn known_tasks(cfg: &HeatTrainConfig, view: &HeatView) -> [bool; TASKS] {
 /// `eval-ablation`, the results page), so that their figures and cached measurements agree.
 pub const TEST_VIEWS_SEED: u64 = 13;
 
-/// 3D AffordanceNet's metrics of `net` on `views` fresh views of each of `sources`: every view is
-/// one shape; tasks an object lacks have no positive point and drop out of the nan-means.
-pub fn evaluate_heat(
+/// `views` fresh views of each of `sources` (seeded by `seed`) and `net`'s heatmap of each
+/// (row-major `points × TASKS`).
+pub fn predict_views(
     net: &AffordanceNet,
     cfg: &AffordanceNetConfig,
     sources: &[SampleSource],
     views: usize,
     seed: u64,
     device: &Device,
-) -> Result<Option<HeatmapScores>> {
-    let mut shapes: Vec<(Vec<f32>, Vec<f32>)> = Vec::new();
+) -> Result<Vec<(HeatView, Vec<f32>)>> {
+    let mut out = Vec::with_capacity(sources.len() * views);
     for (k, src) in sources.iter().enumerate() {
         for v in 0..views {
             let hv = heat_view(src, cfg.points, crate::samples::view_seed(seed, k, v))?;
@@ -208,14 +209,96 @@ pub fn evaluate_heat(
                 device,
             ))
             .remove(0);
-            shapes.push((hv.heat, pred));
+            out.push((hv, pred));
         }
     }
-    let refs: Vec<(&[f32], &[f32])> = shapes
+    Ok(out)
+}
+
+/// 3D AffordanceNet's metrics of predicted views ([`predict_views`]): every view is one shape;
+/// tasks an object lacks have no positive point and drop out of the nan-means.
+pub fn evaluate_heat(predicted: &[(HeatView, Vec<f32>)]) -> Option<HeatmapScores> {
+    let refs: Vec<(&[f32], &[f32])> = predicted
         .iter()
-        .map(|(t, p)| (t.as_slice(), p.as_slice()))
+        .map(|(hv, p)| (hv.heat.as_slice(), p.as_slice()))
         .collect();
-    Ok(evaluate_heatmaps(&refs, TASKS))
+    evaluate_heatmaps(&refs, TASKS)
+}
+
+/// The thresholds [`presence_report`] sweeps.
+pub const PRESENCE_SWEEP: [f32; 7] = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7];
+
+/// How well the heatmap says which tasks an object affords
+/// ([`tograsp_core::presence::task_presence`]): over every (view, task) pair of predicted views,
+/// the ROC-AUC of presence against "the view shows a part for the task" (the presence of its
+/// ground-truth heat, the surface the task's good grasps hold, is at least 0.5), and
+/// at `threshold` the share of the tasks a view shows read as present and of the others read as
+/// absent, per task and overall; then those two shares overall at each of [`PRESENCE_SWEEP`].
+/// As Markdown.
+pub fn presence_report(predicted: &[(HeatView, Vec<f32>)], threshold: f32) -> String {
+    use std::fmt::Write;
+    let pairs: Vec<(Task, bool, f32)> = predicted
+        .iter()
+        .flat_map(|(hv, pred)| {
+            let p = task_presence(pred);
+            let truth = task_presence(&hv.heat);
+            Task::ALL
+                .iter()
+                .map(move |&t| (t, truth[t.index()] >= 0.5, p[t.index()]))
+        })
+        .collect();
+    // Of `of`, those read right at `threshold`: above it when `present`, else below it.
+    let shares = |of: &[&(Task, bool, f32)], present: bool, threshold: f32| -> String {
+        let all = of.iter().filter(|(_, h, _)| *h == present).count();
+        let right = of
+            .iter()
+            .filter(|(_, h, p)| *h == present && (*p >= threshold) == present)
+            .count();
+        match all {
+            0 => "–".to_string(),
+            n => format!("{right} of {n} ({:.0}%)", 100.0 * right as f64 / n as f64),
+        }
+    };
+    let auc = |of: &[&(Task, bool, f32)]| -> String {
+        let truth: Vec<bool> = of.iter().map(|x| x.1).collect();
+        let score: Vec<f32> = of.iter().map(|x| x.2).collect();
+        if truth.iter().all(|&t| t) || truth.iter().all(|&t| !t) {
+            "–".to_string()
+        } else {
+            format!("{:.3}", roc_auc(&truth, &score))
+        }
+    };
+    let mut md = format!(
+        "| task | presence ROC-AUC | shown, read present (≥ {threshold}) | not shown, read absent |\n|---|---|---|---|\n"
+    );
+    let all: Vec<&(Task, bool, f32)> = pairs.iter().collect();
+    for t in Task::ALL {
+        let of: Vec<&(Task, bool, f32)> = pairs.iter().filter(|x| x.0 == t).collect();
+        let _ = writeln!(
+            md,
+            "| {t} | {} | {} | {} |",
+            auc(&of),
+            shares(&of, true, threshold),
+            shares(&of, false, threshold)
+        );
+    }
+    let _ = writeln!(
+        md,
+        "| **all** | {} | {} | {} |",
+        auc(&all),
+        shares(&all, true, threshold),
+        shares(&all, false, threshold)
+    );
+    md.push_str("\n| threshold | shown, read present | not shown, read absent |\n|---|---|---|\n");
+    for th in PRESENCE_SWEEP {
+        let _ = writeln!(
+            md,
+            "| {th} | {} | {} |",
+            shares(&all, true, th),
+            shares(&all, false, th)
+        );
+    }
+    md
 }
 
 #[cfg(test)]
@@ -266,5 +349,42 @@ mod tests {
             "a mug's pour still counts"
         );
         assert!(known_tasks(&cfg, &bowl)[Task::Contain.index()]);
+    }
+
+    #[test]
+    fn the_presence_table_counts_the_tasks_each_view_shows_and_reads() {
+        // 200 points a view, every task cold but `grasp`: hot on half of view A's points in
+        // truth and prediction; cold in view B's truth, and lukewarm (0.2) in its prediction.
+        let view = |truth: f32, pred: f32| {
+            let mut heat = vec![0.0; 200 * TASKS];
+            let mut p = heat.clone();
+            for i in 0..100 {
+                heat[i * TASKS + Task::Grasp.index()] = truth;
+                p[i * TASKS + Task::Grasp.index()] = pred;
+            }
+            let hv = HeatView {
+                cloud: vec![[0.0; 3]; 200],
+                heat,
+                labelled: [true; TASKS],
+                category: Category::Mug,
+            };
+            (hv, p)
+        };
+        let md = presence_report(&[view(1.0, 0.9), view(0.0, 0.2)], 0.3);
+        assert!(
+            md.contains("| grasp | 1.000 | 1 of 1 (100%) | 1 of 1 (100%) |"),
+            "{md}"
+        );
+        // No view shows `cut`: no AUC, both views read absent.
+        assert!(md.contains("| cut | – | – | 2 of 2 (100%) |"), "{md}");
+        assert!(
+            md.contains("| **all** | 1.000 | 1 of 1 (100%) | 13 of 13 (100%) |"),
+            "{md}"
+        );
+        // At 0.1 view B's lukewarm `grasp` reads present.
+        assert!(
+            md.contains("| 0.1 | 1 of 1 (100%) | 12 of 13 (92%) |"),
+            "{md}"
+        );
     }
 }

@@ -322,6 +322,16 @@ fn print_detect(cloud: &std::path::Path, r: &tograsp_train::detect::DetectReport
             None => "nothing ranked: no candidate passed the checks and the S_C threshold",
         }
     );
+    if let Some(p) = &r.presence {
+        let each: Vec<String> = tograsp_core::Task::ALL
+            .iter()
+            .map(|t| format!("{t} {:.2}", p.values[t.index()]))
+            .collect();
+        println!("affordance presence: {}", each.join(" · "));
+        if let Some(text) = &p.text {
+            println!("warning: {text}");
+        }
+    }
     for (i, (g, p)) in d.grasps.iter().zip(&d.parts).take(5).enumerate() {
         let t = g.pose.translation.vector;
         let v = p.visual.map_or(String::new(), |v| {

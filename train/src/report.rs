@@ -22,7 +22,7 @@ use crate::ablation::{
 };
 use crate::draw::Canvas;
 use crate::eval_train::{evaluate_evaluator, EvalTrainConfig, EVALUATOR_TEST_SEED};
-use crate::heat_train::evaluate_heat;
+use crate::heat_train::{evaluate_heat, predict_views};
 use crate::ien_train::{evaluate_esm, EsmRow, Generator};
 use crate::render::ViewConfig;
 use crate::run::checkpoint_step;
@@ -1433,7 +1433,14 @@ Tasks an object lacks have no positive point and drop out of the means.\n");
         &models_dir.join("affordance-lite.bpk"),
     ) {
         Ok(net) => {
-            match evaluate_heat(&net, &shipped_cfg, test, cfg.views, measure.seed, device)? {
+            match evaluate_heat(&predict_views(
+                &net,
+                &shipped_cfg,
+                test,
+                cfg.views,
+                measure.seed,
+                device,
+            )?) {
                 Some(s) => {
                     let cells = CurvePoint::from_scores(0, &s).metric_cells();
                     let _ = writeln!(abl, "{row} see `static/models` | {cells}");

@@ -1,8 +1,8 @@
 //! `tograsp-data detect`, the command a user runs on a cloud file, run as a user runs it: from a
 //! folder outside the repository it detects with the shipped weights built into the binary, and
 //! those give the same grasps as the files in `static/models`; a cloud in millimetres is named as
-//! such and read with `--units mm`; a malformed cloud or a missing weights folder ends it with an
-//! error that names the problem, never a panic.
+//! such and read with `--units mm`; a task the object does not afford is warned of; a malformed
+//! cloud or a missing weights folder ends it with an error that names the problem, never a panic.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -164,6 +164,31 @@ fn a_cloud_in_millimetres_is_named_and_read_with_its_units() {
         text(&bad).contains("unknown units 'inch'"),
         "{}",
         text(&bad)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn detect_warns_of_a_task_the_heatmap_does_not_show() {
+    let dir = scratch("detect-cli-presence");
+    let mug = root().join("static/demo/mug.pcd");
+    // The mug's own tasks: read present, no warning.
+    let grasp = detect(&dir, &mug, &["--task", "grasp", "--top", "3", "--out", "g"]);
+    let said = text(&grasp);
+    assert!(grasp.status.success(), "{said}");
+    assert!(said.contains("affordance presence: grasp 0."), "{said}");
+    assert!(!said.contains("warning"), "{said}");
+    // A knife's task on a mug: warned of, naming the tasks the heatmap does show.
+    let cut = detect(&dir, &mug, &["--task", "cut", "--top", "3", "--out", "c"]);
+    let said = text(&cut);
+    assert!(cut.status.success(), "{said}");
+    assert!(
+        said.contains("warning: the heatmap shows little of cut on this cloud"),
+        "{said}"
+    );
+    assert!(
+        said.contains("may not afford cut; it reads grasp, wrap"),
+        "{said}"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -435,6 +435,10 @@ pub struct DetectResponse {
     /// What isolating the object did, when the request asked for it (after decimation; the
     /// networks saw only the kept points).
     pub isolation: Option<IsolationReport>,
+    /// The heatmap's reading of which tasks the cloud affords, with a warning when it shows
+    /// little of the detected task ([`crate::presence::Presence`]); `null` without an affordance
+    /// network.
+    pub presence: Option<crate::presence::Presence>,
     /// The backend that ran the networks.
     pub backend: &'static str,
 }
@@ -576,6 +580,10 @@ impl Detector {
         let cloud = PointCloud::from_points(pts);
         let d = detect_among(&self.models, &cloud, &obstacles, &opts).await?;
         let fine = d.parts.first().is_some_and(|p| p.visual.is_some());
+        let presence = d
+            .heat
+            .as_deref()
+            .and_then(|h| crate::presence::Presence::read(h, opts.task));
         Ok(DetectResult {
             response: DetectResponse {
                 grasps: GraspSet::from_grasps(&d.grasps, None, None),
@@ -589,6 +597,7 @@ impl Detector {
                 dropped_points: dropped,
                 decimated,
                 isolation,
+                presence,
                 backend: self.backend,
             },
             sampled: d.sampled.iter().flatten().copied().collect(),

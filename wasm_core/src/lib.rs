@@ -39,6 +39,8 @@ pub mod nets;
 #[cfg(feature = "nets")]
 pub mod pipeline;
 pub mod preprocess;
+#[cfg(feature = "nets")]
+pub mod presence;
 pub mod rng;
 pub mod visual_score;
 

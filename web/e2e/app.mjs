@@ -1,9 +1,11 @@
 // End-to-end test of the served app in Debian's Chromium (playwright-core, no downloaded browser):
 // serve static/ with a real HTTP server, open the page, load a real capture through the file
 // input, run a task, check grasps are listed and drawn and the heatmap painted, select one, run
-// it again with Baseline1's VAE as the generator, pick the bundled scene (a mug on a table) from
-// the demo menu and detect on it with and without isolating the object, and save a screenshot; then a non-cloud file and a 10-million-point file must give clear messages
-// without freezing the page or losing the grasps on screen, and a cloud in millimetres is named. All of that on flex (?backend=flex);
+// it for a task a mug does not afford (the status must warn), run it again with Baseline1's VAE
+// as the generator, pick the bundled scene (a mug on a table) from the demo menu and detect on it
+// with and without isolating the object, and save a screenshot; then a non-cloud file and a
+// 10-million-point file must give clear messages without freezing the page or losing the grasps
+// on screen, and a cloud in millimetres must be named. All of that on flex (?backend=flex);
 // then the page opened without a choice must pick WebGPU (SwiftShader's adapter, through
 // --enable-unsafe-webgpu), say so, and list grasps that agree with flex's best one.
 // Usage: node e2e/app.mjs <cloud file> <task> <screenshot.png>
@@ -104,6 +106,15 @@ try {
   await runAgain();
   if (!/ranking fine \(S_V nearest\)$/.test(await page.textContent("#timings"))) await fail(`the paper's S_V did not rank: ${await page.textContent("#timings")}`);
   console.log(`ok: S_V held ranks (best grasp score ${held.score.toFixed(3)}), and the paper's again`);
+  // A task the mug does not afford: the heatmap shows none of it, and the status says so; the
+  // task the test runs on gets no such warning.
+  if (/warning/.test(await page.textContent("#status"))) await fail(`a warning for ${task}: ${await page.textContent("#status")}`);
+  await page.selectOption("#task", "cut");
+  await runAgain();
+  const cutStatus = await page.textContent("#status");
+  if (!/warning: the heatmap shows little of cut on this cloud \(presence 0\.\d\d, below 0\.3\): the object, or this view of it, may not afford cut; it reads .*grasp/.test(cutStatus)) await fail(`no warning for cut on a mug: ${cutStatus}`);
+  console.log(`ok: cut on a mug: ${cutStatus}`);
+  await page.selectOption("#task", task);
   // Baseline1's VAE as the generator: its own grasps, and the page says who proposed them.
   const generators = await page.$$eval("#generator option", (os) => os.map((o) => o.value));
   if (generators.join(",") !== "ien,vae") await fail(`the generator menu offers ${generators}`);

@@ -3,8 +3,9 @@
 // must connect with its subprotocol, draw the camera cloud, show tograsp's control panel, take its
 // camera-rolls setting, draw the heatmap and the grasps after "Detect", and "Send to robot" must reach the independent Python
 // controller (eclipse-zenoh + rosbags) once, in the camera's frame, and its answer must show; then
-// choosing Baseline1's VAE in the generator dropdown must detect again with it, and ticking
-// "Isolate the object" must detect again and report what the isolation kept.
+// choosing Baseline1's VAE in the generator dropdown must detect again with it, ticking
+// "Isolate the object" must detect again and report what the isolation kept, and choosing a task
+// the mug does not afford (cut) must detect again with a warning that says so.
 // Usage: node e2e/viser.mjs <tograsp-bridge> <python> <viser index.html> <cloud> <task> <screenshot.png>
 
 import { mkdirSync } from "node:fs";
@@ -128,6 +129,14 @@ try {
   mkdirSync(dirname(resolve(shot)), { recursive: true });
   await page.screenshot({ path: shot });
   console.log(`ok: screenshot ${shot}`);
+  // A task a mug does not afford, from the task dropdown: detected again, and the status warns.
+  if (/warning/.test(await status())) fail(`a warning for ${task}: ${await status()}`);
+  await page.click("#tograsp-task");
+  await page.getByRole("option", { name: "cut", exact: true }).click();
+  await page.waitForFunction(() => /detection \d+ for cut: /.test(document.body.innerText), null, { timeout: 180000 })
+    .catch(async () => fail(`no detection for cut after choosing it: ${await status()}`));
+  if (!/warning: the heatmap shows little of cut on this cloud \(presence 0\.\d\d, below 0\.3\): the object, or this view of it, may not afford cut/.test(await status())) fail(`no warning for cut on a mug: ${await status()}`);
+  console.log(`ok: ${(await status()).match(/warning: [^;]*/)?.[0]}`);
   if (errors.length) fail(`page errors: ${errors.join("; ")}`);
 } finally {
   await browser.close();

@@ -284,7 +284,8 @@ async function run() {
     const none = (c.below_threshold > 0 && c.below_threshold === c.kept
       ? `no grasp for ${task} scored high enough (${checked}): try another view of the object${cone}`
       : `no grasp held the object for ${task} (${checked}): try more candidates or draws${cone}`) + scene;
-    status(d.response.grasps.grasps.length ? `${d.response.grasps.grasps.length} grasps for ${task} (${checked}${by})` : none);
+    const absent = d.response.presence?.text ? `; warning: ${d.response.presence.text}` : "";
+    status((d.response.grasps.grasps.length ? `${d.response.grasps.grasps.length} grasps for ${task} (${checked}${by})` : none) + absent);
   } catch (e) {
     status(`detection failed: ${(e as Error).message}`, "error");
   } finally {

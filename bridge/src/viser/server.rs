@@ -748,8 +748,14 @@ fn detect_and_show(hub: &ViserHub, detector: &Detector, f: &Frame, ask: Ask, seq
         let isolated = r.response.isolation.as_ref().map_or_else(String::new, |i| {
             format!("; isolated the object: {}", i.text)
         });
+        let absent = r
+            .response
+            .presence
+            .as_ref()
+            .and_then(|p| p.text.as_ref())
+            .map_or_else(String::new, |t| format!("; **warning**: {t}"));
         s.status.detection = format!(
-            "detection {seq} for **{}**: {} grasps ({} ranking{}, proposed by the {}) on {} points{isolated}, {rolls} camera {}, in {total:.0} ms; of {c}; {heat}",
+            "detection {seq} for **{}**: {} grasps ({} ranking{}, proposed by the {}) on {} points{isolated}, {rolls} camera {}, in {total:.0} ms; of {c}; {heat}{absent}",
             task.name(),
             grasps.len(),
             r.response.ranking,

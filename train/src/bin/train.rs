@@ -20,7 +20,9 @@ use tograsp_train::eval_train::{
     evaluate_evaluator, train_evaluator, EvalTrainConfig, EVALUATOR_TEST_SEED,
 };
 use tograsp_train::frames::align_file;
-use tograsp_train::heat_train::{evaluate_heat, train_heat, HeatTrainConfig, TEST_VIEWS_SEED};
+use tograsp_train::heat_train::{
+    evaluate_heat, predict_views, presence_report, train_heat, HeatTrainConfig, TEST_VIEWS_SEED,
+};
 use tograsp_train::ien_train::{evaluate_esm, train, Generator, TrainConfig};
 use tograsp_train::parallel::Devices;
 use tograsp_train::ranker_train::{train_ranker, RankerTrainConfig};
@@ -451,6 +453,10 @@ enum Cmd {
         /// The labels measured against.
         #[command(flatten)]
         labels: LabelArgs,
+        /// The presence below which a task is read as absent from an object, for the table of
+        /// which tasks each object affords.
+        #[arg(long, default_value_t = tograsp_core::presence::PRESENCE_THRESHOLD)]
+        presence_threshold: f32,
     },
     /// The paper's real-capture goal, measured: on each real capture of a mug (the authors'
     /// Mech-Mind clouds, or the files given), find the handle by geometry and say whether task
@@ -1145,6 +1151,7 @@ fn main() -> Result<()> {
             train_objects,
             noise,
             labels,
+            presence_threshold,
         } => {
             let cfg = noise.apply(net.config()?);
             let net = load_module(
@@ -1161,8 +1168,9 @@ fn main() -> Result<()> {
                 &[],
                 &labels.config(),
             )?;
-            let s = evaluate_heat(&net, &cfg, &sources, views, TEST_VIEWS_SEED, &device)?
-                .ok_or_else(|| anyhow::anyhow!("no views to evaluate"))?;
+            let predicted = predict_views(&net, &cfg, &sources, views, TEST_VIEWS_SEED, &device)?;
+            let s =
+                evaluate_heat(&predicted).ok_or_else(|| anyhow::anyhow!("no views to evaluate"))?;
             println!(
                 "{}, {} objects × {views} views ({}, {}): AP {:.4}, AUC {:.4}, aIOU {:.4}, MSE {:.4}",
                 if train_objects {
@@ -1191,6 +1199,12 @@ fn main() -> Result<()> {
                     s.aiou[i]
                 );
             }
+            println!(
+                "\nWhich tasks each view's object affords, read off its heatmap (presence: the \
+                 mean heat of a task's {} hottest points):\n\n{}",
+                tograsp_core::pipeline::TOP_POINTS,
+                presence_report(&predicted, presence_threshold)
+            );
             Ok(())
         }
         Cmd::EvalReal {
