@@ -12,7 +12,7 @@ use tograsp_core::api::{
 };
 use tograsp_core::grasp::json::GraspSet;
 use tograsp_core::grasp::{panda, transform_points, ApproachCone, Task};
-use tograsp_core::io::units::{units_hint, Units, UnitsHint};
+use tograsp_core::io::units::{scaled_too_small, units_hint, Units, UnitsHint};
 use tograsp_core::io::{parse_cloud, ParseLimits, ParsedCloud};
 use tograsp_core::nets::affordance::AffordanceNetConfig;
 use tograsp_core::pipeline::{
@@ -274,6 +274,9 @@ pub struct DetectReport {
     pub isolation: Option<IsolationReport>,
     /// Whether the cloud, in metres, is too big to be a depth camera's frame (other units?).
     pub units_hint: Option<UnitsHint>,
+    /// Whether the cloud, scaled from other units, is too small to be an object (in metres
+    /// already?): the warning's words.
+    pub too_small: Option<String>,
     /// The heatmap's reading of which tasks the cloud affords (none without an affordance
     /// network).
     pub presence: Option<Presence>,
@@ -302,6 +305,7 @@ pub fn run_detect(
     let mut parsed = read_cloud(cloud)?;
     units.scale_to_metres(&mut parsed.cloud.points);
     let units_hint = units_hint(&parsed.cloud.points);
+    let too_small = scaled_too_small(&parsed.cloud.points, units);
     let name = cloud.file_name().and_then(|n| n.to_str());
     let t = Instant::now();
     // Isolated, the object is a new cloud; otherwise the networks take the parsed one as it is.
@@ -350,6 +354,7 @@ pub fn run_detect(
         picture,
         isolation,
         units_hint,
+        too_small,
         presence,
     })
 }

@@ -285,6 +285,9 @@ fn print_detect(cloud: &std::path::Path, r: &tograsp_train::detect::DetectReport
         };
         println!("warning: {hint}{fix}");
     }
+    if let Some(small) = &r.too_small {
+        println!("warning: {small} If so, leave out --units");
+    }
     if let Some(iso) = &r.isolation {
         println!("isolated the object in {:.0} ms: {}", iso.ms, iso.text);
     }

@@ -158,6 +158,20 @@ fn a_cloud_in_millimetres_is_named_and_read_with_its_units() {
         want[0]
     );
 
+    // The metre file read in millimetres: too small to be an object, and said so.
+    let wrong = detect(
+        &dir,
+        &mug,
+        &["--task", "grasp", "--units", "mm", "--out", "wrong"],
+    );
+    let said = text(&wrong);
+    assert!(wrong.status.success(), "{said}");
+    assert!(
+        said.contains("warning: read in mm, the cloud spans 0.1 mm"),
+        "{said}"
+    );
+    assert!(said.contains("If so, leave out --units"), "{said}");
+
     let bad = detect(&dir, &mug, &["--task", "grasp", "--units", "inch"]);
     assert!(!bad.status.success());
     assert!(

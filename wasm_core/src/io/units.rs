@@ -1,8 +1,9 @@
 //! Length units of a cloud file. The networks and the gripper model work in metres (ROS 2's
 //! convention, and every depth camera driver's); a file from a scanner or a CAD export may be in
 //! millimetres, and read as metres it is a thousand times too big, so every candidate misses it.
-//! [`Units`] scales a cloud to metres, and [`units_hint`] says when a cloud read as metres is too
-//! big to be what a depth camera sees.
+//! [`Units`] scales a cloud to metres, [`units_hint`] says when a cloud read as metres is too
+//! big to be what a depth camera sees, and [`scaled_too_small`] when one scaled from other units
+//! is too small to be an object.
 
 use crate::cloud::bounds_of;
 
@@ -110,12 +111,17 @@ impl std::fmt::Display for UnitsHint {
     }
 }
 
+/// The largest side of `points`' bounding box (`None` for no points).
+fn extent(points: &[[f32; 3]]) -> Option<f32> {
+    let (lo, hi) = bounds_of(points)?;
+    Some((0..3).map(|i| hi[i] - lo[i]).fold(0.0f32, f32::max))
+}
+
 /// Whether `points`, read as metres, are too big for one depth camera frame
 /// ([`MAX_FRAME_EXTENT_M`]), and which units would make them an object's or a scene's size.
 /// `None` for a cloud of a plausible size, or an empty one.
 pub fn units_hint(points: &[[f32; 3]]) -> Option<UnitsHint> {
-    let (lo, hi) = bounds_of(points)?;
-    let extent = (0..3).map(|i| hi[i] - lo[i]).fold(0.0f32, f32::max);
+    let extent = extent(points)?;
     if extent.is_nan() || extent <= MAX_FRAME_EXTENT_M {
         return None;
     }
@@ -124,6 +130,20 @@ pub fn units_hint(points: &[[f32; 3]]) -> Option<UnitsHint> {
         .filter(|u| (MIN_OBJECT_EXTENT_M..=MAX_FRAME_EXTENT_M).contains(&(extent * u.to_metres())))
         .collect();
     Some(UnitsHint { extent, fitting })
+}
+
+/// Whether `points`, scaled to metres from `units` (not metres), are too small to hold an
+/// object ([`MIN_OBJECT_EXTENT_M`]): a file already in metres, read in other units. The warning's
+/// words, or `None`.
+pub fn scaled_too_small(points: &[[f32; 3]], units: Units) -> Option<String> {
+    let extent = extent(points)?;
+    (units != Units::Metres && extent < MIN_OBJECT_EXTENT_M).then(|| {
+        format!(
+            "read in {units}, the cloud spans {:.1} mm, smaller than anything a gripper holds: \
+             are its coordinates in metres already?",
+            extent * 1000.0
+        )
+    })
 }
 
 #[cfg(test)]
@@ -171,6 +191,24 @@ mod tests {
         let hint = units_hint(&cloud(5.0e5)).expect("a hint");
         assert!(hint.fitting.is_empty());
         assert!(!hint.to_string().contains('?'), "{hint}");
+    }
+
+    #[test]
+    fn a_metre_cloud_read_in_millimetres_is_named_too_small() {
+        let mut mug = cloud(0.12);
+        Units::Millimetres.scale_to_metres(&mut mug);
+        assert_eq!(
+            scaled_too_small(&mug, Units::Millimetres).as_deref(),
+            Some(
+                "read in mm, the cloud spans 0.1 mm, smaller than anything a gripper holds: are \
+                 its coordinates in metres already?"
+            )
+        );
+        // Read as metres, or a real millimetre file: nothing to say.
+        assert_eq!(scaled_too_small(&cloud(0.12), Units::Metres), None);
+        let mut real = cloud(120.0);
+        Units::Millimetres.scale_to_metres(&mut real);
+        assert_eq!(scaled_too_small(&real, Units::Millimetres), None);
     }
 
     #[test]
