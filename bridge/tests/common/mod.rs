@@ -42,12 +42,15 @@ pub fn within<T: Send + 'static>(secs: u64, f: impl FnOnce() -> T + Send + 'stat
     }
 }
 
-/// Poll `get` until `want` holds or 15 s pass; returns the last value.
+/// Poll `get` until `want` holds or 60 s pass; returns the last value. Generous: a detection
+/// that takes under a second alone took more than 15 s on this 2-core machine with training
+/// and the rest of the suite beside it. Every wait is for something that must come, so only a
+/// failure waits that long.
 pub fn wait_until<T>(mut get: impl FnMut() -> T, want: impl Fn(&T) -> bool) -> T {
     let t = Instant::now();
     loop {
         let v = get();
-        if want(&v) || t.elapsed() > Duration::from_secs(15) {
+        if want(&v) || t.elapsed() > Duration::from_secs(60) {
             return v;
         }
         std::thread::sleep(Duration::from_millis(20));
