@@ -320,10 +320,7 @@ pub fn run_detect(
     let object = isolated.as_ref().unwrap_or(&parsed.cloud);
     let detection = tograsp_core::nets::block_on(detect_among(models, object, &obstacles, opts))?;
     let seconds = t.elapsed().as_secs_f64();
-    let presence = detection
-        .heat
-        .as_deref()
-        .and_then(|h| Presence::read(h, opts.task));
+    let presence = detection.presence(opts.task);
     std::fs::create_dir_all(out)?;
     let json = out.join("grasps.json");
     std::fs::write(

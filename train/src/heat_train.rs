@@ -225,13 +225,17 @@ pub fn evaluate_heat(predicted: &[(HeatView, Vec<f32>)]) -> Option<HeatmapScores
     evaluate_heatmaps(&refs, TASKS)
 }
 
+/// The presence of a view's ground-truth heat from which [`presence_report`] counts the task as
+/// shown: 3D AffordanceNet's binarisation of the truth.
+const SHOWN: f32 = 0.5;
+
 /// The thresholds [`presence_report`] sweeps.
 pub const PRESENCE_SWEEP: [f32; 7] = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7];
 
 /// How well the heatmap says which tasks an object affords
 /// ([`tograsp_core::presence::task_presence`]): over every (view, task) pair of predicted views,
 /// the ROC-AUC of presence against "the view shows a part for the task" (the presence of its
-/// ground-truth heat, the surface the task's good grasps hold, is at least 0.5), and
+/// ground-truth heat, the surface the task's good grasps hold, is at least [`SHOWN`]), and
 /// at `threshold` the share of the tasks a view shows read as present and of the others read as
 /// absent, per task and overall; then those two shares overall at each of [`PRESENCE_SWEEP`].
 /// As Markdown.
@@ -244,7 +248,7 @@ pub fn presence_report(predicted: &[(HeatView, Vec<f32>)], threshold: f32) -> St
             let truth = task_presence(&hv.heat);
             Task::ALL
                 .iter()
-                .map(move |&t| (t, truth[t.index()] >= 0.5, p[t.index()]))
+                .map(move |&t| (t, truth[t.index()] >= SHOWN, p[t.index()]))
         })
         .collect();
     // Of `of`, those read right at `threshold`: above it when `present`, else below it.
@@ -259,36 +263,38 @@ pub fn presence_report(predicted: &[(HeatView, Vec<f32>)], threshold: f32) -> St
             n => format!("{right} of {n} ({:.0}%)", 100.0 * right as f64 / n as f64),
         }
     };
+    // NaN (written "–") where `of` holds one class only.
     let auc = |of: &[&(Task, bool, f32)]| -> String {
         let truth: Vec<bool> = of.iter().map(|x| x.1).collect();
         let score: Vec<f32> = of.iter().map(|x| x.2).collect();
-        if truth.iter().all(|&t| t) || truth.iter().all(|&t| !t) {
-            "–".to_string()
-        } else {
-            format!("{:.3}", roc_auc(&truth, &score))
+        match roc_auc(&truth, &score) {
+            a if a.is_nan() => "–".to_string(),
+            a => format!("{a:.3}"),
         }
     };
     let mut md = format!(
         "| task | presence ROC-AUC | shown, read present (≥ {threshold}) | not shown, read absent |\n|---|---|---|---|\n"
     );
     let all: Vec<&(Task, bool, f32)> = pairs.iter().collect();
-    for t in Task::ALL {
-        let of: Vec<&(Task, bool, f32)> = pairs.iter().filter(|x| x.0 == t).collect();
+    // A row per task, then one for every pair.
+    let rows = Task::ALL
+        .map(|t| {
+            (
+                t.name(),
+                all.iter().copied().filter(|x| x.0 == t).collect::<Vec<_>>(),
+            )
+        })
+        .into_iter()
+        .chain([("**all**", all.clone())]);
+    for (label, of) in rows {
         let _ = writeln!(
             md,
-            "| {t} | {} | {} | {} |",
+            "| {label} | {} | {} | {} |",
             auc(&of),
             shares(&of, true, threshold),
             shares(&of, false, threshold)
         );
     }
-    let _ = writeln!(
-        md,
-        "| **all** | {} | {} | {} |",
-        auc(&all),
-        shares(&all, true, threshold),
-        shares(&all, false, threshold)
-    );
     md.push_str("\n| threshold | shown, read present | not shown, read absent |\n|---|---|---|\n");
     for th in PRESENCE_SWEEP {
         let _ = writeln!(

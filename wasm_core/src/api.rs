@@ -580,10 +580,7 @@ impl Detector {
         let cloud = PointCloud::from_points(pts);
         let d = detect_among(&self.models, &cloud, &obstacles, &opts).await?;
         let fine = d.parts.first().is_some_and(|p| p.visual.is_some());
-        let presence = d
-            .heat
-            .as_deref()
-            .and_then(|h| crate::presence::Presence::read(h, opts.task));
+        let presence = d.presence(opts.task);
         Ok(DetectResult {
             response: DetectResponse {
                 grasps: GraspSet::from_grasps(&d.grasps, None, None),

@@ -8,7 +8,7 @@
 
 use crate::grasp::Task;
 use crate::nets::affordance::TASKS;
-use crate::pipeline::{hottest, TOP_POINTS};
+use crate::pipeline::{heat_column, hottest, Detection, TOP_POINTS};
 use serde::Serialize;
 
 /// A task's presence below which the object is read as not affording it (see the module doc).
@@ -21,15 +21,15 @@ pub const PRESENCE_THRESHOLD: f32 = 0.3;
 /// Per task ([`Task::ALL`] order), the mean heat of its [`TOP_POINTS`] hottest points in a
 /// row-major `points × TASKS` heatmap (all zero for an empty one).
 pub fn task_presence(heat: &[f32]) -> [f32; TASKS] {
-    let mut out = [0.0; TASKS];
-    for (t, p) in out.iter_mut().enumerate() {
-        let column: Vec<f32> = heat.chunks_exact(TASKS).map(|r| r[t]).collect();
+    Task::ALL.map(|t| {
+        let column = heat_column(heat, t);
         let top = hottest(&column, TOP_POINTS);
-        if !top.is_empty() {
-            *p = top.iter().map(|&i| column[i]).sum::<f32>() / top.len() as f32;
+        if top.is_empty() {
+            0.0
+        } else {
+            top.iter().map(|&i| column[i]).sum::<f32>() / top.len() as f32
         }
-    }
-    out
+    })
 }
 
 /// The heatmap's reading of which tasks a cloud affords, for a detection of one task, with the
@@ -75,6 +75,14 @@ impl Presence {
             absent,
             text,
         })
+    }
+}
+
+impl Detection {
+    /// The reading of this detection's heatmap for `task`, the task it was run for
+    /// ([`Presence::read`]); `None` without an affordance network.
+    pub fn presence(&self, task: Task) -> Option<Presence> {
+        self.heat.as_deref().and_then(|h| Presence::read(h, task))
     }
 }
 
