@@ -12,7 +12,7 @@ use tograsp_core::api::{
 };
 use tograsp_core::grasp::json::GraspSet;
 use tograsp_core::grasp::{panda, transform_points, ApproachCone, Task};
-use tograsp_core::io::units::{scaled_too_small, units_hint, Units, UnitsHint};
+use tograsp_core::io::units::{Units, UnitsCheck, UnitsHint};
 use tograsp_core::io::{parse_cloud, ParseLimits, ParsedCloud};
 use tograsp_core::nets::affordance::AffordanceNetConfig;
 use tograsp_core::pipeline::{
@@ -303,9 +303,10 @@ pub fn run_detect(
     out: &Path,
 ) -> Result<DetectReport> {
     let mut parsed = read_cloud(cloud)?;
-    units.scale_to_metres(&mut parsed.cloud.points);
-    let units_hint = units_hint(&parsed.cloud.points);
-    let too_small = scaled_too_small(&parsed.cloud.points, units);
+    let UnitsCheck {
+        too_big: units_hint,
+        too_small,
+    } = units.read(&mut parsed.cloud.points);
     let name = cloud.file_name().and_then(|n| n.to_str());
     let t = Instant::now();
     // Isolated, the object is a new cloud; otherwise the networks take the parsed one as it is.

@@ -14,6 +14,7 @@
 //! back from the GPU (a browser allows no other), and on flex the promise resolves at once.
 
 use crate::api::{decimate, DetectRequest, Detector as Inner, MAX_INPUT_POINTS};
+use crate::io::units::{Units, UnitsCheck};
 use crate::io::{parse_cloud as parse, ParseLimits};
 use crate::pipeline::Weights;
 use std::rc::Rc;
@@ -150,7 +151,8 @@ pub struct Cloud {
     dropped: usize,
     total: usize,
     decimated: bool,
-    units_hint: Option<String>,
+    units: Units,
+    check: UnitsCheck,
 }
 
 #[wasm_bindgen]
@@ -180,20 +182,47 @@ impl Cloud {
     pub fn decimated(&self) -> bool {
         self.decimated
     }
+    /// The units the file was read in (`m`, `cm`, `mm`); `points` are in metres.
+    #[wasm_bindgen(getter)]
+    pub fn units(&self) -> String {
+        self.units.symbol().to_string()
+    }
     /// What the cloud's coordinates may be in, when read as metres it is too big for a depth
     /// camera's frame ([`crate::io::units::units_hint`]); none for a cloud of a plausible size.
     #[wasm_bindgen(getter, js_name = unitsHint)]
     pub fn units_hint(&self) -> Option<String> {
-        self.units_hint.clone()
+        self.check.too_big.as_ref().map(|h| h.to_string())
+    }
+    /// The units that would give the cloud an object's or a scene's size, when
+    /// [`unitsHint`](Cloud::units_hint) is set (`mm` first); empty otherwise.
+    #[wasm_bindgen(getter, js_name = unitsFitting)]
+    pub fn units_fitting(&self) -> Vec<String> {
+        let fitting = self.check.too_big.iter().flat_map(|h| &h.fitting);
+        fitting.map(|u| u.symbol().to_string()).collect()
+    }
+    /// Read in other units than metres, the cloud is too small to be an object (it may be in
+    /// metres already: [`crate::io::units::scaled_too_small`]); the warning's words, or none.
+    #[wasm_bindgen(getter, js_name = tooSmall)]
+    pub fn too_small(&self) -> Option<String> {
+        self.check.too_small.clone()
     }
 }
 
-/// Parse a PLY, PCD, XYZ/TXT or NPY file from its bytes (`name` breaks format ties).
+/// Parse a PLY, PCD, XYZ/TXT or NPY file from its bytes (`name` breaks format ties), its
+/// coordinates in `units` (`m`, the default, `cm` or `mm`): the points come out in metres.
 #[wasm_bindgen(js_name = parseCloud)]
-pub fn parse_cloud(bytes: &[u8], name: Option<String>) -> Result<Cloud, JsError> {
-    let parsed = parse(bytes, name.as_deref(), &ParseLimits::default()).map_err(js_err)?;
+pub fn parse_cloud(
+    bytes: &[u8],
+    name: Option<String>,
+    units: Option<String>,
+) -> Result<Cloud, JsError> {
+    let units: Units = match units.as_deref() {
+        None | Some("") => Units::Metres,
+        Some(s) => s.parse().map_err(|e: String| JsError::new(&e))?,
+    };
+    let mut parsed = parse(bytes, name.as_deref(), &ParseLimits::default()).map_err(js_err)?;
     let total = parsed.cloud.len();
-    let units_hint = crate::io::units::units_hint(&parsed.cloud.points).map(|h| h.to_string());
+    let check = units.read(&mut parsed.cloud.points);
     let (pts, decimated) = decimate(parsed.cloud.points, MAX_INPUT_POINTS);
     Ok(Cloud {
         points: pts.iter().flatten().copied().collect(),
@@ -201,7 +230,8 @@ pub fn parse_cloud(bytes: &[u8], name: Option<String>) -> Result<Cloud, JsError>
         dropped: parsed.dropped_non_finite,
         total,
         decimated,
-        units_hint,
+        units,
+        check,
     })
 }
 

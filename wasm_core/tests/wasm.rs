@@ -54,3 +54,42 @@ async fn browser_detections_on_webgpu_match_the_native_ones() {
         panic!("{e}");
     }
 }
+
+#[wasm_bindgen_test]
+fn the_page_reads_a_cloud_in_millimetres_as_metres() {
+    use tograsp_core::js::parse_cloud;
+    let read = |bytes: &[u8], name: &str, units: Option<&str>| {
+        parse_cloud(bytes, Some(name.into()), units.map(String::from))
+            .unwrap_or_else(|_| panic!("{name} read in {units:?} does not parse"))
+    };
+    let metres = read(common::MUG, "mug.pcd", None);
+    assert_eq!(metres.units(), "m");
+    assert_eq!((metres.units_hint(), metres.too_small()), (None, None));
+    let xyz: String = metres
+        .points()
+        .chunks(3)
+        .map(|p| format!("{} {} {}\n", p[0] * 1000.0, p[1] * 1000.0, p[2] * 1000.0))
+        .collect();
+    // The mug written in millimetres, read as metres: named, with the units that fit.
+    let as_metres = read(xyz.as_bytes(), "mug.xyz", Some("m"));
+    assert!(as_metres.units_hint().is_some());
+    assert_eq!(as_metres.units_fitting(), ["mm", "cm"]);
+    // Read in millimetres: the metre file's points, and nothing to warn of.
+    let mm = read(xyz.as_bytes(), "mug.xyz", Some("mm"));
+    assert_eq!(mm.units(), "mm");
+    assert_eq!((mm.units_hint(), mm.too_small()), (None, None));
+    assert!(mm.units_fitting().is_empty());
+    let (a, b) = (metres.points(), mm.points());
+    assert_eq!(a.len(), b.len());
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f32::max);
+    assert!(worst < 1e-6, "{worst} m apart");
+    // The metre file read in millimetres is too small, and an unknown unit is refused.
+    assert!(read(common::MUG, "mug.pcd", Some("mm"))
+        .too_small()
+        .is_some());
+    assert!(parse_cloud(common::MUG, Some("mug.pcd".into()), Some("inch".into())).is_err());
+}

@@ -230,7 +230,32 @@ try {
     .catch(async () => fail(`the millimetre file: ${await page.textContent("#status")}`));
   const mmStatus = await page.textContent("#status");
   if (!/400 points.*spans 114\.0 m.*millimetres \(0\.11 m across\)/.test(mmStatus)) await fail(`a cloud in millimetres is not named: ${mmStatus}`);
+  if (!/choose mm or cm under Units/.test(mmStatus)) await fail(`the warning does not name the Units menu's fix: ${mmStatus}`);
   console.log(`ok: a cloud in millimetres: ${mmStatus}`);
+  // Units → mm reads the same file again, scaled to metres: the box's far corner is at
+  // (0.114, 0.114, 0.5) m (its last row, 114 114 500), and nothing is warned of.
+  const corner = [0.114, 0.114, 0.5];
+  const reread = async (units) => {
+    const before = await page.textContent("#status");
+    await page.selectOption("#units", units);
+    await page.waitForFunction((b) => { const t = document.getElementById("status").textContent; return t !== b && !/parsing/.test(t); }, before, { timeout: 30000 })
+      .catch(async () => fail(`the file was not read again in ${units}: ${await page.textContent("#status")}`));
+    return page.textContent("#status");
+  };
+  const inMm = await reread("mm");
+  if (!/400 points \(xyz, read in mm\)/.test(inMm) || /warning/.test(inMm)) await fail(`read in mm: ${inMm}`);
+  const near = await page.evaluate((c) => window.tograsp.nearestPoint(c), corner);
+  if (!near || Math.hypot(...near.map((v, i) => v - corner[i])) > 1e-6) await fail(`read in mm, the box's corner is at ${near}, not ${corner}`);
+  console.log(`ok: read in mm, the box's corner is at ${near.map((v) => v.toFixed(3)).join(", ")} m: ${inMm}`);
+  // Read back as metres the warning comes back; a demo cloud (in metres) sets the menu to m.
+  if (!/spans 114\.0 m/.test(await reread("m"))) await fail(`read in m again: ${await page.textContent("#status")}`);
+  await page.selectOption("#units", "mm");
+  await page.selectOption("#demo", "demo/mug.pcd");
+  await page.waitForFunction(() => /^mug\.pcd: \d+ points/.test(document.getElementById("status").textContent), null, { timeout: 30000 })
+    .catch(async () => fail(`the demo cloud did not load: ${await page.textContent("#status")}`));
+  const demoStatus = await page.textContent("#status");
+  if ((await page.inputValue("#units")) !== "m" || /warning/.test(demoStatus)) await fail(`a demo read with Units at mm: ${await page.inputValue("#units")}, ${demoStatus}`);
+  console.log(`ok: a demo cloud resets Units to m: ${demoStatus}`);
   unlinkSync(mm);
 
   // WebGPU: chosen by itself where the browser gives an adapter, named on the page, same answer.

@@ -70,8 +70,11 @@ renderer.setAnimationLoop(() => {
 // ---- state ----
 let wireframe: number[] = [];
 let tasks: string[] = [];
-/** The cloud in view; camera clouds carry the frame and stamp their grasps go back in. */
-let cloud: { points: Float32Array; name: string; frame?: { frame_id: string; stamp_ns: number } } | null = null;
+/** Where a file's bytes come from (an upload, a demo's URL): read again when the units change. */
+type Source = () => Promise<ArrayBuffer | null>;
+/** The cloud in view, in metres; camera clouds carry the frame and stamp their grasps go back in,
+ * files their source. */
+let cloud: { points: Float32Array; name: string; frame?: { frame_id: string; stamp_ns: number }; source?: Source } | null = null;
 let result: { response: DetectResponse; sampled: Float32Array; heat: Float32Array; task: string; tag: string } | null = null;
 let detections = 0;
 let selected = -1;
@@ -180,19 +183,36 @@ function showCloud(c: NonNullable<typeof cloud>) {
   updateSend();
 }
 
-async function loadBytes(bytes: ArrayBuffer, name: string) {
+/** Read the cloud file `source` gives, its coordinates in the Units menu's units, and show it. */
+async function loadCloud(source: Source, name: string) {
   status(`parsing ${name} …`);
   const t0 = performance.now();
   try {
-    const c = await call<Extract<FromWorker, { type: "cloud" }>>({ type: "parse", bytes, name }, [bytes]);
+    const bytes = await source();
+    if (!bytes) throw new Error("the file could not be read");
+    const units = ($("units") as HTMLSelectElement).value;
+    const c = await call<Extract<FromWorker, { type: "cloud" }>>({ type: "parse", bytes, name, units }, [bytes]);
     if (c.points.length === 0) throw new Error("the file holds no points");
-    showCloud({ points: c.points, name });
-    const extra = [c.dropped ? `${c.dropped} NaN/Inf points dropped` : "", c.decimated ? `decimated from ${c.total} to ${c.points.length / 3} points` : "", c.unitsHint ? `warning: ${c.unitsHint} If so, convert the file to metres` : ""].filter(Boolean).join(", ");
-    status(`${name}: ${c.total} points (${c.format}) in ${(performance.now() - t0).toFixed(0)} ms${extra ? "; " + extra : ""}`);
+    showCloud({ points: c.points, name, source });
+    const choose = (u: string[]) => (u.length ? ` If so, choose ${u.join(" or ")} under Units` : "");
+    const extra = [
+      c.dropped ? `${c.dropped} NaN/Inf points dropped` : "",
+      c.decimated ? `decimated from ${c.total} to ${c.points.length / 3} points` : "",
+      c.unitsHint ? `warning: ${c.unitsHint}${choose(c.unitsFitting)}` : "",
+      c.tooSmall ? `warning: ${c.tooSmall}${choose(["m"])}` : "",
+    ].filter(Boolean).join(", ");
+    const read = c.units === "m" ? "" : `, read in ${c.units}`;
+    status(`${name}: ${c.total} points (${c.format}${read}) in ${(performance.now() - t0).toFixed(0)} ms${extra ? "; " + extra : ""}`);
   } catch (e) {
     status(`${name}: ${(e as Error).message}`, "error");
   }
 }
+
+/** A file's cloud is read again in the units chosen; a camera's cloud is in metres already. */
+($("units") as HTMLSelectElement).onchange = async () => {
+  if (cloud?.source) await loadCloud(cloud.source, cloud.name);
+  else if (cloud?.frame) status("camera clouds come in metres (ROS 2's units): Units applies to files");
+};
 
 /** What the generator menu calls each network the detector offers. */
 const GENERATOR_NAMES: Record<string, string> = {
@@ -402,17 +422,18 @@ async function start() {
   ds.innerHTML = `<option value="">— demo clouds —</option>` + demos.map((d) => `<option value="${d.url}">${d.name}</option>`).join("");
   ds.onchange = async () => {
     if (!ds.value) return;
-    const b = await fetchBytes(ds.value);
-    // A scene among the demos comes with the isolation ticked; one object, without.
-    ($("isolate") as HTMLInputElement).checked = demos.find((d) => d.url === ds.value)?.scene === true;
-    if (b) await loadBytes(b, ds.value.split("/").pop() ?? ds.value);
-    else status(`could not fetch ${ds.value}`, "error");
+    const url = ds.value;
+    // A scene among the demos comes with the isolation ticked; one object, without. Every demo
+    // is in metres.
+    ($("isolate") as HTMLInputElement).checked = demos.find((d) => d.url === url)?.scene === true;
+    ($("units") as HTMLSelectElement).value = "m";
+    await loadCloud(() => fetchBytes(url), url.split("/").pop() ?? url);
   };
 }
 
 ($("file") as HTMLInputElement).onchange = async (ev) => {
   const f = (ev.target as HTMLInputElement).files?.[0];
-  if (f) await loadBytes(await f.arrayBuffer(), f.name);
+  if (f) await loadCloud(() => f.arrayBuffer(), f.name);
 };
 const drop = $("viewport");
 drop.addEventListener("dragover", (e) => { e.preventDefault(); drop.classList.add("drag"); });
@@ -421,7 +442,7 @@ drop.addEventListener("drop", async (e) => {
   e.preventDefault();
   drop.classList.remove("drag");
   const f = e.dataTransfer?.files[0];
-  if (f) await loadBytes(await f.arrayBuffer(), f.name);
+  if (f) await loadCloud(() => f.arrayBuffer(), f.name);
 });
 // ---- the robot, through tograsp-bridge (when the page was opened with ?token= or ?bridge=) ----
 let link: BridgeLink | null = null;

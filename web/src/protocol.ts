@@ -65,12 +65,13 @@ export type ToWorker =
   | { type: "init"; ien: ArrayBuffer; evaluator: ArrayBuffer; affordance: ArrayBuffer | null; backend: BackendChoice }
   /** Baseline1's VAE, fetched the first time a detection asks for it: the networks load again with it. */
   | { type: "vae"; id: number; cvae: ArrayBuffer }
-  | { type: "parse"; id: number; bytes: ArrayBuffer; name: string }
+  /** A cloud file's bytes, its coordinates in `units` (`m`, `cm`, `mm`): the points come back in metres. */
+  | { type: "parse"; id: number; bytes: ArrayBuffer; name: string; units: string }
   | { type: "detect"; id: number; points: Float32Array; request: string };
 
 export type FromWorker =
   | { type: "ready"; hasAffordance: boolean; generators: string[]; tasks: string[]; wireframe: number[]; backend: string }
   | { type: "vae"; id: number; generators: string[]; backend: string }
-  | { type: "cloud"; id: number; points: Float32Array; format: string; dropped: number; total: number; decimated: boolean; unitsHint?: string }
+  | { type: "cloud"; id: number; points: Float32Array; format: string; dropped: number; total: number; decimated: boolean; units: string; unitsHint?: string; unitsFitting: string[]; tooSmall?: string }
   | { type: "detection"; id: number; response: DetectResponse; sampled: Float32Array; heat: Float32Array; ms: number }
   | { type: "error"; id: number; message: string };

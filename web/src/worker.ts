@@ -73,9 +73,12 @@ self.onmessage = async (ev: MessageEvent<ToWorker>) => {
       post({ type: "vae", id, generators: detector.generators, backend: loaded.backend });
     } else if (m.type === "parse") {
       if (!core) throw new Error("the networks are not loaded yet");
-      const c = core.parseCloud(new Uint8Array(m.bytes), m.name);
+      const c = core.parseCloud(new Uint8Array(m.bytes), m.name, m.units);
       const points = c.points;
-      post({ type: "cloud", id, points, format: c.format, dropped: c.dropped, total: c.total, decimated: c.decimated, unitsHint: c.unitsHint }, [points.buffer]);
+      post({
+        type: "cloud", id, points, format: c.format, dropped: c.dropped, total: c.total, decimated: c.decimated,
+        units: c.units, unitsHint: c.unitsHint, unitsFitting: c.unitsFitting, tooSmall: c.tooSmall,
+      }, [points.buffer]);
       c.free();
     } else if (m.type === "detect") {
       if (!detector) throw new Error("the networks are not loaded yet");

@@ -48,6 +48,27 @@ impl Units {
             points.iter_mut().flatten().for_each(|c| *c *= k);
         }
     }
+
+    /// `points`, read in this unit: scaled to metres in place, and what their size then says of
+    /// the unit ([`units_hint`], [`scaled_too_small`]).
+    pub fn read(self, points: &mut [[f32; 3]]) -> UnitsCheck {
+        self.scale_to_metres(points);
+        UnitsCheck {
+            too_big: units_hint(points),
+            too_small: scaled_too_small(points, self),
+        }
+    }
+}
+
+/// What a cloud's size, scaled to metres, says of the units it was read in: at most one of the
+/// two is set.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct UnitsCheck {
+    /// Too big for a depth camera's frame: read as metres, the file may be in other units.
+    pub too_big: Option<UnitsHint>,
+    /// Too small to be an object: read in other units, the file may be in metres already (the
+    /// warning's words).
+    pub too_small: Option<String>,
 }
 
 impl std::fmt::Display for Units {
@@ -209,6 +230,18 @@ mod tests {
         let mut real = cloud(120.0);
         Units::Millimetres.scale_to_metres(&mut real);
         assert_eq!(scaled_too_small(&real, Units::Millimetres), None);
+    }
+
+    #[test]
+    fn reading_in_units_scales_and_says_what_the_size_suggests() {
+        let mut mm = cloud(120.0);
+        assert_eq!(Units::Millimetres.read(&mut mm), UnitsCheck::default());
+        assert!((mm[1][0] - 0.12).abs() < 1e-6, "{:?}", mm[1]);
+        let as_metres = Units::Metres.read(&mut cloud(120.0));
+        assert_eq!(as_metres.too_big, units_hint(&cloud(120.0)));
+        assert!(as_metres.too_big.is_some() && as_metres.too_small.is_none());
+        let metres_as_mm = Units::Millimetres.read(&mut cloud(0.12));
+        assert!(metres_as_mm.too_big.is_none() && metres_as_mm.too_small.is_some());
     }
 
     #[test]
