@@ -232,16 +232,18 @@ const SHOWN: f32 = 0.5;
 /// The thresholds [`presence_report`] sweeps.
 pub const PRESENCE_SWEEP: [f32; 7] = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7];
 
-/// How well the heatmap says which tasks an object affords
-/// ([`tograsp_core::presence::task_presence`]): over every (view, task) pair of predicted views,
-/// the ROC-AUC of presence against "the view shows a part for the task" (the presence of its
-/// ground-truth heat, the surface the task's good grasps hold, is at least [`SHOWN`]), and
-/// at `threshold` the share of the tasks a view shows read as present and of the others read as
-/// absent, per task and overall; then those two shares overall at each of [`PRESENCE_SWEEP`].
-/// As Markdown.
-pub fn presence_report(predicted: &[(HeatView, Vec<f32>)], threshold: f32) -> String {
-    use std::fmt::Write;
-    let pairs: Vec<(Task, bool, f32)> = predicted
+/// The share of the (view, task) pairs that show a task which [`presence_report`]'s chosen
+/// thresholds may warn of (a warning that is seldom wrong): how
+/// [`tograsp_core::presence::PRESENCE_THRESHOLDS`] were chosen, on the training objects.
+pub const CALIBRATION_WARN_SHARE: f64 = 0.03;
+
+/// One (view, task) pair: the task, whether the view shows it (its ground truth's presence is at
+/// least [`SHOWN`]), and the presence read off the predicted heatmap.
+type PresencePair = (Task, bool, f32);
+
+/// Every (view, task) pair of predicted views.
+fn presence_pairs(predicted: &[(HeatView, Vec<f32>)]) -> Vec<PresencePair> {
+    predicted
         .iter()
         .flat_map(|(hv, pred)| {
             let p = task_presence(pred);
@@ -250,13 +252,47 @@ pub fn presence_report(predicted: &[(HeatView, Vec<f32>)], threshold: f32) -> St
                 .iter()
                 .map(move |&t| (t, truth[t.index()] >= SHOWN, p[t.index()]))
         })
-        .collect();
-    // Of `of`, those read right at `threshold`: above it when `present`, else below it.
-    let shares = |of: &[&(Task, bool, f32)], present: bool, threshold: f32| -> String {
+        .collect()
+}
+
+/// Per task, the highest threshold (rounded down to 0.01) at which at most `share` of the pairs
+/// that show the task read absent: the presence of the shown pair at that rank. `None` where no
+/// pair shows the task.
+fn calibrate_pairs(pairs: &[PresencePair], share: f64) -> [Option<f32>; TASKS] {
+    Task::ALL.map(|t| {
+        let mut shown: Vec<f32> = pairs
+            .iter()
+            .filter(|x| x.0 == t && x.1)
+            .map(|x| x.2)
+            .collect();
+        shown.sort_by(f32::total_cmp);
+        // At most `allowed` shown pairs fall strictly below `shown[allowed]`.
+        let allowed = (share * shown.len() as f64).floor() as usize;
+        shown
+            .get(allowed)
+            .map(|&p| (p * 100.0).floor().max(0.0) / 100.0)
+    })
+}
+
+/// How well the heatmap says which tasks an object affords
+/// ([`tograsp_core::presence::task_presence`]): over every (view, task) pair of predicted views,
+/// the ROC-AUC of presence against "the view shows a part for the task" (the presence of its
+/// ground-truth heat, the surface the task's good grasps hold, is at least [`SHOWN`]), and
+/// at each task's threshold in `thresholds` the share of the tasks a view shows read as present
+/// and of the others read as absent, per task and overall (over the tasks whose threshold is
+/// above 0: one at 0 is never read); then those two shares overall at each
+/// of [`PRESENCE_SWEEP`] for every task alike; then the thresholds these views would choose
+/// (the highest at which at most [`CALIBRATION_WARN_SHARE`] of the views that show
+/// a task are warned of). As Markdown.
+pub fn presence_report(predicted: &[(HeatView, Vec<f32>)], thresholds: [f32; TASKS]) -> String {
+    use std::fmt::Write;
+    let pairs = presence_pairs(predicted);
+    // Of `of`, those read right at `threshold` (per task): above it when `present`, else below.
+    let shares = |of: &[&PresencePair], present: bool, threshold: &dyn Fn(Task) -> f32| {
         let all = of.iter().filter(|(_, h, _)| *h == present).count();
         let right = of
             .iter()
-            .filter(|(_, h, p)| *h == present && (*p >= threshold) == present)
+            .filter(|(t, h, p)| *h == present && (*p >= threshold(*t)) == present)
             .count();
         match all {
             0 => "–".to_string(),
@@ -264,7 +300,7 @@ pub fn presence_report(predicted: &[(HeatView, Vec<f32>)], threshold: f32) -> St
         }
     };
     // NaN (written "–") where `of` holds one class only.
-    let auc = |of: &[&(Task, bool, f32)]| -> String {
+    let auc = |of: &[&PresencePair]| -> String {
         let truth: Vec<bool> = of.iter().map(|x| x.1).collect();
         let score: Vec<f32> = of.iter().map(|x| x.2).collect();
         match roc_auc(&truth, &score) {
@@ -272,27 +308,35 @@ pub fn presence_report(predicted: &[(HeatView, Vec<f32>)], threshold: f32) -> St
             a => format!("{a:.3}"),
         }
     };
-    let mut md = format!(
-        "| task | presence ROC-AUC | shown, read present (≥ {threshold}) | not shown, read absent |\n|---|---|---|---|\n"
-    );
-    let all: Vec<&(Task, bool, f32)> = pairs.iter().collect();
+    let mut md = "| task | presence ROC-AUC | threshold | shown, read present | not shown, read absent |\n|---|---|---|---|---|\n".to_string();
+    let all: Vec<&PresencePair> = pairs.iter().collect();
+    let each = |t: Task| thresholds[t.index()];
     // A row per task, then one for every pair.
     let rows = Task::ALL
         .map(|t| {
             (
                 t.name(),
+                format!("{}", thresholds[t.index()]),
                 all.iter().copied().filter(|x| x.0 == t).collect::<Vec<_>>(),
             )
         })
         .into_iter()
-        .chain([("**all**", all.clone())]);
-    for (label, of) in rows {
+        // A task at 0 is never read (never warned of), so it leaves the overall row.
+        .chain([(
+            "**all** read",
+            "each task's".to_string(),
+            all.iter()
+                .copied()
+                .filter(|x| thresholds[x.0.index()] > 0.0)
+                .collect(),
+        )]);
+    for (label, threshold, of) in rows {
         let _ = writeln!(
             md,
-            "| {label} | {} | {} | {} |",
+            "| {label} | {} | {threshold} | {} | {} |",
             auc(&of),
-            shares(&of, true, threshold),
-            shares(&of, false, threshold)
+            shares(&of, true, &each),
+            shares(&of, false, &each)
         );
     }
     md.push_str("\n| threshold | shown, read present | not shown, read absent |\n|---|---|---|\n");
@@ -300,8 +344,32 @@ pub fn presence_report(predicted: &[(HeatView, Vec<f32>)], threshold: f32) -> St
         let _ = writeln!(
             md,
             "| {th} | {} | {} |",
-            shares(&all, true, th),
-            shares(&all, false, th)
+            shares(&all, true, &|_| th),
+            shares(&all, false, &|_| th)
+        );
+    }
+    let _ = write!(
+        md,
+        "\nThe thresholds these views would choose (the highest at which at most {:.0}% of the \
+         views that show a task are warned of):\n\n| task | threshold | shown, read present | not \
+         shown, read absent |\n|---|---|---|---|\n",
+        100.0 * CALIBRATION_WARN_SHARE
+    );
+    for (t, chosen) in Task::ALL
+        .iter()
+        .zip(calibrate_pairs(&pairs, CALIBRATION_WARN_SHARE))
+    {
+        let Some(th) = chosen else {
+            let _ = writeln!(md, "| {} | – | – | – |", t.name());
+            continue;
+        };
+        let of: Vec<&PresencePair> = all.iter().copied().filter(|x| x.0 == *t).collect();
+        let _ = writeln!(
+            md,
+            "| {} | {th} | {} | {} |",
+            t.name(),
+            shares(&of, true, &|_| th),
+            shares(&of, false, &|_| th)
         );
     }
     md
@@ -376,15 +444,18 @@ mod tests {
             };
             (hv, p)
         };
-        let md = presence_report(&[view(1.0, 0.9), view(0.0, 0.2)], 0.3);
+        let mut thresholds = [0.3; TASKS];
+        thresholds[Task::Cut.index()] = 0.0;
+        let md = presence_report(&[view(1.0, 0.9), view(0.0, 0.2)], thresholds);
         assert!(
-            md.contains("| grasp | 1.000 | 1 of 1 (100%) | 1 of 1 (100%) |"),
+            md.contains("| grasp | 1.000 | 0.3 | 1 of 1 (100%) | 1 of 1 (100%) |"),
             "{md}"
         );
-        // No view shows `cut`: no AUC, both views read absent.
-        assert!(md.contains("| cut | – | – | 2 of 2 (100%) |"), "{md}");
+        // No view shows `cut`: no AUC; at a threshold of 0 both views read it present, and it
+        // leaves the overall row.
+        assert!(md.contains("| cut | – | 0 | – | 0 of 2 (0%) |"), "{md}");
         assert!(
-            md.contains("| **all** | 1.000 | 1 of 1 (100%) | 13 of 13 (100%) |"),
+            md.contains("| **all** read | 1.000 | each task's | 1 of 1 (100%) | 11 of 11 (100%) |"),
             "{md}"
         );
         // At 0.1 view B's lukewarm `grasp` reads present.
@@ -392,5 +463,29 @@ mod tests {
             md.contains("| 0.1 | 1 of 1 (100%) | 12 of 13 (92%) |"),
             "{md}"
         );
+        // The threshold these views choose for `grasp` is the one showing view's presence
+        // (0.9, rounded down); no view shows `cut`, so it has none.
+        assert!(
+            md.contains("| grasp | 0.9 | 1 of 1 (100%) | 1 of 1 (100%) |"),
+            "{md}"
+        );
+        assert!(md.contains("| cut | – | – | – |"), "{md}");
+    }
+
+    #[test]
+    fn the_chosen_threshold_warns_of_at_most_the_share_asked_for() {
+        // 100 views show `grasp`, with presences 0.005, 0.015, …, 0.995.
+        let pairs: Vec<PresencePair> = (0..100)
+            .map(|i| (Task::Grasp, true, (i as f32 + 0.5) / 100.0))
+            .chain([(Task::Grasp, false, 0.9)])
+            .collect();
+        let chosen = calibrate_pairs(&pairs, 0.03);
+        // 3 of the 100 fall below 0.03; the pair that does not show it does not count.
+        let th = chosen[Task::Grasp.index()].expect("a threshold");
+        assert!((th - 0.03).abs() < 1e-6, "{th}");
+        let warned = pairs.iter().filter(|x| x.1 && x.2 < th).count();
+        assert_eq!(warned, 3);
+        assert_eq!(chosen[Task::Wear.index()], None);
+        assert_eq!(calibrate_pairs(&pairs, 0.0)[Task::Grasp.index()], Some(0.0));
     }
 }

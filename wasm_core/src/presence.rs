@@ -3,7 +3,7 @@
 //! tasks an object's category does not have: a mug's `cut`, a knife's `pour`. So the mean heat of
 //! a task's hottest points (the [`TOP_POINTS`] the fine ranking takes for the task's region)
 //! says whether the object has a part for the task at all: a task's presence. Below
-//! [`PRESENCE_THRESHOLD`], the fine ranking pulls the grasps towards points that hold no heat
+//! its [`presence_threshold`], the fine ranking pulls the grasps towards points that hold no heat
 //! to speak of, and the grasps are the IEN's stream for a task the object may not afford.
 
 use crate::grasp::Task;
@@ -11,12 +11,30 @@ use crate::nets::affordance::TASKS;
 use crate::pipeline::{heat_column, hottest, Detection, TOP_POINTS};
 use serde::Serialize;
 
-/// A task's presence below which the object is read as not affording it (see the module doc).
-/// Chosen on the training objects, for a warning that is seldom wrong: the highest threshold at
-/// which at most about 3% of the tasks a view shows are warned of (`tograsp-train
-/// eval-affordance --train-objects`, which sweeps it; the README gives the figures, and the test
-/// split's).
+/// The presence below which a task is read as absent, for most tasks: chosen on the training
+/// objects, for a warning that is seldom wrong, as the highest threshold at which at most about
+/// 3% of the tasks the views show are warned of (`tograsp-train eval-affordance
+/// --train-objects`, which sweeps it; the README gives the figures, and the test split's).
 pub const PRESENCE_THRESHOLD: f32 = 0.3;
+
+/// Per task ([`Task::ALL`] order), the presence below which the object is read as not affording
+/// it (see the module doc): [`PRESENCE_THRESHOLD`], lowered for a task where it would warn of
+/// more than 3% of the training views that show the task, to the highest threshold that warns of
+/// at most 3% of them (`eval-affordance --train-objects` prints it per task). `grasp` (0.3 warns
+/// of 4 of 116) and `tooluse` (1 of 6) come down a little; `wear` comes down to 0, never warned
+/// of: the network paints hats' `wear` too faintly to tell (0 of 11 views at 0.3).
+pub const PRESENCE_THRESHOLDS: [f32; TASKS] = [0.26, 0.3, 0.3, 0.3, 0.3, 0.0, 0.24];
+
+/// The presence below which `task` is read as absent ([`PRESENCE_THRESHOLDS`]).
+pub fn presence_threshold(task: Task) -> f32 {
+    PRESENCE_THRESHOLDS[task.index()]
+}
+
+/// Whether the heatmap can say anything of `task`: a task whose threshold is 0 is never warned
+/// of, and never named as present either.
+fn readable(task: Task) -> bool {
+    presence_threshold(task) > 0.0
+}
 
 /// Per task ([`Task::ALL`] order), the mean heat of its [`TOP_POINTS`] hottest points in a
 /// row-major `points × TASKS` heatmap (all zero for an empty one).
@@ -38,7 +56,7 @@ pub fn task_presence(heat: &[f32]) -> [f32; TASKS] {
 pub struct Presence {
     /// Each task's presence ([`task_presence`]), in [`Task::ALL`] order.
     pub values: [f32; TASKS],
-    /// Whether the detected task's presence is below [`PRESENCE_THRESHOLD`].
+    /// Whether the detected task's presence is below its [`presence_threshold`].
     pub absent: bool,
     /// When it is: the warning, naming the tasks the heatmap does read as present.
     pub text: Option<String>,
@@ -53,16 +71,17 @@ impl Presence {
         }
         let values = task_presence(heat);
         let p = values[task.index()];
-        let absent = p < PRESENCE_THRESHOLD;
+        let threshold = presence_threshold(task);
+        let absent = p < threshold;
         let text = absent.then(|| {
             let present: Vec<&str> = Task::ALL
                 .iter()
-                .filter(|t| values[t.index()] >= PRESENCE_THRESHOLD)
+                .filter(|&&t| readable(t) && values[t.index()] >= presence_threshold(t))
                 .map(|t| t.name())
                 .collect();
             format!(
                 "the heatmap shows little of {task} on this cloud (presence {p:.2}, below \
-                 {PRESENCE_THRESHOLD}): the object, or this view of it, may not afford {task}{}",
+                 {threshold}): the object, or this view of it, may not afford {task}{}",
                 if present.is_empty() {
                     String::new()
                 } else {
@@ -114,6 +133,11 @@ mod tests {
         assert!(!grasp.absent);
         assert_eq!(grasp.text, None);
         assert_eq!(grasp.values, p);
+        // `wear` is never warned of (the network cannot tell), nor named present above.
+        assert_eq!(
+            Presence::read(&heat, Task::Wear).map(|w| w.absent),
+            Some(false)
+        );
         assert_eq!(Presence::read(&[], Task::Grasp), None);
         assert_eq!(task_presence(&[]), [0.0; TASKS]);
     }

@@ -454,9 +454,10 @@ enum Cmd {
         #[command(flatten)]
         labels: LabelArgs,
         /// The presence below which a task is read as absent from an object, for the table of
-        /// which tasks each object affords.
-        #[arg(long, default_value_t = tograsp_core::presence::PRESENCE_THRESHOLD)]
-        presence_threshold: f32,
+        /// which tasks each object affords, for every task alike (default: each task's own,
+        /// `tograsp_core::presence::PRESENCE_THRESHOLDS`).
+        #[arg(long)]
+        presence_threshold: Option<f32>,
     },
     /// The paper's real-capture goal, measured: on each real capture of a mug (the authors'
     /// Mech-Mind clouds, or the files given), find the handle by geometry and say whether task
@@ -1203,7 +1204,12 @@ fn main() -> Result<()> {
                 "\nWhich tasks each view's object affords, read off its heatmap (presence: the \
                  mean heat of a task's {} hottest points):\n\n{}",
                 tograsp_core::pipeline::TOP_POINTS,
-                presence_report(&predicted, presence_threshold)
+                presence_report(
+                    &predicted,
+                    presence_threshold.map_or(tograsp_core::presence::PRESENCE_THRESHOLDS, |t| {
+                        [t; tograsp_core::nets::affordance::TASKS]
+                    })
+                )
             );
             Ok(())
         }
