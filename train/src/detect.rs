@@ -8,7 +8,7 @@ use nalgebra::UnitQuaternion;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tograsp_core::api::{
-    isolate_points, ApproachRequest, BoxRequest, IsolateRequest, IsolationReport,
+    object_points, ApproachRequest, BoxRequest, IsolateRequest, IsolationReport,
 };
 use tograsp_core::grasp::json::GraspSet;
 use tograsp_core::grasp::{panda, transform_points, ApproachCone, Task};
@@ -19,7 +19,7 @@ use tograsp_core::pipeline::{
     depth_search_from_mm, detect_among, heat_column, DetectOptions, Detection, FineRanking,
     ModelConfig, Models, VisualScore, Weights,
 };
-use tograsp_core::preprocess::Isolation;
+use tograsp_core::preprocess::{Isolation, StraysReport};
 use tograsp_core::presence::Presence;
 use tograsp_core::PointCloud;
 
@@ -172,6 +172,11 @@ pub struct IsolateArgs {
     /// cluster of what is left before detecting.
     #[arg(long)]
     pub isolate: bool,
+    /// Without `--isolate`, keep the cloud's stray clusters in (small clumps 40 mm or more from
+    /// the object, under 5% of its points: flying pixels, specks of the background); by default
+    /// they are left out of what the networks see, and kept as obstacles.
+    #[arg(long, conflicts_with = "isolate")]
+    pub keep_strays: bool,
     /// Planes to take away, most populous first (2: a wall behind the table too) [default: 1].
     #[arg(long, requires = "isolate")]
     pub planes: Option<usize>,
@@ -272,6 +277,8 @@ pub struct DetectReport {
     pub picture: PathBuf,
     /// What isolating the object did, when asked.
     pub isolation: Option<IsolationReport>,
+    /// The stray clusters left out, when there were any (without `--isolate`).
+    pub strays: Option<StraysReport>,
     /// Whether the cloud, in metres, is too big to be a depth camera's frame (other units?).
     pub units_hint: Option<UnitsHint>,
     /// Whether the cloud, scaled from other units, is too small to be an object (in metres
@@ -292,13 +299,14 @@ pub fn read_cloud(path: &Path) -> Result<ParsedCloud> {
 }
 
 /// Run detection on the cloud file at `cloud`, its coordinates in `units` (on the object
-/// `isolation` isolates in it, when given) and write `grasps.json` and `detect.png` to `out`; the
+/// `isolation` isolates in it, when given; else on the cloud less its strays, unless
+/// `keep_strays`: [`object_points`]) and write `grasps.json` and `detect.png` to `out`; the
 /// grasps and the picture are in metres.
 pub fn run_detect(
     cloud: &Path,
     units: Units,
     opts: &DetectOptions,
-    isolation: Option<&Isolation>,
+    (isolation, keep_strays): (Option<&Isolation>, bool),
     models: &Models,
     out: &Path,
 ) -> Result<DetectReport> {
@@ -309,17 +317,11 @@ pub fn run_detect(
     } = units.read(&mut parsed.cloud.points);
     let name = cloud.file_name().and_then(|n| n.to_str());
     let t = Instant::now();
-    // Isolated, the object is a new cloud; otherwise the networks take the parsed one as it is.
-    let (isolated, obstacles, isolation) = match isolation {
-        Some(iso) => {
-            let scene = isolate_points(&parsed.cloud.points, iso)?;
-            let object = PointCloud::from_points(scene.object);
-            (Some(object), scene.obstacles, Some(scene.report))
-        }
-        None => (None, Vec::new(), None),
-    };
-    let object = isolated.as_ref().unwrap_or(&parsed.cloud);
-    let detection = tograsp_core::nets::block_on(detect_among(models, object, &obstacles, opts))?;
+    let look_at_scene = isolation.is_some();
+    let found = object_points(parsed.cloud.points.clone(), isolation, keep_strays)?;
+    let object = PointCloud::from_points(found.object);
+    let detection =
+        tograsp_core::nets::block_on(detect_among(models, &object, &found.obstacles, opts))?;
     let seconds = t.elapsed().as_secs_f64();
     let presence = detection.presence(opts.task);
     std::fs::create_dir_all(out)?;
@@ -331,7 +333,7 @@ pub fn run_detect(
     let picture = out.join("detect.png");
     // A scene as its camera saw it (the table below, the object in front); one object from a
     // little above and to the side of the camera, where its shape shows better.
-    let look = if isolation.is_some() {
+    let look = if look_at_scene {
         UnitQuaternion::identity()
     } else {
         UnitQuaternion::from_euler_angles(-0.5, 0.45, 0.0)
@@ -350,7 +352,8 @@ pub fn run_detect(
         seconds,
         json,
         picture,
-        isolation,
+        isolation: found.isolation,
+        strays: found.strays,
         units_hint,
         too_small,
         presence,

@@ -291,6 +291,9 @@ fn print_detect(cloud: &std::path::Path, r: &tograsp_train::detect::DetectReport
     if let Some(iso) = &r.isolation {
         println!("isolated the object in {:.0} ms: {}", iso.ms, iso.text);
     }
+    if let Some(strays) = &r.strays {
+        println!("{} (--keep-strays keeps them)", strays.text);
+    }
     let d = &r.detection;
     let t = d.timings;
     println!(
@@ -367,7 +370,7 @@ fn main() -> Result<()> {
                     &cloud,
                     tograsp_core::io::units::Units::Metres,
                     &opts,
-                    None,
+                    (None, false),
                     &m,
                     &out.join(task.name()),
                 )?;
@@ -419,7 +422,7 @@ fn main() -> Result<()> {
                 &cloud,
                 units,
                 &opts,
-                isolate.get()?.as_ref(),
+                (isolate.get()?.as_ref(), isolate.keep_strays),
                 &m,
                 &out,
             )?;

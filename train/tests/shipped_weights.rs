@@ -426,6 +426,68 @@ fn shipped_affordance_network_reads_real_mugs_as_mugs() {
     }
 }
 
+/// On the authors' five real knife captures (`real_captures/mechmind2`), 4–6% of the points lie in
+/// small clumps 5–28 cm from the blade (flying pixels, specks of the background). Left in, the
+/// shipped affordance network reads no `cut` on any knife (presence 0.00 on all five: the clumps
+/// take a share of the sampled points and pull the cloud's centre off the knife); left out, as
+/// detection does by default ([`tograsp_core::api::object_points`]), it reads `cut` present on
+/// four of them (0.51–0.94), and the clumps stay in as obstacles.
+#[test]
+fn leaving_out_stray_clumps_lets_the_network_read_the_real_knives_as_knives() {
+    use tograsp_core::api::object_points;
+    use tograsp_core::pipeline::detect_among;
+    use tograsp_core::presence::{presence_threshold, Presence};
+    let Some(data) = tograsp_tests::shared_data(
+        "leaving_out_stray_clumps_lets_the_network_read_the_real_knives_as_knives",
+    ) else {
+        return;
+    };
+    let device = Device::flex();
+    let models = shipped_models(&device);
+    let opts = DetectOptions {
+        task: Task::Cut,
+        draws: 1,
+        ..Default::default()
+    };
+    let (mut read_cut, mut read_cut_kept) = (0, 0);
+    for k in 1..=5 {
+        let name = format!("knife{k}.xyz");
+        let bytes = std::fs::read(data.join("real_captures/mechmind2").join(&name)).expect("knife");
+        let points = parse_cloud(&bytes, Some(&name), &ParseLimits::default())
+            .expect("parse")
+            .cloud
+            .points;
+        let mut cut = [0.0; 2];
+        for (keep, presence) in [false, true].into_iter().zip(&mut cut) {
+            let found = object_points(points.clone(), None, keep).expect("object");
+            assert_eq!(found.strays.is_some(), !keep, "{name}");
+            assert_eq!(found.object.len() + found.obstacles.len(), points.len());
+            let cloud = tograsp_core::PointCloud::from_points(found.object);
+            let d = tograsp_core::nets::block_on(detect_among(
+                &models,
+                &cloud,
+                &found.obstacles,
+                &opts,
+            ))
+            .expect("detect");
+            let heat = d.heat.as_deref().expect("a heatmap");
+            *presence =
+                Presence::read(heat, Task::Cut).expect("a reading").values[Task::Cut.index()];
+        }
+        eprintln!(
+            "{name}: cut presence {:.2} without the strays, {:.2} with them",
+            cut[0], cut[1]
+        );
+        read_cut += usize::from(cut[0] >= presence_threshold(Task::Cut));
+        read_cut_kept += usize::from(cut[1] >= presence_threshold(Task::Cut));
+    }
+    assert!(read_cut >= 4, "cut read present on {read_cut} of 5 knives");
+    assert!(
+        read_cut_kept <= 1,
+        "with the strays in, cut read present on {read_cut_kept} of 5"
+    );
+}
+
 /// The paper's real-capture goal: on the authors' two mug captures and on Mech-Mind's p3, task
 /// `grasp` with the fine ranking puts the best grasp on the handle (found by geometry), and at
 /// least as many of the ten best as the evaluator alone does. One seed's latent samples move those

@@ -18,6 +18,7 @@ use crate::pipeline::{
 pub use crate::preprocess::isolate::MAX_PLANES;
 use crate::preprocess::isolate::{isolate, IsolateError, Isolated, Isolation, Pick, Plane};
 pub use crate::preprocess::roll::MAX_ROLLS;
+use crate::preprocess::strays::{drop_strays, Strays, StraysDropped, StraysReport};
 use burn::tensor::Device;
 use serde::{Deserialize, Serialize};
 
@@ -259,10 +260,66 @@ pub fn isolate_points(points: &[[f32; 3]], iso: &Isolation) -> Result<IsolatedSc
     })
 }
 
+/// The points a detection runs on, and what is around them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectPoints {
+    /// The object's points: what the networks see.
+    pub object: Vec<[f32; 3]>,
+    /// The rest (the scene around an isolated object, or the strays left out): what the gripper
+    /// must clear ([`crate::pipeline::detect_among`]).
+    pub obstacles: Vec<[f32; 3]>,
+    /// What isolating the object did, when asked.
+    pub isolation: Option<IsolationReport>,
+    /// The strays left out of a cloud of one object, when there were any.
+    pub strays: Option<StraysReport>,
+}
+
+/// The object in `points` (finite, metres): isolated in a scene as `iso` asks, or, for a cloud
+/// that is one object already, the cloud less its stray clusters
+/// ([`crate::preprocess::strays`]) unless `keep_strays`. What is left out stays in as obstacles,
+/// so no grasp is planned through it.
+pub fn object_points(
+    points: Vec<[f32; 3]>,
+    iso: Option<&Isolation>,
+    keep_strays: bool,
+) -> Result<ObjectPoints, ApiError> {
+    if let Some(iso) = iso {
+        let scene = isolate_points(&points, iso)?;
+        return Ok(ObjectPoints {
+            object: scene.object,
+            obstacles: scene.obstacles,
+            isolation: Some(scene.report),
+            strays: None,
+        });
+    }
+    let opts = Strays::default();
+    let split = if keep_strays {
+        StraysDropped::default()
+    } else {
+        drop_strays(&points, &opts)
+    };
+    let Some(report) = split.report(&opts) else {
+        return Ok(ObjectPoints {
+            object: points,
+            obstacles: Vec::new(),
+            isolation: None,
+            strays: None,
+        });
+    };
+    let gather = |idx: &[usize]| idx.iter().map(|&i| points[i]).collect();
+    Ok(ObjectPoints {
+        object: gather(&split.kept),
+        obstacles: gather(&split.dropped),
+        isolation: None,
+        strays: Some(report),
+    })
+}
+
 /// A detection request, as JSON: `{"task": "grasp", "generator": "ien", "candidates": 256,
 /// "top_k": 10, "seed": 0, "fine": true, "alpha_coarse": 0.5, "alpha_visual": 0.5,
 /// "visual_score": "nearest", "min_coarse": 0.5, "rolls": 2, "depth_search_mm": 20, "draws": 8, "isolate": {},
-/// "approach": {"direction": [0, 0, 1], "max_angle_deg": 90}}`; everything but `task` optional.
+/// "keep_strays": false, "approach": {"direction": [0, 0, 1], "max_angle_deg": 90}}`; everything
+/// but `task` optional.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DetectRequest {
@@ -313,6 +370,10 @@ pub struct DetectRequest {
     /// object already, as the networks expect.
     #[serde(default)]
     pub isolate: Option<IsolateRequest>,
+    /// Without `isolate`, keep the cloud's stray clusters in (small clumps apart from the object,
+    /// [`crate::preprocess::strays`]); by default they are left out of what the networks see.
+    #[serde(default)]
+    pub keep_strays: bool,
     /// Keep only grasps that approach within a cone ([`ApproachRequest`]); absent: any
     /// direction.
     #[serde(default)]
@@ -435,6 +496,9 @@ pub struct DetectResponse {
     /// What isolating the object did, when the request asked for it (after decimation; the
     /// networks saw only the kept points).
     pub isolation: Option<IsolationReport>,
+    /// The stray clusters left out of a cloud of one object (`null`: none, or the request kept
+    /// them, or isolated the object).
+    pub strays: Option<StraysReport>,
     /// The heatmap's reading of which tasks the cloud affords, with a warning when it shows
     /// little of the detected task ([`crate::presence::Presence`]); `null` without an affordance
     /// network.
@@ -570,15 +634,9 @@ impl Detector {
         let (pts, dropped) = points_of(xyz)?;
         let (pts, decimated) = decimate(pts, MAX_INPUT_POINTS);
         let input_points = pts.len();
-        let (pts, obstacles, isolation) = match iso {
-            Some(iso) => {
-                let scene = isolate_points(&pts, &iso)?;
-                (scene.object, scene.obstacles, Some(scene.report))
-            }
-            None => (pts, Vec::new(), None),
-        };
-        let cloud = PointCloud::from_points(pts);
-        let d = detect_among(&self.models, &cloud, &obstacles, &opts).await?;
+        let found = object_points(pts, iso.as_ref(), request.keep_strays)?;
+        let cloud = PointCloud::from_points(found.object);
+        let d = detect_among(&self.models, &cloud, &found.obstacles, &opts).await?;
         let fine = d.parts.first().is_some_and(|p| p.visual.is_some());
         let presence = d.presence(opts.task);
         Ok(DetectResult {
@@ -593,7 +651,8 @@ impl Detector {
                 input_points,
                 dropped_points: dropped,
                 decimated,
-                isolation,
+                isolation: found.isolation,
+                strays: found.strays,
                 presence,
                 backend: self.backend,
             },
@@ -606,6 +665,37 @@ impl Detector {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn stray_clumps_leave_the_object_and_stay_as_obstacles() {
+        // A 20 cm bar (400 points) and a clump of 9 points 10 cm off it.
+        let mut cloud: Vec<[f32; 3]> = (0..100)
+            .flat_map(|i| (0..4).map(move |j| [i as f32 * 0.002, j as f32 * 0.002, 0.5]))
+            .collect();
+        cloud.extend((0..9).map(|i| [0.1 + (i % 3) as f32 * 0.001, 0.1, 0.5]));
+        let found = object_points(cloud.clone(), None, false).unwrap();
+        assert_eq!((found.object.len(), found.obstacles.len()), (400, 9));
+        assert_eq!(found.obstacles[0], cloud[400]);
+        let report = found.strays.expect("a report");
+        assert_eq!((report.dropped, report.clusters), (9, 1));
+        // Kept in on request; and an isolation, which keeps one cluster anyway, reports none.
+        let kept = object_points(cloud.clone(), None, true).unwrap();
+        assert_eq!((kept.object.len(), kept.strays), (409, None));
+        let iso = Isolation {
+            planes: 0,
+            ..Default::default()
+        };
+        let isolated = object_points(cloud, Some(&iso), false).unwrap();
+        assert_eq!(isolated.object.len(), 400);
+        assert!(isolated.isolation.is_some() && isolated.strays.is_none());
+        let r = DetectRequest::from_json(r#"{"task": "cut", "keep_strays": true}"#).unwrap();
+        assert!(r.keep_strays);
+        assert!(
+            !DetectRequest::from_json(r#"{"task": "cut"}"#)
+                .unwrap()
+                .keep_strays
+        );
+    }
 
     #[test]
     fn requests_are_checked() {

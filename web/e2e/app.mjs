@@ -256,6 +256,17 @@ try {
   const demoStatus = await page.textContent("#status");
   if ((await page.inputValue("#units")) !== "m" || /warning/.test(demoStatus)) await fail(`a demo read with Units at mm: ${await page.inputValue("#units")}, ${demoStatus}`);
   console.log(`ok: a demo cloud resets Units to m: ${demoStatus}`);
+  // A real knife capture from the demo menu: its stray clumps (flying pixels 5–15 cm off the
+  // blade) are left out and said so, and the heatmap reads `cut` on it (with them in, it reads none).
+  await page.selectOption("#demo", "demo/knife1.xyz");
+  await page.waitForFunction(() => /^knife1\.xyz: \d+ points/.test(document.getElementById("status").textContent), null, { timeout: 30000 })
+    .catch(async () => fail(`the knife did not load: ${await page.textContent("#status")}`));
+  await page.selectOption("#task", "cut");
+  await runAgain();
+  const knife = await page.textContent("#status");
+  if (!/left out 338 stray points in 6 small clusters 40 mm or more from the object/.test(knife) || /warning/.test(knife)) await fail(`cut on the real knife: ${knife}`);
+  console.log(`ok: cut on a real knife: ${knife}`);
+  await page.selectOption("#task", task);
   unlinkSync(mm);
 
   // WebGPU: chosen by itself where the browser gives an adapter, named on the page, same answer.

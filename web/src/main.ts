@@ -296,7 +296,8 @@ async function run() {
     $("timings").textContent = `FPS ${t.fps_ms.toFixed(0)} · ${d.response.generator.toUpperCase()} ${t.ien_ms.toFixed(0)} · evaluator ${t.evaluator_ms.toFixed(0)} · affordance ${t.affordance_ms.toFixed(0)} · ranking ${t.ranking_ms.toFixed(0)} ms — ${d.ms.toFixed(0)} ms in all, ${d.response.backend}, ranking ${d.response.ranking}${d.response.visual_score ? ` (S_V ${d.response.visual_score})` : ""}`;
     const iso = d.response.isolation;
     if (iso) $("timings").textContent = `isolation ${iso.ms.toFixed(0)} · ` + $("timings").textContent;
-    const checked = (iso ? `isolated the object: ${iso.text}; ` : "") + `of ${d.response.candidates.text}`;
+    const strays = d.response.strays ? `${d.response.strays.text}; ` : "";
+    const checked = (iso ? `isolated the object: ${iso.text}; ` : "") + strays + `of ${d.response.candidates.text}`;
     const by = d.response.generator === "ien" ? "" : `, proposed by the ${d.response.generator.toUpperCase()}`;
     const c = d.response.candidates;
     const scene = iso ? "" : `; if the cloud is a scene (a table top, a wall), tick “isolate the object”`;

@@ -40,6 +40,10 @@ export interface DetectResponse {
     ms: number;
     text: string;
   } | null;
+  /** The stray clusters left out of a cloud of one object (small clumps apart from it: flying
+   * pixels, specks of the background), when there were any; null with "isolate" or
+   * "keep_strays". */
+  strays: { dropped: number; clusters: number; text: string } | null;
   /** The heatmap's reading of which tasks the cloud affords: each task's presence (the mean heat
    * of its 100 hottest points, in the heatmap's task order), whether the detected task's is below
    * the threshold, and then the warning in words; null without an affordance network. */

@@ -747,7 +747,11 @@ fn detect_and_show(hub: &ViserHub, detector: &Detector, f: &Frame, ask: Ask, seq
         let c = r.response.candidates;
         let isolated = r.response.isolation.as_ref().map_or_else(String::new, |i| {
             format!("; isolated the object: {}", i.text)
-        });
+        }) + &r
+            .response
+            .strays
+            .as_ref()
+            .map_or_else(String::new, |s| format!("; {}", s.text));
         let absent = r
             .response
             .presence

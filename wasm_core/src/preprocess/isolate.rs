@@ -200,7 +200,7 @@ impl Isolated {
     }
 }
 
-fn thousands(n: usize) -> String {
+pub(crate) fn thousands(n: usize) -> String {
     let digits = n.to_string();
     let mut out = String::with_capacity(digits.len() + digits.len() / 3);
     for (i, c) in digits.chars().enumerate() {
@@ -398,7 +398,7 @@ fn support_plane(
 /// surface the cloud covers, not its density (a capture ten times denser is not a hundred times
 /// slower). The cluster of each point (numbered in the order their first point appears) and each
 /// cluster's size in points.
-fn clusters(points: &[[f32; 3]], gap: f32) -> (Vec<usize>, Vec<usize>) {
+pub(crate) fn clusters(points: &[[f32; 3]], gap: f32) -> (Vec<usize>, Vec<usize>) {
     const NONE: usize = usize::MAX;
     let grid = VoxelGrid::new(points, gap / 4.0);
     let tree = KdTree::new(&grid.centroids);
