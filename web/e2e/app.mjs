@@ -266,6 +266,13 @@ try {
   const knife = await page.textContent("#status");
   if (!/left out 338 stray points in 6 small clusters 40 mm or more from the object/.test(knife) || /warning/.test(knife)) await fail(`cut on the real knife: ${knife}`);
   console.log(`ok: cut on a real knife: ${knife}`);
+  // "keep stray clumps" keeps them in: nothing is left out, and the heatmap reads no cut.
+  await page.check("#keep-strays");
+  await runAgain();
+  const withStrays = await page.textContent("#status");
+  if (/stray/.test(withStrays) || !/warning: the heatmap shows little of cut/.test(withStrays)) await fail(`cut on the real knife, strays kept: ${withStrays}`);
+  console.log(`ok: with its stray clumps kept: ${withStrays}`);
+  await page.uncheck("#keep-strays");
   await page.selectOption("#task", task);
   unlinkSync(mm);
 

@@ -270,6 +270,7 @@ async function run() {
     ...(($("isolate") as HTMLInputElement).checked
       ? { isolate: { planes: Number(($("planes") as HTMLInputElement).value), ...(picked ? { near: picked } : {}) } }
       : {}),
+    keep_strays: ($("keep-strays") as HTMLInputElement).checked,
     ...(($("approach") as HTMLInputElement).checked
       ? {
           approach: {
