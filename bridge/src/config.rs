@@ -67,6 +67,7 @@
 //! candidates = 256
 //! top_k = 10
 //! max_points = 50000            # camera points shown
+//! keep_strays = true            # keep each cloud's stray clumps in (default false: README)
 //! ```
 
 use crate::camera::CameraConfig;
@@ -247,6 +248,8 @@ mod tests {
         assert_eq!(placed.camera_in_base().translation.vector.z, 0.8);
         #[cfg(feature = "headless")]
         assert_eq!((c.headless.rolls, c.viser.rolls), (4, 2));
+        #[cfg(feature = "headless")]
+        assert_eq!((c.headless.keep_strays, c.viser.keep_strays), (false, true));
         #[cfg(feature = "headless")]
         {
             let iso = c.headless.isolate.expect("[headless.isolate]");

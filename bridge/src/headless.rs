@@ -69,6 +69,10 @@ pub struct HeadlessConfig {
     /// Isolate the object in each cloud first (`[headless.isolate]`, the request's `"isolate"`:
     /// the camera sees a scene, a table top, a wall); absent: each cloud is one object.
     pub isolate: Option<IsolateRequest>,
+    /// Without `isolate`, keep each cloud's stray clumps in what the networks see (the
+    /// request's `"keep_strays"`; default false: small clusters apart from the object are left
+    /// out and kept as obstacles, see `tograsp_core::preprocess::strays`).
+    pub keep_strays: bool,
     /// Publish only grasps that approach within a cone (`[headless.approach]`, the request's
     /// `"approach"`: `direction` in the camera cloud's frame, or in the base frame where
     /// `[robot]` names one; `max_angle_deg`), the directions the arm can reach; absent: any
@@ -105,6 +109,7 @@ impl Default for HeadlessConfig {
             alpha_coarse: tograsp_core::pipeline::FineRanking::default().alpha_coarse,
             visual_score: VisualScore::default(),
             isolate: None,
+            keep_strays: false,
             approach: None,
             models: PathBuf::from("static/models"),
             topic: "/tograsp/grasps".into(),
@@ -166,6 +171,8 @@ pub struct RequestSettings<'a> {
     pub visual_score: VisualScore,
     /// Isolate the object in the scene first.
     pub isolate: Option<IsolateRequest>,
+    /// Keep the stray clumps in (without `isolate`).
+    pub keep_strays: bool,
     /// Only grasps that approach within this cone.
     pub approach: Option<ApproachRequest>,
 }
@@ -180,7 +187,7 @@ pub fn detect_request(s: &RequestSettings) -> Result<DetectRequest, HeadlessErro
             "depth_search_mm": s.depth_search_mm, "draws": s.draws,
             "alpha_coarse": s.alpha_coarse, "alpha_visual": 1.0 - s.alpha_coarse,
             "visual_score": s.visual_score,
-            "isolate": s.isolate, "approach": s.approach,
+            "isolate": s.isolate, "keep_strays": s.keep_strays, "approach": s.approach,
         })
         .to_string(),
     )?)
@@ -255,6 +262,7 @@ impl Headless {
             alpha_coarse: cfg.alpha_coarse,
             visual_score: cfg.visual_score,
             isolate: cfg.isolate,
+            keep_strays: cfg.keep_strays,
             approach: cfg.approach,
         })?;
         let task: Task = request
@@ -525,6 +533,7 @@ mod tests {
             alpha_coarse,
             visual_score: VisualScore::Nearest,
             isolate,
+            keep_strays: false,
             approach: None,
         }
     }

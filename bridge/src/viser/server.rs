@@ -87,6 +87,9 @@ pub struct ViserConfig {
     /// is ticked (`[viser.isolate]`; see [`crate::headless::HeadlessConfig::isolate`]): set, the
     /// box starts ticked; absent, it starts clear and ticking it uses the defaults.
     pub isolate: Option<tograsp_core::api::IsolateRequest>,
+    /// Without the isolation, keep each cloud's stray clumps in (`keep_strays`; see
+    /// [`crate::headless::HeadlessConfig::keep_strays`]).
+    pub keep_strays: bool,
     /// Show only grasps that approach within a cone (`[viser.approach]`; see
     /// [`crate::headless::HeadlessConfig::approach`]: in `[robot]`'s base frame where it names
     /// one); absent: any direction.
@@ -113,6 +116,7 @@ impl Default for ViserConfig {
             alpha_coarse: tograsp_core::pipeline::FineRanking::default().alpha_coarse,
             visual_score: Default::default(),
             isolate: None,
+            keep_strays: false,
             approach: None,
             models: None,
             max_points: 50_000,
@@ -611,6 +615,7 @@ fn request(
         visual_score: ask.visual,
         // The panel's box turns it on; `[viser.isolate]` sets how (and ticks the box at start).
         isolate: ask.isolate.then(|| cfg.isolate.unwrap_or_default()),
+        keep_strays: cfg.keep_strays,
         // The panel's angle, about `[viser.approach]`'s axis; 180° is no cone at all.
         approach: (ask.approach_deg < 180.0).then(|| ApproachRequest {
             direction: placed.map_or(axis, |p| p.direction_in_camera(axis)),
