@@ -16,7 +16,7 @@ use tograsp_core::metrics::{evaluate_heatmaps, roc_auc, HeatmapScores};
 use tograsp_core::nets::affordance::{
     masked_affordance_loss, AffordanceNet, AffordanceNetConfig, AffordancePlan, TASKS,
 };
-use tograsp_core::preprocess::farthest_point_sampling;
+use tograsp_core::preprocess::{drop_strays, farthest_point_sampling, Strays};
 use tograsp_core::presence::task_presence;
 use tograsp_core::rng::SplitMix64;
 use tograsp_core::{Category, Task};
@@ -70,22 +70,145 @@ pub struct HeatView {
 /// Render one view of `src` for `seed` and subsample it to `points`.
 pub fn heat_view(src: &SampleSource, points: usize, seed: u64) -> Result<HeatView> {
     let s = src.sample(&ViewConfig::default(), seed)?;
-    let idx = farthest_point_sampling(&s.view.points, points, 0);
-    let (cloud, _, _) = centred_at(&s.view.points, &idx, &[]);
+    let all: Vec<usize> = (0..s.view.points.len()).collect();
+    Ok(sampled_view(src, &s.view.points, &s.heat, &all, points).0)
+}
+
+/// `src`'s view `dense` (with its heat rows) subsampled to `points` among the points `among`
+/// (indices into `dense`) and centred; with the indices into `dense` it took.
+fn sampled_view(
+    src: &SampleSource,
+    dense: &[[f32; 3]],
+    heat: &[f32],
+    among: &[usize],
+    points: usize,
+) -> (HeatView, Vec<usize>) {
+    let candidates: Vec<[f32; 3]> = among.iter().map(|&i| dense[i]).collect();
+    let idx: Vec<usize> = farthest_point_sampling(&candidates, points, 0)
+        .into_iter()
+        .map(|j| among[j])
+        .collect();
+    let (cloud, _, _) = centred_at(dense, &idx, &[]);
     let heat = idx
         .iter()
-        .flat_map(|&i| s.heat[i * TASKS..(i + 1) * TASKS].iter().copied())
+        .flat_map(|&i| heat[i * TASKS..(i + 1) * TASKS].iter().copied())
         .collect();
     let mut labelled = [true; TASKS];
     for t in src.unlabelled_tasks() {
         labelled[t.index()] = false;
     }
-    Ok(HeatView {
+    let view = HeatView {
         cloud,
         heat,
         labelled,
         category: src.object.file.id.category,
-    })
+    };
+    (view, idx)
+}
+
+/// Stray clumps added to each view [`predict_views_among_strays`] measures: `count` blobs 2 cm
+/// across holding `share` of the view's points together, each centred 5–25 cm from a
+/// random point of the object in a random direction (a depth camera's flying pixels, specks of
+/// the background a segmentation left in, as the real knife captures have).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StrayClumps {
+    /// How many clumps.
+    pub count: usize,
+    /// Their points together, as a share of the view's.
+    pub share: f32,
+}
+
+impl StrayClumps {
+    /// The clumps' points for a view of the object `object`, drawn from `seed`.
+    fn points(&self, object: &[[f32; 3]], seed: u64) -> Vec<[f32; 3]> {
+        let mut rng = SplitMix64::new(seed ^ 0x0057_a4c1_u64);
+        if object.is_empty() || self.count == 0 {
+            return Vec::new();
+        }
+        let each = ((self.share * object.len() as f32) / self.count as f32).ceil() as usize;
+        (0..self.count)
+            .flat_map(|_| {
+                let at = object[rng.below(object.len())];
+                let dir = loop {
+                    let d = [0; 3].map(|_| rng.uniform(-1.0, 1.0) as f32);
+                    let n = d.iter().map(|v| v * v).sum::<f32>().sqrt();
+                    if n > 0.1 && n <= 1.0 {
+                        break d.map(|v| v / n);
+                    }
+                };
+                let far = rng.uniform(0.05, 0.25) as f32;
+                let centre: [f32; 3] = std::array::from_fn(|k| at[k] + dir[k] * far);
+                (0..each)
+                    .map(|_| std::array::from_fn(|k| centre[k] + rng.uniform(-0.01, 0.01) as f32))
+                    .collect::<Vec<[f32; 3]>>()
+            })
+            .collect()
+    }
+}
+
+/// Predicted views with the share of their sampled points that were clumps
+/// ([`predict_views_among_strays`]).
+pub type ViewsAmongStrays = (Vec<(HeatView, Vec<f32>)>, f32);
+
+/// [`predict_views`]' views with `clumps` added to each rendered view before it is subsampled,
+/// and, when `drop`, the cloud's strays left out first as detection leaves them out
+/// ([`tograsp_core::preprocess::strays`]). The network sees whatever points are sampled, clumps
+/// included; each pair keeps only the object's points (the clumps have no ground truth), so the
+/// metrics say how well the object's heat survives them. With each view's share of sampled
+/// points that were clumps.
+#[allow(clippy::too_many_arguments)]
+pub fn predict_views_among_strays(
+    net: &AffordanceNet,
+    cfg: &AffordanceNetConfig,
+    sources: &[SampleSource],
+    views: usize,
+    seed: u64,
+    clumps: &StrayClumps,
+    drop: bool,
+    device: &Device,
+) -> Result<ViewsAmongStrays> {
+    let mut out = Vec::with_capacity(sources.len() * views);
+    let (mut sampled, mut clumped) = (0usize, 0usize);
+    for (k, src) in sources.iter().enumerate() {
+        for v in 0..views {
+            let view_seed = crate::samples::view_seed(seed, k, v);
+            let s = src.sample(&ViewConfig::default(), view_seed)?;
+            let object = s.view.points.len();
+            let mut dense = s.view.points.clone();
+            dense.extend(clumps.points(&s.view.points, view_seed));
+            let mut heat = s.heat.clone();
+            heat.resize(dense.len() * TASKS, 0.0);
+            let among = if drop {
+                drop_strays(&dense, &Strays::default()).kept
+            } else {
+                (0..dense.len()).collect()
+            };
+            let (hv, idx) = sampled_view(src, &dense, &heat, &among, cfg.points);
+            let pred = tograsp_core::nets::block_on(net.heat(
+                cfg,
+                std::slice::from_ref(&hv.cloud),
+                device,
+            ))
+            .remove(0);
+            // The object's sampled points alone, in the truth and the prediction.
+            let mine: Vec<usize> = (0..idx.len()).filter(|&j| idx[j] < object).collect();
+            sampled += idx.len();
+            clumped += idx.len() - mine.len();
+            let rows = |h: &[f32]| -> Vec<f32> {
+                mine.iter()
+                    .flat_map(|&j| h[j * TASKS..(j + 1) * TASKS].iter().copied())
+                    .collect()
+            };
+            let pred = rows(&pred);
+            let hv = HeatView {
+                cloud: mine.iter().map(|&j| hv.cloud[j]).collect(),
+                heat: rows(&hv.heat),
+                ..hv
+            };
+            out.push((hv, pred));
+        }
+    }
+    Ok((out, clumped as f32 / sampled.max(1) as f32))
 }
 
 /// Train (or resume) the affordance network in `cfg.out` on `devices` (the step's views shared
@@ -470,6 +593,35 @@ mod tests {
             "{md}"
         );
         assert!(md.contains("| cut | – | – | – |"), "{md}");
+    }
+
+    #[test]
+    fn stray_clumps_are_small_blobs_apart_that_detection_leaves_out() {
+        // A 10 cm square of 2,500 points.
+        let object: Vec<[f32; 3]> = (0..2500)
+            .map(|i| [(i % 50) as f32 * 0.002, (i / 50) as f32 * 0.002, 0.5])
+            .collect();
+        let clumps = StrayClumps {
+            count: 5,
+            share: 0.05,
+        };
+        let pts = clumps.points(&object, 3);
+        assert_eq!(pts.len(), 5 * 25);
+        assert_eq!(pts, clumps.points(&object, 3), "the same for a seed");
+        // Each blob is 2 cm across.
+        for blob in pts.chunks(25) {
+            let lo = (0..3).map(|k| blob.iter().map(|p| p[k]).fold(f32::INFINITY, f32::min));
+            let hi = (0..3).map(|k| blob.iter().map(|p| p[k]).fold(f32::NEG_INFINITY, f32::max));
+            assert!(lo.zip(hi).all(|(l, h)| h - l <= 0.02));
+        }
+        let mut all = object.clone();
+        all.extend(&pts);
+        let split = drop_strays(&all, &Strays::default());
+        assert!(split.clusters > 0);
+        assert!(
+            split.dropped.iter().all(|&i| i >= object.len()),
+            "only clump points go"
+        );
     }
 
     #[test]

@@ -458,6 +458,14 @@ enum Cmd {
         /// `tograsp_core::presence::PRESENCE_THRESHOLDS`).
         #[arg(long)]
         presence_threshold: Option<f32>,
+        /// Also measure each view with this many stray clumps added (a depth camera's flying
+        /// pixels: blobs 2 cm across, 5–25 cm off the object), kept in and left out as detection leaves
+        /// them out, and print the three side by side (0: not measured).
+        #[arg(long, default_value_t = 0)]
+        stray_clumps: usize,
+        /// The clumps' points together, as a share of each view's.
+        #[arg(long, default_value_t = 0.05)]
+        stray_share: f32,
     },
     /// The paper's real-capture goal, measured: on each real capture of a mug (the authors'
     /// Mech-Mind clouds, or the files given), find the handle by geometry and say whether task
@@ -1153,6 +1161,8 @@ fn main() -> Result<()> {
             noise,
             labels,
             presence_threshold,
+            stray_clumps,
+            stray_share,
         } => {
             let cfg = noise.apply(net.config()?);
             let net = load_module(
@@ -1211,6 +1221,47 @@ fn main() -> Result<()> {
                     })
                 )
             );
+            if stray_clumps > 0 {
+                let clumps = tograsp_train::heat_train::StrayClumps {
+                    count: stray_clumps,
+                    share: stray_share,
+                };
+                println!(
+                    "\nWith {stray_clumps} stray clumps ({:.0}% of each view's points) added, the \
+                     object's points alone measured:\n\n| views | sampled points that are clumps | \
+                     AP | AUC | aIOU |\n|---|---|---|---|---|\n| as rendered | 0% | {:.3} | {:.3} | \
+                     {:.3} |",
+                    100.0 * stray_share,
+                    s.mean_ap(),
+                    s.mean_auc(),
+                    s.mean_aiou()
+                );
+                for (drop, label) in [
+                    (false, "clumps kept in"),
+                    (true, "clumps left out (detection's default)"),
+                ] {
+                    let (views_among, share) =
+                        tograsp_train::heat_train::predict_views_among_strays(
+                            &net,
+                            &cfg,
+                            &sources,
+                            views,
+                            TEST_VIEWS_SEED,
+                            &clumps,
+                            drop,
+                            &device,
+                        )?;
+                    let m = evaluate_heat(&views_among)
+                        .ok_or_else(|| anyhow::anyhow!("no views to evaluate"))?;
+                    println!(
+                        "| {label} | {:.1}% | {:.3} | {:.3} | {:.3} |",
+                        100.0 * share,
+                        m.mean_ap(),
+                        m.mean_auc(),
+                        m.mean_aiou()
+                    );
+                }
+            }
             Ok(())
         }
         Cmd::EvalReal {

@@ -1,9 +1,9 @@
 //! Stray clusters in a cloud of one object: small clumps of points apart from the object, a depth
 //! camera's flying pixels and specks of the background that its segmentation left in. The
 //! networks take every point for the object's, and farthest point sampling, which seeks out the
-//! points farthest from those it has, gives each clump a share of the samples out of all
-//! proportion to its size. On the authors' real knife captures (`real_captures/mechmind2`),
-//! 4–6% of the points lie in such clumps 5–28 cm from the blade, and with them in, the
+//! points farthest from those it has, gives the clumps more than their share of the samples. On
+//! the authors' real knife captures (`real_captures/mechmind2`), 4–6% of the points lie in such
+//! clumps 5–28 cm from the blade (6–10% of the 2,048 sampled points), and with them in, the
 //! affordance network reads no `cut` on any of the five knives.
 //!
 //! A cluster ([`super::isolate`]'s Euclidean clusters, at the same gap) is a stray when it is
