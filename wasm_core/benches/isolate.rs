@@ -1,13 +1,15 @@
 //! Isolating the object in a scene ([`tograsp_core::preprocess::isolate()`]): the bundled demo
 //! scene (the demo mug on a table top with a box beside it, 46,891 points), and the same scene
 //! made denser, 4× and 10× (each point with jittered copies, ±1 mm: up to 468,910 points, near
-//! the API's `MAX_INPUT_POINTS`), with the default options (one plane, the largest cluster).
+//! the API's `MAX_INPUT_POINTS`), with the default options (one plane, the largest cluster); and
+//! looking for stray clumps in the same clouds ([`tograsp_core::preprocess::drop_strays`]), the
+//! step every detection without isolation takes.
 //! Run: `cargo bench -p tograsp-core --bench isolate`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::hint::black_box;
 use tograsp_core::io::{parse_cloud, ParseLimits};
-use tograsp_core::preprocess::{isolate, Isolation};
+use tograsp_core::preprocess::{drop_strays, isolate, Isolation, Strays};
 use tograsp_core::rng::SplitMix64;
 
 /// The bundled demo scene.
@@ -46,6 +48,16 @@ fn bench(c: &mut Criterion) {
         g.throughput(Throughput::Elements(cloud.len() as u64));
         g.bench_function(format!("{}_points", cloud.len()), |b| {
             b.iter(|| isolate(black_box(&cloud), &Isolation::default()).expect("isolates"))
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("drop_strays_demo_scene");
+    g.sample_size(10);
+    for copies in [1, 4, 10] {
+        let cloud = denser(&scene, copies);
+        g.throughput(Throughput::Elements(cloud.len() as u64));
+        g.bench_function(format!("{}_points", cloud.len()), |b| {
+            b.iter(|| drop_strays(black_box(&cloud), &Strays::default()))
         });
     }
     g.finish();
