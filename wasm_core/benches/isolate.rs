@@ -39,28 +39,28 @@ fn denser(points: &[[f32; 3]], copies: usize) -> Vec<[f32; 3]> {
     out
 }
 
+/// A group of `run` on the demo scene and its 4× and 10× denser copies.
+fn on_scene_sizes(c: &mut Criterion, name: &str, scene: &[[f32; 3]], run: impl Fn(&[[f32; 3]])) {
+    let mut g = c.benchmark_group(name);
+    g.sample_size(10);
+    for copies in [1, 4, 10] {
+        let cloud = denser(scene, copies);
+        g.throughput(Throughput::Elements(cloud.len() as u64));
+        g.bench_function(format!("{}_points", cloud.len()), |b| {
+            b.iter(|| run(black_box(&cloud)))
+        });
+    }
+    g.finish();
+}
+
 fn bench(c: &mut Criterion) {
     let scene = demo_scene();
-    let mut g = c.benchmark_group("isolate_demo_scene");
-    g.sample_size(10);
-    for copies in [1, 4, 10] {
-        let cloud = denser(&scene, copies);
-        g.throughput(Throughput::Elements(cloud.len() as u64));
-        g.bench_function(format!("{}_points", cloud.len()), |b| {
-            b.iter(|| isolate(black_box(&cloud), &Isolation::default()).expect("isolates"))
-        });
-    }
-    g.finish();
-    let mut g = c.benchmark_group("drop_strays_demo_scene");
-    g.sample_size(10);
-    for copies in [1, 4, 10] {
-        let cloud = denser(&scene, copies);
-        g.throughput(Throughput::Elements(cloud.len() as u64));
-        g.bench_function(format!("{}_points", cloud.len()), |b| {
-            b.iter(|| drop_strays(black_box(&cloud), &Strays::default()))
-        });
-    }
-    g.finish();
+    on_scene_sizes(c, "isolate_demo_scene", &scene, |cloud| {
+        isolate(cloud, &Isolation::default()).expect("isolates");
+    });
+    on_scene_sizes(c, "drop_strays_demo_scene", &scene, |cloud| {
+        black_box(drop_strays(cloud, &Strays::default()));
+    });
 }
 
 criterion_group!(benches, bench);
