@@ -119,6 +119,12 @@ pub struct StrayClumps {
 }
 
 impl StrayClumps {
+    /// No clumps: the views as rendered.
+    pub const NONE: Self = Self {
+        count: 0,
+        share: 0.0,
+    };
+
     /// The clumps' points for a view of the object `object`, drawn from `seed`.
     fn points(&self, object: &[[f32; 3]], seed: u64) -> Vec<[f32; 3]> {
         let mut rng = SplitMix64::new(seed ^ 0x0057_a4c1_u64);
@@ -313,7 +319,7 @@ pub fn known_tasks(cfg: &HeatTrainConfig, view: &HeatView) -> [bool; TASKS] {
 pub const TEST_VIEWS_SEED: u64 = 13;
 
 /// `views` fresh views of each of `sources` (seeded by `seed`) and `net`'s heatmap of each
-/// (row-major `points × TASKS`).
+/// (row-major `points × TASKS`): [`predict_views_among_strays`] with no clumps.
 pub fn predict_views(
     net: &AffordanceNet,
     cfg: &AffordanceNetConfig,
@@ -322,20 +328,8 @@ pub fn predict_views(
     seed: u64,
     device: &Device,
 ) -> Result<Vec<(HeatView, Vec<f32>)>> {
-    let mut out = Vec::with_capacity(sources.len() * views);
-    for (k, src) in sources.iter().enumerate() {
-        for v in 0..views {
-            let hv = heat_view(src, cfg.points, crate::samples::view_seed(seed, k, v))?;
-            let pred = tograsp_core::nets::block_on(net.heat(
-                cfg,
-                std::slice::from_ref(&hv.cloud),
-                device,
-            ))
-            .remove(0);
-            out.push((hv, pred));
-        }
-    }
-    Ok(out)
+    let none = StrayClumps::NONE;
+    Ok(predict_views_among_strays(net, cfg, sources, views, seed, &none, false, device)?.0)
 }
 
 /// 3D AffordanceNet's metrics of predicted views ([`predict_views`]): every view is one shape;
