@@ -52,6 +52,36 @@ pub struct HeatTrainConfig {
     /// category at all (a bowl's `pour` and `contain`: the dataset gives bowls only `grasp` and
     /// `wrap`, but a bowl does hold and pour), instead of training them cold.
     pub unlabelled_pairs: Vec<(Category, Task)>,
+    /// Stray clumps added to training views ([`StrayAugment`]); `None`: the views as rendered.
+    pub stray_clumps: Option<StrayAugment>,
+}
+
+/// Stray clumps in training (`affordance --stray-clumps`): each view, with probability `rate`,
+/// gets 1 to `most.count` clumps holding 1% to `most.share` of its points together,
+/// `most.near`–`most.far` metres off the object. Detection's stray rule then leaves out what it
+/// would leave out ([`view_among_strays`] with `drop`), so the network trains on the clouds
+/// detection gives it, and learns the clumps that stay in as cold for every task.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StrayAugment {
+    /// The share of views that get clumps.
+    pub rate: f32,
+    /// The most clumps, and the largest share of a view's points they take.
+    pub most: StrayClumps,
+}
+
+impl StrayAugment {
+    /// The clumps of one view, or `None` for a view left as rendered.
+    fn draw(&self, rng: &mut SplitMix64) -> Option<StrayClumps> {
+        if self.most.count == 0 || rng.next_f64() >= f64::from(self.rate) {
+            return None;
+        }
+        let share = f64::from(self.most.share);
+        Some(StrayClumps {
+            count: 1 + rng.below(self.most.count),
+            share: rng.uniform(share.min(0.01), share) as f32,
+            ..self.most
+        })
+    }
 }
 
 /// A view subsampled to the network's size, centred, with its heat rows (`points × TASKS`).
@@ -69,9 +99,44 @@ pub struct HeatView {
 
 /// Render one view of `src` for `seed` and subsample it to `points`.
 pub fn heat_view(src: &SampleSource, points: usize, seed: u64) -> Result<HeatView> {
+    Ok(view_among_strays(src, points, seed, &StrayClumps::NONE, false)?.view)
+}
+
+/// A view of [`view_among_strays`]: what the network sees, and which of it is the object.
+#[derive(Debug, Clone)]
+pub struct ClumpedView {
+    /// The view subsampled and centred, clumps' points included (their heat 0 for every task).
+    pub view: HeatView,
+    /// Whether each of the view's points is the object's (not a clump's).
+    pub object: Vec<bool>,
+}
+
+/// View `seed` of `src` with `clumps` added (no heat for any task: they are not the object)
+/// and, when `drop`, the cloud's strays then left out as detection leaves them out
+/// ([`tograsp_core::preprocess::strays`]), subsampled to `points` and centred.
+pub fn view_among_strays(
+    src: &SampleSource,
+    points: usize,
+    seed: u64,
+    clumps: &StrayClumps,
+    drop: bool,
+) -> Result<ClumpedView> {
     let s = src.sample(&ViewConfig::default(), seed)?;
-    let all: Vec<usize> = (0..s.view.points.len()).collect();
-    Ok(sampled_view(src, &s.view.points, &s.heat, &all, points).0)
+    let object = s.view.points.len();
+    let mut dense = s.view.points;
+    dense.extend(clumps.points(&dense[..object], seed));
+    let mut heat = s.heat;
+    heat.resize(dense.len() * TASKS, 0.0);
+    let among: Vec<usize> = if drop {
+        drop_strays(&dense, &Strays::default()).kept
+    } else {
+        (0..dense.len()).collect()
+    };
+    let (view, idx) = sampled_view(src, &dense, &heat, &among, points);
+    Ok(ClumpedView {
+        view,
+        object: idx.iter().map(|&i| i < object).collect(),
+    })
 }
 
 /// `src`'s view `dense` (with its heat rows) subsampled to `points` among the points `among`
@@ -106,16 +171,20 @@ fn sampled_view(
     (view, idx)
 }
 
-/// Stray clumps added to each view [`predict_views_among_strays`] measures: `count` blobs 2 cm
-/// across holding `share` of the view's points together, each centred 5–25 cm from a
-/// random point of the object in a random direction (a depth camera's flying pixels, specks of
-/// the background a segmentation left in, as the real knife captures have).
+/// Stray clumps added to a view ([`view_among_strays`]): `count` blobs 2 cm across holding
+/// `share` of the view's points together, each centred `near`–`far` metres from a random point
+/// of the object in a random direction (a depth camera's flying pixels, specks of the background
+/// a segmentation left in, as the real knife captures have).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StrayClumps {
     /// How many clumps.
     pub count: usize,
     /// Their points together, as a share of the view's.
     pub share: f32,
+    /// The least distance of a clump's centre from the object point it is placed off, metres.
+    pub near: f32,
+    /// The greatest, metres.
+    pub far: f32,
 }
 
 impl StrayClumps {
@@ -123,7 +192,19 @@ impl StrayClumps {
     pub const NONE: Self = Self {
         count: 0,
         share: 0.0,
+        near: 0.05,
+        far: 0.25,
     };
+
+    /// `count` clumps holding `share` of a view's points, 5–25 cm off the object: most of them
+    /// beyond the 40 mm at which detection leaves strays out ([`Strays::min_distance`]).
+    pub fn apart(count: usize, share: f32) -> Self {
+        Self {
+            count,
+            share,
+            ..Self::NONE
+        }
+    }
 
     /// The clumps' points for a view of the object `object`, drawn from `seed`.
     fn points(&self, object: &[[f32; 3]], seed: u64) -> Vec<[f32; 3]> {
@@ -142,8 +223,8 @@ impl StrayClumps {
                         break d.map(|v| v / n);
                     }
                 };
-                let far = rng.uniform(0.05, 0.25) as f32;
-                let centre: [f32; 3] = std::array::from_fn(|k| at[k] + dir[k] * far);
+                let off = rng.uniform(f64::from(self.near), f64::from(self.far)) as f32;
+                let centre: [f32; 3] = std::array::from_fn(|k| at[k] + dir[k] * off);
                 (0..each)
                     .map(|_| std::array::from_fn(|k| centre[k] + rng.uniform(-0.01, 0.01) as f32))
                     .collect::<Vec<[f32; 3]>>()
@@ -178,40 +259,30 @@ pub fn predict_views_among_strays(
     for (k, src) in sources.iter().enumerate() {
         for v in 0..views {
             let view_seed = crate::samples::view_seed(seed, k, v);
-            let s = src.sample(&ViewConfig::default(), view_seed)?;
-            let object = s.view.points.len();
-            let mut dense = s.view.points.clone();
-            dense.extend(clumps.points(&s.view.points, view_seed));
-            let mut heat = s.heat.clone();
-            heat.resize(dense.len() * TASKS, 0.0);
-            let among = if drop {
-                drop_strays(&dense, &Strays::default()).kept
-            } else {
-                (0..dense.len()).collect()
-            };
-            let (hv, idx) = sampled_view(src, &dense, &heat, &among, cfg.points);
+            let ClumpedView { view, object } =
+                view_among_strays(src, cfg.points, view_seed, clumps, drop)?;
             let pred = tograsp_core::nets::block_on(net.heat(
                 cfg,
-                std::slice::from_ref(&hv.cloud),
+                std::slice::from_ref(&view.cloud),
                 device,
             ))
             .remove(0);
             // The object's sampled points alone, in the truth and the prediction.
-            let mine: Vec<usize> = (0..idx.len()).filter(|&j| idx[j] < object).collect();
-            sampled += idx.len();
-            clumped += idx.len() - mine.len();
+            let mine: Vec<usize> = (0..object.len()).filter(|&j| object[j]).collect();
+            sampled += object.len();
+            clumped += object.len() - mine.len();
             let rows = |h: &[f32]| -> Vec<f32> {
                 mine.iter()
                     .flat_map(|&j| h[j * TASKS..(j + 1) * TASKS].iter().copied())
                     .collect()
             };
             let pred = rows(&pred);
-            let hv = HeatView {
-                cloud: mine.iter().map(|&j| hv.cloud[j]).collect(),
-                heat: rows(&hv.heat),
-                ..hv
+            let view = HeatView {
+                cloud: mine.iter().map(|&j| view.cloud[j]).collect(),
+                heat: rows(&view.heat),
+                ..view
             };
-            out.push((hv, pred));
+            out.push((view, pred));
         }
     }
     Ok((out, clumped as f32 / sampled.max(1) as f32))
@@ -238,7 +309,13 @@ pub fn train_heat(
         let views = (0..cfg.batch)
             .map(|_| {
                 let src = &sources[rng.below(sources.len())];
-                heat_view(src, cfg.net.points, rng.next_u64())
+                let seed = rng.next_u64();
+                match cfg.stray_clumps.and_then(|a| a.draw(&mut rng)) {
+                    Some(clumps) => {
+                        Ok(view_among_strays(src, cfg.net.points, seed, &clumps, true)?.view)
+                    }
+                    None => heat_view(src, cfg.net.points, seed),
+                }
             })
             .collect::<Result<Vec<_>>>()?;
         let flips: Vec<[bool; 3]> = (0..views.len())
@@ -511,6 +588,7 @@ mod tests {
             init: None,
             mask_unlabelled: false,
             unlabelled_pairs: Vec::new(),
+            stray_clumps: None,
         };
         let mut labelled = [true; TASKS];
         labelled[Task::Grasp.index()] = false;
@@ -590,15 +668,35 @@ mod tests {
     }
 
     #[test]
+    fn training_gives_clumps_to_the_share_of_views_asked_for_within_the_bounds() {
+        let aug = StrayAugment {
+            rate: 0.25,
+            most: StrayClumps {
+                count: 4,
+                share: 0.08,
+                near: 0.02,
+                far: 0.2,
+            },
+        };
+        let mut rng = SplitMix64::new(9);
+        let drawn: Vec<StrayClumps> = (0..4000).filter_map(|_| aug.draw(&mut rng)).collect();
+        assert!((900..1100).contains(&drawn.len()), "{}", drawn.len());
+        assert!(drawn
+            .iter()
+            .all(|c| (1..=4).contains(&c.count) && (0.01..=0.08).contains(&c.share)));
+        assert!(drawn.iter().all(|c| c.near == 0.02 && c.far == 0.2));
+        assert!((1..=4).all(|n| drawn.iter().any(|c| c.count == n)));
+        let none = StrayAugment { rate: 0.0, ..aug };
+        assert!((0..100).all(|_| none.draw(&mut rng).is_none()));
+    }
+
+    #[test]
     fn stray_clumps_are_small_blobs_apart_that_detection_leaves_out() {
         // A 10 cm square of 2,500 points.
         let object: Vec<[f32; 3]> = (0..2500)
             .map(|i| [(i % 50) as f32 * 0.002, (i / 50) as f32 * 0.002, 0.5])
             .collect();
-        let clumps = StrayClumps {
-            count: 5,
-            share: 0.05,
-        };
+        let clumps = StrayClumps::apart(5, 0.05);
         let pts = clumps.points(&object, 3);
         assert_eq!(pts.len(), 5 * 25);
         assert_eq!(pts, clumps.points(&object, 3), "the same for a seed");

@@ -242,6 +242,7 @@ fn the_affordance_network_takes_the_same_step_on_two_devices() {
         init: None,
         mask_unlabelled: true,
         unlabelled_pairs: vec![(Category::Mug, Task::Wrap)],
+        stray_clumps: None,
     };
     let view = common::mug_view(512);
     let (cloud, _, _) = centred(&view.points, &[], cfg.net.points);

@@ -37,6 +37,7 @@ fn fresh_runs_with_one_seed_write_the_same_weights() {
             init: None,
             mask_unlabelled: false,
             unlabelled_pairs: Vec::new(),
+            stray_clumps: None,
         };
         train_heat(&sources, &cfg, &devices).expect("train");
         // The weights, seen through the heat they paint on a fixed cloud (the burnpack file also

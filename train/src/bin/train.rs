@@ -416,6 +416,14 @@ enum Cmd {
         /// bowls), instead of training them cold.
         #[arg(long, value_delimiter = ',', value_parser = parse_category_task)]
         unlabel: Vec<(tograsp_core::Category, tograsp_core::Task)>,
+        /// Stray clumps in training: a view that gets clumps gets 1 to `--stray-clumps` of them,
+        /// holding 1% to `--stray-share` of its points, and detection's stray rule then leaves
+        /// out what it would leave out; the clumps that stay in are labelled cold for every task.
+        #[command(flatten)]
+        strays: StrayArgs,
+        /// The share of training views that get stray clumps (with `--stray-clumps`).
+        #[arg(long, default_value_t = 0.5)]
+        stray_rate: f32,
     },
     /// The affordance ablation's runs (`tools/train-report-runs.sh`) on the test split: every
     /// stage's weights measured once (cached in each run's `curve.csv`, shared with `report`), the
@@ -458,14 +466,11 @@ enum Cmd {
         /// `tograsp_core::presence::PRESENCE_THRESHOLDS`).
         #[arg(long)]
         presence_threshold: Option<f32>,
-        /// Also measure each view with this many stray clumps added (a depth camera's flying
-        /// pixels: blobs 2 cm across, 5–25 cm off the object), kept in and left out as detection leaves
-        /// them out, and print the three side by side (0: not measured).
-        #[arg(long, default_value_t = 0)]
-        stray_clumps: usize,
-        /// The clumps' points together, as a share of each view's.
-        #[arg(long, default_value_t = 0.05)]
-        stray_share: f32,
+        /// Also measure each view with `--stray-clumps` stray clumps added, holding
+        /// `--stray-share` of its points, kept in and left out as detection leaves them out, and
+        /// print the three side by side.
+        #[command(flatten)]
+        strays: StrayArgs,
     },
     /// The paper's real-capture goal, measured: on each real capture of a mug (the authors'
     /// Mech-Mind clouds, or the files given), find the handle by geometry and say whether task
@@ -734,6 +739,50 @@ impl LabelArgs {
     }
 }
 
+/// Stray clumps added to views (`affordance`, `eval-affordance`):
+/// [`tograsp_train::heat_train::StrayClumps`].
+#[derive(Debug, Clone, clap::Args)]
+struct StrayArgs {
+    /// Stray clumps added to views: blobs 2 cm across, as a depth camera's flying pixels or
+    /// specks of background (0: none).
+    #[arg(long, default_value_t = 0)]
+    stray_clumps: usize,
+    /// The clumps' points together, as a share of a view's.
+    #[arg(long, default_value_t = 0.05)]
+    stray_share: f32,
+    /// The least distance of a clump's centre from the object, millimetres (detection leaves
+    /// out strays 40 mm or more from it).
+    #[arg(long, default_value_t = 50.0)]
+    stray_near_mm: f32,
+    /// The greatest, millimetres.
+    #[arg(long, default_value_t = 250.0)]
+    stray_far_mm: f32,
+}
+
+impl StrayArgs {
+    /// The clumps these options ask for; an error for a share outside (0, 1] or distances
+    /// that are not `0 ≤ near < far`.
+    fn clumps(&self) -> Result<tograsp_train::heat_train::StrayClumps> {
+        anyhow::ensure!(
+            self.stray_share > 0.0 && self.stray_share <= 1.0,
+            "--stray-share must be above 0 and at most 1, not {}",
+            self.stray_share
+        );
+        anyhow::ensure!(
+            self.stray_near_mm >= 0.0 && self.stray_near_mm < self.stray_far_mm,
+            "--stray-near-mm must be at least 0 and below --stray-far-mm ({} and {})",
+            self.stray_near_mm,
+            self.stray_far_mm
+        );
+        Ok(tograsp_train::heat_train::StrayClumps {
+            count: self.stray_clumps,
+            share: self.stray_share,
+            near: self.stray_near_mm / 1000.0,
+            far: self.stray_far_mm / 1000.0,
+        })
+    }
+}
+
 /// A `category:task` pair of `--unlabel`.
 fn parse_category_task(s: &str) -> Result<(tograsp_core::Category, tograsp_core::Task), String> {
     let (c, t) = s
@@ -836,6 +885,7 @@ fn bench_train(
                         init: None,
                         mask_unlabelled: false,
                         unlabelled_pairs: Vec::new(),
+                        stray_clumps: None,
                     };
                     (
                         format!("{} views × {} points", cfg.batch, cfg.net.points),
@@ -1112,6 +1162,8 @@ fn main() -> Result<()> {
             labels,
             mask_unlabelled,
             unlabel,
+            strays,
+            stray_rate,
         } => {
             let lr = lr.rate()?;
             let split = DataRoot::discover()?.split()?;
@@ -1130,6 +1182,18 @@ fn main() -> Result<()> {
                 out,
                 mask_unlabelled,
                 unlabelled_pairs: unlabel,
+                stray_clumps: (strays.stray_clumps > 0)
+                    .then(|| {
+                        anyhow::ensure!(
+                            (0.0..=1.0).contains(&stray_rate),
+                            "--stray-rate must be within 0 to 1"
+                        );
+                        Ok(tograsp_train::heat_train::StrayAugment {
+                            rate: stray_rate,
+                            most: strays.clumps()?,
+                        })
+                    })
+                    .transpose()?,
             };
             println!("affordance streams: {}", cfg.net.streams_name());
             train_heat(&sources, &cfg, &devices)?;
@@ -1161,8 +1225,7 @@ fn main() -> Result<()> {
             noise,
             labels,
             presence_threshold,
-            stray_clumps,
-            stray_share,
+            strays,
         } => {
             let cfg = noise.apply(net.config()?);
             let net = load_module(
@@ -1221,17 +1284,17 @@ fn main() -> Result<()> {
                     })
                 )
             );
-            if stray_clumps > 0 {
-                let clumps = tograsp_train::heat_train::StrayClumps {
-                    count: stray_clumps,
-                    share: stray_share,
-                };
+            if strays.stray_clumps > 0 {
+                let clumps = strays.clumps()?;
                 println!(
-                    "\nWith {stray_clumps} stray clumps ({:.0}% of each view's points) added, the \
-                     object's points alone measured:\n\n| views | sampled points that are clumps | \
-                     AP | AUC | aIOU |\n|---|---|---|---|---|\n| as rendered | 0% | {:.3} | {:.3} | \
-                     {:.3} |",
-                    100.0 * stray_share,
+                    "\nWith {} stray clumps ({:.0}% of each view's points, {:.0}–{:.0} mm off the \
+                     object) added, the object's points alone measured:\n\n| views | sampled \
+                     points that are clumps | AP | AUC | aIOU |\n|---|---|---|---|---|\n| as \
+                     rendered | 0% | {:.3} | {:.3} | {:.3} |",
+                    clumps.count,
+                    100.0 * clumps.share,
+                    1000.0 * clumps.near,
+                    1000.0 * clumps.far,
                     s.mean_ap(),
                     s.mean_auc(),
                     s.mean_aiou()
