@@ -116,7 +116,7 @@ pub fn demo_scene_mesh() -> Mesh {
     m
 }
 
-/// The demo scene seen by the demo cloud's camera from above ([`SCENE_VIEW`]), aimed at the
+/// The demo scene seen by the demo cloud's camera from above (`SCENE_VIEW`), aimed at the
 /// mug: every ray's hit (no sampling), as a depth camera's frame gives it, and the camera pose.
 pub fn demo_scene_view() -> anyhow::Result<crate::render::View> {
     Ok(scene_renderer()?.render(SCENE_VIEW, &demo_view_config(0), 1)?)

@@ -471,7 +471,7 @@ fn calibrate_pairs(pairs: &[PresencePair], share: f64) -> [Option<f32>; TASKS] {
 /// How well the heatmap says which tasks an object affords
 /// ([`tograsp_core::presence::task_presence`]): over every (view, task) pair of predicted views,
 /// the ROC-AUC of presence against "the view shows a part for the task" (the presence of its
-/// ground-truth heat, the surface the task's good grasps hold, is at least [`SHOWN`]), and
+/// ground-truth heat, the surface the task's good grasps hold, is at least `SHOWN`), and
 /// at each task's threshold in `thresholds` the share of the tasks a view shows read as present
 /// and of the others read as absent, per task and overall (over the tasks whose threshold is
 /// above 0: one at 0 is never read); then those two shares overall at each

@@ -73,7 +73,7 @@ pub struct ReportConfig {
     /// unless changed.
     pub fine: FineRanking,
     /// The depth search of every method's candidates (metres; 0: off):
-    /// [`DetectOptions::depth_search`].
+    /// [`DetectOptions::depth_search`](tograsp_core::pipeline::DetectOptions::depth_search).
     pub depth_search: f32,
     /// Which draw of views and latent samples Tables II–IV, the camera roll and the real
     /// captures measure: 0 is the page's own; any other draw shares none of its views (see

@@ -15,21 +15,26 @@
 //! [`DetectOptions::fine`] off) → the best that close on the cloud without the hand or fingers in
 //! it ([`rank_checked`]) → finger opening measured from the points between the pads → poses back
 //! in the input frame.
+//!
+//! [`models`] holds the networks' sizes and weights, [`fine`] the fine ranking and its `S_V`,
+//! [`counts`] what the checks made of the candidates; all of them are re-exported here.
+
+pub mod counts;
+pub mod fine;
+pub mod models;
+
+pub use counts::CandidateCounts;
+pub use fine::{
+    heat_column, held_heat, hot_points, hottest, visual_scores, FineRanking, FineRankingError,
+    TOP_POINTS,
+};
+pub use models::{ModelConfig, Models, Weights};
 
 use crate::cloud::PointCloud;
-use crate::grasp::{panda, ApproachCone, Grasp, Task};
-use crate::nets::affordance::{AffordanceNet, AffordanceNetConfig, TASKS};
-use crate::nets::cvae::{Cvae, CvaeConfig};
-use crate::nets::evaluator::{Evaluator, EvaluatorConfig};
-use crate::nets::ien::{Ien, IenConfig};
+use crate::grasp::{ApproachCone, Grasp, Task};
 use crate::preprocess::roll::propose_rolled;
-use crate::preprocess::{
-    sample_exactly, statistical_outlier_removal, voxel_downsample, Normalization,
-};
-use burn::module::Module;
-use burn::store::ModuleRecord;
-use burn::tensor::{Bytes, Device};
-use nalgebra::{Isometry3, Point3};
+use crate::preprocess::{sample_exactly, voxel_downsample, Normalization};
+use nalgebra::Isometry3;
 use web_time::Instant;
 
 /// The geometric checks and the depth search, where detection uses them ([`crate::checks`]).
@@ -39,43 +44,8 @@ pub use crate::checks::{
     DEPTH_SEARCH, DEPTH_STEP, MAX_COLLISION_POINTS, MAX_DEPTH_SEARCH, MIN_HELD_POINTS,
 };
 
-/// Which sizes the networks have.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ModelConfig {
-    /// The IEN's sizes.
-    pub ien: IenConfig,
-    /// The evaluator's sizes.
-    pub evaluator: EvaluatorConfig,
-    /// The affordance network's sizes.
-    pub affordance: AffordanceNetConfig,
-    /// Baseline1's conditional VAE's sizes.
-    pub cvae: CvaeConfig,
-}
-
 pub use crate::generator::{Generator, UnknownGenerator};
 pub use crate::visual_score::{UnknownVisualScore, VisualScore};
-
-impl ModelConfig {
-    /// The lite configuration (what tograsp ships).
-    pub fn lite() -> Self {
-        Self {
-            ien: IenConfig::lite(),
-            evaluator: EvaluatorConfig::lite(),
-            affordance: AffordanceNetConfig::lite(),
-            cvae: CvaeConfig::lite(),
-        }
-    }
-
-    /// The paper's sizes.
-    pub fn paper() -> Self {
-        Self {
-            ien: IenConfig::paper(),
-            evaluator: EvaluatorConfig::paper(),
-            affordance: AffordanceNetConfig::paper(),
-            cvae: CvaeConfig::paper(),
-        }
-    }
-}
 
 /// Why detection could not run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -92,205 +62,6 @@ pub enum DetectError {
     /// The generator asked for has no weights loaded.
     #[error("no weights are loaded for the {0} generator (cvae-lite.bpk for vae)")]
     NoGenerator(Generator),
-}
-
-/// The loaded networks.
-#[derive(Debug)]
-pub struct Models {
-    /// Their sizes.
-    pub config: ModelConfig,
-    ien: Ien,
-    evaluator: Evaluator,
-    affordance: Option<AffordanceNet>,
-    cvae: Option<Cvae>,
-    device: Device,
-}
-
-fn load<M: Module>(net: M, bytes: Vec<u8>, what: &str) -> Result<M, DetectError> {
-    let rec = ModuleRecord::from_bytes(Bytes::from_bytes_vec(bytes))
-        .map_err(|e| DetectError::Weights(format!("{what}: {e}")))?;
-    net.try_load_record(rec)
-        .map_err(|e| DetectError::Weights(format!("{what}: {e}")))
-}
-
-/// Burnpack weights of the three networks, as training writes them.
-#[derive(Debug, Clone, Default)]
-pub struct Weights {
-    /// The implicit estimation network.
-    pub ien: Vec<u8>,
-    /// The grasp evaluator.
-    pub evaluator: Vec<u8>,
-    /// The visual affordance network (none: rank by `S_C` alone).
-    pub affordance: Option<Vec<u8>>,
-    /// Baseline1's conditional VAE (none: the IEN is the only generator).
-    pub cvae: Option<Vec<u8>>,
-}
-
-impl Weights {
-    /// The shipped lite weights in `dir` (`static/models`): `ien-lite.bpk`, `evaluator-lite.bpk`
-    /// and, when present, `affordance-lite.bpk` and `cvae-lite.bpk`. Errors name the file.
-    #[cfg(not(target_arch = "wasm32"))]
-    pub fn read_dir(dir: &std::path::Path) -> std::io::Result<Self> {
-        let read = |name: &str| {
-            let path = dir.join(name);
-            std::fs::read(&path)
-                .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", path.display())))
-        };
-        let optional = |name: &str| {
-            if dir.join(name).exists() {
-                read(name).map(Some)
-            } else {
-                Ok(None)
-            }
-        };
-        Ok(Self {
-            ien: read("ien-lite.bpk")?,
-            evaluator: read("evaluator-lite.bpk")?,
-            affordance: optional("affordance-lite.bpk")?,
-            cvae: optional("cvae-lite.bpk")?,
-        })
-    }
-}
-
-impl Models {
-    /// Load burnpack weights on `device`.
-    pub fn from_bytes(
-        config: ModelConfig,
-        weights: Weights,
-        device: Device,
-    ) -> Result<Self, DetectError> {
-        let ien = load(Ien::new(&config.ien, &device), weights.ien, "IEN")?;
-        let evaluator = load(
-            Evaluator::new(&config.evaluator, &device),
-            weights.evaluator,
-            "evaluator",
-        )?;
-        let affordance = match weights.affordance {
-            Some(b) => Some(load(
-                AffordanceNet::new(&config.affordance, &device),
-                b,
-                "affordance network",
-            )?),
-            None => None,
-        };
-        let cvae = match weights.cvae {
-            Some(b) => Some(load(Cvae::new(&config.cvae, &device), b, "VAE")?),
-            None => None,
-        };
-        Ok(Self {
-            config,
-            ien,
-            evaluator,
-            affordance,
-            cvae,
-            device,
-        })
-    }
-
-    /// Freshly initialised networks of `config`: for benchmarks (cost does not depend on the
-    /// weights) and tests of the plumbing; their grasps mean nothing.
-    pub fn untrained(config: ModelConfig, device: Device) -> Self {
-        Self {
-            ien: Ien::new(&config.ien, &device),
-            evaluator: Evaluator::new(&config.evaluator, &device),
-            affordance: Some(AffordanceNet::new(&config.affordance, &device)),
-            cvae: Some(Cvae::new(&config.cvae, &device)),
-            config,
-            device,
-        }
-    }
-
-    /// The implicit estimation network.
-    pub fn ien(&self) -> &Ien {
-        &self.ien
-    }
-
-    /// The grasp evaluator.
-    pub fn evaluator(&self) -> &Evaluator {
-        &self.evaluator
-    }
-
-    /// Whether an affordance network is loaded (fine ranking available).
-    pub fn has_affordance(&self) -> bool {
-        self.affordance.is_some()
-    }
-
-    /// The generators that can propose: the IEN always, the VAE when its weights are loaded.
-    pub fn generators(&self) -> Vec<Generator> {
-        Generator::ALL
-            .into_iter()
-            .filter(|g| *g == Generator::Ien || self.cvae.is_some())
-            .collect()
-    }
-}
-
-/// The paper's fine ranking: `S_F = alpha_coarse·S_C + alpha_visual·S_V`, with the paper's `S_V`
-/// or the heat held ([`VisualScore`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FineRanking {
-    /// Weight of the evaluator's score `S_C` (α₁).
-    pub alpha_coarse: f32,
-    /// Weight of the vision-guided score `S_V` (α₂).
-    pub alpha_visual: f32,
-    /// Hottest heatmap points that stand for the task's region (the paper: 100).
-    pub top_points: usize,
-    /// `S_V = exp(−d / falloff)` for the distance `d` (metres) from a grasp's middle control point
-    /// to the nearest of those points: 1 on the region, 0.37 at `falloff` from it.
-    pub falloff: f32,
-    /// The coarse candidates the paper re-ranks are the successful ones: grasps the evaluator
-    /// scores below this `S_C` are dropped before the fine ranking (0 keeps every candidate).
-    pub min_coarse: f32,
-    /// What `S_V` measures: the paper's distance to the hottest points, or the heat held.
-    pub visual: VisualScore,
-}
-
-/// The hottest heatmap points the fine ranking takes for the task's region by default (the
-/// paper's 100).
-pub const TOP_POINTS: usize = 100;
-
-impl Default for FineRanking {
-    fn default() -> Self {
-        Self {
-            alpha_coarse: 0.5,
-            alpha_visual: 0.5,
-            top_points: TOP_POINTS,
-            falloff: 0.02,
-            min_coarse: 0.5,
-            visual: VisualScore::Nearest,
-        }
-    }
-}
-
-/// Why a [`FineRanking`] cannot rank.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum FineRankingError {
-    /// A weight is negative, NaN or infinite.
-    #[error("alpha_coarse and alpha_visual must be finite and ≥ 0, not {0:?}")]
-    Alphas([f32; 2]),
-    /// `min_coarse` is outside [0, 1].
-    #[error("min_coarse must be in [0, 1], not {0}")]
-    MinCoarse(f32),
-    /// `falloff` is not a positive length.
-    #[error("falloff must be finite and > 0 m, not {0}")]
-    Falloff(f32),
-}
-
-impl FineRanking {
-    /// Check the weights, the threshold and the falloff (in that order), for every caller that
-    /// takes a ranking from a user: the API's requests and the commands' options.
-    pub fn check(&self) -> Result<(), FineRankingError> {
-        let alphas = [self.alpha_coarse, self.alpha_visual];
-        if alphas.iter().any(|a| !a.is_finite() || *a < 0.0) {
-            return Err(FineRankingError::Alphas(alphas));
-        }
-        if !(0.0..=1.0).contains(&self.min_coarse) {
-            return Err(FineRankingError::MinCoarse(self.min_coarse));
-        }
-        if !(self.falloff.is_finite() && self.falloff > 0.0) {
-            return Err(FineRankingError::Falloff(self.falloff));
-        }
-        Ok(())
-    }
 }
 
 /// What to detect.
@@ -409,96 +180,6 @@ pub struct Detection {
     pub timings: StageTimings,
     /// What the geometric checks made of the coarse candidates.
     pub candidates: CandidateCounts,
-}
-
-/// Column `task` of a row-major `points × 7` heatmap.
-pub fn heat_column(heat: &[f32], task: Task) -> Vec<f32> {
-    heat.chunks_exact(TASKS).map(|r| r[task.index()]).collect()
-}
-
-/// The points standing for the task's region: the `top` hottest points of `column`, less
-/// statistical outliers among them (the paper's "outliers are filtered").
-pub fn hot_points(centred: &[[f32; 3]], column: &[f32], top: usize) -> Vec<[f32; 3]> {
-    let n = column.len().min(centred.len());
-    let pts: Vec<[f32; 3]> = hottest(&column[..n], top)
-        .iter()
-        .map(|&i| centred[i])
-        .collect();
-    if pts.len() < 10 {
-        return pts;
-    }
-    let keep = statistical_outlier_removal(&pts, 8, 2.0);
-    keep.iter().map(|&i| pts[i]).collect()
-}
-
-/// The indices of the `top` hottest entries of `column`, hottest first.
-pub fn hottest(column: &[f32], top: usize) -> Vec<usize> {
-    let mut order: Vec<usize> = (0..column.len()).collect();
-    order.sort_by(|&a, &b| column[b].total_cmp(&column[a]));
-    order.truncate(top);
-    order
-}
-
-/// `S_V` of each pose: `exp(−d / falloff)`, `d` the distance from its middle control point to the
-/// nearest of `hot` (0 for all when `hot` is empty).
-pub fn visual_scores(hot: &[[f32; 3]], poses: &[Isometry3<f32>], falloff: f32) -> Vec<f32> {
-    poses
-        .iter()
-        .map(|g| {
-            let m = g * Point3::from(panda::MIDDLE_POINT);
-            let d = hot
-                .iter()
-                .map(|h| (Point3::from(*h) - m).norm())
-                .fold(f32::INFINITY, f32::min);
-            if d.is_finite() {
-                (-d / falloff.max(1e-6)).exp()
-            } else {
-                0.0
-            }
-        })
-        .collect()
-}
-
-/// `S_V` of each pose as [`VisualScore::Held`] measures it: the mean of `column` (one heat per
-/// point of `cloud`, same frame as `poses`) over the points between its pads at the opening
-/// `fits` gives (the full opening where it gives none). A pose that holds none of `cloud`'s points
-/// (the checks look at the denser input) scores the heat of the point nearest its middle point.
-/// 0 for all when `cloud` is empty.
-pub fn held_heat(
-    cloud: &[[f32; 3]],
-    column: &[f32],
-    poses: &[Isometry3<f32>],
-    fits: &[Fit],
-) -> Vec<f32> {
-    let m = panda::MIDDLE_POINT;
-    poses
-        .iter()
-        .enumerate()
-        .map(|(i, g)| {
-            let width = match fits.get(i) {
-                Some(Fit::Kept { width }) => *width,
-                _ => panda::MAX_WIDTH,
-            };
-            // One pass: the heat held, and the heat of the point nearest the middle point.
-            let (held, sum, nearest) = crate::checks::in_frame(cloud, g).zip(column).fold(
-                (0usize, 0.0f32, (f32::INFINITY, 0.0f32)),
-                |(k, s, near), (q, &h)| {
-                    let d = (0..3).map(|j| (q[j] - m[j]).powi(2)).sum::<f32>();
-                    let near = if d < near.0 { (d, h) } else { near };
-                    if panda::in_closing_region(&q, width) {
-                        (k + 1, s + h, near)
-                    } else {
-                        (k, s, near)
-                    }
-                },
-            );
-            if held > 0 {
-                sum / held as f32
-            } else {
-                nearest.1
-            }
-        })
-        .collect()
 }
 
 /// Coarse candidates (centred frame) with what the geometric checks ([`fit`]) made of each: what
@@ -726,108 +407,6 @@ pub async fn view_heat(models: &Models, prepared: &Prepared) -> Option<Vec<f32>>
     .await
     .into_iter()
     .next()
-}
-
-/// What the geometric checks ([`fit`] on the IEN's cloud) made of a detection's coarse
-/// candidates, and how many of the ones they kept the fine ranking then left out for their
-/// evaluator score. In JSON the counts come with their `Display` words as `text`
-/// (`{"proposed": 256, "empty": 104, "colliding": 90, "below_threshold": 12, "text": "256
-/// candidates, …"}`).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
-#[serde(into = "CountsJson")]
-pub struct CandidateCounts {
-    /// Coarse candidates proposed.
-    pub proposed: usize,
-    /// Dropped before the checks for approaching from outside the request's approach cone
-    /// ([`DetectOptions::approach`]); 0 without one.
-    pub off_approach: usize,
-    /// Dropped for closing on nothing ([`Fit::Empty`]).
-    pub empty: usize,
-    /// Dropped for colliding with the cloud ([`Fit::Colliding`]).
-    pub colliding: usize,
-    /// Kept by the checks, then left out of the fine ranking for scoring below its `S_C`
-    /// threshold ([`FineRanking::min_coarse`]); 0 for a ranking by `S_C` alone. A view whose
-    /// candidates all pass the checks and none ranks has its reason here.
-    pub below_threshold: usize,
-}
-
-/// "256 candidates, 104 closed on nothing and 90 collided", and where the fine ranking left some
-/// out for their score, "; 12 scored below the S_C threshold": the words the status lines use.
-impl std::fmt::Display for CandidateCounts {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} candidates, ", self.proposed)?;
-        if self.off_approach > 0 {
-            write!(
-                f,
-                "{} approached from outside the cone, ",
-                self.off_approach
-            )?;
-        }
-        write!(
-            f,
-            "{} closed on nothing and {} collided",
-            self.empty, self.colliding
-        )?;
-        if self.below_threshold > 0 {
-            write!(
-                f,
-                "; {} scored below the S_C threshold",
-                self.below_threshold
-            )?;
-        }
-        Ok(())
-    }
-}
-
-/// [`CandidateCounts`] as JSON: the counts and their words, made from the counts when written.
-#[derive(serde::Serialize)]
-struct CountsJson {
-    proposed: usize,
-    off_approach: usize,
-    empty: usize,
-    colliding: usize,
-    /// Passed the checks ([`CandidateCounts::kept`]), so a client need not work it out.
-    kept: usize,
-    below_threshold: usize,
-    text: String,
-}
-
-impl From<CandidateCounts> for CountsJson {
-    fn from(c: CandidateCounts) -> Self {
-        Self {
-            proposed: c.proposed,
-            off_approach: c.off_approach,
-            empty: c.empty,
-            colliding: c.colliding,
-            kept: c.kept(),
-            below_threshold: c.below_threshold,
-            text: c.to_string(),
-        }
-    }
-}
-
-impl CandidateCounts {
-    /// Count what the checks made of a set of candidates, one [`Fit`] each.
-    pub fn of<'a>(fits: impl IntoIterator<Item = &'a Fit>) -> Self {
-        fits.into_iter().fold(Self::default(), |mut c, f| {
-            c.proposed += 1;
-            match f {
-                Fit::Empty => c.empty += 1,
-                Fit::Colliding => c.colliding += 1,
-                Fit::Kept { .. } => {}
-            }
-            c
-        })
-    }
-
-    /// The candidates inside the approach cone that pass the checks: the ones the evaluator
-    /// scores.
-    pub fn kept(&self) -> usize {
-        self.proposed
-            .saturating_sub(self.off_approach)
-            .saturating_sub(self.empty)
-            .saturating_sub(self.colliding)
-    }
 }
 
 /// The evaluator's `S_C` of a detection's coarse candidates ([`coarse_scores`] of a
@@ -1146,7 +725,14 @@ pub async fn detect_among(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grasp::panda;
+    use crate::nets::affordance::{AffordanceNet, TASKS};
     use crate::nets::block_on;
+    use crate::nets::cvae::Cvae;
+    use crate::nets::evaluator::Evaluator;
+    use crate::nets::ien::Ien;
+    use burn::module::Module;
+    use burn::tensor::Device;
 
     fn bytes<M: Module>(m: M) -> Vec<u8> {
         m.into_record().into_bytes().unwrap().to_vec()
