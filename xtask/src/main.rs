@@ -1,9 +1,9 @@
 //! Build chores for tograsp, as `cargo xtask <command>`:
 //!
-//! - `test`: everything CI checks — rustfmt, clippy with warnings denied, the native test suite
-//!   (with the independent peers from the test venv), the browser app build, the core's wasm tests
-//!   in headless Chromium (wasm-pack), the page end to end in Chromium (playwright-core), and a
-//!   short fuzz run of every parser. Ends with one `N passed, N failed` line.
+//! - `test`: everything CI checks — rustfmt, clippy with warnings denied, rustdoc with broken
+//!   links denied, the native test suite (with the independent peers from the test venv), the
+//!   browser app build, the core's wasm tests in headless Chromium (wasm-pack), the page end to
+//!   end in Chromium (playwright-core), and a short fuzz run of every parser. Ends with one `N passed, N failed` line.
 //! - `demo [--no-serve]`: the main job — the native pipeline on the bundled demo cloud (JSON and
 //!   pictures in `out/demo`), then the browser app built and served on http://127.0.0.1:8080/app/.
 //! - `web`: build the browser app into `static/app/` — the pipeline crate for wasm32 (release,
@@ -461,6 +461,20 @@ fn test_steps() -> Vec<Step> {
                 "-D",
                 "warnings",
             ]),
+        },
+        Step {
+            name: "rustdoc (broken links denied)",
+            cmd: {
+                let mut doc = cargo(&[
+                    "doc",
+                    "--workspace",
+                    "--no-deps",
+                    "--features",
+                    NATIVE_FEATURES,
+                ]);
+                doc.env("RUSTDOCFLAGS", "-D warnings");
+                doc
+            },
         },
         Step {
             name: "tests",
