@@ -16,7 +16,7 @@ use tograsp_core::metrics::{evaluate_heatmaps, roc_auc, HeatmapScores};
 use tograsp_core::nets::affordance::{
     masked_affordance_loss, AffordanceNet, AffordanceNetConfig, AffordancePlan, TASKS,
 };
-use tograsp_core::preprocess::{drop_strays, farthest_point_sampling, Strays};
+use tograsp_core::preprocess::{drop_strays, sample_exactly, Strays};
 use tograsp_core::presence::task_presence;
 use tograsp_core::rng::SplitMix64;
 use tograsp_core::{Category, Task};
@@ -139,7 +139,7 @@ pub fn view_among_strays(
     })
 }
 
-/// `src`'s view `dense` (with its heat rows) subsampled to `points` among the points `among`
+/// `src`'s view `dense` (with its heat rows) subsampled to exactly `points` among the points `among`
 /// (indices into `dense`) and centred; with the indices into `dense` it took.
 fn sampled_view(
     src: &SampleSource,
@@ -149,7 +149,8 @@ fn sampled_view(
     points: usize,
 ) -> (HeatView, Vec<usize>) {
     let candidates: Vec<[f32; 3]> = among.iter().map(|&i| dense[i]).collect();
-    let idx: Vec<usize> = farthest_point_sampling(&candidates, points, 0)
+    // Exactly `points`, as detection samples: a view that strays leave with fewer repeats some.
+    let idx: Vec<usize> = sample_exactly(&candidates, points)
         .into_iter()
         .map(|j| among[j])
         .collect();

@@ -1,6 +1,7 @@
 //! Views among stray clumps, as training and `eval-affordance --stray-clumps` make them, on the
 //! paper's mug: clumps close to the object stay in with no heat for any task, clumps far off
-//! are left out by detection's stray rule, and the view as rendered is the view without clumps.
+//! are left out by detection's stray rule, the view as rendered is the view without clumps, and
+//! a view always holds the points asked for.
 
 use tograsp_core::nets::affordance::TASKS;
 use tograsp_train::heat_train::{heat_view, view_among_strays, StrayClumps};
@@ -55,4 +56,19 @@ fn clumps_close_by_stay_in_cold_and_clumps_far_off_are_left_out() {
     let dropped = view_among_strays(&mug, points, seed, &far, true).expect("view");
     let left = dropped.object.iter().filter(|&&o| !o).count();
     assert_eq!(left, 0, "all left out");
+    // A view left with fewer points than the network takes still gives it exactly that many,
+    // some repeated, as detection samples (the rendered mug has fewer than 40,000).
+    let many = view_among_strays(&mug, 40_000, seed, &far, true).expect("view");
+    assert_eq!(many.view.cloud.len(), 40_000);
+    assert_eq!(many.view.heat.len(), 40_000 * TASKS);
+    assert_eq!(many.object.len(), 40_000);
+    let mut distinct: Vec<[u32; 3]> = many
+        .view
+        .cloud
+        .iter()
+        .map(|p| p.map(f32::to_bits))
+        .collect();
+    distinct.sort_unstable();
+    distinct.dedup();
+    assert!(distinct.len() < 40_000, "{} distinct", distinct.len());
 }
