@@ -433,8 +433,9 @@ enum Cmd {
         /// Folder of the run folders.
         #[arg(long, default_value = "runs")]
         runs: PathBuf,
-        /// Views per test object (`report`'s default, so that the two share measurements).
-        #[arg(long, default_value_t = 3)]
+        /// Views per test object: the results page's ablation section is measured on 9
+        /// (`report --section ablation --views 9`), so the two share measurements.
+        #[arg(long, default_value_t = 9)]
         views: usize,
         /// Where to draw the learning curves.
         #[arg(long, default_value = "runs/ablation-curves.png")]
