@@ -5,9 +5,9 @@
 //! The batches are one bundled cloud (the demo mug), with random grasps on its points (half of
 //! them labelled good for the evaluator) and random heat. The steps are the trainers' own, each
 //! through [`Devices::step`] with Adam, as [`crate::run::Run`] trains:
-//! [`ien_train::train_step`], [`crate::eval_train::bce_loss`], [`crate::heat_train::heat_loss`] and
-//! [`crate::cvae_train::cvae_loss`]. So a step here costs what a training step costs, less making its
-//! batch, which the trainers do on worker threads while the step before trains
+//! [`ien_train::train_step`], [`crate::eval_train::bce_loss`], [`crate::heat_train::heat_loss`]
+//! and [`crate::cvae_train::cvae_loss`]. So a step here costs what a training step costs, less
+//! making its batch, which the trainers do on worker threads while the step before trains
 //! ([`crate::prefetch`]). The first step is timed apart: on a GPU it compiles the kernels.
 
 use crate::cvae_train::cvae_loss;

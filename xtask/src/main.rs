@@ -3,7 +3,8 @@
 //! - `test`: everything CI checks — rustfmt, clippy with warnings denied, rustdoc with broken
 //!   links denied, the native test suite (with the independent peers from the test venv), the
 //!   browser app build, the core's wasm tests in headless Chromium (wasm-pack), the page end to
-//!   end in Chromium (playwright-core), and a short fuzz run of every parser. Ends with one `N passed, N failed` line.
+//!   end in Chromium (playwright-core), and a short fuzz run of every parser. Ends with one
+//!   `N passed, N failed` line.
 //! - `demo [--no-serve]`: the main job — the native pipeline on the bundled demo cloud (JSON and
 //!   pictures in `out/demo`), then the browser app built and served on http://127.0.0.1:8080/app/.
 //! - `web`: build the browser app into `static/app/` — the pipeline crate for wasm32 (release,

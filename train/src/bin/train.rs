@@ -762,7 +762,7 @@ struct StrayArgs {
 
 impl StrayArgs {
     /// The clumps these options ask for; an error for a share outside (0, 1] or distances
-    /// that are not `0 ≤ near < far`.
+    /// that are not `0 ≤ near < far < ∞`.
     fn clumps(&self) -> Result<tograsp_train::heat_train::StrayClumps> {
         anyhow::ensure!(
             self.stray_share > 0.0 && self.stray_share <= 1.0,
@@ -770,8 +770,10 @@ impl StrayArgs {
             self.stray_share
         );
         anyhow::ensure!(
-            self.stray_near_mm >= 0.0 && self.stray_near_mm < self.stray_far_mm,
-            "--stray-near-mm must be at least 0 and below --stray-far-mm ({} and {})",
+            self.stray_near_mm >= 0.0
+                && self.stray_near_mm < self.stray_far_mm
+                && self.stray_far_mm.is_finite(),
+            "--stray-near-mm must be at least 0 and below a finite --stray-far-mm ({} and {})",
             self.stray_near_mm,
             self.stray_far_mm
         );
@@ -1228,6 +1230,10 @@ fn main() -> Result<()> {
             presence_threshold,
             strays,
         } => {
+            // Checked before anything is measured, not after the clean views.
+            let clumps = (strays.stray_clumps > 0)
+                .then(|| strays.clumps())
+                .transpose()?;
             let cfg = noise.apply(net.config()?);
             let net = load_module(
                 AffordanceNet::new(&cfg, &device),
@@ -1285,8 +1291,7 @@ fn main() -> Result<()> {
                     })
                 )
             );
-            if strays.stray_clumps > 0 {
-                let clumps = strays.clumps()?;
+            if let Some(clumps) = clumps {
                 println!(
                     "\nWith {} stray clumps ({:.0}% of each view's points, {:.0}–{:.0} mm off the \
                      object) added, the object's points alone measured:\n\n| views | sampled \

@@ -6,8 +6,8 @@
 //! clumps 5–28 cm from the blade (6–10% of the 2,048 sampled points), and with them in, the
 //! affordance network reads no `cut` on any of the five knives.
 //!
-//! A cluster ([`super::isolate`](mod@super::isolate)'s Euclidean clusters, at the same gap) is a stray when it is
-//! small (under [`Strays::max_share`] of the points) and apart (at least
+//! A cluster ([`super::isolate`](mod@super::isolate)'s Euclidean clusters, at the same gap) is a
+//! stray when it is small (under [`Strays::max_share`] of the points) and apart (at least
 //! [`Strays::min_distance`] from every cluster that is not small). The specks a real mug capture
 //! has right under it (2–3 cm off) stay, and so does a second object of some size.
 
